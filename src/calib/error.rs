@@ -1,0 +1,86 @@
+//! Typed errors of the calibration core: every refusal names the clasp, the method or the figure behind it.
+
+use super::Estimate;
+
+/// Why a point set has no unique base transform.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Degeneracy {
+    /// All clasp points coincide.
+    Coincident,
+    /// The clasp points lie on one line: rotation about it is unobservable.
+    Collinear,
+    /// The clasp points lie in one plane: eq. 13's difference matrix is singular (Gan & Dai only).
+    Coplanar,
+}
+
+impl std::fmt::Display for Degeneracy {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Degeneracy::Coincident => "coincident",
+            Degeneracy::Collinear => "collinear",
+            Degeneracy::Coplanar => "coplanar",
+        })
+    }
+}
+
+/// An error of the calibration core.
+#[derive(Debug, Clone, thiserror::Error)]
+#[non_exhaustive]
+pub enum CalibError {
+    /// The method needs more clasps than it was given.
+    #[error("method `{method}` needs at least {needed} clasps, got {got}")]
+    TooFewClasps {
+        /// Method name.
+        method: &'static str,
+        /// Minimum number of clasps.
+        needed: usize,
+        /// Number given.
+        got: usize,
+    },
+    /// A coordinate or weight is NaN or infinite.
+    #[error("clasp `{clasp}`: {field} is not a finite number ({value})")]
+    NonFinite {
+        /// Clasp id.
+        clasp: String,
+        /// Which value (`a_x_m`, `weight`, ...).
+        field: &'static str,
+        /// The value found.
+        value: f64,
+    },
+    /// A per-clasp weight is negative, or all weights are zero.
+    #[error("clasp `{clasp}`: weight {weight} is not usable (weights must be >= 0 and not all 0)")]
+    BadWeight {
+        /// Clasp id.
+        clasp: String,
+        /// The weight.
+        weight: f64,
+    },
+    /// The given point noise sigma is not a positive finite number.
+    #[error("point noise sigma must be a positive finite number of metres, got {0}")]
+    BadSigma(f64),
+    /// The clasp points do not determine the transform.
+    #[error(
+        "the clasp points are {kind}: method `{method}` cannot determine the transform \
+         (centred spread singular values {singular_values_m:?} m, relative {relative:.3e})"
+    )]
+    Degenerate {
+        /// Kind of degeneracy.
+        kind: Degeneracy,
+        /// Method name.
+        method: &'static str,
+        /// RMS extents of the centred point set along its principal axes (m), largest first.
+        singular_values_m: [f64; 3],
+        /// The relevant singular value over the largest.
+        relative: f64,
+    },
+    /// The iterative refinement did not converge; its last estimate is kept.
+    #[error("refinement did not converge in {iterations} iterations (last step {last_step:.3e})")]
+    NotConverged {
+        /// Iterations done.
+        iterations: usize,
+        /// Norm of the last parameter step (rad and m).
+        last_step: f64,
+        /// The last estimate reached.
+        last: Box<Estimate>,
+    },
+}

@@ -1,0 +1,121 @@
+//! The input of a calibration: clasp point pairs, their validation and their conditioning.
+
+use nalgebra::{Matrix3, Point3, SymmetricEigen, Vector3};
+
+use super::{CalibError, Degeneracy};
+
+/// One clasp: the same physical point seen in base A and in base B (metres).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClaspPair {
+    /// The clasp's id as the user named it (CSV `clasp` column).
+    pub id: String,
+    /// The clasp point in base A.
+    pub p_in_a: Point3<f64>,
+    /// The clasp point in base B.
+    pub p_in_b: Point3<f64>,
+    /// Relative weight (inverse relative variance); 1 for all clasps unless the user says otherwise.
+    pub weight: f64,
+}
+
+impl ClaspPair {
+    /// A pair with weight 1.
+    pub fn new(id: impl Into<String>, p_in_a: Point3<f64>, p_in_b: Point3<f64>) -> Self {
+        ClaspPair { id: id.into(), p_in_a, p_in_b, weight: 1.0 }
+    }
+}
+
+/// Relative singular value below which a point set is taken as exactly degenerate.
+/// Noise-free coplanar sets built in f64 sit near 1e-16; any real, noisy set sits far above.
+pub const DEGENERATE_RELATIVE: f64 = 1e-9;
+/// Spread (m) below which all clasp points count as one point (a nanometre).
+pub const COINCIDENT_M: f64 = 1e-9;
+/// Condition number above which a set is reported as near-degenerate.
+pub const NEAR_DEGENERATE_CONDITION: f64 = 100.0;
+
+/// How well the clasp points span space.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Conditioning {
+    /// RMS extent (m) of the centred clasp points in base A along their principal axes,
+    /// largest first: the singular values of the centred N x 3 matrix over sqrt(N).
+    pub singular_values_m: [f64; 3],
+    /// Largest over smallest singular value (infinite when the set is flat).
+    pub condition_number: f64,
+}
+
+impl Conditioning {
+    /// The principal spread of a set of points.
+    pub fn of_points<'a>(points: impl Iterator<Item = &'a Point3<f64>> + Clone) -> Conditioning {
+        let n = points.clone().count().max(1) as f64;
+        let centroid = points.clone().fold(Vector3::zeros(), |s, p| s + p.coords) / n;
+        let cov = points.fold(Matrix3::zeros(), |s, p| {
+            let d = p.coords - centroid;
+            s + d * d.transpose()
+        }) / n;
+        let mut ev: Vec<f64> = SymmetricEigen::new(cov).eigenvalues.iter().map(|v| v.max(0.0).sqrt()).collect();
+        ev.sort_by(|a, b| b.total_cmp(a));
+        let sv = [ev[0], ev[1], ev[2]];
+        Conditioning { singular_values_m: sv, condition_number: sv[0] / sv[2] }
+    }
+
+    /// Second over first singular value (collinearity) and third over first (flatness).
+    pub fn relative(&self) -> (f64, f64) {
+        let s = self.singular_values_m;
+        if s[0] == 0.0 { (0.0, 0.0) } else { (s[1] / s[0], s[2] / s[0]) }
+    }
+}
+
+/// Checks that every value is finite and every weight usable.
+pub(crate) fn validate(pairs: &[ClaspPair]) -> Result<(), CalibError> {
+    const FIELDS: [[&str; 3]; 2] = [["a_x_m", "a_y_m", "a_z_m"], ["b_x_m", "b_y_m", "b_z_m"]];
+    for p in pairs {
+        for (side, point) in [&p.p_in_a, &p.p_in_b].into_iter().enumerate() {
+            for (axis, value) in point.iter().enumerate() {
+                if !value.is_finite() {
+                    return Err(CalibError::NonFinite {
+                        clasp: p.id.clone(),
+                        field: FIELDS[side][axis],
+                        value: *value,
+                    });
+                }
+            }
+        }
+        if !p.weight.is_finite() {
+            return Err(CalibError::NonFinite { clasp: p.id.clone(), field: "weight", value: p.weight });
+        }
+        if p.weight < 0.0 {
+            return Err(CalibError::BadWeight { clasp: p.id.clone(), weight: p.weight });
+        }
+    }
+    if !pairs.is_empty() && pairs.iter().all(|p| p.weight == 0.0) {
+        return Err(CalibError::BadWeight { clasp: pairs[0].id.clone(), weight: 0.0 });
+    }
+    Ok(())
+}
+
+/// Refuses a set whose spread (in either base) leaves the transform undetermined for `method`.
+///
+/// `need_volume` is true for methods that need non-coplanar points (Gan & Dai's eq. 13).
+pub(crate) fn check_spread(
+    pairs: &[ClaspPair],
+    method: &'static str,
+    need_volume: bool,
+) -> Result<Conditioning, CalibError> {
+    let in_a = Conditioning::of_points(pairs.iter().filter(|p| p.weight > 0.0).map(|p| &p.p_in_a));
+    let in_b = Conditioning::of_points(pairs.iter().filter(|p| p.weight > 0.0).map(|p| &p.p_in_b));
+    for c in [in_a, in_b] {
+        let (r2, r3) = c.relative();
+        let found = if c.singular_values_m[0] < COINCIDENT_M {
+            Some((Degeneracy::Coincident, 0.0))
+        } else if r2 < DEGENERATE_RELATIVE {
+            Some((Degeneracy::Collinear, r2))
+        } else if need_volume && r3 < DEGENERATE_RELATIVE {
+            Some((Degeneracy::Coplanar, r3))
+        } else {
+            None
+        };
+        if let Some((kind, relative)) = found {
+            return Err(CalibError::Degenerate { kind, method, singular_values_m: c.singular_values_m, relative });
+        }
+    }
+    Ok(in_a)
+}

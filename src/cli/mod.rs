@@ -1,0 +1,38 @@
+//! The command line: flags are parsed and validated here into ready-to-run configurations;
+//! the work itself lives in the library stages.
+
+mod calibrate;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+pub use calibrate::CalibrateArgs;
+
+/// Exit code for bad input (the file, line or field is named in the message).
+pub const EXIT_BAD_INPUT: u8 = 2;
+/// Exit code when a calibration misses its tolerance.
+pub const EXIT_TOLERANCE: u8 = 1;
+
+/// handclasp: base-frame calibration of coordinated robots by handclasps.
+#[derive(Debug, Parser)]
+#[command(name = "handclasp", version, about, long_about = None)]
+pub struct Cli {
+    /// The command.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The commands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Calibrate base_a_from_base_b from clasp point pairs.
+    Calibrate(CalibrateArgs),
+}
+
+/// Runs a parsed command line. Errors are bad input (exit code 2); a missed tolerance is `Ok(1)`.
+pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
+    match cli.command {
+        Command::Calibrate(args) => calibrate::run(&args),
+    }
+}

@@ -1,0 +1,7 @@
+//! Files read by people and by the program: CSV tables with errors that name file, line and column.
+
+mod csv;
+mod points;
+
+pub use csv::{CsvRow, CsvTable, DataError, parse_csv, read_csv};
+pub use points::{POINTS_HEADER, parse_points, read_points, write_points};

@@ -1,0 +1,11 @@
+//! handclasp: base-frame calibration of coordinated industrial robots by "handclasps"
+//! (Gan & Dai, Robotics and Autonomous Systems, 2011), beside the optimal estimators, with
+//! a Rapier physics testbed.
+//!
+//! Stages, in the order data flows: [`data`] (CSV in) → [`calib`] (pure math) → [`report`].
+#![warn(missing_docs)]
+
+pub mod calib;
+pub mod cli;
+pub mod data;
+pub mod report;

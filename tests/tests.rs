@@ -1,0 +1,9 @@
+//! The integration tests: one binary, one module per stage.
+
+mod calib_bad_input;
+mod calib_forms;
+mod calib_noise_free;
+mod calib_outliers;
+mod calib_statistics;
+mod cli_calibrate;
+mod common;
