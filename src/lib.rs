@@ -2,10 +2,12 @@
 //! (Gan & Dai, Robotics and Autonomous Systems, 2011), beside the optimal estimators, with
 //! a Rapier physics testbed.
 //!
-//! Stages, in the order data flows: [`data`] (CSV in) → [`calib`] (pure math) → [`report`].
+//! Stages, in the order data flows: [`data`] (CSV in) → [`kinematics`] (URDF, FK) →
+//! [`calib`] (pure math) → [`report`].
 #![warn(missing_docs)]
 
 pub mod calib;
 pub mod cli;
 pub mod data;
+pub mod kinematics;
 pub mod report;

@@ -6,4 +6,7 @@ mod calib_noise_free;
 mod calib_outliers;
 mod calib_statistics;
 mod cli_calibrate;
+mod cli_readings;
 mod common;
+mod kinematics_bad_urdf;
+mod kinematics_models;

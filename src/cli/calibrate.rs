@@ -6,7 +6,9 @@ use std::process::ExitCode;
 use anyhow::Context as _;
 use clap::{Args, ValueEnum};
 
-use crate::calib::{CAUCHY_DEFAULT, CalibOptions, HUBER_DEFAULT, Loss, Method, RefineOptions, calibrate};
+use crate::calib::{CAUCHY_DEFAULT, CalibOptions, ClaspPair, HUBER_DEFAULT, Loss, Method, RefineOptions, calibrate};
+use crate::data::read_readings;
+use crate::kinematics::{ChainSpec, RobotModel, pairs_from_readings};
 use crate::report::{calibration_json, text_report};
 
 /// Robust loss of the `refined` method.
@@ -20,16 +22,47 @@ pub enum LossArg {
     Squared,
 }
 
-/// Calibrate base_a_from_base_b from clasp point pairs.
+/// Calibrate base_a_from_base_b from clasp point pairs or from both robots' joint readings.
 #[derive(Debug, Args)]
-#[command(
-    after_help = "Example:\n  handclasp calibrate --points tests/data/example_points.csv --method refined --json out/result.json"
-)]
+#[command(after_help = "Examples:
+  handclasp calibrate --points tests/data/example_points.csv --method refined --json out/result.json
+  handclasp calibrate --robot-a robots/ur5e.urdf --tool-a robots/probe.urdf \\
+      --robot-b robots/kr6r900sixx.urdf --tool-b robots/gripper.urdf \\
+      --readings tests/data/example_readings.csv")]
+#[command(group(clap::ArgGroup::new("input").required(true).args(["points", "readings"])))]
 pub struct CalibrateArgs {
     /// Point-pair CSV with header `clasp,a_x_m,a_y_m,a_z_m,b_x_m,b_y_m,b_z_m` (optional `,weight`):
     /// each row is one clasp point in base A and in base B, metres.
     #[arg(long, value_name = "FILE.csv")]
-    pub points: PathBuf,
+    pub points: Option<PathBuf>,
+    /// Joint-readings CSV: `clasp`, then `a.<joint>` and `b.<joint>` columns (rad or m) for
+    /// every actuated joint of each chain; needs the robots (--robot-a/--robot-b).
+    #[arg(long, value_name = "FILE.csv", requires_all = ["robot_a", "robot_b"])]
+    pub readings: Option<PathBuf>,
+    /// Robot A's arm URDF (with --readings).
+    #[arg(long, value_name = "URDF")]
+    pub robot_a: Option<PathBuf>,
+    /// Tool URDF attached at robot A's flange (its TCP becomes the default tip).
+    #[arg(long, value_name = "URDF")]
+    pub tool_a: Option<PathBuf>,
+    /// Robot A's base link (default: the URDF root; for a UR arm `base` matches the pendant).
+    #[arg(long, value_name = "LINK")]
+    pub base_a: Option<String>,
+    /// Robot A's tip link (default: the tool's TCP, else the arm's one moving leaf).
+    #[arg(long, value_name = "LINK")]
+    pub tip_a: Option<String>,
+    /// Robot B's arm URDF (with --readings).
+    #[arg(long, value_name = "URDF")]
+    pub robot_b: Option<PathBuf>,
+    /// Tool URDF attached at robot B's flange.
+    #[arg(long, value_name = "URDF")]
+    pub tool_b: Option<PathBuf>,
+    /// Robot B's base link (default: the URDF root).
+    #[arg(long, value_name = "LINK")]
+    pub base_b: Option<String>,
+    /// Robot B's tip link (default: the tool's TCP, else the arm's one moving leaf).
+    #[arg(long, value_name = "LINK")]
+    pub tip_b: Option<String>,
     /// Solver: gan-dai (the paper), horn, svd, or refined (robust Levenberg–Marquardt, default).
     #[arg(long, default_value = "refined", value_parser = parse_method)]
     pub method: Method,
@@ -67,10 +100,37 @@ impl CalibrateArgs {
     }
 }
 
+/// Loads robot A and B from their flags.
+pub(crate) fn load_pair(args: &CalibrateArgs) -> anyhow::Result<(RobotModel, RobotModel)> {
+    let load =
+        |arm: &Option<PathBuf>, tool: &Option<PathBuf>, base: &Option<String>, tip: &Option<String>, who: &str| {
+            let arm = arm.as_ref().with_context(|| format!("--readings needs --robot-{who}"))?;
+            let spec = ChainSpec { base: base.clone(), tip: tip.clone() };
+            RobotModel::load(arm, tool.as_deref(), &spec).with_context(|| format!("robot {}", who.to_uppercase()))
+        };
+    Ok((
+        load(&args.robot_a, &args.tool_a, &args.base_a, &args.tip_a, "a")?,
+        load(&args.robot_b, &args.tool_b, &args.base_b, &args.tip_b, "b")?,
+    ))
+}
+
+/// Clasp pairs from the flags: the point file, or the readings through both robots' FK.
+pub(crate) fn input_pairs(args: &CalibrateArgs) -> anyhow::Result<Vec<ClaspPair>> {
+    if let Some(points) = &args.points {
+        return Ok(crate::data::read_points(points)?);
+    }
+    let readings_path = args.readings.as_ref().context("give --points or --readings")?;
+    let (a, b) = load_pair(args)?;
+    let names = |m: &RobotModel| m.chain.joints().iter().map(|j| j.name.clone()).collect::<Vec<_>>();
+    let readings = read_readings(readings_path, &names(&a), &names(&b))?;
+    Ok(pairs_from_readings(&a, &b, &readings)?)
+}
+
 pub(crate) fn run(args: &CalibrateArgs) -> anyhow::Result<ExitCode> {
     let options = args.options()?;
-    let pairs = crate::data::read_points(&args.points)?;
-    let cal = calibrate(&pairs, &options).with_context(|| format!("{}: calibration refused", args.points.display()))?;
+    let pairs = input_pairs(args)?;
+    let source = args.points.as_ref().or(args.readings.as_ref()).map(|p| p.display().to_string()).unwrap_or_default();
+    let cal = calibrate(&pairs, &options).with_context(|| format!("{source}: calibration refused"))?;
     print!("{}", text_report(&cal));
     if let Some(path) = &args.json {
         crate::report::write_json(path, &calibration_json(&cal))?;

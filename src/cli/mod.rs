@@ -2,12 +2,14 @@
 //! the work itself lives in the library stages.
 
 mod calibrate;
+mod fk;
 
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
 pub use calibrate::CalibrateArgs;
+pub use fk::FkArgs;
 
 /// Exit code for bad input (the file, line or field is named in the message).
 pub const EXIT_BAD_INPUT: u8 = 2;
@@ -26,13 +28,16 @@ pub struct Cli {
 /// The commands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Calibrate base_a_from_base_b from clasp point pairs.
+    /// Calibrate base_a_from_base_b from clasp point pairs or joint readings.
     Calibrate(CalibrateArgs),
+    /// Forward kinematics of one robot (check a URDF against the pendant).
+    Fk(FkArgs),
 }
 
 /// Runs a parsed command line. Errors are bad input (exit code 2); a missed tolerance is `Ok(1)`.
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Calibrate(args) => calibrate::run(&args),
+        Command::Fk(args) => fk::run(&args),
     }
 }

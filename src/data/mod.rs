@@ -2,6 +2,8 @@
 
 mod csv;
 mod points;
+mod readings;
 
 pub use csv::{CsvRow, CsvTable, DataError, parse_csv, read_csv};
 pub use points::{POINTS_HEADER, parse_points, read_points, write_points};
+pub use readings::{ClaspReading, JointReadings, parse_readings, read_readings, write_readings};

@@ -1,0 +1,16 @@
+//! Robot kinematics from URDF, in nalgebra f64: serial chains, forward kinematics, the
+//! geometric Jacobian, inverse kinematics, and joint readings to clasp points.
+//!
+//! Knows nothing of the simulator: the same chains serve a user's real robots.
+
+mod chain;
+mod error;
+mod ik;
+mod model;
+mod pairs;
+
+pub use chain::{Chain, ChainJoint, JointKind, origin_isometry};
+pub use error::KinematicsError;
+pub use ik::{IkOptions, IkResult, solve_ik};
+pub use model::{ChainSpec, RobotModel, attach_tool, parse_urdf, read_urdf};
+pub use pairs::pairs_from_readings;

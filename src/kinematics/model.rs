@@ -1,0 +1,296 @@
+//! Loading a robot: an arm URDF, optionally a tool URDF attached at the arm's flange, and the
+//! chain from the base to the TCP.
+//!
+//! The tool is its own URDF file: its root link is fixed to the arm's flange link (`tool0`
+//! when the arm has one) by a joint named `<flange>-<tool root>`, so the same combined
+//! `urdf_rs::Robot` serves the kinematics and the simulator. The default tip is the tool's
+//! TCP: its one leaf reached from its root through fixed joints only (a gripper's fingers
+//! hang on prismatic joints, so they are not candidates). Without a tool it is the arm's one
+//! leaf reached through at least one movable joint. Meshes are never loaded: a URDF whose
+//! geometry names absent mesh files works for kinematics.
+
+use std::collections::HashSet;
+use std::path::{Path, PathBuf};
+
+use urdf_rs::{JointType, Robot};
+
+use super::chain::tree_parents;
+use super::{Chain, KinematicsError};
+
+/// A loaded robot: the combined description and the chain to its TCP.
+#[derive(Debug, Clone)]
+pub struct RobotModel {
+    /// Arm file.
+    pub arm_path: PathBuf,
+    /// Tool file, if any.
+    pub tool_path: Option<PathBuf>,
+    /// The arm with the tool attached.
+    pub robot: Robot,
+    /// The flange link the tool hangs on (if a tool is attached).
+    pub flange: Option<String>,
+    /// Chain from the base link to the tip (TCP).
+    pub chain: Chain,
+    /// Mass of the tool's links (kg), 0 without a tool.
+    pub tool_mass_kg: f64,
+}
+
+/// Which frames to use.
+#[derive(Debug, Clone, Default)]
+pub struct ChainSpec {
+    /// Base link (default: the arm's root).
+    pub base: Option<String>,
+    /// Tip link (default: the tool's TCP, else the arm's movable leaf).
+    pub tip: Option<String>,
+}
+
+const JOINT_TYPES: [&str; 7] = ["revolute", "continuous", "prismatic", "fixed", "floating", "planar", "spherical"];
+
+/// Scans raw URDF text for `<joint ... type="...">` with a type that is no URDF joint type,
+/// so the error can name the joint and the line (the XML parser's message would not).
+fn scan_joint_types(text: &str, path: &Path) -> Result<(), KinematicsError> {
+    let mut offset = 0;
+    while let Some(found) = text[offset..].find("<joint") {
+        let start = offset + found;
+        let end = text[start..].find('>').map_or(text.len(), |e| start + e);
+        let tag = &text[start..end];
+        offset = end.max(start + 6);
+        // `<joint_properties>` and such are other elements.
+        if !tag[6..].starts_with(char::is_whitespace) {
+            continue;
+        }
+        let attr = |key: &str| -> Option<String> {
+            let pat = format!("{key}=");
+            let mut from = 0;
+            while let Some(i) = tag[from..].find(&pat) {
+                let at = from + i;
+                let before_ok = at == 0 || tag[..at].ends_with(char::is_whitespace);
+                let rest = &tag[at + pat.len()..];
+                if before_ok && let Some(q) = rest.chars().next().filter(|c| *c == '"' || *c == '\'') {
+                    return rest[1..].find(q).map(|e| rest[1..1 + e].to_string());
+                }
+                from = at + pat.len();
+            }
+            None
+        };
+        if let Some(kind) = attr("type")
+            && !JOINT_TYPES.contains(&kind.as_str())
+        {
+            return Err(KinematicsError::UnknownJointType {
+                path: path.to_path_buf(),
+                line: text[..start].matches('\n').count() + 1,
+                joint: attr("name").unwrap_or_else(|| "?".into()),
+                kind,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Parses a URDF file (meshes are not opened).
+pub fn read_urdf(path: &Path) -> Result<Robot, KinematicsError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| KinematicsError::Io { path: path.to_path_buf(), message: e.to_string() })?;
+    parse_urdf(&text, path)
+}
+
+/// Parses URDF text; `path` labels messages.
+pub fn parse_urdf(text: &str, path: &Path) -> Result<Robot, KinematicsError> {
+    scan_joint_types(text, path)?;
+    let robot = urdf_rs::read_from_string(text)
+        .map_err(|e| KinematicsError::Parse { path: path.to_path_buf(), message: e.to_string() })?;
+    if robot.links.is_empty() {
+        return Err(KinematicsError::Parse { path: path.to_path_buf(), message: "no <link> elements".into() });
+    }
+    tree_parents(&robot)?;
+    Ok(robot)
+}
+
+/// The root links (no parent joint).
+fn roots(robot: &Robot) -> Vec<String> {
+    let children: HashSet<&str> = robot.joints.iter().map(|j| j.child.link.as_str()).collect();
+    robot.links.iter().filter(|l| !children.contains(l.name.as_str())).map(|l| l.name.clone()).collect()
+}
+
+/// Leaves below `from` reached through joints that satisfy `ok`, with whether a movable joint was crossed.
+fn leaves(robot: &Robot, from: &str, fixed_only: bool) -> Vec<(String, bool)> {
+    let mut out = Vec::new();
+    let mut stack = vec![(from.to_string(), false)];
+    while let Some((link, moved)) = stack.pop() {
+        let below: Vec<_> = robot.joints.iter().filter(|j| j.parent.link == link).collect();
+        if below.is_empty() {
+            out.push((link.clone(), moved));
+        }
+        for j in below {
+            let movable = j.joint_type != JointType::Fixed;
+            if fixed_only && movable {
+                continue;
+            }
+            stack.push((j.child.link.clone(), moved || movable));
+        }
+    }
+    out.sort();
+    out
+}
+
+fn single_root(robot: &Robot, path: &Path) -> Result<String, KinematicsError> {
+    let r = roots(robot);
+    match r.as_slice() {
+        [one] => Ok(one.clone()),
+        _ => Err(KinematicsError::Parse {
+            path: path.to_path_buf(),
+            message: format!("expected one root link, found {}: {}", r.len(), r.join(", ")),
+        }),
+    }
+}
+
+/// Attaches `tool` to `arm` at `flange` (default `tool0`, else the arm's movable leaf).
+pub fn attach_tool(
+    arm: &Robot,
+    arm_path: &Path,
+    tool: &Robot,
+    tool_path: &Path,
+    flange: Option<&str>,
+) -> Result<(Robot, String, String), KinematicsError> {
+    let tool_root = single_root(tool, tool_path)?;
+    let flange = match flange {
+        Some(f) => f.to_string(),
+        None if arm.links.iter().any(|l| l.name == "tool0") => "tool0".to_string(),
+        None => {
+            let root = single_root(arm, arm_path)?;
+            let moving: Vec<String> =
+                leaves(arm, &root, false).into_iter().filter(|(_, m)| *m).map(|(l, _)| l).collect();
+            match moving.as_slice() {
+                [one] => one.clone(),
+                _ => {
+                    return Err(KinematicsError::AmbiguousTip {
+                        robot: arm.name.clone(),
+                        why: "the arm has no `tool0` and not exactly one moving leaf to attach the tool to".into(),
+                        candidates: moving.join(", "),
+                    });
+                }
+            }
+        }
+    };
+    if !arm.links.iter().any(|l| l.name == flange) {
+        return Err(KinematicsError::UnknownLink {
+            robot: arm.name.clone(),
+            link: flange,
+            known: arm.links.iter().map(|l| l.name.as_str()).collect::<Vec<_>>().join(", "),
+        });
+    }
+    let mut robot = arm.clone();
+    for l in &tool.links {
+        if arm.links.iter().any(|a| a.name == l.name) {
+            return Err(KinematicsError::NameClash {
+                tool: tool_path.into(),
+                arm: arm_path.into(),
+                what: "link",
+                name: l.name.clone(),
+            });
+        }
+        robot.links.push(l.clone());
+    }
+    let mount = format!("{flange}-{tool_root}");
+    for j in &tool.joints {
+        if arm.joints.iter().any(|a| a.name == j.name) || j.name == mount {
+            return Err(KinematicsError::NameClash {
+                tool: tool_path.into(),
+                arm: arm_path.into(),
+                what: "joint",
+                name: j.name.clone(),
+            });
+        }
+        robot.joints.push(j.clone());
+    }
+    robot.joints.push(urdf_rs::Joint {
+        name: mount,
+        joint_type: JointType::Fixed,
+        origin: urdf_rs::Pose::default(),
+        parent: urdf_rs::LinkName { link: flange.clone() },
+        child: urdf_rs::LinkName { link: tool_root.clone() },
+        axis: urdf_rs::Axis::default(),
+        limit: urdf_rs::JointLimit::default(),
+        calibration: None,
+        dynamics: None,
+        mimic: None,
+        safety_controller: None,
+    });
+    robot.name = format!("{}+{}", arm.name, tool.name);
+    Ok((robot, flange, tool_root))
+}
+
+impl RobotModel {
+    /// Loads an arm, optionally with a tool, and builds the chain.
+    pub fn load(arm_path: &Path, tool_path: Option<&Path>, spec: &ChainSpec) -> Result<RobotModel, KinematicsError> {
+        let arm = read_urdf(arm_path)?;
+        let tool = tool_path.map(read_urdf).transpose()?;
+        Self::from_parts(arm, arm_path, tool.map(|t| (t, tool_path.unwrap_or(Path::new("")))), spec)
+    }
+
+    /// Builds from parsed descriptions (paths only label messages).
+    pub fn from_parts(
+        arm: Robot,
+        arm_path: &Path,
+        tool: Option<(Robot, &Path)>,
+        spec: &ChainSpec,
+    ) -> Result<RobotModel, KinematicsError> {
+        let arm_root = single_root(&arm, arm_path)?;
+        let (robot, flange, tool_root, tool_mass_kg) = match &tool {
+            Some((t, p)) => {
+                let (robot, flange, tool_root) = attach_tool(&arm, arm_path, t, p, None)?;
+                let mass = t.links.iter().map(|l| l.inertial.mass.value).sum();
+                (robot, Some(flange), Some(tool_root), mass)
+            }
+            None => (arm.clone(), None, None, 0.0),
+        };
+        let base = spec.base.clone().unwrap_or_else(|| arm_root.clone());
+        let tip = match &spec.tip {
+            Some(t) => t.clone(),
+            None => {
+                let (from, fixed_only) = match &tool_root {
+                    Some(r) => (r.as_str(), true),
+                    None => (arm_root.as_str(), false),
+                };
+                let cands: Vec<String> = leaves(&robot, from, fixed_only)
+                    .into_iter()
+                    .filter(|(_, moved)| fixed_only || *moved)
+                    .map(|(l, _)| l)
+                    .collect();
+                match cands.as_slice() {
+                    [one] => one.clone(),
+                    _ => {
+                        return Err(KinematicsError::AmbiguousTip {
+                            robot: robot.name.clone(),
+                            why: format!("{} candidate TCP links", cands.len()),
+                            candidates: cands.join(", "),
+                        });
+                    }
+                }
+            }
+        };
+        let chain = Chain::new(&robot, &base, &tip)?;
+        Ok(RobotModel {
+            arm_path: arm_path.to_path_buf(),
+            tool_path: tool.map(|(_, p)| p.to_path_buf()),
+            robot,
+            flange,
+            chain,
+            tool_mass_kg,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unknown_joint_type_names_joint_and_line() {
+        let text = "<robot name=\"r\">\n<link name=\"a\"/>\n<link name=\"b\"/>\n<joint name=\"j1\" type=\"screw\">\n<parent link=\"a\"/><child link=\"b\"/></joint>\n</robot>\n";
+        let e = parse_urdf(text, Path::new("x.urdf")).unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "x.urdf:4: joint `j1` has unknown type `screw` (expected revolute, continuous, prismatic, fixed, floating or planar)"
+        );
+    }
+}
