@@ -3,6 +3,7 @@
 //! configurations and B's from IK on each nominal model, readings written to CSV, then
 //! `handclasp calibrate --readings`.
 
+use std::f64::consts::FRAC_PI_2;
 use std::path::Path;
 
 use handclasp::calib::forms;
@@ -16,8 +17,8 @@ use crate::cli_calibrate::{handclasp, scratch};
 use crate::common::rng;
 use crate::kinematics_models::load;
 
-pub const UR_HOME: [f64; 6] = [0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0];
-pub const KR_HOME: [f64; 6] = [0.0, -1.5708, 1.5708, 0.0, 1.0, 0.0];
+pub const UR_HOME: [f64; 6] = [0.0, -FRAC_PI_2, FRAC_PI_2, -FRAC_PI_2, -FRAC_PI_2, 0.0];
+pub const KR_HOME: [f64; 6] = [0.0, -FRAC_PI_2, FRAC_PI_2, 0.0, 1.0, 0.0];
 
 /// The example transform of tests/data (README.md there).
 pub fn example_truth() -> Isometry3<f64> {
