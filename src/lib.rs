@@ -11,3 +11,5 @@ pub mod cli;
 pub mod data;
 pub mod kinematics;
 pub mod report;
+#[cfg(feature = "sim")]
+pub mod sim;

@@ -10,3 +10,5 @@ mod cli_readings;
 mod common;
 mod kinematics_bad_urdf;
 mod kinematics_models;
+#[cfg(feature = "sim")]
+mod sim_fk_agrees;

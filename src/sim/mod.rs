@@ -1,0 +1,23 @@
+//! The Rapier testbed: two URDF arms as multibody chains, compliant clasps, encoders.
+//!
+//! The only module that knows Rapier (glam `f32`); it talks to the rest of the crate in
+//! nalgebra `f64` through [`convert`].
+
+mod arm;
+pub mod convert;
+
+pub use arm::{DofRef, SimArm};
+
+/// An error of the simulator.
+#[derive(Debug, Clone, thiserror::Error)]
+#[non_exhaustive]
+pub enum SimError {
+    /// A robot model cannot be simulated.
+    #[error("robot {robot}: {message}")]
+    Model {
+        /// Robot label.
+        robot: String,
+        /// What is wrong.
+        message: String,
+    },
+}
