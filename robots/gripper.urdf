@@ -2,9 +2,11 @@
 <!--
   Compliant clasp gripper (end effector of robot B), handclasp's own design: a palm and
   two fingers on prismatic joints that close along the palm's y axis. Each finger face is
-  a V-groove (two plates at +-45 deg) whose groove runs along the approach axis (z): a
-  closed clasp centres the 30 mm probe ball along the closing axis (y) and across it (x);
-  along z only friction holds it, so that is where it slips. The clasp centre, 100 mm out of
+  a V-groove (two plates at +-45 deg): finger 1's groove runs along the approach axis z and
+  centres the 30 mm probe ball in x, finger 2's runs along x and centres it in z, and the two
+  equal finger springs centre it along the closing axis y. Four contact points hold the
+  ball; how far it is pulled in depends on friction, grip force and the arm's compliance,
+  and under load it slips along the grooves. The clasp centre, 100 mm out of
   the flange, is the TCP (leaf `clasp_tcp`). At finger position 0.025 m the grooves touch a
   centred ball; the testbed commands the fingers past that on a spring, so the grip force is
   stiffness x overshoot. Limits 0 .. 0.032 m, 40 N, 0.1 m/s.
@@ -52,22 +54,22 @@
       <inertia ixx="1.2083333333333335e-05" ixy="0" ixz="0" iyy="1.4166666666666668e-05" iyz="0" izz="5.416666666666666e-06"/>
     </inertial>
     <visual>
-      <origin xyz="0.012727922061357855 0.03772792206135786 0" rpy="0 0 -0.7853981633974483"/>
-      <geometry><box size="0.03 0.006 0.04"/></geometry>
+      <origin xyz="0.0070710678118654745 0.04338477631085024 0" rpy="0 0 -0.7853981633974483"/>
+      <geometry><box size="0.02 0.006 0.04"/></geometry>
       <material name="orange"/>
     </visual>
     <collision>
-      <origin xyz="0.012727922061357855 0.03772792206135786 0" rpy="0 0 -0.7853981633974483"/>
-      <geometry><box size="0.03 0.006 0.04"/></geometry>
+      <origin xyz="0.0070710678118654745 0.04338477631085024 0" rpy="0 0 -0.7853981633974483"/>
+      <geometry><box size="0.02 0.006 0.04"/></geometry>
     </collision>
     <visual>
-      <origin xyz="-0.012727922061357855 0.03772792206135786 0" rpy="0 0 0.7853981633974483"/>
-      <geometry><box size="0.03 0.006 0.04"/></geometry>
+      <origin xyz="-0.0070710678118654745 0.04338477631085024 0" rpy="0 0 0.7853981633974483"/>
+      <geometry><box size="0.02 0.006 0.04"/></geometry>
       <material name="orange"/>
     </visual>
     <collision>
-      <origin xyz="-0.012727922061357855 0.03772792206135786 0" rpy="0 0 0.7853981633974483"/>
-      <geometry><box size="0.03 0.006 0.04"/></geometry>
+      <origin xyz="-0.0070710678118654745 0.04338477631085024 0" rpy="0 0 0.7853981633974483"/>
+      <geometry><box size="0.02 0.006 0.04"/></geometry>
     </collision>
     <visual>
       <origin xyz="0 0.04972792206135786 -0.04" rpy="0 0 0"/>
@@ -93,22 +95,22 @@
       <inertia ixx="1.2083333333333335e-05" ixy="0" ixz="0" iyy="1.4166666666666668e-05" iyz="0" izz="5.416666666666666e-06"/>
     </inertial>
     <visual>
-      <origin xyz="0.012727922061357855 -0.03772792206135786 0" rpy="0 0 0.7853981633974483"/>
-      <geometry><box size="0.03 0.006 0.04"/></geometry>
+      <origin xyz="0 -0.04338477631085024 0.0070710678118654745" rpy="-0.7853981633974483 0 0"/>
+      <geometry><box size="0.04 0.006 0.02"/></geometry>
       <material name="orange"/>
     </visual>
     <collision>
-      <origin xyz="0.012727922061357855 -0.03772792206135786 0" rpy="0 0 0.7853981633974483"/>
-      <geometry><box size="0.03 0.006 0.04"/></geometry>
+      <origin xyz="0 -0.04338477631085024 0.0070710678118654745" rpy="-0.7853981633974483 0 0"/>
+      <geometry><box size="0.04 0.006 0.02"/></geometry>
     </collision>
     <visual>
-      <origin xyz="-0.012727922061357855 -0.03772792206135786 0" rpy="0 0 -0.7853981633974483"/>
-      <geometry><box size="0.03 0.006 0.04"/></geometry>
+      <origin xyz="0 -0.04338477631085024 -0.0070710678118654745" rpy="0.7853981633974483 0 0"/>
+      <geometry><box size="0.04 0.006 0.02"/></geometry>
       <material name="orange"/>
     </visual>
     <collision>
-      <origin xyz="-0.012727922061357855 -0.03772792206135786 0" rpy="0 0 -0.7853981633974483"/>
-      <geometry><box size="0.03 0.006 0.04"/></geometry>
+      <origin xyz="0 -0.04338477631085024 -0.0070710678118654745" rpy="0.7853981633974483 0 0"/>
+      <geometry><box size="0.04 0.006 0.02"/></geometry>
     </collision>
     <visual>
       <origin xyz="0 -0.04972792206135786 -0.04" rpy="0 0 0"/>

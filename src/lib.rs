@@ -12,4 +12,7 @@ pub mod data;
 pub mod kinematics;
 pub mod report;
 #[cfg(feature = "sim")]
+pub mod run;
+pub mod scene;
+#[cfg(feature = "sim")]
 pub mod sim;

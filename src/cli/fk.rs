@@ -84,7 +84,7 @@ pub(crate) fn run(args: &FkArgs) -> anyhow::Result<ExitCode> {
         println!("  {:<22} {:>12.6}{inside}", j.name, v);
     }
     println!("base_from_tip:");
-    print!("{}", format_transform(&x, "  "));
+    print!("{}", format_transform(&x, chain.base(), chain.tip(), "  "));
     if let Some(path) = &args.json {
         let doc = FkJson {
             base_from_tip: TransformJson::from(&x),

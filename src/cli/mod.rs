@@ -3,6 +3,8 @@
 
 mod calibrate;
 mod fk;
+#[cfg(feature = "sim")]
+mod run;
 
 use std::process::ExitCode;
 
@@ -10,6 +12,8 @@ use clap::{Parser, Subcommand};
 
 pub use calibrate::CalibrateArgs;
 pub use fk::FkArgs;
+#[cfg(feature = "sim")]
+pub use run::RunArgs;
 
 /// Exit code for bad input (the file, line or field is named in the message).
 pub const EXIT_BAD_INPUT: u8 = 2;
@@ -32,6 +36,9 @@ pub enum Command {
     Calibrate(CalibrateArgs),
     /// Forward kinematics of one robot (check a URDF against the pendant).
     Fk(FkArgs),
+    /// Run a scene in the physics testbed and calibrate from its readings.
+    #[cfg(feature = "sim")]
+    Run(RunArgs),
 }
 
 /// Runs a parsed command line. Errors are bad input (exit code 2); a missed tolerance is `Ok(1)`.
@@ -39,5 +46,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Calibrate(args) => calibrate::run(&args),
         Command::Fk(args) => fk::run(&args),
+        #[cfg(feature = "sim")]
+        Command::Run(args) => run::run(&args),
     }
 }

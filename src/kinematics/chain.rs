@@ -343,6 +343,20 @@ impl Chain {
         jac
     }
 
+    /// For each actuated joint at `q`: its unit axis and a point on it, in the base frame.
+    pub fn joint_frames(&self, q: &[f64]) -> Vec<(Vector3<f64>, Vector3<f64>)> {
+        let mut t = self.base_from_branch;
+        let mut out = Vec::with_capacity(self.dof());
+        for s in &self.segments {
+            t *= s.origin;
+            if let Some(i) = s.joint {
+                out.push((t.rotation * self.joints[i].axis.into_inner(), t.translation.vector));
+                t *= self.motion(i, q[i]);
+            }
+        }
+        out
+    }
+
     /// Whether `q` is within every joint's limits (with `margin`, rad or m, inside).
     pub fn within_limits(&self, q: &[f64], margin: f64) -> bool {
         self.joints.iter().zip(q).all(|(j, v)| *v >= j.lower + margin && *v <= j.upper - margin)

@@ -6,8 +6,8 @@ use nalgebra::Isometry3;
 
 use crate::calib::{Calibration, forms};
 
-/// The transform in every controller form, one per line, indented by `indent`.
-pub fn format_transform(x: &Isometry3<f64>, indent: &str) -> String {
+/// The transform `parent_from_child` in every controller form, one per line, indented by `indent`.
+pub fn format_transform(x: &Isometry3<f64>, parent: &str, child: &str, indent: &str) -> String {
     let mut s = String::new();
     let m = forms::matrix_rows(x);
     let _ = writeln!(s, "{indent}matrix (m):");
@@ -28,7 +28,7 @@ pub fn format_transform(x: &Isometry3<f64>, indent: &str) -> String {
     );
     let _ = writeln!(
         s,
-        "{indent}ROS:  static_transform_publisher {:.6} {:.6} {:.6} {:.9} {:.9} {:.9} base_a base_b",
+        "{indent}ROS:  static_transform_publisher {:.6} {:.6} {:.6} {:.9} {:.9} {:.9} {parent} {child}",
         t[0], t[1], t[2], rpy[2], rpy[1], rpy[0]
     );
     let a = forms::abb(x);
@@ -49,7 +49,7 @@ pub fn text_report(c: &Calibration) -> String {
     let u = &c.uncertainty;
     let _ = writeln!(s, "method: {}   clasps: {}   iterations: {}", c.method, c.clasp_ids.len(), c.iterations);
     let _ = writeln!(s, "base_a_from_base_b:");
-    s.push_str(&format_transform(&c.base_a_from_base_b, "  "));
+    s.push_str(&format_transform(&c.base_a_from_base_b, "base_a", "base_b", "  "));
     let _ = writeln!(s, "residuals (mm):");
     let _ =
         writeln!(s, "  {:<10} {:>9} {:>9} {:>9} {:>9} {:>7} {:>7}", "clasp", "x", "y", "z", "|r|", "|r|/s", "weight");

@@ -96,6 +96,12 @@ impl SimArm {
         }
         let bodies: HashMap<String, RigidBodyHandle> =
             link_names.into_iter().zip(handles.links.iter().map(|l| l.body)).collect();
+        // The loader does not carry `can_sleep` over: set every body awake for good.
+        for h in bodies.values() {
+            if let Some(b) = world.bodies.get_mut(*h) {
+                *b.activation_mut() = RigidBodyActivation::cannot_sleep();
+            }
+        }
         let mut dofs = HashMap::new();
         let mut any_handle = None;
         for (src, jh) in joint_sources.iter().zip(&handles.joints) {

@@ -4,9 +4,16 @@
 //! nalgebra `f64` through [`convert`].
 
 mod arm;
+mod cell;
 pub mod convert;
+mod script;
 
 pub use arm::{DofRef, SimArm};
+pub use cell::{Cell, Finger, Robot, Which};
+pub use script::{
+    ClaspFailure, ClaspPlan, ClaspRecord, ClaspTruth, FailureKind, NoObserver, Observer, SimRun, plan_all, plan_clasp,
+    run_clasps,
+};
 
 /// An error of the simulator.
 #[derive(Debug, Clone, thiserror::Error)]

@@ -1,0 +1,83 @@
+//! `handclasp run`: the testbed's main job.
+
+use std::io::IsTerminal as _;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Args;
+
+use crate::calib::Method;
+use crate::run::{run_report, run_scene, write_outputs};
+use crate::scene::load_scene;
+use crate::sim::{ClaspFailure, Observer};
+
+/// Run a scene: simulate the handclasps, calibrate from the readings, compare with the truth.
+#[derive(Debug, Args)]
+#[command(after_help = "Examples:
+  handclasp run                               (the default scene, scenes/default.toml)
+  handclasp run scenes/slip.toml --out out/slip --method svd --seed 7")]
+pub struct RunArgs {
+    /// Scene file.
+    #[arg(default_value = "scenes/default.toml")]
+    pub scene: PathBuf,
+    /// Output folder (default: out/<scene name>).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Method for the verdict (all four are reported): gan-dai, horn, svd, refined.
+    #[arg(long, value_parser = |s: &str| s.parse::<Method>())]
+    pub method: Option<Method>,
+    /// Override the scene's seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Override a scene value by its dotted key, e.g. `--set physics.finger_friction=0.2`
+    /// (repeatable; the key must exist in the scene).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Write a Rerun recording here.
+    #[arg(long, value_name = "FILE.rrd")]
+    pub rrd: Option<PathBuf>,
+}
+
+/// Progress on stderr: a line per clasp.
+struct Progress {
+    terminal: bool,
+}
+
+impl Observer for Progress {
+    fn progress(&mut self, k: usize, n: usize) {
+        if self.terminal {
+            eprint!("\rclasp {}/{n} ", k + 1);
+        } else {
+            eprintln!("clasp {}/{n}", k + 1);
+        }
+    }
+    fn failed(&mut self, f: &ClaspFailure) {
+        eprintln!("\nclasp {} failed ({}): {}", f.clasp, f.kind, f.message);
+    }
+}
+
+pub(crate) fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
+    let mut overrides = Vec::new();
+    if let Some(seed) = args.seed {
+        overrides.push(("seed".to_string(), seed.to_string()));
+    }
+    for kv in &args.set {
+        let (k, v) = kv.split_once('=').ok_or_else(|| anyhow::anyhow!("--set {kv}: expected KEY=VALUE"))?;
+        overrides.push((k.trim().to_string(), v.trim().to_string()));
+    }
+    let scene = load_scene(&args.scene, &overrides)?;
+    if args.rrd.is_some() {
+        anyhow::bail!("--rrd: recordings are not implemented yet (see the open issue on Rerun recordings)");
+    }
+    let method = args.method.unwrap_or(scene.method);
+    let mut progress = Progress { terminal: std::io::stderr().is_terminal() };
+    let result = run_scene(&scene, method, &mut progress)?;
+    if progress.terminal {
+        eprintln!();
+    }
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
+    write_outputs(&out, &scene, &result)?;
+    print!("{}", run_report(&scene, &result));
+    println!("wrote {}/readings.csv, truth.csv, result.json", out.display());
+    Ok(if result.within_tolerance { ExitCode::SUCCESS } else { ExitCode::from(super::EXIT_TOLERANCE) })
+}

@@ -1,0 +1,192 @@
+//! The files a run writes: `readings.csv` (the real-robot format), `truth.csv`, `result.json`,
+//! and the terminal report.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use anyhow::Context as _;
+use serde_json::{Value, json};
+
+use super::RunResult;
+use crate::data::write_readings;
+use crate::report::{TransformJson, calibration_json, format_transform, text_report};
+use crate::scene::Scene;
+
+/// `truth.csv`: per clasp ground truth (mm, N, s; world frame).
+pub fn truth_csv(r: &RunResult) -> String {
+    let mut s = String::from(
+        "clasp,misalignment_mm,misalignment_x_mm,misalignment_y_mm,misalignment_z_mm,slip_mm,grip_force_n,settle_s,\
+         probe_x_m,probe_y_m,probe_z_m,clasp_x_m,clasp_y_m,clasp_z_m\n",
+    );
+    for rec in &r.sim.records {
+        let t = &rec.truth;
+        let m = t.misalignment_m * 1e3;
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            rec.id,
+            m.norm(),
+            m.x,
+            m.y,
+            m.z,
+            t.slip_m * 1e3,
+            t.grip_force_n,
+            t.settle_s,
+            t.probe_world.x,
+            t.probe_world.y,
+            t.probe_world.z,
+            t.clasp_world.x,
+            t.clasp_world.y,
+            t.clasp_world.z
+        );
+    }
+    s
+}
+
+fn stats(v: &[f64]) -> Value {
+    if v.is_empty() {
+        return json!(null);
+    }
+    let n = v.len() as f64;
+    let rms = (v.iter().map(|x| x * x).sum::<f64>() / n).sqrt();
+    let max = v.iter().copied().fold(0.0, f64::max);
+    let mean = v.iter().sum::<f64>() / n;
+    json!({ "mean": mean, "rms": rms, "max": max })
+}
+
+/// `result.json`: the calibration JSON plus the truth, the errors and the run's statistics.
+pub fn run_json(scene: &Scene, r: &RunResult) -> Value {
+    let mut doc = serde_json::to_value(calibration_json(&r.calibration)).unwrap_or(Value::Null);
+    let mis: Vec<f64> = r.sim.records.iter().map(|x| x.truth.misalignment_m.norm() * 1e3).collect();
+    let slip: Vec<f64> = r.sim.records.iter().map(|x| x.truth.slip_m * 1e3).collect();
+    let methods: serde_json::Map<String, Value> = r
+        .per_method
+        .iter()
+        .map(|(m, res)| {
+            let v = match res {
+                Ok((_, e)) => json!({ "translation_mm": e.translation_mm, "rotation_deg": e.rotation_deg }),
+                Err(e) => json!({ "error": e }),
+            };
+            (m.name().to_string(), v)
+        })
+        .collect();
+    if let Value::Object(o) = &mut doc {
+        o.insert("scene".into(), json!(scene.name));
+        o.insert("seed".into(), json!(scene.seed));
+        o.insert("truth".into(), json!({ "base_a_from_base_b": TransformJson::from(&r.truth) }));
+        o.insert("nominal_base_a_from_base_b".into(), json!(TransformJson::from(&scene.nominal_base_a_from_base_b)));
+        o.insert(
+            "error".into(),
+            json!({ "translation_mm": r.error.translation_mm, "rotation_deg": r.error.rotation_deg }),
+        );
+        o.insert(
+            "error_from_misalignment_only".into(),
+            match r.misalignment_only {
+                Some(e) => json!({ "translation_mm": e.translation_mm, "rotation_deg": e.rotation_deg }),
+                None => Value::Null,
+            },
+        );
+        o.insert("errors_by_method".into(), Value::Object(methods));
+        o.insert(
+            "tolerance".into(),
+            json!({ "translation_mm": scene.tolerance_mm, "rotation_deg": scene.tolerance_deg }),
+        );
+        o.insert("within_tolerance".into(), json!(r.within_tolerance));
+        o.insert("misalignment_mm".into(), stats(&mis));
+        o.insert("slip_mm".into(), stats(&slip));
+        o.insert("failed_clasps".into(), serde_json::to_value(&r.sim.failures).unwrap_or(Value::Null));
+        o.insert("sim_time_s".into(), json!(r.sim.sim_time_s));
+        o.insert("steps".into(), json!(r.sim.steps));
+        o.insert("wall_time_s".into(), json!(r.wall_s));
+    }
+    doc
+}
+
+/// Writes the three files into `dir`.
+pub fn write_outputs(dir: &Path, scene: &Scene, r: &RunResult) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create", dir.display()))?;
+    let w = |name: &str, text: String| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).with_context(|| format!("{}: cannot write", p.display()))
+    };
+    w("readings.csv", write_readings(&r.readings, &r.joints.0, &r.joints.1))?;
+    w("truth.csv", truth_csv(r))?;
+    w("result.json", serde_json::to_string_pretty(&run_json(scene, r))? + "\n")
+}
+
+/// The short terminal report of a run.
+pub fn run_report(scene: &Scene, r: &RunResult) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "scene {} (seed {}): {} clasps, {} failed",
+        scene.name,
+        scene.seed,
+        r.sim.records.len(),
+        r.sim.failures.len()
+    );
+    let _ = writeln!(
+        s,
+        "  {:<6} {:>16} {:>13} {:>9} {:>9} {:>9}",
+        "clasp", "misalignment mm", "residual mm", "slip mm", "grip N", "settle s"
+    );
+    for (i, rec) in r.sim.records.iter().enumerate() {
+        let t = &rec.truth;
+        let _ = writeln!(
+            s,
+            "  {:<6} {:>16.4} {:>13.4} {:>9.4} {:>9.2} {:>9.3}",
+            rec.id,
+            t.misalignment_m.norm() * 1e3,
+            r.calibration.residuals_m[i].norm() * 1e3,
+            t.slip_m * 1e3,
+            t.grip_force_n,
+            t.settle_s
+        );
+    }
+    for f in &r.sim.failures {
+        let _ = writeln!(s, "  clasp {} FAILED ({}): {}", f.clasp, f.kind, f.message);
+    }
+    s.push('\n');
+    s.push_str(&text_report(&r.calibration));
+    let _ = writeln!(s, "\ntruth base_a_from_base_b:");
+    s.push_str(&format_transform(&r.truth, "base_a", "base_b", "  "));
+    let _ = writeln!(s, "errors against the truth:");
+    for (m, res) in &r.per_method {
+        match res {
+            Ok((_, e)) => {
+                let _ = writeln!(
+                    s,
+                    "  {:<8} translation {:>8.4} mm   rotation {:>8.5} deg",
+                    m.name(),
+                    e.translation_mm,
+                    e.rotation_deg
+                );
+            }
+            Err(e) => {
+                let _ = writeln!(s, "  {:<8} refused: {e}", m.name());
+            }
+        }
+    }
+    if let Some(e) = r.misalignment_only {
+        let _ = writeln!(
+            s,
+            "  from the true clasp points ({}; misalignment only, no model or sensor error): {:.4} mm, {:.5} deg",
+            r.calibration.method, e.translation_mm, e.rotation_deg
+        );
+    }
+    let verdict = if r.within_tolerance { "PASS" } else { "FAIL" };
+    let _ = writeln!(
+        s,
+        "{verdict}: {} error {:.4} mm / {:.5} deg (tolerance {} mm / {} deg)",
+        r.calibration.method, r.error.translation_mm, r.error.rotation_deg, scene.tolerance_mm, scene.tolerance_deg
+    );
+    let _ = writeln!(
+        s,
+        "simulated {:.2} s in {} steps; wall time {:.2} s ({:.0} steps/s)",
+        r.sim.sim_time_s,
+        r.sim.steps,
+        r.wall_s,
+        r.sim.steps as f64 / r.wall_s.max(1e-9)
+    );
+    s
+}

@@ -1,0 +1,214 @@
+//! The scene file as written (TOML, `deny_unknown_fields`): plain serde structs, validated
+//! into [`Scene`](super::Scene) in a separate step. Units are in the field names.
+
+use serde::Deserialize;
+
+/// A pose as people write it.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PoseFile {
+    /// Translation (m).
+    pub xyz_m: [f64; 3],
+    /// Roll, pitch, yaw (deg), `R = Rz(yaw) Ry(pitch) Rx(roll)`.
+    pub rpy_deg: [f64; 3],
+}
+
+/// One robot.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotFile {
+    /// Arm URDF, relative to the scene file.
+    pub arm: String,
+    /// Tool URDF, relative to the scene file.
+    pub tool: String,
+    /// Ground truth: the pose of the arm's base link in the world.
+    pub world_from_base: PoseFile,
+    /// Joint configuration at the start (rad), chain order.
+    pub home_rad: Vec<f64>,
+    /// Encoder zero offsets (deg) of the true robot relative to the nominal model, per joint.
+    #[serde(default)]
+    pub zero_offsets_deg: Option<Vec<f64>>,
+    /// Link-length errors (mm) of the true robot: each joint origin lengthened by this.
+    #[serde(default)]
+    pub link_length_errors_mm: Option<Vec<f64>>,
+}
+
+/// Both robots.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotsFile {
+    /// Robot A (holds the probe).
+    pub a: RobotFile,
+    /// Robot B (holds the clasp gripper).
+    pub b: RobotFile,
+}
+
+/// How B finds A's probe.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ApproachFile {
+    /// Size of the error of B's nominal base guess (mm), in a seeded random direction.
+    pub approach_error_mm: f64,
+    /// Size of the rotation error of the nominal guess (deg), about a seeded random axis.
+    pub approach_error_deg: f64,
+    /// An explicit nominal `base_a_from_base_b` instead of a random perturbation.
+    #[serde(default)]
+    pub nominal_base_a_from_base_b: Option<PoseFile>,
+}
+
+/// The clasp targets.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClaspsFile {
+    /// Explicit probe-centre targets in base A (m).
+    #[serde(default)]
+    pub targets_m: Option<Vec<[f64; 3]>>,
+    /// Number of generated targets.
+    #[serde(default)]
+    pub count: Option<usize>,
+    /// Generator box, lower corner in base A (m).
+    #[serde(default)]
+    pub box_min_m: Option<[f64; 3]>,
+    /// Generator box, upper corner in base A (m).
+    #[serde(default)]
+    pub box_max_m: Option<[f64; 3]>,
+    /// Generated targets keep at least this distance from each other (m).
+    #[serde(default)]
+    pub min_spread_m: Option<f64>,
+    /// Margin kept from every joint limit (deg).
+    #[serde(default = "default_limit_margin")]
+    pub limit_margin_deg: f64,
+    /// Smallest singular value of each arm's Jacobian allowed at a target (m or m/rad).
+    #[serde(default = "default_min_manip")]
+    pub min_singular_value: f64,
+    /// Random tilt of the probe axis per clasp (deg), for varied joint configurations.
+    #[serde(default)]
+    pub probe_tilt_deg: f64,
+}
+
+fn default_limit_margin() -> f64 {
+    10.0
+}
+fn default_min_manip() -> f64 {
+    0.02
+}
+
+/// Physics.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PhysicsFile {
+    /// Time step (s).
+    pub dt_s: f64,
+    /// Solver iterations per step.
+    pub solver_iterations: usize,
+    /// Contact softness natural frequency (Hz): higher is stiffer (less penetration).
+    pub contact_natural_frequency_hz: f64,
+    /// Friction coefficient of the finger pads against the probe.
+    pub finger_friction: f64,
+    /// Friction coefficient of the probe ball (combined with the finger's by their product).
+    pub probe_friction: f64,
+    /// Gravity in the world (m/s^2).
+    pub gravity_m_s2: [f64; 3],
+}
+
+/// Controllers.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerFile {
+    /// Arm joint position gain (N m/rad).
+    pub arm_stiffness: f64,
+    /// Arm joint damping (N m s/rad).
+    pub arm_damping: f64,
+    /// Scale of B's stiffness during the clasp (soft float).
+    pub soft_float_scale: f64,
+    /// Scale of B's damping during the clasp (keep the floating joints near critical damping).
+    pub soft_float_damping_scale: f64,
+    /// Which of B's joints float: "wrist" (the last three) or "all".
+    pub soft_float_joints: String,
+    /// Feed-forward gravity compensation: "never", "soft-float" (while floating) or "always".
+    pub gravity_compensation: String,
+    /// Finger spring stiffness (N/m).
+    pub finger_stiffness: f64,
+    /// Finger damping (N s/m).
+    pub finger_damping: f64,
+    /// Grip force (N): the fingers are commanded this far past contact over their stiffness.
+    pub grip_force_n: f64,
+}
+
+/// Motion script.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MotionFile {
+    /// Fraction of each joint's URDF velocity limit used by joint moves.
+    pub speed_scale: f64,
+    /// Stand-off distance of B's gripper before the straight approach (m).
+    pub standoff_m: f64,
+    /// Duration of the straight Cartesian approach (s).
+    pub approach_s: f64,
+    /// IK waypoints along the approach.
+    pub approach_waypoints: usize,
+    /// Settling: the joints must change less than this (rad or m) ...
+    pub settle_threshold: f64,
+    /// ... over a window this long (s).
+    pub settle_window_s: f64,
+    /// Give up settling after this long (s).
+    pub settle_timeout_s: f64,
+    /// A failed clasp is "skip"ped (and reported) or "fail"s the run.
+    pub on_failure: String,
+}
+
+/// Sensor model.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorsFile {
+    /// Encoder counts per revolution (quantisation); 0 for none.
+    pub encoder_counts_per_rev: f64,
+    /// Encoder noise, 1-sigma in counts.
+    pub encoder_noise_counts: f64,
+    /// Gearbox stiffness between the motor-side encoder and the link (N m/rad); 0 for rigid.
+    pub joint_stiffness: f64,
+    /// Switch the kinematic errors (zero offsets, link lengths) on or off.
+    pub kinematic_errors: bool,
+}
+
+/// Pass/fail.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ToleranceFile {
+    /// Largest translation error (mm).
+    pub translation_mm: f64,
+    /// Largest rotation error (deg).
+    pub rotation_deg: f64,
+}
+
+/// The whole scene file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    /// Scene name (the default output folder is `out/<name>`).
+    pub name: String,
+    /// Seed of every random choice.
+    pub seed: u64,
+    /// Calibration method for the verdict (all four are reported).
+    #[serde(default)]
+    pub method: Option<String>,
+    /// Robots.
+    pub robots: RobotsFile,
+    /// Approach error.
+    pub approach: ApproachFile,
+    /// Targets.
+    pub clasps: ClaspsFile,
+    /// Physics.
+    pub physics: PhysicsFile,
+    /// Controllers.
+    pub controller: ControllerFile,
+    /// Motion.
+    pub motion: MotionFile,
+    /// Sensors.
+    pub sensors: SensorsFile,
+    /// Tolerance.
+    pub tolerance: ToleranceFile,
+    /// Stress campaign defaults (read by `handclasp stress`).
+    #[serde(default)]
+    pub stress: Option<toml::Value>,
+}

@@ -1,0 +1,581 @@
+//! Scene files: parsed with `deny_unknown_fields`, then validated into domain types.
+//! Every error names the file, the line and the field.
+
+mod file;
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Isometry3, Point3, Unit, UnitQuaternion, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+pub use file::SceneFile;
+use file::{PoseFile, RobotFile};
+
+use crate::calib::{Method, forms};
+
+/// A bad scene file.
+#[derive(Debug, Clone, thiserror::Error)]
+#[error("{path}:{line}: {field}: {message}")]
+pub struct SceneError {
+    /// The scene file.
+    pub path: PathBuf,
+    /// 1-based line (of the field, or of its table when the field is missing).
+    pub line: usize,
+    /// Dotted field name.
+    pub field: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+/// One robot of the cell.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotSpec {
+    /// Arm URDF.
+    pub arm: PathBuf,
+    /// Tool URDF.
+    pub tool: PathBuf,
+    /// Ground truth pose of the base link in the world.
+    pub world_from_base: Isometry3<f64>,
+    /// Start configuration (rad).
+    pub home: Vec<f64>,
+    /// True minus nominal joint zero (rad): the encoder reads `q_true + offset`... see [`crate::sim`].
+    pub zero_offsets_rad: Vec<f64>,
+    /// Lengthening of each joint origin of the true robot (m).
+    pub link_length_errors_m: Vec<f64>,
+}
+
+/// Where the clasps happen.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ClaspTargets {
+    /// Explicit probe centres in base A, with their line in the file.
+    Explicit(Vec<(Point3<f64>, usize)>),
+    /// Generated: `count` targets in the box, at least `min_spread_m` apart.
+    Generated {
+        /// Number of targets.
+        count: usize,
+        /// Lower corner (base A, m).
+        min: Point3<f64>,
+        /// Upper corner (base A, m).
+        max: Point3<f64>,
+        /// Minimum distance between targets (m).
+        min_spread_m: f64,
+    },
+}
+
+/// Which of B's joints float during the clasp.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SoftFloatJoints {
+    /// The last three (the wrist).
+    Wrist,
+    /// All six.
+    All,
+}
+
+/// When gravity is compensated by feed-forward.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GravityCompensation {
+    /// Never: the arms sag by load over stiffness.
+    Never,
+    /// While B floats (as industrial soft-float modes do).
+    SoftFloat,
+    /// Always.
+    Always,
+}
+
+/// What to do with a failed clasp.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OnFailure {
+    /// Skip it and report it.
+    Skip,
+    /// Fail the run.
+    Fail,
+}
+
+/// Physics settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Physics {
+    /// Time step (s).
+    pub dt_s: f64,
+    /// Solver iterations.
+    pub solver_iterations: usize,
+    /// Contact natural frequency (Hz).
+    pub contact_natural_frequency_hz: f64,
+    /// Finger friction.
+    pub finger_friction: f64,
+    /// Probe friction.
+    pub probe_friction: f64,
+    /// Gravity (m/s^2).
+    pub gravity: Vector3<f64>,
+}
+
+/// Controller settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Controller {
+    /// Arm stiffness (N m/rad).
+    pub arm_stiffness: f64,
+    /// Arm damping (N m s/rad).
+    pub arm_damping: f64,
+    /// Soft-float stiffness scale.
+    pub soft_float_scale: f64,
+    /// Soft-float damping scale.
+    pub soft_float_damping_scale: f64,
+    /// Soft-float joints.
+    pub soft_float_joints: SoftFloatJoints,
+    /// Gravity compensation.
+    pub gravity_compensation: GravityCompensation,
+    /// Finger stiffness (N/m).
+    pub finger_stiffness: f64,
+    /// Finger damping (N s/m).
+    pub finger_damping: f64,
+    /// Grip force (N).
+    pub grip_force_n: f64,
+}
+
+/// Motion settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Motion {
+    /// Fraction of URDF velocity limits.
+    pub speed_scale: f64,
+    /// Stand-off distance (m).
+    pub standoff_m: f64,
+    /// Approach duration (s).
+    pub approach_s: f64,
+    /// Approach IK waypoints.
+    pub approach_waypoints: usize,
+    /// Settling threshold (rad or m).
+    pub settle_threshold: f64,
+    /// Settling window (s).
+    pub settle_window_s: f64,
+    /// Settling timeout (s).
+    pub settle_timeout_s: f64,
+    /// Failed clasps.
+    pub on_failure: OnFailure,
+}
+
+/// Sensor model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sensors {
+    /// Counts per revolution (0: no quantisation).
+    pub encoder_counts_per_rev: f64,
+    /// Noise (counts, 1 sigma).
+    pub encoder_noise_counts: f64,
+    /// Gearbox stiffness (N m/rad; 0: rigid).
+    pub joint_stiffness: f64,
+    /// Kinematic errors on.
+    pub kinematic_errors: bool,
+}
+
+/// Target selection limits.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TargetLimits {
+    /// Margin from joint limits (rad).
+    pub limit_margin_rad: f64,
+    /// Minimum Jacobian singular value.
+    pub min_singular_value: f64,
+    /// Probe tilt (rad).
+    pub probe_tilt_rad: f64,
+}
+
+/// A validated scene.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scene {
+    /// The file.
+    pub path: PathBuf,
+    /// Its text (for line numbers of later errors).
+    pub text: String,
+    /// Name.
+    pub name: String,
+    /// Seed.
+    pub seed: u64,
+    /// Verdict method.
+    pub method: Method,
+    /// Robot A (probe).
+    pub a: RobotSpec,
+    /// Robot B (gripper).
+    pub b: RobotSpec,
+    /// The nominal `base_a_from_base_b` that B uses to find A's probe.
+    pub nominal_base_a_from_base_b: Isometry3<f64>,
+    /// Targets.
+    pub clasps: ClaspTargets,
+    /// Target limits.
+    pub limits: TargetLimits,
+    /// Physics.
+    pub physics: Physics,
+    /// Controller.
+    pub controller: Controller,
+    /// Motion.
+    pub motion: Motion,
+    /// Sensors.
+    pub sensors: Sensors,
+    /// Tolerance: translation (mm).
+    pub tolerance_mm: f64,
+    /// Tolerance: rotation (deg).
+    pub tolerance_deg: f64,
+    /// The `[stress]` table, if any.
+    pub stress: Option<toml::Value>,
+}
+
+impl Scene {
+    /// The ground truth `base_a_from_base_b`.
+    pub fn truth_base_a_from_base_b(&self) -> Isometry3<f64> {
+        self.a.world_from_base.inverse() * self.b.world_from_base
+    }
+
+    /// An error at a dotted field of this scene.
+    pub fn error(&self, field: &str, message: impl Into<String>) -> SceneError {
+        SceneError {
+            path: self.path.clone(),
+            line: locate(&self.text, field),
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+}
+
+/// The 1-based line of a dotted field (`physics.dt_s`, `robots.a.arm`, `clasps.targets_m[2]`):
+/// the line of `key =` inside its `[table]`, else the table header, else 1.
+pub fn locate(text: &str, field: &str) -> usize {
+    let (path, index) = match field.split_once('[') {
+        Some((p, rest)) => (p, rest.trim_end_matches(']').parse::<usize>().ok()),
+        None => (field, None),
+    };
+    let (table, key) = path.rsplit_once('.').unwrap_or(("", path));
+    let mut in_table = table.is_empty();
+    let mut table_line = None;
+    for (i, line) in text.lines().enumerate() {
+        let t = line.trim();
+        if t.starts_with('[') {
+            let name = t.trim_matches(|c| c == '[' || c == ']').trim();
+            in_table = name == table;
+            if in_table {
+                table_line = Some(i + 1);
+            }
+            continue;
+        }
+        if in_table && (t.starts_with(&format!("{key} =")) || t.starts_with(&format!("{key}="))) {
+            if let Some(k) = index {
+                // the k-th `[` ... `]` element after the key, counting lines
+                let mut count = 0;
+                for (j, l) in text.lines().enumerate().skip(i) {
+                    let body = if j == i { l.split_once('=').map_or("", |x| x.1) } else { l };
+                    let opens = body.matches('[').count();
+                    let inner = if j == i { opens.saturating_sub(1) } else { opens };
+                    if count + inner > k {
+                        return j + 1;
+                    }
+                    count += inner;
+                    if body.contains("]]") || (j > i && body.trim() == "]") {
+                        break;
+                    }
+                }
+            }
+            return i + 1;
+        }
+    }
+    table_line.unwrap_or(1)
+}
+
+fn pose(p: &PoseFile) -> Isometry3<f64> {
+    forms::from_xyz_rpy(p.xyz_m, p.rpy_deg.map(f64::to_radians))
+}
+
+struct Checker<'a> {
+    path: &'a Path,
+    text: &'a str,
+}
+
+impl Checker<'_> {
+    fn err(&self, field: &str, message: impl Into<String>) -> SceneError {
+        SceneError {
+            path: self.path.into(),
+            line: locate(self.text, field),
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+    fn positive(&self, field: &str, v: f64) -> Result<f64, SceneError> {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(self.err(field, format!("must be a positive number, got {v}")))
+        }
+    }
+    fn non_negative(&self, field: &str, v: f64) -> Result<f64, SceneError> {
+        if v.is_finite() && v >= 0.0 { Ok(v) } else { Err(self.err(field, format!("must be >= 0, got {v}"))) }
+    }
+    fn finite(&self, field: &str, v: &[f64]) -> Result<(), SceneError> {
+        match v.iter().find(|x| !x.is_finite()) {
+            Some(x) => Err(self.err(field, format!("{x} is not a finite number"))),
+            None => Ok(()),
+        }
+    }
+    fn file(&self, field: &str, rel: &str) -> Result<PathBuf, SceneError> {
+        let base = self.path.parent().unwrap_or(Path::new("."));
+        let p = base.join(rel);
+        if p.is_file() { Ok(p) } else { Err(self.err(field, format!("file `{}` not found", p.display()))) }
+    }
+    fn robot(&self, who: &str, r: &RobotFile) -> Result<RobotSpec, SceneError> {
+        let f = |k: &str| format!("robots.{who}.{k}");
+        self.finite(&f("world_from_base"), &[r.world_from_base.xyz_m, r.world_from_base.rpy_deg].concat())?;
+        self.finite(&f("home_rad"), &r.home_rad)?;
+        let n = r.home_rad.len();
+        let zero = r.zero_offsets_deg.clone().unwrap_or_else(|| vec![0.0; n]);
+        let links = r.link_length_errors_mm.clone().unwrap_or_else(|| vec![0.0; n]);
+        for (k, v) in [("zero_offsets_deg", &zero), ("link_length_errors_mm", &links)] {
+            self.finite(&f(k), v)?;
+            if v.len() != n {
+                return Err(self.err(&f(k), format!("{} values, but home_rad has {n} joints", v.len())));
+            }
+        }
+        Ok(RobotSpec {
+            arm: self.file(&f("arm"), &r.arm)?,
+            tool: self.file(&f("tool"), &r.tool)?,
+            world_from_base: pose(&r.world_from_base),
+            home: r.home_rad.clone(),
+            zero_offsets_rad: zero.iter().map(|d| d.to_radians()).collect(),
+            link_length_errors_m: links.iter().map(|mm| mm * 1e-3).collect(),
+        })
+    }
+}
+
+fn one_of<T: Copy>(c: &Checker, field: &str, v: &str, options: &[(&str, T)]) -> Result<T, SceneError> {
+    options.iter().find(|(k, _)| *k == v).map(|(_, t)| *t).ok_or_else(|| {
+        let names: Vec<&str> = options.iter().map(|(k, _)| *k).collect();
+        c.err(field, format!("`{v}` is not one of {}", names.join(", ")))
+    })
+}
+
+/// Parses and validates scene text; `path` locates relative files and labels messages.
+pub fn parse_scene(text: &str, path: &Path) -> Result<Scene, SceneError> {
+    let file: SceneFile = toml::from_str(text).map_err(|e| {
+        let line = e.span().map_or(1, |s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+        SceneError { path: path.into(), line, field: "(syntax)".into(), message: e.message().trim().to_string() }
+    })?;
+    validate(file, text, path)
+}
+
+/// Reads a scene file; `overrides` (dotted key, TOML value text) replace values first.
+pub fn load_scene(path: &Path, overrides: &[(String, String)]) -> Result<Scene, SceneError> {
+    let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+        path: path.into(),
+        line: 1,
+        field: "(file)".into(),
+        message: format!("cannot read: {e}"),
+    })?;
+    if overrides.is_empty() {
+        return parse_scene(&text, path);
+    }
+    let mut doc: toml::Table = toml::from_str(&text).map_err(|e| SceneError {
+        path: path.into(),
+        line: 1,
+        field: "(syntax)".into(),
+        message: e.message().to_string(),
+    })?;
+    for (key, value) in overrides {
+        set_dotted(&mut doc, key, value).map_err(|message| SceneError {
+            path: path.into(),
+            line: locate(&text, key),
+            field: key.clone(),
+            message,
+        })?;
+    }
+    let merged = toml::to_string(&doc).map_err(|e| SceneError {
+        path: path.into(),
+        line: 1,
+        field: "(overrides)".into(),
+        message: e.to_string(),
+    })?;
+    parse_scene(&merged, path)
+}
+
+/// Replaces the value at a dotted key (which must exist) by a TOML value given as text.
+pub fn set_dotted(doc: &mut toml::Table, key: &str, value: &str) -> Result<(), String> {
+    let parsed: toml::Value = toml::from_str::<toml::Table>(&format!("v = {value}"))
+        .map_err(|e| format!("`{value}` is not a TOML value: {}", e.message()))?
+        .remove("v")
+        .ok_or("no value")?;
+    let mut parts: Vec<&str> = key.split('.').collect();
+    let last = parts.pop().ok_or("empty key")?;
+    let mut table = doc;
+    for p in parts {
+        table =
+            table.get_mut(p).and_then(|v| v.as_table_mut()).ok_or_else(|| format!("no table `{p}` in the scene"))?;
+    }
+    let slot =
+        table.get_mut(last).ok_or_else(|| format!("no key `{last}` in the scene (only existing keys can be swept)"))?;
+    if std::mem::discriminant(slot) != std::mem::discriminant(&parsed)
+        && !(slot.is_float() && parsed.is_integer() || slot.is_integer() && parsed.is_float())
+    {
+        return Err(format!("`{value}` has another type than the scene's {}", slot.type_str()));
+    }
+    *slot = match (&*slot, parsed) {
+        (toml::Value::Float(_), toml::Value::Integer(i)) => toml::Value::Float(i as f64),
+        (_, v) => v,
+    };
+    Ok(())
+}
+
+fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> {
+    let c = Checker { path, text };
+    let method = match &f.method {
+        Some(m) => m.parse::<Method>().map_err(|e| c.err("method", e))?,
+        None => Method::Refined,
+    };
+    let a = c.robot("a", &f.robots.a)?;
+    let b = c.robot("b", &f.robots.b)?;
+    let truth = a.world_from_base.inverse() * b.world_from_base;
+    let nominal = match &f.approach.nominal_base_a_from_base_b {
+        Some(p) => pose(p),
+        None => {
+            let mm = c.non_negative("approach.approach_error_mm", f.approach.approach_error_mm)?;
+            let deg = c.non_negative("approach.approach_error_deg", f.approach.approach_error_deg)?;
+            // Seeded directions: the same scene and seed give the same nominal guess.
+            let mut rng = ChaCha8Rng::seed_from_u64(f.seed ^ 0xA99_0AC4);
+            let mut dir = || loop {
+                let v =
+                    Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+                if v.norm() > 0.1 && v.norm() <= 1.0 {
+                    break Unit::new_normalize(v);
+                }
+            };
+            let dt = dir().into_inner() * mm * 1e-3;
+            let dr = UnitQuaternion::from_axis_angle(&dir(), deg.to_radians());
+            let mut x = truth;
+            x.translation.vector += dt;
+            x.rotation = dr * x.rotation;
+            x
+        }
+    };
+    let cl = &f.clasps;
+    let clasps = match (&cl.targets_m, cl.count) {
+        (Some(t), None) => {
+            if t.len() < 4 {
+                return Err(c.err("clasps.targets_m", format!("{} targets: at least 4 are needed", t.len())));
+            }
+            let mut out = Vec::new();
+            for (i, p) in t.iter().enumerate() {
+                let field = format!("clasps.targets_m[{i}]");
+                c.finite(&field, p)?;
+                out.push((Point3::new(p[0], p[1], p[2]), locate(text, &field)));
+            }
+            ClaspTargets::Explicit(out)
+        }
+        (None, Some(count)) => {
+            let need =
+                |k: &str, v: Option<[f64; 3]>| v.ok_or_else(|| c.err(&format!("clasps.{k}"), "required with `count`"));
+            let (lo, hi) = (need("box_min_m", cl.box_min_m)?, need("box_max_m", cl.box_max_m)?);
+            c.finite("clasps.box_min_m", &lo)?;
+            c.finite("clasps.box_max_m", &hi)?;
+            if (0..3).any(|k| lo[k] >= hi[k]) {
+                return Err(c.err("clasps.box_max_m", "every coordinate must exceed box_min_m's"));
+            }
+            if count < 4 {
+                return Err(c.err("clasps.count", format!("{count} clasps: at least 4 are needed")));
+            }
+            ClaspTargets::Generated {
+                count,
+                min: Point3::from(lo),
+                max: Point3::from(hi),
+                min_spread_m: c.non_negative("clasps.min_spread_m", cl.min_spread_m.unwrap_or(0.0))?,
+            }
+        }
+        (Some(_), Some(_)) => return Err(c.err("clasps.count", "give either `targets_m` or `count`, not both")),
+        (None, None) => return Err(c.err("clasps", "give `targets_m` or `count` (with box_min_m, box_max_m)")),
+    };
+    let limits = TargetLimits {
+        limit_margin_rad: c.non_negative("clasps.limit_margin_deg", cl.limit_margin_deg)?.to_radians(),
+        min_singular_value: c.non_negative("clasps.min_singular_value", cl.min_singular_value)?,
+        probe_tilt_rad: c.non_negative("clasps.probe_tilt_deg", cl.probe_tilt_deg)?.to_radians(),
+    };
+    let p = &f.physics;
+    c.finite("physics.gravity_m_s2", &p.gravity_m_s2)?;
+    let dt = c.positive("physics.dt_s", p.dt_s)?;
+    if dt > 0.02 {
+        return Err(c.err("physics.dt_s", format!("{dt} s is too coarse for contact (at most 0.02)")));
+    }
+    if p.solver_iterations == 0 || p.solver_iterations > 64 {
+        return Err(c.err("physics.solver_iterations", format!("{} is not in 1..=64", p.solver_iterations)));
+    }
+    let physics = Physics {
+        dt_s: dt,
+        solver_iterations: p.solver_iterations,
+        contact_natural_frequency_hz: c
+            .positive("physics.contact_natural_frequency_hz", p.contact_natural_frequency_hz)?,
+        finger_friction: c.non_negative("physics.finger_friction", p.finger_friction)?,
+        probe_friction: c.non_negative("physics.probe_friction", p.probe_friction)?,
+        gravity: Vector3::from(p.gravity_m_s2),
+    };
+    let k = &f.controller;
+    let controller = Controller {
+        arm_stiffness: c.positive("controller.arm_stiffness", k.arm_stiffness)?,
+        arm_damping: c.non_negative("controller.arm_damping", k.arm_damping)?,
+        soft_float_scale: c.positive("controller.soft_float_scale", k.soft_float_scale)?,
+        soft_float_damping_scale: c.positive("controller.soft_float_damping_scale", k.soft_float_damping_scale)?,
+        soft_float_joints: one_of(
+            &c,
+            "controller.soft_float_joints",
+            &k.soft_float_joints,
+            &[("wrist", SoftFloatJoints::Wrist), ("all", SoftFloatJoints::All)],
+        )?,
+        gravity_compensation: one_of(
+            &c,
+            "controller.gravity_compensation",
+            &k.gravity_compensation,
+            &[
+                ("never", GravityCompensation::Never),
+                ("soft-float", GravityCompensation::SoftFloat),
+                ("always", GravityCompensation::Always),
+            ],
+        )?,
+        finger_stiffness: c.positive("controller.finger_stiffness", k.finger_stiffness)?,
+        finger_damping: c.non_negative("controller.finger_damping", k.finger_damping)?,
+        grip_force_n: c.positive("controller.grip_force_n", k.grip_force_n)?,
+    };
+    let m = &f.motion;
+    let motion = Motion {
+        speed_scale: c.positive("motion.speed_scale", m.speed_scale)?,
+        standoff_m: c.positive("motion.standoff_m", m.standoff_m)?,
+        approach_s: c.positive("motion.approach_s", m.approach_s)?,
+        approach_waypoints: if m.approach_waypoints >= 2 {
+            m.approach_waypoints
+        } else {
+            return Err(c.err("motion.approach_waypoints", "at least 2"));
+        },
+        settle_threshold: c.positive("motion.settle_threshold", m.settle_threshold)?,
+        settle_window_s: c.positive("motion.settle_window_s", m.settle_window_s)?,
+        settle_timeout_s: c.positive("motion.settle_timeout_s", m.settle_timeout_s)?,
+        on_failure: one_of(
+            &c,
+            "motion.on_failure",
+            &m.on_failure,
+            &[("skip", OnFailure::Skip), ("fail", OnFailure::Fail)],
+        )?,
+    };
+    let s = &f.sensors;
+    let sensors = Sensors {
+        encoder_counts_per_rev: c.non_negative("sensors.encoder_counts_per_rev", s.encoder_counts_per_rev)?,
+        encoder_noise_counts: c.non_negative("sensors.encoder_noise_counts", s.encoder_noise_counts)?,
+        joint_stiffness: c.non_negative("sensors.joint_stiffness", s.joint_stiffness)?,
+        kinematic_errors: s.kinematic_errors,
+    };
+    Ok(Scene {
+        path: path.into(),
+        text: text.into(),
+        name: f.name.clone(),
+        seed: f.seed,
+        method,
+        a,
+        b,
+        nominal_base_a_from_base_b: nominal,
+        clasps,
+        limits,
+        physics,
+        controller,
+        motion,
+        sensors,
+        tolerance_mm: c.positive("tolerance.translation_mm", f.tolerance.translation_mm)?,
+        tolerance_deg: c.positive("tolerance.rotation_deg", f.tolerance.rotation_deg)?,
+        stress: f.stress,
+    })
+}

@@ -1,0 +1,554 @@
+//! The virtual cell: the Rapier world with both arms (the "true" robots), their joint
+//! controllers and fingers, and the sensor model. Everything time-dependent steps here.
+//!
+//! Controllers are joint-space PD motors (`MotorModel::ForceBased`, N m/rad) in encoder
+//! coordinates: the controller commands `theta` and the motor drives the physical joint to
+//! `theta - zero_offset`, bounded by the URDF effort. Gravity compensation, when on, is a
+//! feed-forward torque applied as a shift of the motor target (`tau / k`), computed from the
+//! nominal model's masses as a real controller would.
+
+use std::collections::HashMap;
+
+use nalgebra::{Isometry3, Vector3};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use rapier3d::prelude::*;
+
+use super::convert::{pose_to_na, vec_to_glam};
+use super::{SimArm, SimError};
+use crate::kinematics::{Chain, ChainSpec, RobotModel};
+use crate::scene::{GravityCompensation, RobotSpec, Scene, SoftFloatJoints};
+
+/// One robot: its nominal model (what the controller and the calibration know), its true
+/// model (what the physics simulates), and its simulated body.
+pub struct Robot {
+    /// Nominal model.
+    pub nominal: RobotModel,
+    /// True model (nominal plus the scene's kinematic errors).
+    pub truth: RobotModel,
+    /// Simulated arm.
+    pub sim: SimArm,
+    /// Encoder zero offsets (rad), 0 when kinematic errors are off.
+    pub zero_offsets: Vec<f64>,
+    /// Commanded joint values (encoder coordinates) and velocities.
+    pub command: Vec<f64>,
+    /// Commanded joint velocities.
+    pub command_vel: Vec<f64>,
+    /// Stiffness and damping scale per joint (1 = stiff).
+    pub gain_scale: Vec<(f64, f64)>,
+    /// Whether gravity is being compensated now.
+    pub gravity_ff: bool,
+    /// Finger joints (B only) and their commands.
+    pub fingers: Vec<Finger>,
+    /// URDF link name of the body carrying the TCP, and the fixed TCP offset from it.
+    pub tcp_body: (String, Isometry3<f64>),
+    /// Per-link masses and chains, for gravity compensation.
+    mass_chains: Vec<(f64, Vector3<f64>, Chain)>,
+    /// Motor target (physical joint coordinate) and stiffness last applied, per chain joint.
+    pub applied: Vec<(f64, f64)>,
+}
+
+/// A finger on its spring.
+#[derive(Debug, Clone)]
+pub struct Finger {
+    /// URDF joint name.
+    pub name: String,
+    /// Where it lives.
+    pub dof: super::DofRef,
+    /// Position target (m).
+    pub target: f64,
+    /// Target velocity (m/s).
+    pub target_vel: f64,
+    /// Stiffness (N/m).
+    pub stiffness: f64,
+    /// Damping (N s/m).
+    pub damping: f64,
+    /// Force limit (N).
+    pub max_force: f64,
+    /// URDF link of the finger.
+    pub link: String,
+    /// Its colliders.
+    pub colliders: Vec<ColliderHandle>,
+}
+
+/// The cell.
+pub struct Cell {
+    /// The physics.
+    pub world: PhysicsWorld,
+    /// Robot A (probe).
+    pub a: Robot,
+    /// Robot B (gripper).
+    pub b: Robot,
+    /// Simulated time (s).
+    pub time_s: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Arm stiffness (N m/rad) and damping.
+    stiffness: f64,
+    damping: f64,
+    /// Gravity in the world.
+    gravity: Vector3<f64>,
+    /// Colliders of A's probe and of B's fingers.
+    pub probe_colliders: Vec<ColliderHandle>,
+    /// Finger colliders.
+    pub finger_colliders: Vec<ColliderHandle>,
+    /// Every collider of A, and of B.
+    pub colliders_a: Vec<ColliderHandle>,
+    /// Every collider of B.
+    pub colliders_b: Vec<ColliderHandle>,
+}
+
+/// The true robot: each chain joint's origin lengthened by its error (along the origin).
+fn perturbed(model: &RobotModel, errors_m: &[f64]) -> urdf_rs::Robot {
+    let mut robot = model.robot.clone();
+    for (cj, e) in model.chain.joints().iter().zip(errors_m) {
+        if let Some(j) = robot.joints.iter_mut().find(|j| j.name == cj.name) {
+            let v = Vector3::from(j.origin.xyz.0);
+            let n = v.norm();
+            if n > 1e-9 && *e != 0.0 {
+                let w = v * ((n + e) / n);
+                j.origin.xyz.0 = [w.x, w.y, w.z];
+            }
+        }
+    }
+    robot
+}
+
+fn body_of(robot: &urdf_rs::Robot, sim: &SimArm, tip: &str) -> Result<(String, Isometry3<f64>), SimError> {
+    let mut link = tip.to_string();
+    loop {
+        if sim.bodies.contains_key(&link) {
+            let off = Chain::new(robot, &link, tip)
+                .map_err(|e| SimError::Model { robot: sim.label.clone(), message: e.to_string() })?
+                .base_from_tip(&[]);
+            return Ok((link, off));
+        }
+        match robot.joints.iter().find(|j| j.child.link == link) {
+            Some(j) => link = j.parent.link.clone(),
+            None => {
+                return Err(SimError::Model { robot: sim.label.clone(), message: format!("no body carries `{tip}`") });
+            }
+        }
+    }
+}
+
+fn colliders_of(world: &PhysicsWorld, sim: &SimArm, links: Option<&[String]>) -> Vec<ColliderHandle> {
+    let mut out = Vec::new();
+    let mut names: Vec<&String> = sim.bodies.keys().collect();
+    names.sort();
+    for name in names {
+        if links.is_some_and(|l| !l.contains(name)) {
+            continue;
+        }
+        if let Some(b) = world.bodies.get(sim.bodies[name]) {
+            out.extend(b.colliders().iter().copied());
+        }
+    }
+    out
+}
+
+impl Robot {
+    fn new(world: &mut PhysicsWorld, spec: &RobotSpec, scene: &Scene, label: &str) -> Result<Robot, SimError> {
+        let model_err =
+            |e: crate::kinematics::KinematicsError| SimError::Model { robot: label.into(), message: e.to_string() };
+        let nominal = RobotModel::load(&spec.arm, Some(&spec.tool), &ChainSpec::default()).map_err(model_err)?;
+        if spec.home.len() != nominal.chain.dof() {
+            return Err(SimError::Model {
+                robot: label.into(),
+                message: format!("home_rad has {} values, the arm has {} joints", spec.home.len(), nominal.chain.dof()),
+            });
+        }
+        let on = scene.sensors.kinematic_errors;
+        let errors: Vec<f64> = if on { spec.link_length_errors_m.clone() } else { vec![0.0; spec.home.len()] };
+        let zero_offsets = if on { spec.zero_offsets_rad.clone() } else { vec![0.0; spec.home.len()] };
+        let true_robot = perturbed(&nominal, &errors);
+        let truth = RobotModel {
+            chain: Chain::new(&true_robot, nominal.chain.base(), nominal.chain.tip()).map_err(model_err)?,
+            robot: true_robot,
+            ..nominal.clone()
+        };
+        let sim = SimArm::insert(world, &truth, spec.world_from_base, label)?;
+        let tcp_body = body_of(&truth.robot, &sim, truth.chain.tip())?;
+        // masses of the nominal model, for the controller's gravity compensation
+        let mut mass_chains = Vec::new();
+        for l in &nominal.robot.links {
+            let m = l.inertial.mass.value;
+            if m <= 0.0 {
+                continue;
+            }
+            if let Ok(c) = Chain::new(&nominal.robot, nominal.chain.base(), &l.name) {
+                mass_chains.push((m, Vector3::from(l.inertial.origin.xyz.0), c));
+            }
+        }
+        let n = spec.home.len();
+        let mut fingers = Vec::new();
+        for j in &nominal.robot.joints {
+            let is_chain = nominal.chain.joints().iter().any(|c| c.name == j.name);
+            if j.joint_type == urdf_rs::JointType::Prismatic && !is_chain {
+                fingers.push(Finger {
+                    name: j.name.clone(),
+                    dof: sim.dofs[&j.name],
+                    target: j.limit.lower,
+                    target_vel: 0.0,
+                    stiffness: scene.controller.finger_stiffness,
+                    damping: scene.controller.finger_damping,
+                    max_force: if j.limit.effort > 0.0 { j.limit.effort } else { 40.0 },
+                    link: j.child.link.clone(),
+                    colliders: colliders_of(world, &sim, Some(std::slice::from_ref(&j.child.link))),
+                });
+            }
+        }
+        let home_phys: Vec<f64> = spec.home.iter().zip(&zero_offsets).map(|(q, o)| q - o).collect();
+        sim.set_chain_q(world, &home_phys);
+        Ok(Robot {
+            nominal,
+            truth,
+            sim,
+            zero_offsets,
+            command: spec.home.clone(),
+            command_vel: vec![0.0; n],
+            gain_scale: vec![(1.0, 1.0); n],
+            gravity_ff: false,
+            fingers,
+            tcp_body,
+            mass_chains,
+            applied: vec![(0.0, 0.0); n],
+        })
+    }
+
+    /// Physical joint values (rad), chain order.
+    pub fn q_phys(&self, world: &PhysicsWorld) -> Vec<f64> {
+        self.sim.chain_q(world)
+    }
+
+    /// True TCP pose in the world (from the simulated bodies).
+    pub fn tcp_world(&self, world: &PhysicsWorld) -> Isometry3<f64> {
+        let (link, off) = &self.tcp_body;
+        self.sim.link_pose(world, link).unwrap_or_else(Isometry3::identity) * off
+    }
+
+    /// Gravity holding torques of the nominal model at nominal joint values `q` (N m), chain order.
+    pub fn gravity_torques(&self, q: &[f64], gravity_in_base: &Vector3<f64>) -> Vec<f64> {
+        let names: HashMap<&str, usize> =
+            self.nominal.chain.joints().iter().enumerate().map(|(i, j)| (j.name.as_str(), i)).collect();
+        let mut tau = vec![0.0; q.len()];
+        for (m, com_local, chain) in &self.mass_chains {
+            let sub_q: Vec<f64> =
+                chain.joints().iter().map(|j| names.get(j.name.as_str()).map_or(0.0, |&i| q[i])).collect();
+            let x = chain.base_from_tip(&sub_q);
+            let com = x * nalgebra::Point3::from(*com_local);
+            let frames = chain.joint_frames(&sub_q);
+            for (j, (axis, point)) in chain.joints().iter().zip(frames) {
+                if let Some(&i) = names.get(j.name.as_str()) {
+                    // generalised gravity force of this mass on joint i, and the torque that holds it
+                    let q_force = axis.cross(&(com.coords - point)).dot(&(gravity_in_base * *m));
+                    tau[i] -= q_force;
+                }
+            }
+        }
+        tau
+    }
+}
+
+impl Cell {
+    /// Builds the cell of a scene.
+    pub fn new(scene: &Scene) -> Result<Cell, SimError> {
+        let mut world = PhysicsWorld::default();
+        let p = &scene.physics;
+        world.gravity = vec_to_glam(&p.gravity);
+        world.integration_parameters.dt = p.dt_s as f32;
+        world.integration_parameters.num_solver_iterations = p.solver_iterations;
+        world.integration_parameters.contact_softness.natural_frequency = p.contact_natural_frequency_hz as f32;
+        // contact distances are read back: no stale recycled contacts
+        world.integration_parameters.contact_recycling = false;
+        let a = Robot::new(&mut world, &scene.a, scene, "A")?;
+        let b = Robot::new(&mut world, &scene.b, scene, "B")?;
+        let probe_links: Vec<String> =
+            a.truth.robot.links.iter().filter(|l| is_tool_link(&a.truth, &l.name)).map(|l| l.name.clone()).collect();
+        let finger_links: Vec<String> = b.fingers.iter().map(|f| f.link.clone()).collect();
+        let probe_colliders = colliders_of(&world, &a.sim, Some(&probe_links));
+        let finger_colliders = colliders_of(&world, &b.sim, Some(&finger_links));
+        let colliders_a = colliders_of(&world, &a.sim, None);
+        let colliders_b = colliders_of(&world, &b.sim, None);
+        for h in &finger_colliders {
+            if let Some(c) = world.colliders.get_mut(*h) {
+                c.set_friction(p.finger_friction as f32);
+                c.set_friction_combine_rule(CoefficientCombineRule::Multiply);
+            }
+        }
+        for h in &probe_colliders {
+            if let Some(c) = world.colliders.get_mut(*h) {
+                c.set_friction(p.probe_friction as f32);
+                c.set_friction_combine_rule(CoefficientCombineRule::Multiply);
+            }
+        }
+        let mut cell = Cell {
+            world,
+            a,
+            b,
+            time_s: 0.0,
+            steps: 0,
+            stiffness: scene.controller.arm_stiffness,
+            damping: scene.controller.arm_damping,
+            gravity: p.gravity,
+            probe_colliders,
+            finger_colliders,
+            colliders_a,
+            colliders_b,
+        };
+        if scene.controller.gravity_compensation == GravityCompensation::Always {
+            cell.a.gravity_ff = true;
+            cell.b.gravity_ff = true;
+        }
+        cell.apply_motors();
+        Ok(cell)
+    }
+
+    /// Sets B's soft-float mode on or off.
+    pub fn set_soft_float(&mut self, scene: &Scene, on: bool) {
+        let n = self.b.command.len();
+        let first = match scene.controller.soft_float_joints {
+            SoftFloatJoints::Wrist => n.saturating_sub(3),
+            SoftFloatJoints::All => 0,
+        };
+        for (i, s) in self.b.gain_scale.iter_mut().enumerate() {
+            *s = if on && i >= first {
+                (scene.controller.soft_float_scale, scene.controller.soft_float_damping_scale)
+            } else {
+                (1.0, 1.0)
+            };
+        }
+        self.b.gravity_ff = match scene.controller.gravity_compensation {
+            GravityCompensation::Always => true,
+            GravityCompensation::SoftFloat => on,
+            GravityCompensation::Never => false,
+        };
+    }
+
+    /// Pushes the commands of both robots into the joint motors.
+    pub fn apply_motors(&mut self) {
+        for which in [0, 1] {
+            let robot = if which == 0 { &self.a } else { &self.b };
+            let g_base = robot.sim.world_from_base.rotation.inverse() * self.gravity;
+            let tau = if robot.gravity_ff {
+                robot.gravity_torques(&robot.command, &g_base)
+            } else {
+                vec![0.0; robot.command.len()]
+            };
+            let mut settings = Vec::new();
+            let mut applied = Vec::new();
+            for (i, d) in robot.sim.chain_dofs.iter().enumerate() {
+                let k = self.stiffness * robot.gain_scale[i].0;
+                let c = self.damping * robot.gain_scale[i].1;
+                let effort = robot.nominal.chain.joints()[i].effort;
+                let target = robot.command[i] - robot.zero_offsets[i] + tau[i] / k;
+                settings.push((*d, JointAxis::AngX, target, robot.command_vel[i], k, c, effort));
+                applied.push((target, k));
+            }
+            for f in &robot.fingers {
+                settings.push((f.dof, JointAxis::LinX, f.target, f.target_vel, f.stiffness, f.damping, f.max_force));
+            }
+            for (d, axis, target, vel, k, c, max) in settings {
+                if let Some((mb, link)) = self.world.multibody_joints.get_mut(d.handle)
+                    && let Some(l) = mb.link_mut(link)
+                {
+                    let data = &mut l.joint.data;
+                    data.set_motor_model(axis, MotorModel::ForceBased);
+                    data.set_motor(axis, target as Real, vel as Real, k as Real, c as Real);
+                    data.set_motor_max_force(axis, if max > 0.0 { max as Real } else { Real::MAX });
+                }
+            }
+            if which == 0 {
+                self.a.applied = applied;
+            } else {
+                self.b.applied = applied;
+            }
+        }
+    }
+
+    /// Encoder readings of a robot's chain joints (rad): physical joint value, plus the zero
+    /// offset, plus the gearbox wind-up `tau / k_joint` of the motor torque, plus Gaussian
+    /// noise in counts, quantised to whole counts.
+    pub fn read_encoders(&self, which: Which, sensors: &crate::scene::Sensors, rng: &mut ChaCha8Rng) -> Vec<f64> {
+        let robot = self.robot(which);
+        let q = robot.q_phys(&self.world);
+        let count = if sensors.encoder_counts_per_rev > 0.0 {
+            std::f64::consts::TAU / sensors.encoder_counts_per_rev
+        } else {
+            0.0
+        };
+        q.iter()
+            .enumerate()
+            .map(|(i, qi)| {
+                let mut theta = qi + robot.zero_offsets[i];
+                if sensors.joint_stiffness > 0.0 {
+                    let (target, k) = robot.applied[i];
+                    let effort = robot.nominal.chain.joints()[i].effort;
+                    let mut tau = k * (target - qi);
+                    if effort > 0.0 {
+                        tau = tau.clamp(-effort, effort);
+                    }
+                    theta += tau / sensors.joint_stiffness;
+                }
+                if count > 0.0 {
+                    theta += sensors.encoder_noise_counts * gaussian(rng) * count;
+                    theta = (theta / count).round() * count;
+                }
+                theta
+            })
+            .collect()
+    }
+
+    /// One of the robots.
+    pub fn robot(&self, which: Which) -> &Robot {
+        match which {
+            Which::A => &self.a,
+            Which::B => &self.b,
+        }
+    }
+
+    /// One of the robots, mutably.
+    pub fn robot_mut(&mut self, which: Which) -> &mut Robot {
+        match which {
+            Which::A => &mut self.a,
+            Which::B => &mut self.b,
+        }
+    }
+
+    /// All joint coordinates of both robots (chains and fingers), for settling.
+    pub fn all_coords(&self) -> Vec<f64> {
+        let mut v = self.a.q_phys(&self.world);
+        v.extend(self.b.q_phys(&self.world));
+        for f in &self.b.fingers {
+            v.push(self.b.sim.coord(&self.world, &f.dof));
+        }
+        v
+    }
+}
+
+/// Robot A or B.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Which {
+    /// Robot A (probe).
+    A,
+    /// Robot B (gripper).
+    B,
+}
+
+impl Cell {
+    /// One physics step; refuses a diverging simulation.
+    pub fn step(&mut self) -> Result<(), String> {
+        self.apply_motors();
+        self.world.step();
+        self.time_s += self.world.integration_parameters.dt as f64;
+        self.steps += 1;
+        let q = self.world.quarantine();
+        if !q.bodies().is_empty() {
+            let names: Vec<String> = q
+                .bodies()
+                .iter()
+                .filter_map(|h| {
+                    [&self.a, &self.b].iter().find_map(|r| {
+                        r.sim.bodies.iter().find(|(_, b)| *b == h).map(|(n, _)| format!("{} {n}", r.sim.label))
+                    })
+                })
+                .collect();
+            return Err(format!(
+                "the simulation diverged at t = {:.3} s: non-finite state of {}",
+                self.time_s,
+                names.join(", ")
+            ));
+        }
+        for robot in [&self.a, &self.b] {
+            for h in robot.sim.bodies.values() {
+                if let Some(b) = self.world.bodies.get(*h) {
+                    let v = b.linvel();
+                    let p = b.translation();
+                    if !(p.is_finite() && v.is_finite()) || v.length() > 50.0 {
+                        return Err(format!(
+                            "the simulation diverged at t = {:.3} s (robot {}: position {:?}, velocity {:?})",
+                            self.time_s, robot.sim.label, p, v
+                        ));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether any finger touches the probe now.
+    pub fn fingers_touch_probe(&self) -> bool {
+        self.contact_between(&self.finger_colliders, &self.probe_colliders)
+    }
+
+    /// Whether any collider of `first` has an active contact with any of `second`.
+    pub fn contact_between(&self, first: &[ColliderHandle], second: &[ColliderHandle]) -> bool {
+        self.world.narrow_phase.contact_pairs().any(|p| {
+            touching(p)
+                && ((first.contains(&p.collider1) && second.contains(&p.collider2))
+                    || (first.contains(&p.collider2) && second.contains(&p.collider1)))
+        })
+    }
+
+    /// Contacts between A and B other than finger-probe ones (a collision).
+    pub fn arm_collision(&self) -> bool {
+        self.world.narrow_phase.contact_pairs().any(|p| {
+            let ab = (self.colliders_a.contains(&p.collider1) && self.colliders_b.contains(&p.collider2))
+                || (self.colliders_a.contains(&p.collider2) && self.colliders_b.contains(&p.collider1));
+            let grip = (self.finger_colliders.contains(&p.collider1) || self.finger_colliders.contains(&p.collider2))
+                && (self.probe_colliders.contains(&p.collider1) || self.probe_colliders.contains(&p.collider2));
+            let hit = ab && !grip && touching(p);
+            hit
+        })
+    }
+
+    /// Contact points and impulses between fingers and probe (world, m; N s).
+    pub fn grip_contacts(&self) -> Vec<(Vector3<f64>, Vector3<f64>)> {
+        let mut out = Vec::new();
+        for p in self.world.narrow_phase.contact_pairs() {
+            let f1 = self.finger_colliders.contains(&p.collider1) && self.probe_colliders.contains(&p.collider2);
+            let f2 = self.finger_colliders.contains(&p.collider2) && self.probe_colliders.contains(&p.collider1);
+            if !(f1 || f2) || !touching(p) {
+                continue;
+            }
+            if let Some(c) = self.world.colliders.get(p.collider1) {
+                let pose = pose_to_na(c.position());
+                let imp = super::convert::vec_to_na(p.total_impulse());
+                if let Some((m, contact)) = p.find_deepest_contact() {
+                    let _ = m;
+                    let local = super::convert::vec_to_na(contact.local_p1);
+                    out.push(((pose * nalgebra::Point3::from(local)).coords, imp));
+                }
+            }
+        }
+        out
+    }
+}
+
+/// Separation (m) under which two colliders count as touching. Rapier's solver contacts
+/// include speculative ones centimetres apart, so "has an active contact" is no touch test.
+pub const TOUCH_M: f64 = 2e-4;
+
+fn touching(p: &ContactPair) -> bool {
+    p.find_deepest_contact().is_some_and(|(_, c)| (c.dist as f64) <= TOUCH_M)
+}
+
+fn is_tool_link(model: &RobotModel, link: &str) -> bool {
+    // a link of the tool: below the flange
+    let Some(flange) = &model.flange else { return false };
+    let mut cur = link.to_string();
+    loop {
+        if cur == *flange {
+            return link != flange;
+        }
+        match model.robot.joints.iter().find(|j| j.child.link == cur) {
+            Some(j) => cur = j.parent.link.clone(),
+            None => return false,
+        }
+    }
+}
+
+/// Draws a standard normal sample (the one place the sensor noise comes from).
+pub fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
+    StandardNormal.sample(rng)
+}

@@ -1,0 +1,617 @@
+//! The scripted handclasp, clasp by clasp, and its ground truth.
+//!
+//! Planning (nominal models only, as a real cell controller): A's probe pose at the target,
+//! pointing toward B's nominal base; B's gripper facing it (`z` opposite) at the pose the
+//! *nominal* `base_a_from_base_b` predicts; a stand-off pose behind it and IK waypoints along
+//! the straight approach. Execution (physics): both arms move in joint space within velocity
+//! limits, B approaches along the line, the fingers close until they touch and then squeeze
+//! with the grip force, B floats, and the script waits until every joint coordinate changes
+//! less than the threshold over the window. Then the encoders are read, B stiffens where it
+//! is (bumpless), opens and retreats.
+
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::cell::{Cell, Which};
+use crate::kinematics::{Chain, IkOptions, solve_ik};
+use crate::scene::{ClaspTargets, OnFailure, Scene};
+
+/// Why a clasp failed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FailureKind {
+    /// A target no arm pose reaches (IK, limits, singularity).
+    Unreachable,
+    /// A and B touched outside the grip during a move.
+    Collision,
+    /// The fingers closed on nothing.
+    NoContact,
+    /// The joints did not settle in time.
+    NoSettling,
+    /// NaN or runaway velocities.
+    Diverged,
+}
+
+impl std::fmt::Display for FailureKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            FailureKind::Unreachable => "unreachable",
+            FailureKind::Collision => "collision",
+            FailureKind::NoContact => "no contact",
+            FailureKind::NoSettling => "no settling",
+            FailureKind::Diverged => "diverged",
+        })
+    }
+}
+
+/// A failed clasp.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct ClaspFailure {
+    /// Clasp id.
+    pub clasp: String,
+    /// Kind.
+    pub kind: FailureKind,
+    /// Details.
+    pub message: String,
+}
+
+/// Ground truth of one clasp, from the simulated bodies.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClaspTruth {
+    /// True probe centre (world, m).
+    pub probe_world: Point3<f64>,
+    /// True clasp centre of B's gripper (world, m).
+    pub clasp_world: Point3<f64>,
+    /// True probe centre in A's true base frame.
+    pub probe_in_base_a: Point3<f64>,
+    /// True clasp centre in B's true base frame.
+    pub clasp_in_base_b: Point3<f64>,
+    /// Clasp centre minus probe centre (world, m).
+    pub misalignment_m: Vector3<f64>,
+    /// How far the probe moved in the fingers between first grip and the reading (m).
+    pub slip_m: f64,
+    /// Mean finger force at the reading (N), from finger stiffness times overshoot.
+    pub grip_force_n: f64,
+    /// Time from floating to settled (s).
+    pub settle_s: f64,
+}
+
+/// One successful clasp.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClaspRecord {
+    /// Clasp id.
+    pub id: String,
+    /// A's encoder readings (rad).
+    pub q_a: Vec<f64>,
+    /// B's encoder readings (rad).
+    pub q_b: Vec<f64>,
+    /// The truth beside them.
+    pub truth: ClaspTruth,
+}
+
+/// A planned clasp.
+#[derive(Debug, Clone)]
+pub struct ClaspPlan {
+    /// Clasp id.
+    pub id: String,
+    /// Probe-centre target in base A (m).
+    pub target_in_a: Point3<f64>,
+    /// A's joint target.
+    pub q_a: Vec<f64>,
+    /// B's stand-off configuration.
+    pub q_b_standoff: Vec<f64>,
+    /// B's approach waypoints (stand-off to clasp).
+    pub approach: Vec<Vec<f64>>,
+    /// B's commanded TCP poses along the approach (base B), for recordings.
+    pub approach_poses_in_b: Vec<Isometry3<f64>>,
+}
+
+/// Everything a scene run produced.
+#[derive(Debug, Clone)]
+pub struct SimRun {
+    /// The plans, in order.
+    pub plans: Vec<ClaspPlan>,
+    /// Successful clasps.
+    pub records: Vec<ClaspRecord>,
+    /// Failed clasps.
+    pub failures: Vec<ClaspFailure>,
+    /// Simulated time (s).
+    pub sim_time_s: f64,
+    /// Steps.
+    pub steps: u64,
+}
+
+/// Observes the run (recordings, progress); every method has a no-op default.
+pub trait Observer {
+    /// After each physics step.
+    fn step(&mut self, _cell: &Cell) {}
+    /// When a clasp's readings are taken.
+    fn clasp(&mut self, _cell: &Cell, _record: &ClaspRecord) {}
+    /// When a clasp fails.
+    fn failed(&mut self, _failure: &ClaspFailure) {}
+    /// Progress: clasp `k` of `n` begins.
+    fn progress(&mut self, _k: usize, _n: usize) {}
+}
+
+/// An observer that observes nothing.
+pub struct NoObserver;
+impl Observer for NoObserver {}
+
+fn smoothstep(u: f64) -> (f64, f64) {
+    let u = u.clamp(0.0, 1.0);
+    (u * u * (3.0 - 2.0 * u), 6.0 * u * (1.0 - u))
+}
+
+fn min_singular_value(chain: &Chain, q: &[f64]) -> f64 {
+    let j = chain.jacobian(q);
+    let lin = j.rows(0, 3).into_owned();
+    let s = lin.svd(false, false).singular_values;
+    s.iter().copied().fold(f64::INFINITY, f64::min)
+}
+
+/// The probe pose at a target: its axis (z) toward B's nominal base, tilted by `tilt`.
+fn probe_pose(target: &Point3<f64>, b_base_in_a: &Vector3<f64>, tilt: (f64, f64)) -> Isometry3<f64> {
+    let mut d = b_base_in_a - target.coords;
+    d.z = 0.0;
+    let d = if d.norm() < 1e-6 { Vector3::x() } else { d.normalize() };
+    let side = Vector3::z().cross(&d).normalize();
+    let z = UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(side), tilt.0)
+        * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), tilt.1)
+        * d;
+    let rot = UnitQuaternion::face_towards(&z, &Vector3::z());
+    Isometry3::from_parts(Translation3::from(target.coords), rot)
+}
+
+/// Plans one clasp at `target` (probe centre in base A) or says why it cannot be done.
+pub fn plan_clasp(
+    cell: &Cell,
+    scene: &Scene,
+    id: &str,
+    target: &Point3<f64>,
+    tilt: (f64, f64),
+    seeds: (&[f64], &[f64]),
+) -> Result<ClaspPlan, String> {
+    let nominal = &scene.nominal_base_a_from_base_b;
+    let margin = scene.limits.limit_margin_rad;
+    let probe = probe_pose(target, &nominal.translation.vector, tilt);
+    let full = IkOptions { orientation_weight: 0.5, tolerance_m: 1e-9, tolerance_rad: 1e-8, ..Default::default() };
+    let a_chain = &cell.a.nominal.chain;
+    let ra = solve_ik(a_chain, &probe, seeds.0, &full);
+    if !ra.converged {
+        return Err(format!("robot A: IK did not converge ({:.2} mm left)", ra.position_error_m * 1e3));
+    }
+    if !a_chain.within_limits(&ra.q, margin) {
+        return Err("robot A: the pose is within the joint-limit margin".into());
+    }
+    if min_singular_value(a_chain, &ra.q) < scene.limits.min_singular_value {
+        return Err("robot A: the pose is too close to a singularity".into());
+    }
+    // B's gripper faces the probe: z opposite, as predicted through the nominal transform.
+    let flip = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
+    let grip_in_b = nominal.inverse() * probe * Isometry3::from_parts(Translation3::identity(), flip);
+    let b_chain = &cell.b.nominal.chain;
+    let back = |s: f64| grip_in_b * Translation3::new(0.0, 0.0, -s);
+    let standoff = back(scene.motion.standoff_m);
+    let rs = solve_ik(b_chain, &standoff, seeds.1, &full);
+    if !rs.converged || !b_chain.within_limits(&rs.q, margin) {
+        return Err(format!("robot B: no stand-off pose within limits ({:.2} mm left)", rs.position_error_m * 1e3));
+    }
+    let n = scene.motion.approach_waypoints;
+    let mut approach = Vec::with_capacity(n);
+    let mut poses = Vec::with_capacity(n);
+    let mut q = rs.q.clone();
+    for k in 1..=n {
+        let pose = back(scene.motion.standoff_m * (1.0 - k as f64 / n as f64));
+        let r = solve_ik(b_chain, &pose, &q, &full);
+        if !r.converged || !b_chain.within_limits(&r.q, margin * 0.5) {
+            return Err(format!("robot B: approach waypoint {k} of {n} unreachable"));
+        }
+        q = r.q;
+        approach.push(q.clone());
+        poses.push(pose);
+    }
+    if min_singular_value(b_chain, &q) < scene.limits.min_singular_value {
+        return Err("robot B: the clasp pose is too close to a singularity".into());
+    }
+    Ok(ClaspPlan {
+        id: id.into(),
+        target_in_a: *target,
+        q_a: ra.q,
+        q_b_standoff: rs.q,
+        approach,
+        approach_poses_in_b: poses,
+    })
+}
+
+/// Plans every clasp of the scene. Explicit targets that cannot be reached are errors naming
+/// the target's line; generated ones are redrawn.
+pub fn plan_all(cell: &Cell, scene: &Scene) -> Result<Vec<ClaspPlan>, crate::scene::SceneError> {
+    let mut rng = ChaCha8Rng::seed_from_u64(scene.seed ^ 0x7A26_E75);
+    let tilt_max = scene.limits.probe_tilt_rad;
+    let tilt = |rng: &mut ChaCha8Rng| {
+        if tilt_max > 0.0 {
+            (rng.random_range(-tilt_max..tilt_max), rng.random_range(-tilt_max..tilt_max))
+        } else {
+            (0.0, 0.0)
+        }
+    };
+    let mut plans: Vec<ClaspPlan> = Vec::new();
+    let mut seed_a = scene.a.home.clone();
+    let mut seed_b = scene.b.home.clone();
+    match &scene.clasps {
+        ClaspTargets::Explicit(targets) => {
+            for (i, (p, _line)) in targets.iter().enumerate() {
+                let t = tilt(&mut rng);
+                let plan = plan_clasp(cell, scene, &format!("{}", i + 1), p, t, (&seed_a, &seed_b))
+                    .map_err(|m| scene.error(&format!("clasps.targets_m[{i}]"), format!("clasp {}: {m}", i + 1)))?;
+                seed_a.clone_from(&plan.q_a);
+                seed_b.clone_from(&plan.q_b_standoff);
+                plans.push(plan);
+            }
+        }
+        ClaspTargets::Generated { count, min, max, min_spread_m } => {
+            let mut attempts = 0;
+            while plans.len() < *count {
+                attempts += 1;
+                if attempts > 200 * count {
+                    return Err(scene.error(
+                        "clasps.count",
+                        format!(
+                            "only {} of {count} targets in the box are reachable by both arms with margin",
+                            plans.len()
+                        ),
+                    ));
+                }
+                let p = Point3::new(
+                    rng.random_range(min.x..max.x),
+                    rng.random_range(min.y..max.y),
+                    rng.random_range(min.z..max.z),
+                );
+                let t = tilt(&mut rng);
+                if plans.iter().any(|q| (q.target_in_a - p).norm() < *min_spread_m) {
+                    continue;
+                }
+                if let Ok(plan) =
+                    plan_clasp(cell, scene, &format!("{}", plans.len() + 1), &p, t, (&scene.a.home, &scene.b.home))
+                {
+                    plans.push(plan);
+                }
+            }
+        }
+    }
+    Ok(plans)
+}
+
+struct Trajectory {
+    from: Vec<f64>,
+    to: Vec<f64>,
+    duration: f64,
+}
+
+fn joint_move(from: &[f64], to: &[f64], chain: &Chain, speed_scale: f64) -> Trajectory {
+    // smoothstep peaks at 1.5x the mean speed
+    let duration = from
+        .iter()
+        .zip(to)
+        .zip(chain.joints())
+        .map(|((a, b), j)| {
+            let v = if j.velocity > 0.0 { j.velocity } else { 1.0 } * speed_scale;
+            1.5 * (b - a).abs() / v
+        })
+        .fold(0.3, f64::max);
+    Trajectory { from: from.to_vec(), to: to.to_vec(), duration }
+}
+
+impl Trajectory {
+    fn at(&self, t: f64) -> (Vec<f64>, Vec<f64>) {
+        let (s, ds) = smoothstep(t / self.duration);
+        let q = self.from.iter().zip(&self.to).map(|(a, b)| a + s * (b - a)).collect();
+        let v = self.from.iter().zip(&self.to).map(|(a, b)| ds * (b - a) / self.duration).collect();
+        (q, v)
+    }
+}
+
+struct Runner<'a, O: Observer> {
+    cell: &'a mut Cell,
+    observer: &'a mut O,
+}
+
+impl<O: Observer> Runner<'_, O> {
+    fn step(&mut self) -> Result<(), (FailureKind, String)> {
+        self.cell.step().map_err(|m| (FailureKind::Diverged, m))?;
+        self.observer.step(self.cell);
+        Ok(())
+    }
+
+    /// Runs joint trajectories for A and/or B together; fails on an arm collision.
+    fn moves(
+        &mut self,
+        a: Option<Trajectory>,
+        b: Option<Trajectory>,
+        check_collision: bool,
+    ) -> Result<(), (FailureKind, String)> {
+        let duration = a.iter().chain(b.iter()).map(|t| t.duration).fold(0.0, f64::max);
+        let dt = self.cell.world.integration_parameters.dt as f64;
+        let steps = (duration / dt).ceil() as usize;
+        for k in 1..=steps {
+            let t = k as f64 * dt;
+            for (which, traj) in [(Which::A, &a), (Which::B, &b)] {
+                if let Some(tr) = traj {
+                    let (q, v) = tr.at(t);
+                    let r = self.cell.robot_mut(which);
+                    r.command = q;
+                    r.command_vel = if t < tr.duration { v } else { vec![0.0; tr.to.len()] };
+                }
+            }
+            self.step()?;
+            if check_collision && self.cell.arm_collision() {
+                return Err((
+                    FailureKind::Collision,
+                    format!("A and B touch during a move at t = {:.2} s", self.cell.time_s),
+                ));
+            }
+        }
+        for which in [Which::A, Which::B] {
+            let r = self.cell.robot_mut(which);
+            r.command_vel.iter_mut().for_each(|v| *v = 0.0);
+        }
+        Ok(())
+    }
+
+    /// Follows waypoints over `duration` (smoothstep timing, linear between waypoints).
+    fn follow(
+        &mut self,
+        from: &[f64],
+        waypoints: &[Vec<f64>],
+        duration: f64,
+        check_collision: bool,
+    ) -> Result<(), (FailureKind, String)> {
+        let dt = self.cell.world.integration_parameters.dt as f64;
+        let steps = (duration / dt).ceil().max(1.0) as usize;
+        let n = waypoints.len();
+        let point = |i: usize| if i == 0 { from } else { waypoints[i - 1].as_slice() };
+        let mut last = from.to_vec();
+        for k in 1..=steps {
+            let (s, _) = smoothstep(k as f64 / steps as f64);
+            let x = s * n as f64;
+            let i = (x.floor() as usize).min(n - 1);
+            let f = x - i as f64;
+            let q: Vec<f64> = point(i).iter().zip(point(i + 1)).map(|(a, b)| a + f * (b - a)).collect();
+            let v: Vec<f64> = q.iter().zip(&last).map(|(a, b)| (a - b) / dt).collect();
+            last.clone_from(&q);
+            let r = self.cell.robot_mut(Which::B);
+            r.command = q;
+            r.command_vel = v;
+            self.step()?;
+            if check_collision && self.cell.arm_collision() {
+                return Err((
+                    FailureKind::Collision,
+                    format!("A and B touch during the approach at t = {:.2} s", self.cell.time_s),
+                ));
+            }
+        }
+        self.cell.b.command_vel.iter_mut().for_each(|v| *v = 0.0);
+        Ok(())
+    }
+
+    fn hold(&mut self, duration: f64) -> Result<(), (FailureKind, String)> {
+        let dt = self.cell.world.integration_parameters.dt as f64;
+        for _ in 0..(duration / dt).ceil() as usize {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    fn probe_center(&self) -> Point3<f64> {
+        Point3::from(self.cell.a.tcp_world(&self.cell.world).translation.vector)
+    }
+
+    fn finger_frame(&self) -> Isometry3<f64> {
+        let f = &self.cell.b.fingers[0];
+        self.cell.b.sim.link_pose(&self.cell.world, &f.link).unwrap_or_else(Isometry3::identity)
+    }
+
+    /// Closes the fingers until each touches the probe, then squeezes: both fingers are
+    /// commanded to the same closed position, the mean of their contact positions (where a
+    /// centred probe is touched) plus grip force over stiffness, so the two springs push the
+    /// probe toward the clasp centre with twice the finger stiffness, as a parallel gripper.
+    fn close(&mut self, scene: &Scene) -> Result<(), (FailureKind, String)> {
+        let dt = self.cell.world.integration_parameters.dt as f64;
+        let speed = 0.05;
+        let grip_overshoot = scene.controller.grip_force_n / scene.controller.finger_stiffness;
+        let nf = self.cell.b.fingers.len();
+        let mut touched: Vec<Option<f64>> = vec![None; nf];
+        let limit = (0.5 / speed / dt) as usize;
+        for _ in 0..limit {
+            for (i, t) in touched.iter_mut().enumerate() {
+                let f = &self.cell.b.fingers[i];
+                let q = self.cell.b.sim.coord(&self.cell.world, &f.dof);
+                if t.is_none() && self.cell.contact_between(&f.colliders, &self.cell.probe_colliders) {
+                    *t = Some(q);
+                }
+                let f = &mut self.cell.b.fingers[i];
+                match t {
+                    Some(q_touch) => {
+                        f.target = *q_touch;
+                        f.target_vel = 0.0;
+                    }
+                    None => {
+                        f.target = q + 0.004;
+                        f.target_vel = speed;
+                    }
+                }
+            }
+            if touched.iter().all(Option::is_some) {
+                let mean = touched.iter().flatten().sum::<f64>() / nf as f64;
+                for f in &mut self.cell.b.fingers {
+                    f.target = mean + grip_overshoot;
+                }
+                return Ok(());
+            }
+            self.step()?;
+        }
+        Err((FailureKind::NoContact, "the fingers closed without touching the probe".into()))
+    }
+
+    fn settle(&mut self, scene: &Scene) -> Result<f64, (FailureKind, String)> {
+        let dt = self.cell.world.integration_parameters.dt as f64;
+        let window = (scene.motion.settle_window_s / dt).ceil() as usize;
+        let mut history: std::collections::VecDeque<Vec<f64>> = std::collections::VecDeque::new();
+        let start = self.cell.time_s;
+        loop {
+            self.step()?;
+            history.push_back(self.cell.all_coords());
+            if history.len() > window + 1 {
+                history.pop_front();
+            }
+            if history.len() == window + 1 {
+                let first = &history[0];
+                let settled = history
+                    .iter()
+                    .all(|h| h.iter().zip(first).all(|(a, b)| (a - b).abs() < scene.motion.settle_threshold));
+                if settled {
+                    return Ok(self.cell.time_s - start);
+                }
+            }
+            if self.cell.time_s - start > scene.motion.settle_timeout_s {
+                let first = &history[0];
+                let last = &history[history.len() - 1];
+                let (worst, change) = last
+                    .iter()
+                    .zip(first)
+                    .map(|(a, b)| (a - b).abs())
+                    .enumerate()
+                    .fold((0, 0.0), |w, (i, c)| if c > w.1 { (i, c) } else { w });
+                let na = self.cell.a.command.len();
+                let nb = self.cell.b.command.len();
+                let name = if worst < na {
+                    format!("A {}", self.cell.a.nominal.chain.joints()[worst].name)
+                } else if worst < na + nb {
+                    format!("B {}", self.cell.b.nominal.chain.joints()[worst - na].name)
+                } else {
+                    format!("B {}", self.cell.b.fingers[worst - na - nb].name)
+                };
+                return Err((
+                    FailureKind::NoSettling,
+                    format!(
+                        "not settled after {:.2} s: joint {name} still moved {change:.2e} in the last {:.2} s",
+                        scene.motion.settle_timeout_s, scene.motion.settle_window_s
+                    ),
+                ));
+            }
+        }
+    }
+
+    fn clasp(
+        &mut self,
+        scene: &Scene,
+        plan: &ClaspPlan,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<ClaspRecord, (FailureKind, String)> {
+        let speed = scene.motion.speed_scale;
+        let a_move = joint_move(&self.cell.a.command, &plan.q_a, &self.cell.a.nominal.chain, speed);
+        let b_move = joint_move(&self.cell.b.command, &plan.q_b_standoff, &self.cell.b.nominal.chain, speed);
+        // A first, then B: B waits away from A's path.
+        self.moves(Some(a_move), None, true)?;
+        self.moves(None, Some(b_move), true)?;
+        self.hold(0.1)?;
+        self.follow(&plan.q_b_standoff.clone(), &plan.approach, scene.motion.approach_s, true)?;
+        self.close(scene)?;
+        let probe_in_finger_0 = self.finger_frame().inverse() * self.probe_center();
+        self.cell.set_soft_float(scene, true);
+        let settle_s = self.settle(scene)?;
+        let q_a = self.cell.read_encoders(Which::A, &scene.sensors, rng);
+        let q_b = self.cell.read_encoders(Which::B, &scene.sensors, rng);
+        let probe_world = self.probe_center();
+        let clasp_world = Point3::from(self.cell.b.tcp_world(&self.cell.world).translation.vector);
+        let probe_in_finger = self.finger_frame().inverse() * probe_world;
+        let grip_force_n = self
+            .cell
+            .b
+            .fingers
+            .iter()
+            .map(|f| (f.stiffness * (f.target - self.cell.b.sim.coord(&self.cell.world, &f.dof))).min(f.max_force))
+            .sum::<f64>()
+            / self.cell.b.fingers.len().max(1) as f64;
+        if !self.cell.fingers_touch_probe() {
+            return Err((FailureKind::NoContact, "the probe left the fingers while settling".into()));
+        }
+        let truth = ClaspTruth {
+            probe_world,
+            clasp_world,
+            probe_in_base_a: self.cell.a.sim.world_from_base.inverse() * probe_world,
+            clasp_in_base_b: self.cell.b.sim.world_from_base.inverse() * clasp_world,
+            misalignment_m: clasp_world - probe_world,
+            slip_m: (probe_in_finger - probe_in_finger_0).norm(),
+            grip_force_n,
+            settle_s,
+        };
+        let record = ClaspRecord { id: plan.id.clone(), q_a, q_b, truth };
+        self.observer.clasp(self.cell, &record);
+        self.release(scene, plan)?;
+        Ok(record)
+    }
+
+    /// Bumpless stiffening where B is, open, retreat to the stand-off.
+    fn release(&mut self, scene: &Scene, plan: &ClaspPlan) -> Result<(), (FailureKind, String)> {
+        let b = &mut self.cell.b;
+        let here: Vec<f64> = b.q_phys(&self.cell.world).iter().zip(&b.zero_offsets).map(|(q, o)| q + o).collect();
+        b.command = here.clone();
+        self.cell.set_soft_float(scene, false);
+        for f in &mut self.cell.b.fingers {
+            f.target = 0.0;
+            f.target_vel = 0.0;
+        }
+        self.hold(0.15)?;
+        let back: Vec<Vec<f64>> =
+            plan.approach.iter().rev().skip(1).cloned().chain([plan.q_b_standoff.clone()]).collect();
+        self.follow(&here, &back, scene.motion.approach_s * 0.5, false)?;
+        // B waits at home, out of A's way, while A moves to the next target.
+        let home =
+            joint_move(&self.cell.b.command, &scene.b.home, &self.cell.b.nominal.chain, scene.motion.speed_scale);
+        self.moves(None, Some(home), false)?;
+        Ok(())
+    }
+}
+
+/// Runs every planned clasp.
+pub fn run_clasps<O: Observer>(
+    cell: &mut Cell,
+    scene: &Scene,
+    plans: &[ClaspPlan],
+    observer: &mut O,
+) -> Result<SimRun, ClaspFailure> {
+    let mut rng = ChaCha8Rng::seed_from_u64(scene.seed ^ 0x5E45_0125);
+    let mut records = Vec::new();
+    let mut failures = Vec::new();
+    let mut runner = Runner { cell, observer };
+    for (k, plan) in plans.iter().enumerate() {
+        runner.observer.progress(k, plans.len());
+        match runner.clasp(scene, plan, &mut rng) {
+            Ok(r) => records.push(r),
+            Err((kind, message)) => {
+                let failure = ClaspFailure { clasp: plan.id.clone(), kind, message };
+                runner.observer.failed(&failure);
+                if scene.motion.on_failure == OnFailure::Fail || kind == FailureKind::Diverged {
+                    return Err(failure);
+                }
+                failures.push(failure);
+                // recover: stiff, open, back to the last stand-off
+                runner.cell.set_soft_float(scene, false);
+                for f in &mut runner.cell.b.fingers {
+                    f.target = 0.0;
+                }
+                let here = runner.cell.b.command.clone();
+                let back =
+                    joint_move(&here, &plan.q_b_standoff, &runner.cell.b.nominal.chain, scene.motion.speed_scale);
+                runner.moves(None, Some(back), false).map_err(|(kind, message)| ClaspFailure {
+                    clasp: plan.id.clone(),
+                    kind,
+                    message,
+                })?;
+            }
+        }
+    }
+    Ok(SimRun { plans: plans.to_vec(), records, failures, sim_time_s: runner.cell.time_s, steps: runner.cell.steps })
+}
