@@ -37,8 +37,11 @@ pub struct CalibrateArgs {
     pub points: Option<PathBuf>,
     /// Joint-readings CSV: `clasp`, then `a.<joint>` and `b.<joint>` columns (rad or m) for
     /// every actuated joint of each chain; needs the robots (--robot-a/--robot-b).
-    #[arg(long, value_name = "FILE.csv", requires_all = ["robot_a", "robot_b"])]
+    #[arg(long, value_name = "FILE.csv")]
     pub readings: Option<PathBuf>,
+    /// Take robots A and B (arm and tool URDFs) from this scene file instead of --robot-a/--robot-b.
+    #[arg(long, value_name = "SCENE.toml", conflicts_with_all = ["robot_a", "robot_b", "tool_a", "tool_b"])]
+    pub scene: Option<PathBuf>,
     /// Robot A's arm URDF (with --readings).
     #[arg(long, value_name = "URDF")]
     pub robot_a: Option<PathBuf>,
@@ -100,17 +103,29 @@ impl CalibrateArgs {
     }
 }
 
-/// Loads robot A and B from their flags.
+/// Loads robot A and B from their flags (or from the scene's robots).
 pub(crate) fn load_pair(args: &CalibrateArgs) -> anyhow::Result<(RobotModel, RobotModel)> {
+    let from_scene = match &args.scene {
+        Some(path) => {
+            let scene = crate::scene::load_scene(path, &[])?;
+            Some([(scene.a.arm, scene.a.tool), (scene.b.arm, scene.b.tool)])
+        }
+        None => None,
+    };
     let load =
-        |arm: &Option<PathBuf>, tool: &Option<PathBuf>, base: &Option<String>, tip: &Option<String>, who: &str| {
-            let arm = arm.as_ref().with_context(|| format!("--readings needs --robot-{who}"))?;
+        |arm: &Option<PathBuf>, tool: &Option<PathBuf>, base: &Option<String>, tip: &Option<String>, k: usize| {
+            let who = ["a", "b"][k];
+            let (arm, tool) = match &from_scene {
+                Some(robots) => (Some(robots[k].0.clone()), Some(robots[k].1.clone())),
+                None => (arm.clone(), tool.clone()),
+            };
+            let arm = arm.with_context(|| format!("--readings needs --robot-{who} (or --scene)"))?;
             let spec = ChainSpec { base: base.clone(), tip: tip.clone() };
-            RobotModel::load(arm, tool.as_deref(), &spec).with_context(|| format!("robot {}", who.to_uppercase()))
+            RobotModel::load(&arm, tool.as_deref(), &spec).with_context(|| format!("robot {}", who.to_uppercase()))
         };
     Ok((
-        load(&args.robot_a, &args.tool_a, &args.base_a, &args.tip_a, "a")?,
-        load(&args.robot_b, &args.tool_b, &args.base_b, &args.tip_b, "b")?,
+        load(&args.robot_a, &args.tool_a, &args.base_a, &args.tip_a, 0)?,
+        load(&args.robot_b, &args.tool_b, &args.base_b, &args.tip_b, 1)?,
     ))
 }
 

@@ -171,6 +171,17 @@ pub struct SensorsFile {
     pub kinematic_errors: bool,
 }
 
+/// An external load on B's gripper while it is clasped, to provoke slip (e.g. a cable's pull
+/// or a payload the gravity compensation does not know).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DisturbanceFile {
+    /// Force (N), applied at B's clasp centre from the moment B floats until it opens.
+    pub force_n: f64,
+    /// Direction in the world (normalised here).
+    pub direction_world: [f64; 3],
+}
+
 /// Pass/fail.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -206,6 +217,9 @@ pub struct SceneFile {
     pub motion: MotionFile,
     /// Sensors.
     pub sensors: SensorsFile,
+    /// Optional disturbance during the clasp.
+    #[serde(default)]
+    pub disturbance: Option<DisturbanceFile>,
     /// Tolerance.
     pub tolerance: ToleranceFile,
     /// Stress campaign defaults (read by `handclasp stress`).

@@ -208,6 +208,8 @@ pub struct Scene {
     pub motion: Motion,
     /// Sensors.
     pub sensors: Sensors,
+    /// Disturbance force on B's gripper while clasped (world, N); zero for none.
+    pub disturbance_n: Vector3<f64>,
     /// Tolerance: translation (mm).
     pub tolerance_mm: f64,
     /// Tolerance: rotation (deg).
@@ -559,7 +561,22 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
         joint_stiffness: c.non_negative("sensors.joint_stiffness", s.joint_stiffness)?,
         kinematic_errors: s.kinematic_errors,
     };
+    let disturbance_n = match &f.disturbance {
+        None => Vector3::zeros(),
+        Some(d) => {
+            c.finite("disturbance.direction_world", &d.direction_world)?;
+            let dir = Vector3::from(d.direction_world);
+            if dir.norm() < 1e-9 {
+                return Err(c.err("disturbance.direction_world", "must not be the zero vector"));
+            }
+            dir.normalize() * c.non_negative("disturbance.force_n", d.force_n)?
+        }
+    };
+    if sensors.encoder_noise_counts > 0.0 && sensors.encoder_counts_per_rev == 0.0 {
+        return Err(c.err("sensors.encoder_noise_counts", "noise in counts needs encoder_counts_per_rev > 0"));
+    }
     Ok(Scene {
+        disturbance_n,
         path: path.into(),
         text: text.into(),
         name: f.name.clone(),

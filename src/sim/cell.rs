@@ -325,6 +325,20 @@ impl Cell {
         };
     }
 
+    /// Applies (or, with zero, removes) an external force at B's clasp centre (world, N).
+    pub fn set_disturbance(&mut self, force: &Vector3<f64>) {
+        let (link, off) = &self.b.tcp_body;
+        let Some(&h) = self.b.sim.bodies.get(link) else { return };
+        let tcp = self.b.sim.link_pose(&self.world, link).unwrap_or_else(Isometry3::identity) * off;
+        if let Some(b) = self.world.bodies.get_mut(h) {
+            b.reset_forces(true);
+            b.reset_torques(true);
+            if force.norm() > 0.0 {
+                b.add_force_at_point(vec_to_glam(force), vec_to_glam(&tcp.translation.vector), true);
+            }
+        }
+    }
+
     /// Pushes the commands of both robots into the joint motors.
     pub fn apply_motors(&mut self) {
         for which in [0, 1] {

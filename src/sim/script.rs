@@ -315,10 +315,15 @@ impl Trajectory {
 struct Runner<'a, O: Observer> {
     cell: &'a mut Cell,
     observer: &'a mut O,
+    /// The disturbance force now acting (world, N).
+    disturbed: Vector3<f64>,
 }
 
 impl<O: Observer> Runner<'_, O> {
     fn step(&mut self) -> Result<(), (FailureKind, String)> {
+        // the force acts at the moving clasp centre: re-apply it every step
+        let d = self.disturbed;
+        self.cell.set_disturbance(&d);
         self.cell.step().map_err(|m| (FailureKind::Diverged, m))?;
         self.observer.step(self.cell);
         Ok(())
@@ -520,6 +525,7 @@ impl<O: Observer> Runner<'_, O> {
         self.close(scene)?;
         let probe_in_finger_0 = self.finger_frame().inverse() * self.probe_center();
         self.cell.set_soft_float(scene, true);
+        self.disturbed = scene.disturbance_n;
         let settle_s = self.settle(scene)?;
         let q_a = self.cell.read_encoders(Which::A, &scene.sensors, rng);
         let q_b = self.cell.read_encoders(Which::B, &scene.sensors, rng);
@@ -555,6 +561,7 @@ impl<O: Observer> Runner<'_, O> {
 
     /// Bumpless stiffening where B is, open, retreat to the stand-off.
     fn release(&mut self, scene: &Scene, plan: &ClaspPlan) -> Result<(), (FailureKind, String)> {
+        self.disturbed = Vector3::zeros();
         let b = &mut self.cell.b;
         let here: Vec<f64> = b.q_phys(&self.cell.world).iter().zip(&b.zero_offsets).map(|(q, o)| q + o).collect();
         b.command = here.clone();
@@ -585,7 +592,7 @@ pub fn run_clasps<O: Observer>(
     let mut rng = ChaCha8Rng::seed_from_u64(scene.seed ^ 0x5E45_0125);
     let mut records = Vec::new();
     let mut failures = Vec::new();
-    let mut runner = Runner { cell, observer };
+    let mut runner = Runner { cell, observer, disturbed: Vector3::zeros() };
     for (k, plan) in plans.iter().enumerate() {
         runner.observer.progress(k, plans.len());
         match runner.clasp(scene, plan, &mut rng) {
@@ -597,6 +604,7 @@ pub fn run_clasps<O: Observer>(
                     return Err(failure);
                 }
                 failures.push(failure);
+                runner.disturbed = Vector3::zeros();
                 // recover: stiff, open, back to the last stand-off
                 runner.cell.set_soft_float(scene, false);
                 for f in &mut runner.cell.b.fingers {
