@@ -12,3 +12,5 @@ mod kinematics_bad_urdf;
 mod kinematics_models;
 #[cfg(feature = "sim")]
 mod sim_fk_agrees;
+#[cfg(feature = "sim")]
+mod testbed;

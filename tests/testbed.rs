@@ -1,0 +1,229 @@
+//! The Rapier testbed (issue 4): the default scene headless, the physics trends of the
+//! misalignment, the Cramér–Rao explanation, determinism, and bad scene files.
+//! Trend runs use 6 clasps (`clasps.count`) so each simulates only ~25 s of cell time.
+
+use std::path::Path;
+
+use handclasp::calib::{Method, cramer_rao};
+use handclasp::data::write_readings;
+use handclasp::run::{RunResult, run_scene};
+use handclasp::scene::load_scene;
+use handclasp::sim::NoObserver;
+
+use crate::cli_calibrate::{handclasp, scratch};
+
+fn run(overrides: &[(&str, &str)]) -> RunResult {
+    let o: Vec<(String, String)> = overrides.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
+    let scene = load_scene(Path::new("scenes/default.toml"), &o).unwrap();
+    run_scene(&scene, Method::Refined, &mut NoObserver).unwrap()
+}
+
+fn mean_misalignment_mm(r: &RunResult) -> f64 {
+    let n = r.sim.records.len() as f64;
+    r.sim.records.iter().map(|c| c.truth.misalignment_m.norm() * 1e3).sum::<f64>() / n
+}
+
+#[test]
+fn default_scene_runs_headless_within_tolerance_and_calibrate_reproduces_it() {
+    let dir = scratch("default-run");
+    let out = handclasp(&["run", "scenes/default.toml", "--out", dir.to_str().unwrap()]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("PASS"), "{stdout}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("result.json")).unwrap()).unwrap();
+    assert_eq!(v["within_tolerance"], true);
+    assert_eq!(v["clasps_used"], 12, "every default clasp succeeds");
+    for k in ["truth", "error", "errors_by_method", "error_from_misalignment_only"] {
+        assert!(v.get(k).is_some(), "result.json lacks {k}");
+    }
+    for m in ["gan-dai", "horn", "svd", "refined"] {
+        assert!(v["errors_by_method"][m]["translation_mm"].as_f64().is_some(), "{m}");
+    }
+    // the misalignment comes from the physics: non-zero, hundredths to a few millimetres
+    let truth = std::fs::read_to_string(dir.join("truth.csv")).unwrap();
+    let header: Vec<&str> = truth.lines().next().unwrap().split(',').collect();
+    for col in ["clasp", "misalignment_mm", "slip_mm", "grip_force_n", "settle_s"] {
+        assert!(header.contains(&col), "truth.csv lacks {col}");
+    }
+    for line in truth.lines().skip(1) {
+        let m: f64 = line.split(',').nth(1).unwrap().parse().unwrap();
+        assert!((0.01..5.0).contains(&m), "misalignment {m} mm out of range");
+    }
+    // the simulated readings go through the real-robot path and reproduce the estimate exactly
+    let json = dir.join("again.json");
+    let readings = dir.join("readings.csv");
+    let out = handclasp(&[
+        "calibrate",
+        "--scene",
+        "scenes/default.toml",
+        "--readings",
+        readings.to_str().unwrap(),
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let again: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(again["base_a_from_base_b"]["matrix"], v["base_a_from_base_b"]["matrix"]);
+}
+
+#[test]
+fn same_scene_and_seed_give_bit_identical_readings() {
+    let a = run(&[("clasps.count", "6")]);
+    let b = run(&[("clasps.count", "6")]);
+    let text = |r: &RunResult| write_readings(&r.readings, &r.joints.0, &r.joints.1);
+    assert_eq!(text(&a), text(&b));
+    for (x, y) in a.readings.clasps.iter().zip(&b.readings.clasps) {
+        for (p, q) in x.q_a.iter().chain(&x.q_b).zip(y.q_a.iter().chain(&y.q_b)) {
+            assert_eq!(p.to_bits(), q.to_bits());
+        }
+    }
+    // and another seed gives other readings
+    let c = run(&[("clasps.count", "6"), ("seed", "7")]);
+    assert_ne!(text(&a), text(&c));
+}
+
+#[test]
+fn misalignment_grows_with_approach_error() {
+    let small =
+        run(&[("clasps.count", "6"), ("approach.approach_error_mm", "2.0"), ("approach.approach_error_deg", "0.2")]);
+    let large =
+        run(&[("clasps.count", "6"), ("approach.approach_error_mm", "7.0"), ("approach.approach_error_deg", "0.7")]);
+    let (s, l) = (mean_misalignment_mm(&small), mean_misalignment_mm(&large));
+    eprintln!("approach error 2 mm/0.2 deg: {s:.3} mm; 7 mm/0.7 deg: {l:.3} mm");
+    assert!(l > 2.0 * s, "misalignment {s:.3} -> {l:.3} mm");
+}
+
+#[test]
+fn misalignment_grows_when_grip_force_drops() {
+    let firm = run(&[("clasps.count", "6"), ("controller.grip_force_n", "8.0")]);
+    let light = run(&[("clasps.count", "6"), ("controller.grip_force_n", "4.0")]);
+    let (f, l) = (mean_misalignment_mm(&firm), mean_misalignment_mm(&light));
+    eprintln!("grip 8 N: {f:.3} mm; 4 N: {l:.3} mm");
+    assert!(l > 2.0 * f, "misalignment {f:.3} -> {l:.3} mm");
+}
+
+#[test]
+fn misalignment_grows_with_an_external_load_and_friction_resists_centring() {
+    // An external load on the clasp pushes the probe along the grooves against the finger
+    // springs. Friction in this V-groove gripper mostly resists the self-centring: with the
+    // load on, more friction leaves *more* misalignment, not less (see README, "Physics").
+    let free = run(&[("clasps.count", "6"), ("disturbance.force_n", "0.0")]);
+    let loaded = run(&[("clasps.count", "6"), ("disturbance.force_n", "2.0")]);
+    let sticky = run(&[("clasps.count", "6"), ("disturbance.force_n", "2.0"), ("physics.finger_friction", "1.0")]);
+    let slippery = run(&[("clasps.count", "6"), ("disturbance.force_n", "2.0"), ("physics.finger_friction", "0.2")]);
+    let (f, l) = (mean_misalignment_mm(&free), mean_misalignment_mm(&loaded));
+    let (s, p) = (mean_misalignment_mm(&sticky), mean_misalignment_mm(&slippery));
+    eprintln!("no load {f:.3} mm, 2 N {l:.3} mm; 2 N with finger friction 1.0: {s:.3} mm, 0.2: {p:.3} mm");
+    assert!(l > 1.5 * f, "load: {f:.3} -> {l:.3} mm");
+    assert!(s > p, "friction: {s:.3} (mu 1.0) vs {p:.3} (mu 0.2) mm");
+}
+
+#[test]
+fn without_model_errors_the_error_is_explained_by_the_misalignment() {
+    // Kinematic errors, gearbox wind-up and encoder noise and quantisation off: only the
+    // physical misalignment of the clasps is left. The optimal solvers' error must then be
+    // within 3x the Cramér–Rao bound computed from the RMS true misalignment (as isotropic
+    // residual noise) and the clasp geometry.
+    let r = run(&[
+        ("sensors.kinematic_errors", "false"),
+        ("sensors.encoder_noise_counts", "0.0"),
+        ("sensors.encoder_counts_per_rev", "0.0"),
+        ("sensors.joint_stiffness", "0.0"),
+    ]);
+    let n = r.sim.records.len() as f64;
+    let rms = (r.sim.records.iter().map(|c| c.truth.misalignment_m.norm_squared()).sum::<f64>() / n).sqrt();
+    let sigma_r = rms / 3f64.sqrt();
+    let pairs: Vec<_> = r
+        .sim
+        .records
+        .iter()
+        .map(|c| handclasp::calib::ClaspPair::new(c.id.clone(), c.truth.probe_in_base_a, c.truth.clasp_in_base_b))
+        .collect();
+    let crb = cramer_rao(&pairs, &r.truth, sigma_r);
+    let crb_rot = (0..3).map(|k| crb[(k, k)]).sum::<f64>().sqrt().to_degrees();
+    let crb_trans = (3..6).map(|k| crb[(k, k)]).sum::<f64>().sqrt() * 1e3;
+    for (m, res) in &r.per_method {
+        if *m == Method::GanDai {
+            continue;
+        }
+        let (_, e) = res.as_ref().unwrap();
+        eprintln!(
+            "{m}: {:.4} mm / {:.5} deg; CRB {crb_trans:.4} mm / {crb_rot:.5} deg (RMS misalignment {:.3} mm)",
+            e.translation_mm,
+            e.rotation_deg,
+            rms * 1e3
+        );
+        assert!(e.translation_mm < 3.0 * crb_trans, "{m}: {} mm vs CRB {crb_trans} mm", e.translation_mm);
+        assert!(e.rotation_deg < 3.0 * crb_rot, "{m}: {} deg vs CRB {crb_rot} deg", e.rotation_deg);
+    }
+}
+
+#[test]
+fn every_scene_loads_and_its_clasps_are_planned() {
+    let mut n = 0;
+    for entry in std::fs::read_dir("scenes").unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().and_then(|e| e.to_str()) != Some("toml") {
+            continue;
+        }
+        let scene = load_scene(&path, &[]).unwrap_or_else(|e| panic!("{e}"));
+        let cell = handclasp::sim::Cell::new(&scene).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let plans = handclasp::sim::plan_all(&cell, &scene).unwrap_or_else(|e| panic!("{e}"));
+        assert!(plans.len() >= 4, "{}", path.display());
+        n += 1;
+    }
+    assert!(n >= 3, "default, two-UR5e and slip scenes expected, found {n}");
+}
+
+#[test]
+fn bad_scene_files_name_file_line_and_field() {
+    let dir = scratch("bad-scenes");
+    let good = std::fs::read_to_string("scenes/default.toml").unwrap().replace("\"../robots/", "\"robots/");
+    // scene files resolve URDFs relative to themselves: write them next to a robots/ link
+    let robots = dir.join("robots");
+    if !robots.exists() {
+        std::os::unix::fs::symlink(std::fs::canonicalize("robots").unwrap(), &robots).unwrap();
+    }
+    let line_of = |text: &str, needle: &str| text.lines().position(|l| l.contains(needle)).unwrap() + 1;
+    let cases: Vec<(&str, String, String)> = vec![
+        ("unknown", good.replace("dt_s = ", "dt_seconds = 1.0\ndt_s = "), format!(":{}:", line_of(&good, "dt_s = "))),
+        (
+            "type",
+            good.replace("solver_iterations = 4", "solver_iterations = \"four\""),
+            format!(":{}:", line_of(&good, "solver_iterations")),
+        ),
+        (
+            "urdf",
+            good.replace("robots/probe.urdf", "robots/nope.urdf"),
+            format!(":{}: robots.a.tool: file", line_of(&good, "probe.urdf")),
+        ),
+        (
+            "unreachable",
+            good.replace(
+                "count = 12\n",
+                "targets_m = [[0.5, 0.0, 0.3], [0.6, 0.1, 0.4], [3.0, 0.0, 0.3], [0.55, -0.1, 0.45]]\n",
+            )
+            .replace("box_min_m = [0.45, -0.20, 0.25]\n", "")
+            .replace("box_max_m = [0.75, 0.20, 0.50]\n", "")
+            .replace("min_spread_m = 0.08\n", ""),
+            "clasps.targets_m[2]: clasp 3: robot A".to_string(),
+        ),
+        (
+            "value",
+            good.replace("dt_s = 0.004166666666666667", "dt_s = -1.0"),
+            format!(":{}: physics.dt_s: must be a positive", line_of(&good, "dt_s = ")),
+        ),
+    ];
+    for (name, text, needle) in cases {
+        let path = dir.join(format!("{name}.toml"));
+        std::fs::write(&path, text).unwrap();
+        let out = handclasp(&["run", path.to_str().unwrap(), "--out", dir.join("out").to_str().unwrap()]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{name}: {stderr}");
+        assert!(stderr.contains(&format!("{name}.toml")), "{name}: no file name in {stderr}");
+        assert!(stderr.contains(&needle), "{name}: `{needle}` not in {stderr}");
+    }
+    let out = handclasp(&["run", "scenes/none.toml"]);
+    assert_eq!(out.status.code(), Some(2));
+}
