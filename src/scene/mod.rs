@@ -278,6 +278,27 @@ pub fn locate(text: &str, field: &str) -> usize {
     table_line.unwrap_or(1)
 }
 
+/// The dotted name of the key written on `line` (`physics.dt_s`), or its table.
+fn field_at(text: &str, line: usize) -> String {
+    let mut table = String::new();
+    for (i, l) in text.lines().enumerate() {
+        let t = l.trim();
+        if t.starts_with('[') {
+            table = t.trim_matches(|c| c == '[' || c == ']').trim().to_string();
+        }
+        if i + 1 == line {
+            let key = t.split_once('=').map(|(k, _)| k.trim().to_string());
+            return match (key, table.is_empty()) {
+                (Some(k), true) => k,
+                (Some(k), false) => format!("{table}.{k}"),
+                (None, false) => table,
+                (None, true) => "(scene)".into(),
+            };
+        }
+    }
+    "(scene)".into()
+}
+
 fn pose(p: &PoseFile) -> Isometry3<f64> {
     forms::from_xyz_rpy(p.xyz_m, p.rpy_deg.map(f64::to_radians))
 }
@@ -352,7 +373,7 @@ fn one_of<T: Copy>(c: &Checker, field: &str, v: &str, options: &[(&str, T)]) -> 
 pub fn parse_scene(text: &str, path: &Path) -> Result<Scene, SceneError> {
     let file: SceneFile = toml::from_str(text).map_err(|e| {
         let line = e.span().map_or(1, |s| text[..s.start.min(text.len())].matches('\n').count() + 1);
-        SceneError { path: path.into(), line, field: "(syntax)".into(), message: e.message().trim().to_string() }
+        SceneError { path: path.into(), line, field: field_at(text, line), message: e.message().trim().to_string() }
     })?;
     validate(file, text, path)
 }
