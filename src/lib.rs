@@ -16,3 +16,5 @@ pub mod run;
 pub mod scene;
 #[cfg(feature = "sim")]
 pub mod sim;
+#[cfg(feature = "sim")]
+pub mod stress;

@@ -5,6 +5,8 @@ mod calibrate;
 mod fk;
 #[cfg(feature = "sim")]
 mod run;
+#[cfg(feature = "sim")]
+mod stress;
 
 use std::process::ExitCode;
 
@@ -14,6 +16,8 @@ pub use calibrate::CalibrateArgs;
 pub use fk::FkArgs;
 #[cfg(feature = "sim")]
 pub use run::RunArgs;
+#[cfg(feature = "sim")]
+pub use stress::{StressArgs, StressSub};
 
 /// Exit code for bad input (the file, line or field is named in the message).
 pub const EXIT_BAD_INPUT: u8 = 2;
@@ -39,6 +43,9 @@ pub enum Command {
     /// Run a scene in the physics testbed and calibrate from its readings.
     #[cfg(feature = "sim")]
     Run(RunArgs),
+    /// Stress campaigns: seeded scene runs over swept scene keys.
+    #[cfg(feature = "sim")]
+    Stress(StressArgs),
 }
 
 /// Runs a parsed command line. Errors are bad input (exit code 2); a missed tolerance is `Ok(1)`.
@@ -48,5 +55,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Fk(args) => fk::run(&args),
         #[cfg(feature = "sim")]
         Command::Run(args) => run::run(&args),
+        #[cfg(feature = "sim")]
+        Command::Stress(args) => stress::run(&args),
     }
 }

@@ -35,6 +35,9 @@ impl TruthError {
     }
 }
 
+/// One method's calibration and its error against the truth, or why it refused.
+pub type MethodOutcome = Result<(Calibration, TruthError), String>;
+
 /// What a run produced.
 pub struct RunResult {
     /// The simulation.
@@ -46,7 +49,7 @@ pub struct RunResult {
     /// The calibration of the verdict method.
     pub calibration: Calibration,
     /// All four methods on the same readings, with their errors.
-    pub per_method: Vec<(Method, Result<(Calibration, TruthError), String>)>,
+    pub per_method: Vec<(Method, MethodOutcome)>,
     /// The truth.
     pub truth: Isometry3<f64>,
     /// The verdict method's error.

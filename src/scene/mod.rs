@@ -454,7 +454,7 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
             let mm = c.non_negative("approach.approach_error_mm", f.approach.approach_error_mm)?;
             let deg = c.non_negative("approach.approach_error_deg", f.approach.approach_error_deg)?;
             // Seeded directions: the same scene and seed give the same nominal guess.
-            let mut rng = ChaCha8Rng::seed_from_u64(f.seed ^ 0xA99_0AC4);
+            let mut rng = ChaCha8Rng::seed_from_u64(f.seed ^ 0x0A99_0AC4);
             let mut dir = || loop {
                 let v =
                     Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));

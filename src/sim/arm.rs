@@ -161,7 +161,7 @@ impl SimArm {
     pub fn set_coords(&self, world: &mut PhysicsWorld, values: &[(DofRef, f64)]) {
         let current: Vec<f64> = values.iter().map(|(d, _)| self.coord(world, d)).collect();
         let Some((mb, _)) = world.multibody_joints.get_mut(self.root) else { return };
-        let mut disp = vec![0.0 as Real; mb.ndofs()];
+        let mut disp: Vec<Real> = vec![0.0; mb.ndofs()];
         for ((d, v), c) in values.iter().zip(current) {
             disp[d.dof] = (*v - c) as Real;
         }

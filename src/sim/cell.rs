@@ -511,8 +511,7 @@ impl Cell {
                 || (self.colliders_a.contains(&p.collider2) && self.colliders_b.contains(&p.collider1));
             let grip = (self.finger_colliders.contains(&p.collider1) || self.finger_colliders.contains(&p.collider2))
                 && (self.probe_colliders.contains(&p.collider1) || self.probe_colliders.contains(&p.collider2));
-            let hit = ab && !grip && touching(p);
-            hit
+            ab && !grip && touching(p)
         })
     }
 

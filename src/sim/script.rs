@@ -227,7 +227,7 @@ pub fn plan_clasp(
 /// Plans every clasp of the scene. Explicit targets that cannot be reached are errors naming
 /// the target's line; generated ones are redrawn.
 pub fn plan_all(cell: &Cell, scene: &Scene) -> Result<Vec<ClaspPlan>, crate::scene::SceneError> {
-    let mut rng = ChaCha8Rng::seed_from_u64(scene.seed ^ 0x7A26_E75);
+    let mut rng = ChaCha8Rng::seed_from_u64(scene.seed ^ 0x07A2_6E75);
     let tilt_max = scene.limits.probe_tilt_rad;
     let tilt = |rng: &mut ChaCha8Rng| {
         if tilt_max > 0.0 {

@@ -1,0 +1,140 @@
+//! `handclasp stress`: Monte Carlo campaigns over scene parameters.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context as _;
+use clap::{Args, Subcommand};
+
+use crate::scene::load_scene;
+use crate::stress::{Campaign, StressTable, Sweep, merge, run_campaign, write_summary};
+
+/// Stress-test the calibration: many seeded scene runs over a grid of swept scene keys.
+#[derive(Debug, Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+#[command(after_help = "Examples:
+  handclasp stress scenes/slip_stress.toml --out out/slip_stress            (the scene's [stress] campaign)
+  handclasp stress scenes/default.toml --sweep physics.finger_friction=0.1:0.5:3 \\
+      --sweep controller.grip_force_n=4:8:2 --trials 10 --jobs 2 --out out/grid
+  handclasp stress scenes/default.toml --sweep ... --shard 2/4 --out out/part2    (one of 4 shards)
+  handclasp stress merge out/part1 out/part2 out/part3 out/part4 --out out/all")]
+pub struct StressArgs {
+    /// `merge`: join shard outputs.
+    #[command(subcommand)]
+    pub merge: Option<StressSub>,
+    /// Scene file.
+    #[arg(required = true)]
+    pub scene: Option<PathBuf>,
+    /// A swept scene key, KEY=START:STOP:COUNT (repeatable: several form a grid).
+    /// Replaces the scene's [stress] sweeps.
+    #[arg(long, value_name = "KEY=START:STOP:COUNT")]
+    pub sweep: Vec<String>,
+    /// Trials per grid point (default: the scene's [stress] trials).
+    #[arg(long)]
+    pub trials: Option<usize>,
+    /// Parallel trials (default: all cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Run only the K-th of M disjoint parts of the campaign (K in 1..=M).
+    #[arg(long, value_name = "K/M")]
+    pub shard: Option<String>,
+    /// Fixed override for every trial, KEY=VALUE (repeatable; added to the scene's [stress] set).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Output folder: trials.jsonl (appended as trials finish), summary.csv, summary.md, plots.
+    #[arg(long, value_name = "DIR", required = true)]
+    pub out: Option<PathBuf>,
+}
+
+/// Subcommands of `stress`.
+#[derive(Debug, Subcommand)]
+pub enum StressSub {
+    /// Join shard folders into one summary.
+    Merge {
+        /// Shard output folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Merged output folder.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
+}
+
+fn key_value(kv: &str) -> anyhow::Result<(String, String)> {
+    let (k, v) = kv.split_once('=').with_context(|| format!("`{kv}`: expected KEY=VALUE"))?;
+    Ok((k.trim().to_string(), v.trim().to_string()))
+}
+
+fn parse_shard(s: &str) -> anyhow::Result<(usize, usize)> {
+    let (k, m) = s.split_once('/').with_context(|| format!("--shard {s}: expected K/M"))?;
+    let (k, m): (usize, usize) = (k.trim().parse()?, m.trim().parse()?);
+    if m == 0 || k == 0 || k > m {
+        anyhow::bail!("--shard {s}: K must be in 1..=M");
+    }
+    Ok((k, m))
+}
+
+/// The campaign the flags and the scene's [stress] table describe.
+pub fn campaign(args: &StressArgs) -> anyhow::Result<Campaign> {
+    let scene_path = args.scene.clone().context("a scene file is required")?;
+    let scene = load_scene(&scene_path, &[])?;
+    let table: StressTable = match &scene.stress {
+        Some(v) => v.clone().try_into().map_err(|e| scene.error("stress", format!("{e}")))?,
+        None => StressTable::default(),
+    };
+    let sweeps_text = if args.sweep.is_empty() { table.sweeps.clone() } else { args.sweep.clone() };
+    if sweeps_text.is_empty() {
+        anyhow::bail!(
+            "{}: no sweeps: give --sweep KEY=START:STOP:COUNT or a [stress] table with `sweeps`",
+            scene_path.display()
+        );
+    }
+    let sweeps = sweeps_text
+        .iter()
+        .map(|s| Sweep::parse(s).map_err(|e| anyhow::anyhow!("--sweep {e}")))
+        .collect::<Result<Vec<_>, _>>()?;
+    let trials = args
+        .trials
+        .or(table.trials)
+        .with_context(|| format!("{}: give --trials N or [stress] trials", scene_path.display()))?;
+    if trials == 0 {
+        anyhow::bail!("--trials must be at least 1");
+    }
+    let mut fixed = table.set.iter().map(|s| key_value(s)).collect::<Result<Vec<_>, _>>()?;
+    for s in &args.set {
+        fixed.push(key_value(s)?);
+    }
+    Ok(Campaign { scene: scene_path, scene_name: scene.name, scene_seed: scene.seed, fixed, sweeps, trials })
+}
+
+pub(crate) fn run(args: &StressArgs) -> anyhow::Result<ExitCode> {
+    if let Some(StressSub::Merge { dirs, out }) = &args.merge {
+        let trials = merge(dirs, out)?;
+        let plots = write_summary(out, &trials, "Stress campaign (merged)")?;
+        println!("merged {} trials from {} folders into {}", trials.len(), dirs.len(), out.display());
+        for p in plots {
+            println!("wrote {}", p.display());
+        }
+        return Ok(ExitCode::SUCCESS);
+    }
+    let c = campaign(args)?;
+    let out = args.out.clone().context("--out is required")?;
+    let shard = args.shard.as_deref().map(parse_shard).transpose()?;
+    let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let total = c.trials(shard).len();
+    eprintln!(
+        "campaign: {} grid points x {} trials = {total} trials{}, {jobs} jobs",
+        c.grid_len(),
+        c.trials,
+        shard.map_or(String::new(), |(k, m)| format!(" (shard {k}/{m})"))
+    );
+    let trials = run_campaign(&c, &out, jobs, shard)?;
+    let plots = write_summary(&out, &trials, &format!("Stress campaign: {}", c.scene_name))?;
+    let failed = trials.iter().filter(|t| t.error.is_some()).count();
+    println!("{} trials in {} ({failed} without a calibration)", trials.len(), out.display());
+    print!("{}", std::fs::read_to_string(out.join("summary.md")).unwrap_or_default());
+    for p in plots {
+        println!("wrote {}", p.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}

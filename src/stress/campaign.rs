@@ -1,0 +1,160 @@
+//! A campaign: sweeps over scene keys, trials per grid point, shards, and per-trial seeds.
+
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+
+/// One swept key: `KEY=START:STOP:COUNT`, evenly spaced and inclusive.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Sweep {
+    /// Dotted scene key.
+    pub key: String,
+    /// The values.
+    pub values: Vec<f64>,
+}
+
+impl Sweep {
+    /// Parses `KEY=START:STOP:COUNT` (or `KEY=VALUE` for a single value).
+    pub fn parse(text: &str) -> Result<Sweep, String> {
+        let (key, range) = text.split_once('=').ok_or_else(|| format!("`{text}`: expected KEY=START:STOP:COUNT"))?;
+        let key = key.trim().to_string();
+        if key.is_empty() {
+            return Err(format!("`{text}`: empty key"));
+        }
+        let parts: Vec<&str> = range.split(':').map(str::trim).collect();
+        let num = |s: &str| {
+            s.parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| format!("`{text}`: `{s}` is not a number"))
+        };
+        let values = match parts.as_slice() {
+            [v] => vec![num(v)?],
+            [a, b, n] => {
+                let (a, b) = (num(a)?, num(b)?);
+                let n: usize = n.parse().map_err(|_| format!("`{text}`: COUNT `{n}` is not a whole number"))?;
+                match n {
+                    0 => return Err(format!("`{text}`: COUNT must be at least 1")),
+                    1 => vec![a],
+                    _ => (0..n).map(|i| a + (b - a) * i as f64 / (n - 1) as f64).collect(),
+                }
+            }
+            _ => return Err(format!("`{text}`: expected KEY=START:STOP:COUNT")),
+        };
+        Ok(Sweep { key, values })
+    }
+}
+
+/// What a campaign is: stored beside its trials so a resumed run can check it is the same.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Campaign {
+    /// Scene file.
+    pub scene: PathBuf,
+    /// Scene name and seed (part of every trial's seed).
+    pub scene_name: String,
+    /// The scene's seed.
+    pub scene_seed: u64,
+    /// Fixed overrides (`--set`), applied before the sweeps.
+    pub fixed: Vec<(String, String)>,
+    /// Sweeps; several form a grid.
+    pub sweeps: Vec<Sweep>,
+    /// Trials per grid point.
+    pub trials: usize,
+}
+
+/// One trial to run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrialSpec {
+    /// Index of the grid point.
+    pub grid_index: usize,
+    /// Values of the swept keys.
+    pub grid_point: Vec<(String, f64)>,
+    /// Trial index within the grid point.
+    pub trial: usize,
+    /// Seed of this trial.
+    pub seed: u64,
+}
+
+/// FNV-1a, 64 bit: a stable hash (the seeds must not change between builds or platforms).
+fn fnv1a(bytes: &[u8], mut h: u64) -> u64 {
+    for b in bytes {
+        h ^= *b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+impl Campaign {
+    /// Number of grid points.
+    pub fn grid_len(&self) -> usize {
+        self.sweeps.iter().map(|s| s.values.len()).product::<usize>().max(1)
+    }
+
+    /// The swept values of grid point `g` (the last sweep varies fastest).
+    pub fn grid_point(&self, mut g: usize) -> Vec<(String, f64)> {
+        let mut out = vec![(String::new(), 0.0); self.sweeps.len()];
+        for (i, s) in self.sweeps.iter().enumerate().rev() {
+            let n = s.values.len();
+            out[i] = (s.key.clone(), s.values[g % n]);
+            g /= n;
+        }
+        out
+    }
+
+    /// The seed of a trial: a hash of (scene, grid point, trial index), so results depend on
+    /// neither `--jobs` nor the order trials run in.
+    pub fn seed(&self, grid_point: &[(String, f64)], trial: usize) -> u64 {
+        let mut h = fnv1a(self.scene_name.as_bytes(), 0xcbf2_9ce4_8422_2325);
+        h = fnv1a(&self.scene_seed.to_le_bytes(), h);
+        for (k, v) in grid_point {
+            h = fnv1a(k.as_bytes(), h);
+            h = fnv1a(&v.to_bits().to_le_bytes(), h);
+        }
+        fnv1a(&(trial as u64).to_le_bytes(), h)
+    }
+
+    /// Every trial, or the `k`-th of `m` disjoint shards (1-based `k`).
+    pub fn trials(&self, shard: Option<(usize, usize)>) -> Vec<TrialSpec> {
+        let mut out = Vec::new();
+        for g in 0..self.grid_len() {
+            let point = self.grid_point(g);
+            for t in 0..self.trials {
+                let global = g * self.trials + t;
+                if let Some((k, m)) = shard
+                    && global % m != k - 1
+                {
+                    continue;
+                }
+                out.push(TrialSpec { grid_index: g, seed: self.seed(&point, t), grid_point: point.clone(), trial: t });
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sweeps_parse_and_grid_enumerates() {
+        let s = Sweep::parse("physics.finger_friction=0.1:0.4:4").unwrap();
+        assert_eq!(s.values.len(), 4);
+        assert!((s.values[3] - 0.4).abs() < 1e-15 && (s.values[1] - 0.2).abs() < 1e-15);
+        assert!(Sweep::parse("x=1:2").is_err());
+        assert!(Sweep::parse("x=1:2:0").is_err());
+        assert!(Sweep::parse("x=a:2:3").is_err());
+        let c = Campaign {
+            scene: "s.toml".into(),
+            scene_name: "s".into(),
+            scene_seed: 1,
+            fixed: vec![],
+            sweeps: vec![s, Sweep::parse("controller.grip_force_n=4:8:2").unwrap()],
+            trials: 3,
+        };
+        assert_eq!(c.grid_len(), 8);
+        assert_eq!(c.grid_point(1)[1].1, 8.0);
+        assert_eq!(c.trials(None).len(), 24);
+        let shards: usize = (1..=5).map(|k| c.trials(Some((k, 5))).len()).sum();
+        assert_eq!(shards, 24);
+        let seeds: std::collections::HashSet<u64> = c.trials(None).iter().map(|t| t.seed).collect();
+        assert_eq!(seeds.len(), 24);
+    }
+}

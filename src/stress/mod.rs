@@ -1,0 +1,221 @@
+//! Stress campaigns: many independent scene runs over a grid of swept scene keys, in
+//! parallel, resumable after any interruption, shardable over machines, summarised.
+
+mod campaign;
+mod plot;
+mod store;
+mod summary;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use anyhow::Context as _;
+
+pub use campaign::{Campaign, Sweep, TrialSpec};
+pub use store::{SolverError, Stat, Store, TrialResult, read_trials};
+pub use summary::{Row, percentile, summarize, summary_csv, summary_md, write_summary};
+
+use crate::calib::Method;
+use crate::run::run_scene;
+use crate::scene::load_scene;
+use crate::sim::NoObserver;
+
+/// The `[stress]` table of a scene: its default campaign.
+#[derive(Debug, Clone, Default, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StressTable {
+    /// Trials per grid point.
+    pub trials: Option<usize>,
+    /// Sweeps, `KEY=START:STOP:COUNT`.
+    #[serde(default)]
+    pub sweeps: Vec<String>,
+    /// Fixed overrides, `KEY=VALUE`.
+    #[serde(default)]
+    pub set: Vec<String>,
+}
+
+/// The overrides of one trial: fixed ones, then the swept values, then its seed.
+pub fn trial_overrides(c: &Campaign, t: &TrialSpec) -> Vec<(String, String)> {
+    let mut o = c.fixed.clone();
+    for (k, v) in &t.grid_point {
+        o.push((k.clone(), format!("{v:?}")));
+    }
+    // TOML integers are i64: keep the seed in range
+    o.push(("seed".into(), (t.seed >> 1).to_string()));
+    o
+}
+
+/// Runs one trial; a trial that yields no calibration is recorded with its error.
+pub fn run_trial(c: &Campaign, t: &TrialSpec) -> TrialResult {
+    let grid_point: BTreeMap<String, f64> = t.grid_point.iter().cloned().collect();
+    let mut out = TrialResult {
+        grid_point,
+        grid_index: t.grid_index,
+        trial: t.trial,
+        seed: t.seed,
+        solvers: BTreeMap::new(),
+        misalignment_mm: Stat::of(&[]),
+        slip_mm: Stat::of(&[]),
+        clasps: 0,
+        failed_clasps: Vec::new(),
+        error: None,
+    };
+    let scene = match load_scene(&c.scene, &trial_overrides(c, t)) {
+        Ok(s) => s,
+        Err(e) => {
+            out.error = Some(e.to_string());
+            return out;
+        }
+    };
+    match run_scene(&scene, Method::Refined, &mut NoObserver) {
+        Ok(r) => {
+            for (m, res) in &r.per_method {
+                if let Ok((_, e)) = res {
+                    out.solvers.insert(
+                        m.name().into(),
+                        SolverError { translation_mm: e.translation_mm, rotation_deg: e.rotation_deg },
+                    );
+                }
+            }
+            let mis: Vec<f64> = r.sim.records.iter().map(|x| x.truth.misalignment_m.norm() * 1e3).collect();
+            let slip: Vec<f64> = r.sim.records.iter().map(|x| x.truth.slip_m * 1e3).collect();
+            out.misalignment_mm = Stat::of(&mis);
+            out.slip_mm = Stat::of(&slip);
+            out.clasps = r.sim.plans.len();
+            out.failed_clasps = r.sim.failures.iter().map(|f| format!("{}: {}", f.clasp, f.kind)).collect();
+        }
+        Err(e) => out.error = Some(e.to_string()),
+    }
+    out
+}
+
+/// Progress reporting: a bar on a terminal, plain lines every few seconds otherwise.
+pub struct Progress {
+    terminal: bool,
+    start: Instant,
+    last_line: Instant,
+    total: usize,
+    done_before: usize,
+}
+
+impl Progress {
+    /// For `total` trials of which `done_before` were already recorded.
+    pub fn new(total: usize, done_before: usize) -> Progress {
+        use std::io::IsTerminal as _;
+        Progress {
+            terminal: std::io::stderr().is_terminal(),
+            start: Instant::now(),
+            last_line: Instant::now(),
+            total,
+            done_before,
+        }
+    }
+
+    fn update(&mut self, done: usize) {
+        let fresh = done - self.done_before;
+        let secs = self.start.elapsed().as_secs_f64().max(1e-9);
+        let rate = fresh as f64 / secs * 60.0;
+        let left = self.total - done;
+        let eta = if fresh > 0 { left as f64 * secs / fresh as f64 } else { f64::NAN };
+        if self.terminal {
+            let width = 30;
+            let filled = (width * done).checked_div(self.total).unwrap_or(width);
+            eprint!(
+                "\r[{}{}] {done}/{} trials, {rate:.1}/min, ETA {eta:.0} s   ",
+                "#".repeat(filled),
+                ".".repeat(width - filled),
+                self.total
+            );
+        } else if self.last_line.elapsed().as_secs_f64() >= 5.0 || done == self.total {
+            eprintln!("{done}/{} trials, {rate:.1}/min, ETA {eta:.0} s", self.total);
+            self.last_line = Instant::now();
+        }
+    }
+
+    fn finish(&self) {
+        if self.terminal {
+            eprintln!();
+        }
+    }
+}
+
+/// Runs (or resumes) a campaign, or one shard of it, into `dir` with `jobs` threads.
+/// Returns the trials recorded in `dir` after the run.
+pub fn run_campaign(
+    c: &Campaign,
+    dir: &Path,
+    jobs: usize,
+    shard: Option<(usize, usize)>,
+) -> anyhow::Result<Vec<TrialResult>> {
+    let all = c.trials(shard);
+    // a bad key or value must stop the campaign before it starts, not fail every trial
+    if let Some(first) = all.first() {
+        load_scene(&c.scene, &trial_overrides(c, first))?;
+    }
+    let (mut store, existing) = Store::open(dir, c)?;
+    let todo: Vec<TrialSpec> = all.iter().filter(|t| !store.is_done(t.grid_index, t.trial)).cloned().collect();
+    let mut progress = Progress::new(all.len(), all.len() - todo.len());
+    let next = AtomicUsize::new(0);
+    let (tx, rx) = std::sync::mpsc::channel::<TrialResult>();
+    let write_error: Mutex<Option<anyhow::Error>> = Mutex::new(None);
+    std::thread::scope(|s| {
+        for _ in 0..jobs.max(1).min(todo.len().max(1)) {
+            let tx = tx.clone();
+            let (todo, next) = (&todo, &next);
+            s.spawn(move || {
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(t) = todo.get(i) else { break };
+                    if tx.send(run_trial(c, t)).is_err() {
+                        break;
+                    }
+                }
+            });
+        }
+        drop(tx);
+        let mut done = all.len() - todo.len();
+        for r in rx {
+            if let Err(e) = store.append(&r) {
+                *write_error.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
+                break;
+            }
+            done += 1;
+            progress.update(done);
+        }
+    });
+    progress.finish();
+    if let Some(e) = write_error.into_inner().unwrap_or_else(|p| p.into_inner()) {
+        return Err(e);
+    }
+    let _ = existing;
+    let (trials, _) = read_trials(&dir.join("trials.jsonl"))?;
+    Ok(trials)
+}
+
+/// Joins shard folders into `out`: trials deduplicated, one campaign, summary and plots.
+pub fn merge(dirs: &[PathBuf], out: &Path) -> anyhow::Result<Vec<TrialResult>> {
+    let mut campaign: Option<Campaign> = None;
+    let mut trials: BTreeMap<(usize, usize), TrialResult> = BTreeMap::new();
+    for d in dirs {
+        let m = d.join("campaign.json");
+        let text = std::fs::read_to_string(&m).with_context(|| format!("{}: cannot read", m.display()))?;
+        let c: Campaign = serde_json::from_str(&text).with_context(|| format!("{}: not a campaign", m.display()))?;
+        match &campaign {
+            Some(first) if first != &c => anyhow::bail!("{}: another campaign than {}", m.display(), dirs[0].display()),
+            _ => campaign = Some(c),
+        }
+        for t in read_trials(&d.join("trials.jsonl"))?.0 {
+            trials.entry((t.grid_index, t.trial)).or_insert(t);
+        }
+    }
+    let campaign = campaign.context("no folders to merge")?;
+    let (mut store, _) = Store::open(out, &campaign)?;
+    for t in trials.values() {
+        store.append(t)?;
+    }
+    let (all, _) = read_trials(&out.join("trials.jsonl"))?;
+    Ok(all)
+}

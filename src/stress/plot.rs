@@ -1,0 +1,86 @@
+//! PNG plots: an error against one swept key, one line per solver (the median) with a
+//! 5–95% band, trials of grid points that share the key's value pooled.
+
+use std::path::Path;
+use std::sync::Once;
+
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+
+use super::store::TrialResult;
+use super::summary::{SOLVERS, percentile};
+
+static FONT: Once = Once::new();
+
+/// DejaVu Sans, shipped in `assets/` (its licence beside it), so plots need no system fonts.
+fn register_font() {
+    FONT.call_once(|| {
+        let bytes: &'static [u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+        // invariant: the shipped font file is valid TrueType
+        if plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_err() {
+            unreachable!("the shipped font is valid TrueType");
+        }
+    });
+}
+
+const COLORS: [RGBColor; 4] =
+    [RGBColor(214, 39, 40), RGBColor(31, 119, 180), RGBColor(44, 160, 44), RGBColor(148, 103, 189)];
+
+/// Translation error (mm) against `key`.
+pub fn error_vs_key(path: &Path, trials: &[TrialResult], key: &str) -> anyhow::Result<()> {
+    draw(path, trials, key).map_err(|e| anyhow::anyhow!("{e}"))
+}
+
+fn draw(path: &Path, trials: &[TrialResult], key: &str) -> Result<(), Box<dyn std::error::Error>> {
+    register_font();
+    let mut xs: Vec<f64> = trials.iter().filter_map(|t| t.grid_point.get(key).copied()).collect();
+    xs.sort_by(f64::total_cmp);
+    xs.dedup();
+    let series: Vec<Vec<(f64, f64, f64, f64)>> = SOLVERS
+        .iter()
+        .map(|s| {
+            xs.iter()
+                .filter_map(|x| {
+                    let mut v: Vec<f64> = trials
+                        .iter()
+                        .filter(|t| t.grid_point.get(key) == Some(x))
+                        .filter_map(|t| t.solvers.get(*s).map(|e| e.translation_mm))
+                        .collect();
+                    v.sort_by(f64::total_cmp);
+                    (!v.is_empty()).then(|| (*x, percentile(&v, 0.05), percentile(&v, 0.5), percentile(&v, 0.95)))
+                })
+                .collect()
+        })
+        .collect();
+    let (x0, x1) = match (xs.first(), xs.last()) {
+        (Some(a), Some(b)) if b > a => (*a, *b),
+        (Some(a), _) => (a - 0.5, a + 0.5),
+        _ => (0.0, 1.0),
+    };
+    let y1 = series.iter().flatten().map(|p| p.3).fold(0.0, f64::max).max(1e-3) * 1.1;
+    let root = BitMapBackend::new(path, (900, 560)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(format!("Calibration translation error vs {key}"), ("sans-serif", 22))
+        .margin(16)
+        .x_label_area_size(44)
+        .y_label_area_size(64)
+        .build_cartesian_2d(x0..x1, 0.0..y1)?;
+    chart.configure_mesh().x_desc(key).y_desc("translation error (mm), median and 5-95% band").draw()?;
+    for (i, (s, pts)) in SOLVERS.iter().zip(&series).enumerate() {
+        let c = COLORS[i];
+        if pts.len() > 1 {
+            let band: Vec<(f64, f64)> =
+                pts.iter().map(|p| (p.0, p.1)).chain(pts.iter().rev().map(|p| (p.0, p.3))).collect();
+            chart.draw_series(std::iter::once(Polygon::new(band, c.mix(0.12).filled())))?;
+        }
+        chart
+            .draw_series(LineSeries::new(pts.iter().map(|p| (p.0, p.2)), c.stroke_width(2)))?
+            .label(*s)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+        chart.draw_series(pts.iter().map(|p| Circle::new((p.0, p.2), 3, c.filled())))?;
+    }
+    chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
+    root.present()?;
+    Ok(())
+}

@@ -1,0 +1,160 @@
+//! `trials.jsonl`: one line per finished trial, appended and flushed (and synced) as each
+//! finishes. A kill at any moment leaves at most one partial last line, which a resumed
+//! run cuts off before appending; finished trials are never run twice.
+
+use std::collections::{BTreeMap, HashSet};
+use std::fs::{File, OpenOptions};
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::Context as _;
+use serde::{Deserialize, Serialize};
+
+use super::Campaign;
+
+/// Errors of one solver against the truth.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SolverError {
+    /// Translation error (mm).
+    pub translation_mm: f64,
+    /// Rotation error (deg).
+    pub rotation_deg: f64,
+}
+
+/// Mean, RMS and max of a per-clasp quantity.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Stat {
+    /// Mean.
+    pub mean: f64,
+    /// Root mean square.
+    pub rms: f64,
+    /// Maximum.
+    pub max: f64,
+}
+
+impl Stat {
+    /// Of a slice (zeros for an empty one).
+    pub fn of(v: &[f64]) -> Stat {
+        if v.is_empty() {
+            return Stat { mean: 0.0, rms: 0.0, max: 0.0 };
+        }
+        let n = v.len() as f64;
+        Stat {
+            mean: v.iter().sum::<f64>() / n,
+            rms: (v.iter().map(|x| x * x).sum::<f64>() / n).sqrt(),
+            max: v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        }
+    }
+}
+
+/// One finished trial.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrialResult {
+    /// Swept values by key.
+    pub grid_point: BTreeMap<String, f64>,
+    /// Grid point index.
+    pub grid_index: usize,
+    /// Trial index.
+    pub trial: usize,
+    /// The trial's seed.
+    pub seed: u64,
+    /// Per solver errors (absent for a solver that refused the readings).
+    pub solvers: BTreeMap<String, SolverError>,
+    /// True misalignment over the successful clasps (mm).
+    pub misalignment_mm: Stat,
+    /// Slip over the successful clasps (mm).
+    pub slip_mm: Stat,
+    /// Clasps attempted.
+    pub clasps: usize,
+    /// Clasps that failed, with the reason.
+    pub failed_clasps: Vec<String>,
+    /// Why the whole trial produced no calibration, if it did not.
+    pub error: Option<String>,
+}
+
+/// The campaign folder.
+pub struct Store {
+    path: PathBuf,
+    file: File,
+    done: HashSet<(usize, usize)>,
+}
+
+const MANIFEST: &str = "campaign.json";
+const TRIALS: &str = "trials.jsonl";
+
+/// Reads the complete lines of a trials file; the byte length of the part that parses.
+pub fn read_trials(path: &Path) -> anyhow::Result<(Vec<TrialResult>, u64)> {
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok((Vec::new(), 0)),
+        Err(e) => return Err(e).with_context(|| format!("{}: cannot read", path.display())),
+    };
+    let mut out = Vec::new();
+    let mut good = 0u64;
+    for (i, line) in text.split_inclusive('\n').enumerate() {
+        if !line.ends_with('\n') {
+            break; // a partial last line from an interrupted write
+        }
+        match serde_json::from_str::<TrialResult>(line.trim_end()) {
+            Ok(t) => out.push(t),
+            Err(e) if i + 1 == text.split_inclusive('\n').count() => {
+                let _ = e;
+                break;
+            }
+            Err(e) => anyhow::bail!("{}:{}: not a trial record: {e}", path.display(), i + 1),
+        }
+        good += line.len() as u64;
+    }
+    Ok((out, good))
+}
+
+impl Store {
+    /// Opens (or creates) a campaign folder; refuses one that holds another campaign.
+    pub fn open(dir: &Path, campaign: &Campaign) -> anyhow::Result<(Store, Vec<TrialResult>)> {
+        std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create", dir.display()))?;
+        let manifest = dir.join(MANIFEST);
+        let text = serde_json::to_string_pretty(campaign)? + "\n";
+        match std::fs::read_to_string(&manifest) {
+            Ok(old) => {
+                let old: Campaign =
+                    serde_json::from_str(&old).with_context(|| format!("{}: unreadable", manifest.display()))?;
+                if &old != campaign {
+                    anyhow::bail!(
+                        "{}: this folder holds another campaign (scene, sweeps, trials or --set differ); use another --out",
+                        manifest.display()
+                    );
+                }
+            }
+            Err(_) => {
+                std::fs::write(&manifest, text).with_context(|| format!("{}: cannot write", manifest.display()))?
+            }
+        }
+        let path = dir.join(TRIALS);
+        let (existing, good) = read_trials(&path)?;
+        let file = OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&path)
+            .with_context(|| format!("{}: cannot open", path.display()))?;
+        // cut a partial last line off before appending
+        file.set_len(good).with_context(|| format!("{}: cannot truncate", path.display()))?;
+        let done = existing.iter().map(|t| (t.grid_index, t.trial)).collect();
+        Ok((Store { path, file, done }, existing))
+    }
+
+    /// Whether a trial is already recorded.
+    pub fn is_done(&self, grid_index: usize, trial: usize) -> bool {
+        self.done.contains(&(grid_index, trial))
+    }
+
+    /// Appends one trial as one line, in one write, and syncs it to disk.
+    pub fn append(&mut self, t: &TrialResult) -> anyhow::Result<()> {
+        if !self.done.insert((t.grid_index, t.trial)) {
+            return Ok(());
+        }
+        let line = serde_json::to_string(t)? + "\n";
+        self.file.write_all(line.as_bytes()).with_context(|| format!("{}: cannot append", self.path.display()))?;
+        self.file.flush()?;
+        self.file.sync_data().with_context(|| format!("{}: cannot sync", self.path.display()))
+    }
+}

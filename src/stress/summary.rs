@@ -1,0 +1,172 @@
+//! Campaign summaries: per grid point and solver, the median, 95th percentile and max of the
+//! translation and rotation errors, the clasp failure rate and the median misalignment and
+//! slip; as CSV, Markdown, and PNG plots of error against each swept key.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+use anyhow::Context as _;
+
+use super::store::TrialResult;
+
+/// Percentile by linear interpolation between order statistics (`p` in 0..=1).
+pub fn percentile(sorted: &[f64], p: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let x = p * (sorted.len() - 1) as f64;
+    let (i, f) = (x.floor() as usize, x - x.floor());
+    if i + 1 < sorted.len() { sorted[i] * (1.0 - f) + sorted[i + 1] * f } else { sorted[i] }
+}
+
+fn sorted(mut v: Vec<f64>) -> Vec<f64> {
+    v.sort_by(f64::total_cmp);
+    v
+}
+
+/// One row of the summary.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    /// Grid point index.
+    pub grid_index: usize,
+    /// Swept values.
+    pub grid_point: BTreeMap<String, f64>,
+    /// Solver.
+    pub solver: String,
+    /// Trials with a calibration from this solver.
+    pub trials: usize,
+    /// Translation error median, p95, max (mm).
+    pub translation_mm: [f64; 3],
+    /// Rotation error median, p95, max (deg).
+    pub rotation_deg: [f64; 3],
+    /// Failed clasps over attempted clasps.
+    pub failure_rate: f64,
+    /// Median of the trials' mean misalignment (mm).
+    pub misalignment_mm: f64,
+    /// Median of the trials' mean slip (mm).
+    pub slip_mm: f64,
+}
+
+/// Solvers in report order.
+pub const SOLVERS: [&str; 4] = ["gan-dai", "horn", "svd", "refined"];
+
+/// Summarises trials (any order; duplicates must already be removed).
+pub fn summarize(trials: &[TrialResult]) -> Vec<Row> {
+    let mut by_point: BTreeMap<usize, Vec<&TrialResult>> = BTreeMap::new();
+    for t in trials {
+        by_point.entry(t.grid_index).or_default().push(t);
+    }
+    let mut rows = Vec::new();
+    for (g, ts) in by_point {
+        let attempted: usize = ts.iter().map(|t| t.clasps).sum();
+        let failed: usize = ts.iter().map(|t| t.failed_clasps.len()).sum();
+        let mis = sorted(ts.iter().filter(|t| t.error.is_none()).map(|t| t.misalignment_mm.mean).collect());
+        let slip = sorted(ts.iter().filter(|t| t.error.is_none()).map(|t| t.slip_mm.mean).collect());
+        for solver in SOLVERS {
+            let tr = sorted(ts.iter().filter_map(|t| t.solvers.get(solver)).map(|e| e.translation_mm).collect());
+            let rot = sorted(ts.iter().filter_map(|t| t.solvers.get(solver)).map(|e| e.rotation_deg).collect());
+            let three = |v: &[f64]| [percentile(v, 0.5), percentile(v, 0.95), v.last().copied().unwrap_or(f64::NAN)];
+            rows.push(Row {
+                grid_index: g,
+                grid_point: ts[0].grid_point.clone(),
+                solver: solver.to_string(),
+                trials: tr.len(),
+                translation_mm: three(&tr),
+                rotation_deg: three(&rot),
+                failure_rate: if attempted > 0 { failed as f64 / attempted as f64 } else { 0.0 },
+                misalignment_mm: percentile(&mis, 0.5),
+                slip_mm: percentile(&slip, 0.5),
+            });
+        }
+    }
+    rows
+}
+
+/// `summary.csv`.
+pub fn summary_csv(rows: &[Row]) -> String {
+    let keys: Vec<String> = rows.first().map(|r| r.grid_point.keys().cloned().collect()).unwrap_or_default();
+    let mut s = String::from("grid_index");
+    for k in &keys {
+        let _ = write!(s, ",{k}");
+    }
+    s.push_str(",solver,trials,translation_mm_median,translation_mm_p95,translation_mm_max,rotation_deg_median,rotation_deg_p95,rotation_deg_max,clasp_failure_rate,misalignment_mm_median,slip_mm_median\n");
+    for r in rows {
+        let _ = write!(s, "{}", r.grid_index);
+        for k in &keys {
+            let _ = write!(s, ",{}", r.grid_point[k]);
+        }
+        let _ = writeln!(
+            s,
+            ",{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.4},{:.6},{:.6}",
+            r.solver,
+            r.trials,
+            r.translation_mm[0],
+            r.translation_mm[1],
+            r.translation_mm[2],
+            r.rotation_deg[0],
+            r.rotation_deg[1],
+            r.rotation_deg[2],
+            r.failure_rate,
+            r.misalignment_mm,
+            r.slip_mm
+        );
+    }
+    s
+}
+
+/// `summary.md`: a readable table.
+pub fn summary_md(rows: &[Row], title: &str) -> String {
+    let keys: Vec<String> = rows.first().map(|r| r.grid_point.keys().cloned().collect()).unwrap_or_default();
+    let mut s = format!("# {title}\n\n");
+    let _ = write!(s, "|");
+    for k in &keys {
+        let _ = write!(s, " {k} |");
+    }
+    s.push_str(" solver | trials | translation mm (median / p95 / max) | rotation deg (median / p95 / max) | failed clasps | misalignment mm | slip mm |\n|");
+    for _ in 0..keys.len() + 7 {
+        s.push_str("---|");
+    }
+    s.push('\n');
+    for r in rows {
+        let _ = write!(s, "|");
+        for k in &keys {
+            let _ = write!(s, " {:.4} |", r.grid_point[k]);
+        }
+        let _ = writeln!(
+            s,
+            " {} | {} | {:.3} / {:.3} / {:.3} | {:.4} / {:.4} / {:.4} | {:.1}% | {:.3} | {:.3} |",
+            r.solver,
+            r.trials,
+            r.translation_mm[0],
+            r.translation_mm[1],
+            r.translation_mm[2],
+            r.rotation_deg[0],
+            r.rotation_deg[1],
+            r.rotation_deg[2],
+            100.0 * r.failure_rate,
+            r.misalignment_mm,
+            r.slip_mm
+        );
+    }
+    s
+}
+
+/// Writes `summary.csv`, `summary.md` and one plot per swept key into `dir`.
+pub fn write_summary(dir: &Path, trials: &[TrialResult], title: &str) -> anyhow::Result<Vec<std::path::PathBuf>> {
+    let rows = summarize(trials);
+    let w = |name: &str, text: String| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).with_context(|| format!("{}: cannot write", p.display()))
+    };
+    w("summary.csv", summary_csv(&rows))?;
+    w("summary.md", summary_md(&rows, title))?;
+    let keys: Vec<String> = trials.first().map(|t| t.grid_point.keys().cloned().collect()).unwrap_or_default();
+    let mut plots = Vec::new();
+    for key in keys {
+        let path = dir.join(format!("error_vs_{}.png", key.replace('.', "_")));
+        super::plot::error_vs_key(&path, trials, &key).with_context(|| format!("{}: cannot draw", path.display()))?;
+        plots.push(path);
+    }
+    Ok(plots)
+}
