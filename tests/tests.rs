@@ -13,4 +13,6 @@ mod kinematics_models;
 #[cfg(feature = "sim")]
 mod sim_fk_agrees;
 #[cfg(feature = "sim")]
+mod stress;
+#[cfg(feature = "sim")]
 mod testbed;

@@ -1,0 +1,164 @@
+//! `handclasp stress` (issue 6): a small campaign's outputs, kill -9 and resume, jobs and
+//! shards that do not change the results. Campaigns here are 2 grid points x 3 trials of
+//! 4-clasp runs (about 0.4 s of wall time each).
+
+use std::collections::BTreeSet;
+use std::path::Path;
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use crate::cli_calibrate::{handclasp, scratch};
+
+const BASE: [&str; 8] = [
+    "stress",
+    "scenes/default.toml",
+    "--sweep",
+    "controller.grip_force_n=5:8:2",
+    "--trials",
+    "3",
+    "--set",
+    "clasps.count=4",
+];
+
+fn campaign(out: &Path, extra: &[&str]) -> std::process::Output {
+    let mut args: Vec<&str> = BASE.to_vec();
+    args.extend_from_slice(&["--out", out.to_str().unwrap()]);
+    args.extend_from_slice(extra);
+    handclasp(&args)
+}
+
+fn lines(dir: &Path) -> Vec<String> {
+    std::fs::read_to_string(dir.join("trials.jsonl")).unwrap_or_default().lines().map(String::from).collect()
+}
+
+#[test]
+fn a_small_campaign_writes_trials_summaries_and_plots() {
+    let dir = scratch("stress-small");
+    let out = campaign(&dir, &["--jobs", "2"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let l = lines(&dir);
+    assert_eq!(l.len(), 6);
+    let mut keys = BTreeSet::new();
+    let mut full = 0;
+    for line in &l {
+        let v: serde_json::Value = serde_json::from_str(line).unwrap();
+        for k in ["grid_point", "trial", "seed", "solvers", "misalignment_mm", "slip_mm", "failed_clasps"] {
+            assert!(v.get(k).is_some(), "trial lacks {k}: {line}");
+        }
+        // a trial whose clasps failed may leave too few for some solvers, or for all (`error`)
+        let complete = v["error"].is_null() && v["failed_clasps"].as_array().unwrap().is_empty();
+        for m in ["gan-dai", "horn", "svd", "refined"] {
+            match v["solvers"][m]["translation_mm"].as_f64() {
+                Some(t) => assert!(t >= 0.0 && v["solvers"][m]["rotation_deg"].as_f64().unwrap() >= 0.0),
+                None => assert!(!complete, "a complete trial lacks {m}: {line}"),
+            }
+        }
+        full += usize::from(complete);
+        keys.insert((
+            v["grid_point"]["controller.grip_force_n"].as_f64().unwrap().to_bits(),
+            v["trial"].as_u64().unwrap(),
+        ));
+    }
+    assert_eq!(keys.len(), 6, "every (grid point, trial) once");
+    assert!(full >= 3, "only {full} of 6 trials had every clasp succeed");
+    let csv = std::fs::read_to_string(dir.join("summary.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 2 * 4, "{csv}");
+    assert!(csv.lines().next().unwrap().contains("translation_mm_p95"));
+    let md = std::fs::read_to_string(dir.join("summary.md")).unwrap();
+    assert!(md.contains("| refined |"));
+    let png = std::fs::read(dir.join("error_vs_controller_grip_force_n.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    assert!(png.len() > 10_000, "the plot has content");
+    // the same campaign with one job gives the same trials, as a set of lines
+    let one = scratch("stress-one-job");
+    let out = campaign(&one, &["--jobs", "1"]);
+    assert!(out.status.success());
+    let (a, b): (BTreeSet<String>, BTreeSet<String>) =
+        (lines(&dir).into_iter().collect(), lines(&one).into_iter().collect());
+    assert_eq!(a, b);
+    assert_eq!(std::fs::read_to_string(one.join("summary.csv")).unwrap(), csv);
+    // shards 1/2 and 2/2, merged, are the whole campaign
+    let (s1, s2, merged) = (scratch("stress-shard1"), scratch("stress-shard2"), scratch("stress-merged"));
+    assert!(campaign(&s1, &["--shard", "1/2", "--jobs", "1"]).status.success());
+    assert!(campaign(&s2, &["--shard", "2/2", "--jobs", "1"]).status.success());
+    assert_eq!(lines(&s1).len() + lines(&s2).len(), 6);
+    let out =
+        handclasp(&["stress", "merge", s1.to_str().unwrap(), s2.to_str().unwrap(), "--out", merged.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(std::fs::read_to_string(merged.join("summary.csv")).unwrap(), csv);
+}
+
+#[test]
+fn a_killed_campaign_resumes_without_repeating_or_losing_a_trial() {
+    let reference = scratch("stress-reference");
+    assert!(campaign(&reference, &["--jobs", "2"]).status.success());
+    let dir = scratch("stress-killed");
+    let mut args: Vec<&str> = BASE.to_vec();
+    args.extend_from_slice(&["--out", dir.to_str().unwrap(), "--jobs", "1"]);
+    let mut child =
+        Command::new(env!("CARGO_BIN_EXE_handclasp")).args(&args).stderr(std::process::Stdio::null()).spawn().unwrap();
+    let start = Instant::now();
+    while lines(&dir).len() < 2 && start.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.kill().unwrap(); // SIGKILL: no chance to clean up
+    child.wait().unwrap();
+    let before = lines(&dir).len();
+    assert!((2..6).contains(&before), "killed after {before} trials");
+    // a torn last line, as a kill in the middle of a write would leave
+    let path = dir.join("trials.jsonl");
+    let mut text = std::fs::read_to_string(&path).unwrap();
+    text.push_str("{\"grid_point\":{\"controller.grip_");
+    std::fs::write(&path, text).unwrap();
+    let out = campaign(&dir, &["--jobs", "1"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let l = lines(&dir);
+    assert_eq!(l.len(), 6, "every trial exactly once");
+    let set: BTreeSet<String> = l.into_iter().collect();
+    assert_eq!(set.len(), 6);
+    let reference_set: BTreeSet<String> = lines(&reference).into_iter().collect();
+    assert_eq!(set, reference_set);
+    assert_eq!(
+        std::fs::read_to_string(dir.join("summary.csv")).unwrap(),
+        std::fs::read_to_string(reference.join("summary.csv")).unwrap()
+    );
+    // a folder of another campaign is refused
+    let out = handclasp(&[
+        "stress",
+        "scenes/default.toml",
+        "--sweep",
+        "controller.grip_force_n=5:8:3",
+        "--trials",
+        "3",
+        "--set",
+        "clasps.count=4",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("another campaign"));
+}
+
+#[test]
+fn bad_sweeps_are_refused_before_any_trial() {
+    let dir = scratch("stress-bad");
+    for (sweep, needle) in [
+        ("physics.nope=1:2:2", "no key `nope`"),
+        ("physics.dt_s=a:1:2", "is not a number"),
+        ("physics.dt_s=1:2:0", "COUNT"),
+    ] {
+        let out = handclasp(&[
+            "stress",
+            "scenes/default.toml",
+            "--sweep",
+            sweep,
+            "--trials",
+            "1",
+            "--out",
+            dir.to_str().unwrap(),
+        ]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{sweep}: {stderr}");
+        assert!(stderr.contains(needle), "{sweep}: `{needle}` not in {stderr}");
+    }
+}
