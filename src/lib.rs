@@ -10,6 +10,8 @@ pub mod calib;
 pub mod cli;
 pub mod data;
 pub mod kinematics;
+#[cfg(feature = "record")]
+pub mod record;
 pub mod report;
 #[cfg(feature = "sim")]
 pub mod run;

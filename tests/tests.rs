@@ -10,6 +10,8 @@ mod cli_readings;
 mod common;
 mod kinematics_bad_urdf;
 mod kinematics_models;
+#[cfg(feature = "record")]
+mod recording;
 #[cfg(feature = "sim")]
 mod sim_fk_agrees;
 #[cfg(feature = "sim")]

@@ -33,9 +33,12 @@ pub struct RunArgs {
     /// (repeatable; the key must exist in the scene).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
-    /// Write a Rerun recording here.
+    /// Write a Rerun recording here (open it with the viewer of the same version: `rerun FILE.rrd`).
     #[arg(long, value_name = "FILE.rrd")]
     pub rrd: Option<PathBuf>,
+    /// Stream the recording to a Rerun viewer started now (for a person watching live).
+    #[arg(long, conflicts_with = "rrd")]
+    pub spawn: bool,
 }
 
 /// Progress on stderr: a line per clasp.
@@ -66,18 +69,37 @@ pub(crate) fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         overrides.push((k.trim().to_string(), v.trim().to_string()));
     }
     let scene = load_scene(&args.scene, &overrides)?;
-    if args.rrd.is_some() {
-        anyhow::bail!("--rrd: recordings are not implemented yet (see the open issue on Rerun recordings)");
-    }
     let method = args.method.unwrap_or(scene.method);
     let mut progress = Progress { terminal: std::io::stderr().is_terminal() };
-    let result = run_scene(&scene, method, &mut progress)?;
+    let sink = match (&args.rrd, args.spawn) {
+        (Some(p), _) => Some(crate::record::Sink::File(p.clone())),
+        (None, true) => Some(crate::record::Sink::Spawn),
+        (None, false) => None,
+    };
+    let (result, recorder) = match &sink {
+        Some(sink) => {
+            let live = matches!(sink, crate::record::Sink::Spawn);
+            let mut recorder = crate::record::Recorder::new(crate::record::open(sink)?, live);
+            let result = run_scene(&scene, method, &mut crate::record::Both(&mut progress, &mut recorder))?;
+            (result, Some(recorder))
+        }
+        None => (run_scene(&scene, method, &mut progress)?, None),
+    };
     if progress.terminal {
         eprintln!();
     }
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
     write_outputs(&out, &scene, &result)?;
-    print!("{}", run_report(&scene, &result));
+    let report = run_report(&scene, &result);
+    print!("{report}");
+    if let Some(recorder) = recorder {
+        if let Some(e) = recorder.finish(&report) {
+            anyhow::bail!("recording: {e}");
+        }
+        if let Some(p) = &args.rrd {
+            println!("wrote {}", p.display());
+        }
+    }
     println!("wrote {}/readings.csv, truth.csv, result.json", out.display());
     Ok(if result.within_tolerance { ExitCode::SUCCESS } else { ExitCode::from(super::EXIT_TOLERANCE) })
 }

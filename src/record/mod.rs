@@ -1,0 +1,481 @@
+//! Rerun recordings of a scene run: the only module that knows Rerun.
+//!
+//! Entity paths and the application id are constants here. Timelines: `sim_time` (seconds
+//! of simulated time, decimated to [`RATE_HZ`]) for the moving cell, and `clasp` (the clasp
+//! index) for per-clasp results and the running calibration.
+//!
+//! Geometry is logged from the URDF collision primitives (box, cylinder, sphere, capsule),
+//! each as a static child of its link's entity; a `<mesh>` is logged as an `Asset3D` from
+//! its file when that file exists, so a user's mesh URDF shows too. (Rerun's own URDF
+//! importer needs the heavy `importers` feature and a file per robot, while our robots are
+//! built by attaching tools in memory.)
+
+use std::path::Path;
+
+use nalgebra::{Isometry3, Point3, Vector3};
+use rerun::RecordingStream;
+
+use crate::calib::{CalibOptions, ClaspPair, Method, calibrate, forms};
+use crate::sim::{Cell, ClaspFailure, ClaspRecord, Observer, Which};
+
+/// Application id of every recording.
+pub const APP_ID: &str = "handclasp";
+/// Root of the 3D scene.
+pub const WORLD: &str = "world";
+/// Calibration error series (per solver).
+pub const ERRORS: &str = "errors";
+/// Finger position series.
+pub const FINGERS: &str = "plots/fingers";
+/// The final report document.
+pub const REPORT: &str = "report";
+/// Text log of warnings and failed clasps.
+pub const LOG: &str = "log";
+/// Misalignment arrows, one per successful clasp so far.
+pub const MISALIGNMENT: &str = "world/clasps/misalignment";
+/// Scale of the misalignment arrows (0.1 mm shows as 10 mm).
+pub const MISALIGNMENT_SCALE: f32 = 100.0;
+/// Decimation rate of the `sim_time` timeline (Hz).
+pub const RATE_HZ: f64 = 60.0;
+
+fn v3(p: &Vector3<f64>) -> [f32; 3] {
+    [p.x as f32, p.y as f32, p.z as f32]
+}
+
+fn transform(x: &Isometry3<f64>) -> rerun::Transform3D {
+    let q = x.rotation;
+    rerun::Transform3D::from_translation_rotation(
+        v3(&x.translation.vector),
+        rerun::Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32]),
+    )
+}
+
+fn robot_path(which: Which) -> &'static str {
+    match which {
+        Which::A => "world/a",
+        Which::B => "world/b",
+    }
+}
+
+/// Records a run into a Rerun stream.
+pub struct Recorder {
+    rec: RecordingStream,
+    /// Log the cell every this many steps (0 until the first step).
+    every: u64,
+    clasps: Vec<ClaspRecord>,
+    points_nominal: Vec<([f32; 3], [f32; 3])>,
+    failures: usize,
+    error: Option<String>,
+    /// Log each frame at once (a live viewer) or buffer columns and send them at the end
+    /// (a file: one chunk per entity instead of one per frame, several times cheaper).
+    live: bool,
+    poses: std::collections::BTreeMap<String, (Vec<f64>, Vec<[f32; 3]>, Vec<rerun::Quaternion>)>,
+    scalars: std::collections::BTreeMap<String, (Vec<f64>, Vec<f64>)>,
+    points: std::collections::BTreeMap<String, (Vec<f64>, Vec<[f32; 3]>)>,
+    /// Whether the last logged frame had contacts (an empty frame is logged once, to clear).
+    had_contacts: bool,
+}
+
+impl Recorder {
+    /// A recorder on `rec`; the static geometry is logged at the first step.
+    pub fn new(rec: RecordingStream, live: bool) -> Recorder {
+        Recorder {
+            rec,
+            every: 0,
+            clasps: Vec::new(),
+            points_nominal: Vec::new(),
+            failures: 0,
+            error: None,
+            live,
+            poses: Default::default(),
+            scalars: Default::default(),
+            points: Default::default(),
+            had_contacts: false,
+        }
+    }
+
+    fn send_buffered(&mut self) {
+        let poses = std::mem::take(&mut self.poses);
+        let scalars = std::mem::take(&mut self.scalars);
+        let points = std::mem::take(&mut self.points);
+        self.try_log(|rec| {
+            for (path, (times, p)) in points {
+                let cols = rerun::Points3D::update_fields().with_positions(p).columns_of_unit_batches()?;
+                rec.send_columns(path.as_str(), [rerun::log::TimeColumn::new_duration_secs("sim_time", times)], cols)?;
+                let style = if path.ends_with("commanded") {
+                    rerun::Points3D::update_fields()
+                        .with_radii([0.004])
+                        .with_colors([rerun::Color::from_rgb(240, 240, 60)])
+                } else {
+                    rerun::Points3D::update_fields()
+                        .with_radii([0.003])
+                        .with_colors([rerun::Color::from_rgb(60, 220, 90)])
+                };
+                rec.log_static(path.as_str(), &style)?;
+            }
+            for (path, (times, trans, quats)) in poses {
+                let cols = rerun::Transform3D::update_fields()
+                    .with_many_translation(trans)
+                    .with_many_quaternion(quats)
+                    .columns_of_unit_batches()?;
+                rec.send_columns(path.as_str(), [rerun::log::TimeColumn::new_duration_secs("sim_time", times)], cols)?;
+            }
+            for (path, (times, values)) in scalars {
+                let cols = rerun::Scalars::update_fields().with_scalars(values).columns_of_unit_batches()?;
+                rec.send_columns(path.as_str(), [rerun::log::TimeColumn::new_duration_secs("sim_time", times)], cols)?;
+            }
+            Ok(())
+        });
+    }
+
+    fn start(&mut self, cell: &Cell) {
+        let dt = cell.world.integration_parameters.dt as f64;
+        self.every = ((1.0 / RATE_HZ) / dt).round().max(1.0) as u64;
+        self.try_log(|rec| {
+            rec.log_static(WORLD, &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
+            rec.log_static("world/origin", &rerun::TransformAxes3D::new(0.3))?;
+            Ok(())
+        });
+        for which in [Which::A, Which::B] {
+            self.log_geometry(cell, which);
+        }
+    }
+
+    /// The first logging error, if any (logging never stops the run).
+    pub fn error(&self) -> Option<&str> {
+        self.error.as_deref()
+    }
+
+    fn try_log(&mut self, f: impl FnOnce(&RecordingStream) -> anyhow::Result<()>) {
+        if let Err(e) = f(&self.rec)
+            && self.error.is_none()
+        {
+            self.error = Some(e.to_string());
+        }
+    }
+
+    fn log_geometry(&mut self, cell: &Cell, which: Which) {
+        let robot = cell.robot(which);
+        let base = robot_path(which);
+        let color = match which {
+            Which::A => rerun::Color::from_rgb(80, 130, 210),
+            Which::B => rerun::Color::from_rgb(235, 120, 40),
+        };
+        let urdf_dir = robot.truth.arm_path.parent().unwrap_or(Path::new(".")).to_path_buf();
+        let tool_dir = robot.truth.tool_path.as_ref().and_then(|p| p.parent()).unwrap_or(Path::new(".")).to_path_buf();
+        let links: Vec<urdf_rs::Link> = robot.truth.robot.links.clone();
+        let truth_base = robot.sim.world_from_base;
+        let bodies = robot.sim.bodies.clone();
+        for link in links {
+            if !bodies.contains_key(&link.name) {
+                continue;
+            }
+            for (i, c) in link.collision.iter().enumerate() {
+                let path = format!("{base}/{}/collision_{i}", link.name);
+                let origin = crate::kinematics::origin_isometry(c.origin.xyz.0, c.origin.rpy.0);
+                let geometry = c.geometry.clone();
+                let (urdf_dir, tool_dir) = (urdf_dir.clone(), tool_dir.clone());
+                self.try_log(|rec| {
+                    rec.log_static(path.as_str(), &transform(&origin))?;
+                    let logged: rerun::RecordingStreamResult<()> = match geometry {
+                        urdf_rs::Geometry::Box { size } => rec.log_static(
+                            path.as_str(),
+                            &rerun::Boxes3D::from_half_sizes([[
+                                size[0] as f32 / 2.0,
+                                size[1] as f32 / 2.0,
+                                size[2] as f32 / 2.0,
+                            ]])
+                            .with_colors([color])
+                            .with_fill_mode(rerun::FillMode::Solid),
+                        ),
+                        urdf_rs::Geometry::Cylinder { radius, length } => rec.log_static(
+                            path.as_str(),
+                            &rerun::Cylinders3D::from_lengths_and_radii([length as f32], [radius as f32])
+                                .with_colors([color])
+                                .with_fill_mode(rerun::FillMode::Solid),
+                        ),
+                        urdf_rs::Geometry::Capsule { radius, length } => rec.log_static(
+                            path.as_str(),
+                            &rerun::Capsules3D::from_lengths_and_radii([length as f32], [radius as f32])
+                                .with_colors([color]),
+                        ),
+                        urdf_rs::Geometry::Sphere { radius } => rec.log_static(
+                            path.as_str(),
+                            &rerun::Ellipsoids3D::from_radii([radius as f32])
+                                .with_colors([color])
+                                .with_fill_mode(rerun::FillMode::Solid),
+                        ),
+                        urdf_rs::Geometry::Mesh { filename, .. } => {
+                            let candidates = [urdf_dir.join(&filename), tool_dir.join(&filename)];
+                            match candidates.iter().find(|p| p.is_file()) {
+                                Some(p) => rec.log_static(path.as_str(), &rerun::Asset3D::from_file_path(p)?),
+                                None => rec.log_static(
+                                    LOG,
+                                    &rerun::TextLog::new(format!(
+                                        "mesh `{filename}` of link {} not found: not drawn",
+                                        link.name
+                                    ))
+                                    .with_level(rerun::TextLogLevel::WARN),
+                                ),
+                            }
+                        }
+                    };
+                    Ok(logged?)
+                });
+            }
+        }
+        self.try_log(|rec| {
+            rec.log_static(
+                format!("world/truth/base_{}", if which == Which::A { "a" } else { "b" }),
+                &transform(&truth_base),
+            )?;
+            rec.log_static(
+                format!("world/truth/base_{}/axes", if which == Which::A { "a" } else { "b" }),
+                &rerun::TransformAxes3D::new(0.2),
+            )?;
+            Ok(())
+        });
+    }
+
+    fn log_cell(&mut self, cell: &Cell) {
+        let t = cell.time_s;
+        let mut poses = Vec::new();
+        for which in [Which::A, Which::B] {
+            let robot = cell.robot(which);
+            for name in robot.sim.bodies.keys() {
+                if let Some(x) = robot.sim.link_pose(&cell.world, name) {
+                    poses.push((format!("{}/{name}", robot_path(which)), x));
+                }
+            }
+        }
+        poses.sort_by(|a, b| a.0.cmp(&b.0));
+        let fingers: Vec<(String, f64)> = cell
+            .b
+            .fingers
+            .iter()
+            .map(|f| (format!("{FINGERS}/{}", f.name), cell.b.sim.coord(&cell.world, &f.dof) * 1e3))
+            .collect();
+        let contacts = cell.grip_contacts();
+        let dt = cell.world.integration_parameters.dt as f64;
+        let tcp: Vec<(String, [f32; 3], [f32; 3])> = [Which::A, Which::B]
+            .iter()
+            .map(|w| {
+                let r = cell.robot(*w);
+                let commanded = r.sim.world_from_base * r.nominal.chain.base_from_tip(&r.command);
+                let actual = r.tcp_world(&cell.world);
+                (
+                    format!("world/tcp/{}", if *w == Which::A { "a" } else { "b" }),
+                    v3(&commanded.translation.vector),
+                    v3(&actual.translation.vector),
+                )
+            })
+            .collect();
+        if !self.live {
+            for (path, x) in &poses {
+                let e = self.poses.entry(path.clone()).or_default();
+                let q = x.rotation;
+                e.0.push(t);
+                e.1.push(v3(&x.translation.vector));
+                e.2.push(rerun::Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32]));
+            }
+            for (path, v) in &fingers {
+                let e = self.scalars.entry(path.clone()).or_default();
+                e.0.push(t);
+                e.1.push(*v);
+            }
+        }
+        let (live, had_contacts) = (self.live, self.had_contacts);
+        self.try_log(|rec| {
+            rec.set_duration_secs("sim_time", t);
+            if live {
+                for (path, x) in &poses {
+                    rec.log(path.as_str(), &transform(x))?;
+                }
+                for (path, v) in &fingers {
+                    rec.log(path.as_str(), &rerun::Scalars::single(*v))?;
+                }
+            }
+            if !contacts.is_empty() || had_contacts {
+                let points: Vec<[f32; 3]> = contacts.iter().map(|(p, _)| v3(p)).collect();
+                // impulse over the step is the force; 1 cm per N
+                let arrows: Vec<[f32; 3]> = contacts.iter().map(|(_, j)| v3(&(j / dt * 0.01))).collect();
+                rec.log("world/contacts", &rerun::Points3D::new(points.clone()).with_radii([0.002]))?;
+                rec.log(
+                    "world/contacts/force",
+                    &rerun::Arrows3D::from_vectors(arrows).with_origins(points).with_labels(["force, 1 cm per N"]),
+                )?;
+            }
+            if live {
+                for (path, c, a) in &tcp {
+                    rec.log(format!("{path}/commanded"), &rerun::Points3D::new([*c]).with_radii([0.004]))?;
+                    rec.log(format!("{path}/actual"), &rerun::Points3D::new([*a]).with_radii([0.003]))?;
+                }
+            }
+            Ok(())
+        });
+        self.had_contacts = !contacts.is_empty();
+        if !self.live {
+            for (path, c, a) in tcp {
+                for (suffix, p) in [("commanded", c), ("actual", a)] {
+                    let e = self.points.entry(format!("{path}/{suffix}")).or_default();
+                    e.0.push(t);
+                    e.1.push(p);
+                }
+            }
+        }
+    }
+
+    /// Logs the final report and the default blueprint, and flushes.
+    pub fn finish(mut self, report: &str) -> Option<String> {
+        self.send_buffered();
+        let report = report.to_string();
+        self.try_log(|rec| {
+            rec.log_static(REPORT, &rerun::TextDocument::from_markdown(format!("```\n{report}\n```")))?;
+            let blueprint = rerun::blueprint::Blueprint::new(rerun::blueprint::Horizontal::new([
+                rerun::blueprint::Spatial3DView::new("cell").with_origin(WORLD).into(),
+                rerun::blueprint::Vertical::new([
+                    rerun::blueprint::TimeSeriesView::new("calibration error").with_origin(ERRORS).into(),
+                    rerun::blueprint::TimeSeriesView::new("fingers (mm)").with_origin(FINGERS).into(),
+                    rerun::blueprint::TextDocumentView::new("report").with_origin(REPORT).into(),
+                    rerun::blueprint::TextLogView::new("log").with_origin(LOG).into(),
+                ])
+                .into(),
+            ]));
+            blueprint.send(rec, rerun::blueprint::BlueprintActivation::default())?;
+            rec.flush_blocking()?;
+            Ok(())
+        });
+        let _ = self.failures;
+        self.error
+    }
+}
+
+impl Observer for Recorder {
+    fn step(&mut self, cell: &Cell) {
+        if self.every == 0 {
+            self.start(cell);
+        }
+        if cell.steps % self.every == 0 {
+            self.log_cell(cell);
+        }
+    }
+
+    fn clasp(&mut self, cell: &Cell, record: &ClaspRecord) {
+        self.clasps.push(record.clone());
+        let k = self.clasps.len() as i64;
+        let a = cell.robot(Which::A);
+        let b = cell.robot(Which::B);
+        let pa = a.sim.world_from_base * Point3::from(a.nominal.chain.base_from_tip(&record.q_a).translation.vector);
+        let pb = b.sim.world_from_base * Point3::from(b.nominal.chain.base_from_tip(&record.q_b).translation.vector);
+        self.points_nominal.push((v3(&pa.coords), v3(&pb.coords)));
+        let probes: Vec<[f32; 3]> = self.clasps.iter().map(|c| v3(&c.truth.probe_world.coords)).collect();
+        let centres: Vec<[f32; 3]> = self.clasps.iter().map(|c| v3(&c.truth.clasp_world.coords)).collect();
+        let arrows: Vec<[f32; 3]> =
+            self.clasps.iter().map(|c| v3(&(c.truth.misalignment_m * MISALIGNMENT_SCALE as f64))).collect();
+        let labels: Vec<String> = self
+            .clasps
+            .iter()
+            .map(|c| format!("{} x{MISALIGNMENT_SCALE}: {:.3} mm", c.id, c.truth.misalignment_m.norm() * 1e3))
+            .collect();
+        // the running calibration from the clasps so far, per solver
+        let pairs: Vec<ClaspPair> = self
+            .clasps
+            .iter()
+            .map(|c| {
+                ClaspPair::new(
+                    c.id.clone(),
+                    Point3::from(a.nominal.chain.base_from_tip(&c.q_a).translation.vector),
+                    Point3::from(b.nominal.chain.base_from_tip(&c.q_b).translation.vector),
+                )
+            })
+            .collect();
+        let truth = a.sim.world_from_base.inverse() * b.sim.world_from_base;
+        let estimates: Vec<(Method, Isometry3<f64>, f64, f64)> = if pairs.len() >= 4 {
+            Method::ALL
+                .iter()
+                .filter_map(|m| {
+                    calibrate(&pairs, &CalibOptions::with_method(*m)).ok().map(|c| (*m, c.base_a_from_base_b))
+                })
+                .map(|(m, x)| {
+                    let (rot, trans) = forms::transform_error(&x, &truth);
+                    (m, a.sim.world_from_base * x, trans * 1e3, rot.to_degrees())
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let nominal = self.points_nominal.clone();
+        self.try_log(|rec| {
+            rec.set_time_sequence("clasp", k);
+            rec.log("world/clasps/probe_true", &rerun::Points3D::new(probes.clone()).with_radii([0.003]))?;
+            rec.log("world/clasps/clasp_centre_true", &rerun::Points3D::new(centres).with_radii([0.002]))?;
+            rec.log(MISALIGNMENT, &rerun::Arrows3D::from_vectors(arrows).with_origins(probes).with_labels(labels))?;
+            rec.log(
+                "world/clasps/nominal_fk_a",
+                &rerun::Points3D::new(nominal.iter().map(|p| p.0)).with_radii([0.0025]),
+            )?;
+            rec.log(
+                "world/clasps/nominal_fk_b",
+                &rerun::Points3D::new(nominal.iter().map(|p| p.1)).with_radii([0.0025]),
+            )?;
+            for (m, x, tmm, rdeg) in &estimates {
+                rec.log(format!("world/estimate/{}", m.name()), &transform(x))?;
+                rec.log(format!("world/estimate/{}/axes", m.name()), &rerun::TransformAxes3D::new(0.15))?;
+                rec.log(format!("{ERRORS}/translation_mm/{}", m.name()), &rerun::Scalars::single(*tmm))?;
+                rec.log(format!("{ERRORS}/rotation_deg/{}", m.name()), &rerun::Scalars::single(*rdeg))?;
+            }
+            rec.disable_timeline("clasp");
+            Ok(())
+        });
+    }
+
+    fn failed(&mut self, failure: &ClaspFailure) {
+        self.failures += 1;
+        let text = format!("clasp {} failed ({}): {}", failure.clasp, failure.kind, failure.message);
+        self.try_log(|rec| Ok(rec.log(LOG, &rerun::TextLog::new(text).with_level(rerun::TextLogLevel::WARN))?));
+    }
+
+    fn progress(&mut self, k: usize, n: usize) {
+        let text = format!("clasp {}/{n} begins", k + 1);
+        self.try_log(|rec| Ok(rec.log(LOG, &rerun::TextLog::new(text).with_level(rerun::TextLogLevel::INFO))?));
+    }
+}
+
+/// Where a recording goes.
+#[derive(Debug, Clone)]
+pub enum Sink {
+    /// A `.rrd` file.
+    File(std::path::PathBuf),
+    /// A viewer spawned now (a person watching live).
+    Spawn,
+}
+
+/// Opens a recording stream.
+pub fn open(sink: &Sink) -> anyhow::Result<RecordingStream> {
+    let builder = rerun::RecordingStreamBuilder::new(APP_ID);
+    Ok(match sink {
+        Sink::File(p) => builder.save(p).map_err(|e| anyhow::anyhow!("{}: cannot record: {e}", p.display()))?,
+        Sink::Spawn => builder.spawn().map_err(|e| anyhow::anyhow!("--spawn: cannot start a viewer: {e}"))?,
+    })
+}
+
+/// Two observers at once (progress and recording).
+pub struct Both<'a, A: Observer, B: Observer>(pub &'a mut A, pub &'a mut B);
+
+impl<A: Observer, B: Observer> Observer for Both<'_, A, B> {
+    fn step(&mut self, cell: &Cell) {
+        self.0.step(cell);
+        self.1.step(cell);
+    }
+    fn clasp(&mut self, cell: &Cell, record: &ClaspRecord) {
+        self.0.clasp(cell, record);
+        self.1.clasp(cell, record);
+    }
+    fn failed(&mut self, failure: &ClaspFailure) {
+        self.0.failed(failure);
+        self.1.failed(failure);
+    }
+    fn progress(&mut self, k: usize, n: usize) {
+        self.0.progress(k, n);
+        self.1.progress(k, n);
+    }
+}

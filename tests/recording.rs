@@ -1,0 +1,73 @@
+//! Rerun recordings (issue 5): the default scene recorded to a file, decoded back with
+//! rerun's own decoder, and the expected entities found with the expected row counts.
+
+use std::collections::HashMap;
+
+use rerun::external::re_log_encoding::Decoder;
+use rerun::log::{Chunk, LogMsg};
+
+use crate::cli_calibrate::{handclasp, scratch};
+
+/// Rows per entity path (recording store only), and the instance count of each entity's last row.
+fn decode(path: &std::path::Path) -> (HashMap<String, usize>, HashMap<String, Vec<String>>, bool) {
+    let file = std::io::BufReader::new(std::fs::File::open(path).unwrap());
+    let mut rows: HashMap<String, usize> = HashMap::new();
+    let mut timelines: HashMap<String, Vec<String>> = HashMap::new();
+    let mut blueprint = false;
+    for msg in Decoder::<LogMsg>::decode_eager(file).unwrap() {
+        let msg = msg.unwrap();
+        if let LogMsg::ArrowMsg(store, arrow) = &msg {
+            if store.is_blueprint() {
+                blueprint = true;
+                continue;
+            }
+            let chunk = Chunk::from_arrow_msg(arrow).unwrap();
+            let name = chunk.entity_path().to_string();
+            *rows.entry(name.clone()).or_default() += chunk.num_rows();
+            let t = timelines.entry(name).or_default();
+            for tl in chunk.timelines().keys() {
+                if !t.contains(&tl.to_string()) {
+                    t.push(tl.to_string());
+                }
+            }
+        }
+    }
+    (rows, timelines, blueprint)
+}
+
+#[test]
+fn the_default_scene_recording_has_the_cell_the_clasps_and_the_errors() {
+    let dir = scratch("recording");
+    let rrd = dir.join("default.rrd");
+    let out =
+        handclasp(&["run", "scenes/default.toml", "--out", dir.to_str().unwrap(), "--rrd", rrd.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let size = std::fs::metadata(&rrd).unwrap().len();
+    assert!(size < 30 * 1024 * 1024, "recording is {size} bytes");
+    let result: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("result.json")).unwrap()).unwrap();
+    let clasps = result["clasps_used"].as_u64().unwrap() as usize;
+    let steps = result["steps"].as_u64().unwrap() as usize;
+    let (rows, timelines, blueprint) = decode(&rrd);
+    let find = |suffix: &str| rows.iter().find(|(k, _)| k.ends_with(suffix)).map(|(_, v)| *v);
+    // link poses on the sim_time timeline, decimated from 240 Hz to 60 Hz
+    let forearm = find("/world/a/forearm_link").expect("A's forearm poses");
+    assert!((forearm as i64 - (steps / 4) as i64).abs() <= 1, "{forearm} pose rows for {steps} steps");
+    assert!(timelines.iter().any(|(k, t)| k.ends_with("/world/a/forearm_link") && t.contains(&"sim_time".to_string())));
+    assert!(find("/world/b/finger_1").is_some(), "finger poses");
+    assert!(find("/world/a/probe_tcp/collision_0").is_some(), "probe geometry");
+    // one misalignment row per successful clasp, on the clasp timeline
+    assert_eq!(find("/world/clasps/misalignment"), Some(clasps));
+    assert!(
+        timelines.iter().any(|(k, t)| k.ends_with("/world/clasps/misalignment") && t.contains(&"clasp".to_string()))
+    );
+    // error series per solver, one value per clasp from the fourth on
+    for m in ["gan-dai", "horn", "svd", "refined"] {
+        assert_eq!(find(&format!("/errors/translation_mm/{m}")), Some(clasps - 3), "{m}");
+        assert_eq!(find(&format!("/errors/rotation_deg/{m}")), Some(clasps - 3), "{m}");
+    }
+    assert_eq!(find("/report"), Some(1), "the report document");
+    assert!(find("/world/contacts").is_some(), "contact points");
+    assert!(find("/world/tcp/b/commanded").is_some() && find("/world/tcp/b/actual").is_some());
+    assert!(blueprint, "a default blueprint");
+}
