@@ -17,7 +17,9 @@ fn bench(c: &mut Criterion) {
     let rrd = std::env::temp_dir().join(format!("handclasp-bench-{}.rrd", std::process::id()));
     let mut g = c.benchmark_group("record");
     g.sample_size(10);
-    g.bench_function("default_scene_plain", |b| b.iter(|| run_scene(&scene, Method::Refined, &mut NoObserver).expect("run")));
+    g.bench_function("default_scene_plain", |b| {
+        b.iter(|| run_scene(&scene, Method::Refined, &mut NoObserver).expect("run"))
+    });
     g.bench_function("default_scene_rrd", |b| {
         b.iter(|| {
             let mut rec = Recorder::new(open(&Sink::File(rrd.clone())).expect("sink"), false);

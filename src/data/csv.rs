@@ -89,6 +89,18 @@ impl CsvTable {
         }
     }
 
+    /// The clasp id in column 0 of `row`: not empty and not seen before (recorded in `seen`).
+    pub fn clasp_id(&self, row: &CsvRow, seen: &mut std::collections::HashSet<String>) -> Result<String, DataError> {
+        let id = row.fields[0].clone();
+        if id.is_empty() {
+            return Err(self.field_error(row, 0, "empty clasp id"));
+        }
+        if !seen.insert(id.clone()) {
+            return Err(self.field_error(row, 0, format!("clasp `{id}` appears twice")));
+        }
+        Ok(id)
+    }
+
     /// Parses field `col` of `row` as a finite number.
     pub fn number(&self, row: &CsvRow, col: usize) -> Result<f64, DataError> {
         let text = &row.fields[col];

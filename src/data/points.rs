@@ -41,13 +41,7 @@ fn pairs_from_table(t: &CsvTable) -> Result<Vec<ClaspPair>, DataError> {
     let mut seen = HashSet::new();
     let mut pairs = Vec::with_capacity(t.rows.len());
     for row in &t.rows {
-        let id = row.fields[0].clone();
-        if id.is_empty() {
-            return Err(t.field_error(row, 0, "empty clasp id"));
-        }
-        if !seen.insert(id.clone()) {
-            return Err(t.field_error(row, 0, format!("clasp `{id}` appears twice")));
-        }
+        let id = t.clasp_id(row, &mut seen)?;
         let v: Vec<f64> = (1..7).map(|c| t.number(row, c)).collect::<Result<_, _>>()?;
         let weight = if has_weight { t.number(row, 7)? } else { 1.0 };
         if weight < 0.0 {

@@ -77,13 +77,7 @@ fn from_table(t: &CsvTable, joints_a: &[String], joints_b: &[String]) -> Result<
     let mut seen = std::collections::HashSet::new();
     let mut clasps = Vec::new();
     for row in &t.rows {
-        let id = row.fields[0].clone();
-        if id.is_empty() {
-            return Err(t.field_error(row, 0, "empty clasp id"));
-        }
-        if !seen.insert(id.clone()) {
-            return Err(t.field_error(row, 0, format!("clasp `{id}` appears twice")));
-        }
+        let id = t.clasp_id(row, &mut seen)?;
         let read = |names: &[String], prefix: &str| -> Result<Vec<f64>, DataError> {
             names.iter().map(|j| t.number(row, col_of[format!("{prefix}.{j}").as_str()])).collect()
         };

@@ -56,6 +56,9 @@ fn robot_path(which: Which) -> &'static str {
     }
 }
 
+/// Times, translations and rotations of one entity's buffered poses.
+type PoseSeries = (Vec<f64>, Vec<[f32; 3]>, Vec<rerun::Quaternion>);
+
 /// Records a run into a Rerun stream.
 pub struct Recorder {
     rec: RecordingStream,
@@ -63,12 +66,11 @@ pub struct Recorder {
     every: u64,
     clasps: Vec<ClaspRecord>,
     points_nominal: Vec<([f32; 3], [f32; 3])>,
-    failures: usize,
     error: Option<String>,
     /// Log each frame at once (a live viewer) or buffer columns and send them at the end
     /// (a file: one chunk per entity instead of one per frame, several times cheaper).
     live: bool,
-    poses: std::collections::BTreeMap<String, (Vec<f64>, Vec<[f32; 3]>, Vec<rerun::Quaternion>)>,
+    poses: std::collections::BTreeMap<String, PoseSeries>,
     scalars: std::collections::BTreeMap<String, (Vec<f64>, Vec<f64>)>,
     points: std::collections::BTreeMap<String, (Vec<f64>, Vec<[f32; 3]>)>,
     /// Whether the last logged frame had contacts (an empty frame is logged once, to clear).
@@ -83,7 +85,6 @@ impl Recorder {
             every: 0,
             clasps: Vec::new(),
             points_nominal: Vec::new(),
-            failures: 0,
             error: None,
             live,
             poses: Default::default(),
@@ -344,7 +345,6 @@ impl Recorder {
             rec.flush_blocking()?;
             Ok(())
         });
-        let _ = self.failures;
         self.error
     }
 }
@@ -354,7 +354,7 @@ impl Observer for Recorder {
         if self.every == 0 {
             self.start(cell);
         }
-        if cell.steps % self.every == 0 {
+        if cell.steps.is_multiple_of(self.every) {
             self.log_cell(cell);
         }
     }
@@ -429,7 +429,6 @@ impl Observer for Recorder {
     }
 
     fn failed(&mut self, failure: &ClaspFailure) {
-        self.failures += 1;
         let text = format!("clasp {} failed ({}): {}", failure.clasp, failure.kind, failure.message);
         self.try_log(|rec| Ok(rec.log(LOG, &rerun::TextLog::new(text).with_level(rerun::TextLogLevel::WARN))?));
     }

@@ -103,8 +103,6 @@ pub struct ClaspPlan {
     pub q_b_standoff: Vec<f64>,
     /// B's approach waypoints (stand-off to clasp).
     pub approach: Vec<Vec<f64>>,
-    /// B's commanded TCP poses along the approach (base B), for recordings.
-    pub approach_poses_in_b: Vec<Isometry3<f64>>,
 }
 
 /// Everything a scene run produced.
@@ -199,7 +197,6 @@ pub fn plan_clasp(
     }
     let n = scene.motion.approach_waypoints;
     let mut approach = Vec::with_capacity(n);
-    let mut poses = Vec::with_capacity(n);
     let mut q = rs.q.clone();
     for k in 1..=n {
         let pose = back(scene.motion.standoff_m * (1.0 - k as f64 / n as f64));
@@ -209,19 +206,11 @@ pub fn plan_clasp(
         }
         q = r.q;
         approach.push(q.clone());
-        poses.push(pose);
     }
     if min_singular_value(b_chain, &q) < scene.limits.min_singular_value {
         return Err("robot B: the clasp pose is too close to a singularity".into());
     }
-    Ok(ClaspPlan {
-        id: id.into(),
-        target_in_a: *target,
-        q_a: ra.q,
-        q_b_standoff: rs.q,
-        approach,
-        approach_poses_in_b: poses,
-    })
+    Ok(ClaspPlan { id: id.into(), target_in_a: *target, q_a: ra.q, q_b_standoff: rs.q, approach })
 }
 
 /// Plans every clasp of the scene. Explicit targets that cannot be reached are errors naming

@@ -155,7 +155,7 @@ pub fn run_campaign(
     if let Some(first) = all.first() {
         load_scene(&c.scene, &trial_overrides(c, first))?;
     }
-    let (mut store, existing) = Store::open(dir, c)?;
+    let mut store = Store::open(dir, c)?;
     let todo: Vec<TrialSpec> = all.iter().filter(|t| !store.is_done(t.grid_index, t.trial)).cloned().collect();
     let mut progress = Progress::new(all.len(), all.len() - todo.len());
     let next = AtomicUsize::new(0);
@@ -190,7 +190,6 @@ pub fn run_campaign(
     if let Some(e) = write_error.into_inner().unwrap_or_else(|p| p.into_inner()) {
         return Err(e);
     }
-    let _ = existing;
     let (trials, _) = read_trials(&dir.join("trials.jsonl"))?;
     Ok(trials)
 }
@@ -212,7 +211,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> anyhow::Result<Vec<TrialResult>> {
         }
     }
     let campaign = campaign.context("no folders to merge")?;
-    let (mut store, _) = Store::open(out, &campaign)?;
+    let mut store = Store::open(out, &campaign)?;
     for t in trials.values() {
         store.append(t)?;
     }

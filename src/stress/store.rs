@@ -110,7 +110,7 @@ pub fn read_trials(path: &Path) -> anyhow::Result<(Vec<TrialResult>, u64)> {
 
 impl Store {
     /// Opens (or creates) a campaign folder; refuses one that holds another campaign.
-    pub fn open(dir: &Path, campaign: &Campaign) -> anyhow::Result<(Store, Vec<TrialResult>)> {
+    pub fn open(dir: &Path, campaign: &Campaign) -> anyhow::Result<Store> {
         std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create", dir.display()))?;
         let manifest = dir.join(MANIFEST);
         let text = serde_json::to_string_pretty(campaign)? + "\n";
@@ -139,7 +139,7 @@ impl Store {
         // cut a partial last line off before appending
         file.set_len(good).with_context(|| format!("{}: cannot truncate", path.display()))?;
         let done = existing.iter().map(|t| (t.grid_index, t.trial)).collect();
-        Ok((Store { path, file, done }, existing))
+        Ok(Store { path, file, done })
     }
 
     /// Whether a trial is already recorded.

@@ -83,9 +83,14 @@ pub fn summarize(trials: &[TrialResult]) -> Vec<Row> {
     rows
 }
 
+/// The swept keys of the rows.
+fn keys(rows: &[Row]) -> Vec<String> {
+    rows.first().map(|r| r.grid_point.keys().cloned().collect()).unwrap_or_default()
+}
+
 /// `summary.csv`.
 pub fn summary_csv(rows: &[Row]) -> String {
-    let keys: Vec<String> = rows.first().map(|r| r.grid_point.keys().cloned().collect()).unwrap_or_default();
+    let keys = keys(rows);
     let mut s = String::from("grid_index");
     for k in &keys {
         let _ = write!(s, ",{k}");
@@ -117,7 +122,7 @@ pub fn summary_csv(rows: &[Row]) -> String {
 
 /// `summary.md`: a readable table.
 pub fn summary_md(rows: &[Row], title: &str) -> String {
-    let keys: Vec<String> = rows.first().map(|r| r.grid_point.keys().cloned().collect()).unwrap_or_default();
+    let keys = keys(rows);
     let mut s = format!("# {title}\n\n");
     let _ = write!(s, "|");
     for k in &keys {
