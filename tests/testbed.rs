@@ -202,7 +202,7 @@ fn bad_scene_files_name_file_line_and_field() {
             "unreachable",
             good.replace(
                 "count = 12\n",
-                "targets_m = [[0.5, 0.0, 0.3], [0.6, 0.1, 0.4], [3.0, 0.0, 0.3], [0.55, -0.1, 0.45]]\n",
+                "targets_m = [[0.468, -0.042, 0.439], [0.456, -0.098, 0.278], [3.0, 0.0, 0.3], [0.472, 0.023, 0.352]]\n",
             )
             .replace("box_min_m = [0.45, -0.20, 0.25]\n", "")
             .replace("box_max_m = [0.75, 0.20, 0.50]\n", "")
@@ -226,4 +226,22 @@ fn bad_scene_files_name_file_line_and_field() {
     }
     let out = handclasp(&["run", "scenes/none.toml"]);
     assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn a_diverging_simulation_is_an_error_naming_the_clasp() {
+    // A gravity of 1e9 m/s^2 blows the arms apart in the first step.
+    let dir = scratch("diverge");
+    let out = handclasp(&[
+        "run",
+        "scenes/default.toml",
+        "--set",
+        "physics.gravity_m_s2=[0.0, 0.0, -1e9]",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("error: clasp 1: diverged: the simulation diverged at t ="), "{stderr}");
+    assert!(!stderr.contains("panicked"));
 }

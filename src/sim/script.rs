@@ -101,6 +101,8 @@ pub struct ClaspPlan {
     pub q_a: Vec<f64>,
     /// B's stand-off configuration.
     pub q_b_standoff: Vec<f64>,
+    /// B's far stand-off configuration (three stand-off distances back on the same line).
+    pub q_b_far: Vec<f64>,
     /// B's approach waypoints (stand-off to clasp).
     pub approach: Vec<Vec<f64>>,
 }
@@ -190,8 +192,15 @@ pub fn plan_clasp(
     let grip_in_b = nominal.inverse() * probe * Isometry3::from_parts(Translation3::identity(), flip);
     let b_chain = &cell.b.nominal.chain;
     let back = |s: f64| grip_in_b * Translation3::new(0.0, 0.0, -s);
+    // A far stand-off on the same line: B's joint-space moves end there, well clear of A, so
+    // the last stretch to the stand-off is short and stays near the approach line.
+    let far = back(3.0 * scene.motion.standoff_m);
+    let rf = solve_ik(b_chain, &far, seeds.1, &full);
+    if !rf.converged || !b_chain.within_limits(&rf.q, margin) {
+        return Err(format!("robot B: no far stand-off pose within limits ({:.2} mm left)", rf.position_error_m * 1e3));
+    }
     let standoff = back(scene.motion.standoff_m);
-    let rs = solve_ik(b_chain, &standoff, seeds.1, &full);
+    let rs = solve_ik(b_chain, &standoff, &rf.q, &full);
     if !rs.converged || !b_chain.within_limits(&rs.q, margin) {
         return Err(format!("robot B: no stand-off pose within limits ({:.2} mm left)", rs.position_error_m * 1e3));
     }
@@ -210,7 +219,7 @@ pub fn plan_clasp(
     if min_singular_value(b_chain, &q) < scene.limits.min_singular_value {
         return Err("robot B: the clasp pose is too close to a singularity".into());
     }
-    Ok(ClaspPlan { id: id.into(), target_in_a: *target, q_a: ra.q, q_b_standoff: rs.q, approach })
+    Ok(ClaspPlan { id: id.into(), target_in_a: *target, q_a: ra.q, q_b_far: rf.q, q_b_standoff: rs.q, approach })
 }
 
 /// Plans every clasp of the scene. Explicit targets that cannot be reached are errors naming
@@ -505,10 +514,12 @@ impl<O: Observer> Runner<'_, O> {
     ) -> Result<ClaspRecord, (FailureKind, String)> {
         let speed = scene.motion.speed_scale;
         let a_move = joint_move(&self.cell.a.command, &plan.q_a, &self.cell.a.nominal.chain, speed);
-        let b_move = joint_move(&self.cell.b.command, &plan.q_b_standoff, &self.cell.b.nominal.chain, speed);
+        let b_far = joint_move(&self.cell.b.command, &plan.q_b_far, &self.cell.b.nominal.chain, speed);
+        let b_near = joint_move(&plan.q_b_far, &plan.q_b_standoff, &self.cell.b.nominal.chain, speed);
         // A first, then B: B waits away from A's path.
         self.moves(Some(a_move), None, true)?;
-        self.moves(None, Some(b_move), true)?;
+        self.moves(None, Some(b_far), true)?;
+        self.moves(None, Some(b_near), true)?;
         self.hold(0.1)?;
         self.follow(&plan.q_b_standoff.clone(), &plan.approach, scene.motion.approach_s, true)?;
         self.close(scene)?;
@@ -563,9 +574,10 @@ impl<O: Observer> Runner<'_, O> {
         let back: Vec<Vec<f64>> =
             plan.approach.iter().rev().skip(1).cloned().chain([plan.q_b_standoff.clone()]).collect();
         self.follow(&here, &back, scene.motion.approach_s * 0.5, false)?;
-        // B waits at home, out of A's way, while A moves to the next target.
-        let home =
-            joint_move(&self.cell.b.command, &scene.b.home, &self.cell.b.nominal.chain, scene.motion.speed_scale);
+        // B backs off to the far stand-off and waits at home, out of A's way, while A moves.
+        let far = joint_move(&self.cell.b.command, &plan.q_b_far, &self.cell.b.nominal.chain, scene.motion.speed_scale);
+        self.moves(None, Some(far), false)?;
+        let home = joint_move(&plan.q_b_far, &scene.b.home, &self.cell.b.nominal.chain, scene.motion.speed_scale);
         self.moves(None, Some(home), false)?;
         Ok(())
     }
