@@ -67,8 +67,8 @@ pub struct Recorder {
     clasps: Vec<ClaspRecord>,
     points_nominal: Vec<([f32; 3], [f32; 3])>,
     error: Option<String>,
-    /// Log each frame at once (a live viewer) or buffer columns and send them at the end
-    /// (a file: one chunk per entity instead of one per frame, several times cheaper).
+    /// Log each frame at once (a live viewer) or buffer columns and send them at each clasp
+    /// and at the end (a file: one chunk per entity and clasp instead of one per frame).
     live: bool,
     poses: std::collections::BTreeMap<String, PoseSeries>,
     scalars: std::collections::BTreeMap<String, (Vec<f64>, Vec<f64>)>,
@@ -360,6 +360,9 @@ impl Observer for Recorder {
     }
 
     fn clasp(&mut self, cell: &Cell, record: &ClaspRecord) {
+        // hand the buffered columns to the sink clasp by clasp, so its encoder thread works
+        // while the simulation goes on instead of all at the end
+        self.send_buffered();
         self.clasps.push(record.clone());
         let k = self.clasps.len() as i64;
         let a = cell.robot(Which::A);
