@@ -306,20 +306,6 @@ impl Chain {
         t
     }
 
-    /// The pose of every frame after each segment (for recording), base first excluded.
-    pub fn segment_poses(&self, q: &[f64]) -> Vec<Isometry3<f64>> {
-        let mut t = self.base_from_branch;
-        let mut out = Vec::with_capacity(self.segments.len());
-        for s in &self.segments {
-            t *= s.origin;
-            if let Some(i) = s.joint {
-                t *= self.motion(i, q[i]);
-            }
-            out.push(t);
-        }
-        out
-    }
-
     /// Geometric Jacobian at `q` in the base frame: column i is the tip's
     /// `(linear velocity; angular velocity)` per unit velocity of joint i.
     pub fn jacobian(&self, q: &[f64]) -> Matrix6xX<f64> {

@@ -7,8 +7,6 @@
 //! feed-forward torque applied as a shift of the motor target (`tau / k`), computed from the
 //! nominal model's masses as a real controller would.
 
-use std::collections::HashMap;
-
 use nalgebra::{Isometry3, Vector3};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -43,9 +41,18 @@ pub struct Robot {
     /// URDF link name of the body carrying the TCP, and the fixed TCP offset from it.
     pub tcp_body: (String, Isometry3<f64>),
     /// Per-link masses and chains, for gravity compensation.
-    mass_chains: Vec<(f64, Vector3<f64>, Chain)>,
+    mass_chains: Vec<MassChain>,
     /// Motor target (physical joint coordinate) and stiffness last applied, per chain joint.
     pub applied: Vec<(f64, f64)>,
+}
+
+/// A link's mass, its centre in the link frame, the chain from the base to the link, and
+/// for each of that chain's joints its index in the arm's chain (`None` for a tool joint).
+struct MassChain {
+    mass: f64,
+    com: Vector3<f64>,
+    chain: Chain,
+    arm_index: Vec<Option<usize>>,
 }
 
 /// A finger on its spring.
@@ -176,8 +183,13 @@ impl Robot {
             if m <= 0.0 {
                 continue;
             }
-            if let Ok(c) = Chain::new(&nominal.robot, nominal.chain.base(), &l.name) {
-                mass_chains.push((m, Vector3::from(l.inertial.origin.xyz.0), c));
+            if let Ok(chain) = Chain::new(&nominal.robot, nominal.chain.base(), &l.name) {
+                let arm_index = chain
+                    .joints()
+                    .iter()
+                    .map(|j| nominal.chain.joints().iter().position(|a| a.name == j.name))
+                    .collect();
+                mass_chains.push(MassChain { mass: m, com: Vector3::from(l.inertial.origin.xyz.0), chain, arm_index });
             }
         }
         let n = spec.home.len();
@@ -229,20 +241,14 @@ impl Robot {
 
     /// Gravity holding torques of the nominal model at nominal joint values `q` (N m), chain order.
     pub fn gravity_torques(&self, q: &[f64], gravity_in_base: &Vector3<f64>) -> Vec<f64> {
-        let names: HashMap<&str, usize> =
-            self.nominal.chain.joints().iter().enumerate().map(|(i, j)| (j.name.as_str(), i)).collect();
         let mut tau = vec![0.0; q.len()];
-        for (m, com_local, chain) in &self.mass_chains {
-            let sub_q: Vec<f64> =
-                chain.joints().iter().map(|j| names.get(j.name.as_str()).map_or(0.0, |&i| q[i])).collect();
-            let x = chain.base_from_tip(&sub_q);
-            let com = x * nalgebra::Point3::from(*com_local);
-            let frames = chain.joint_frames(&sub_q);
-            for (j, (axis, point)) in chain.joints().iter().zip(frames) {
-                if let Some(&i) = names.get(j.name.as_str()) {
+        for mc in &self.mass_chains {
+            let sub_q: Vec<f64> = mc.arm_index.iter().map(|i| i.map_or(0.0, |i| q[i])).collect();
+            let com = mc.chain.base_from_tip(&sub_q) * nalgebra::Point3::from(mc.com);
+            for (i, (axis, point)) in mc.arm_index.iter().zip(mc.chain.joint_frames(&sub_q)) {
+                if let Some(i) = i {
                     // generalised gravity force of this mass on joint i, and the torque that holds it
-                    let q_force = axis.cross(&(com.coords - point)).dot(&(gravity_in_base * *m));
-                    tau[i] -= q_force;
+                    tau[*i] -= axis.cross(&(com.coords - point)).dot(&(gravity_in_base * mc.mass));
                 }
             }
         }
