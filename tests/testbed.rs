@@ -8,7 +8,7 @@ use handclasp::calib::{Method, cramer_rao};
 use handclasp::data::write_readings;
 use handclasp::run::{RunResult, run_scene};
 use handclasp::scene::load_scene;
-use handclasp::sim::NoObserver;
+use handclasp::sim::{Cell, ClaspRecord, NoObserver, Observer};
 
 use crate::cli_calibrate::{handclasp, scratch};
 
@@ -119,6 +119,70 @@ fn misalignment_grows_with_an_external_load_and_friction_resists_centring() {
     assert!(s > p, "friction: {s:.3} (mu 1.0) vs {p:.3} (mu 0.2) mm");
 }
 
+/// The largest misalignment while B floats, and the final one, per clasp (mm).
+#[derive(Default)]
+struct FloatWatch {
+    current: f64,
+    peaks: Vec<f64>,
+}
+
+impl Observer for FloatWatch {
+    fn step(&mut self, cell: &Cell) {
+        if cell.b.gain_scale.iter().any(|g| g.0 < 1.0) {
+            let a = cell.a.tcp_world(&cell.world).translation.vector;
+            let b = cell.b.tcp_world(&cell.world).translation.vector;
+            self.current = self.current.max((a - b).norm() * 1e3);
+        }
+    }
+    fn clasp(&mut self, _cell: &Cell, _record: &ClaspRecord) {
+        self.peaks.push(self.current);
+        self.current = 0.0;
+    }
+}
+
+fn watched(overrides: &[(&str, &str)]) -> (RunResult, FloatWatch) {
+    let mut o: Vec<(String, String)> = vec![("clasps.count".into(), "6".into())];
+    o.extend(overrides.iter().map(|(k, v)| (k.to_string(), v.to_string())));
+    let scene = load_scene(Path::new("scenes/default.toml"), &o).unwrap();
+    let mut watch = FloatWatch::default();
+    let r = run_scene(&scene, Method::Refined, &mut watch).unwrap();
+    (r, watch)
+}
+
+#[test]
+fn disturbances_steady_impulse_on_the_probe_and_a_shifting_probe() {
+    let (free, _) = watched(&[]);
+    let (steady, _) = watched(&[("disturbance.force_n", "2.0")]);
+    // 20 N for 50 ms on the gripper: it acts (the peak misalignment while floating grows) and
+    // ends (the grooves pull the probe back: the settled misalignment is the unloaded one)
+    let (impulse, watch) = watched(&[("disturbance.force_n", "20.0"), ("disturbance.duration_s", "0.05")]);
+    // 2 N on A's probe goes into A's stiff arm (2e5 N m/rad), not into the floating clasp
+    let (probe, _) = watched(&[("disturbance.force_n", "2.0"), ("disturbance.on", "\"probe\"")]);
+    let (f, s) = (mean_misalignment_mm(&free), mean_misalignment_mm(&steady));
+    let (i, p) = (mean_misalignment_mm(&impulse), mean_misalignment_mm(&probe));
+    let peak = watch.peaks.iter().sum::<f64>() / watch.peaks.len() as f64;
+    eprintln!("no load {f:.3} mm, steady 2 N {s:.3}, impulse {i:.3} (peak {peak:.3}), 2 N on the probe {p:.3}");
+    assert!(s > 1.5 * f, "steady load: {f:.3} -> {s:.3} mm");
+    assert!((i - f).abs() < 0.1 * (s - f), "after the impulse: {i:.3} vs {f:.3} mm");
+    assert!(peak > 2.0 * s, "the impulse acted: peak {peak:.3} mm");
+    assert!((p - f).abs() < 0.1 * (s - f), "load on the probe: {p:.3} vs {f:.3} mm");
+    // A shifts its probe 3 mm along world y while clasped and B follows it: the probe centre
+    // where the readings are taken is 3 mm from the unshifted run's (A's servo error under
+    // the clasp forces is micrometres; 0.3 mm is the tolerance), the misalignment stays small
+    let (shifted, _) =
+        watched(&[("disturbance.a_shift_mm", "3.0"), ("disturbance.direction_world", "[0.0, 1.0, 0.0]")]);
+    let mut matched = 0;
+    for r in &shifted.sim.records {
+        let Some(base) = free.sim.records.iter().find(|b| b.id == r.id) else { continue };
+        let d = (r.truth.probe_world - base.truth.probe_world) * 1e3;
+        assert!((d - nalgebra::Vector3::new(0.0, 3.0, 0.0)).norm() < 0.3, "clasp {}: probe moved {d:?} mm", r.id);
+        matched += 1;
+    }
+    assert!(matched >= 4, "{matched} clasps to compare");
+    let m = mean_misalignment_mm(&shifted);
+    assert!(m < 1.0, "B followed the probe: misalignment {m:.3} mm");
+}
+
 #[test]
 fn without_model_errors_the_error_is_explained_by_the_misalignment() {
     // Kinematic errors, gearbox wind-up and encoder noise and quantisation off: only the
@@ -213,6 +277,11 @@ fn bad_scene_files_name_file_line_and_field() {
             "value",
             good.replace("dt_s = 0.004166666666666667", "dt_s = -1.0"),
             format!(":{}: physics.dt_s: must be a positive", line_of(&good, "dt_s = ")),
+        ),
+        (
+            "pushed",
+            good.replace("on = \"gripper\"", "on = \"elbow\""),
+            format!(":{}: disturbance.on: `elbow`", line_of(&good, "on = \"gripper\"")),
         ),
     ];
     for (name, text, needle) in cases {

@@ -171,15 +171,30 @@ pub struct SensorsFile {
     pub kinematic_errors: bool,
 }
 
-/// An external load on B's gripper while it is clasped, to provoke slip (e.g. a cable's pull
-/// or a payload the gravity compensation does not know).
+/// A load while clasped, to provoke slip: a force and/or torque on B's gripper (a cable's
+/// pull, a payload the gravity compensation does not know) or on A's probe, steady or as an
+/// impulse, and/or A moving its probe a little while it is clasped.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DisturbanceFile {
-    /// Force (N), applied at B's clasp centre from the moment B floats until it opens.
+    /// Force (N), applied at the clasp centre (gripper) or the probe centre (probe).
     pub force_n: f64,
-    /// Direction in the world (normalised here).
+    /// Direction in the world of the force, the torque and A's shift (normalised here).
     pub direction_world: [f64; 3],
+    /// What is pushed: "gripper" (B's clasp centre, the default) or "probe" (A's probe).
+    #[serde(default)]
+    pub on: Option<String>,
+    /// Torque (N m) about `direction_world`, on the same body.
+    #[serde(default)]
+    pub torque_nm: Option<f64>,
+    /// 0 (default): the load acts from the moment B floats until the readings are taken;
+    /// > 0: an impulse lasting this long (s) from the moment B floats, then settling.
+    #[serde(default)]
+    pub duration_s: Option<f64>,
+    /// A moves its probe this far (mm) along `direction_world` while clasped (over 0.3 s,
+    /// from the moment B floats), then settling.
+    #[serde(default)]
+    pub a_shift_mm: Option<f64>,
 }
 
 /// Pass/fail.

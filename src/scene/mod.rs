@@ -208,14 +208,46 @@ pub struct Scene {
     pub motion: Motion,
     /// Sensors.
     pub sensors: Sensors,
-    /// Disturbance force on B's gripper while clasped (world, N); zero for none.
-    pub disturbance_n: Vector3<f64>,
+    /// The load while clasped (none by default).
+    pub disturbance: Disturbance,
     /// Tolerance: translation (mm).
     pub tolerance_mm: f64,
     /// Tolerance: rotation (deg).
     pub tolerance_deg: f64,
     /// The `[stress]` table, if any.
     pub stress: Option<toml::Value>,
+}
+
+/// Which body a disturbance pushes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Pushed {
+    /// B's gripper, at its clasp centre.
+    #[default]
+    Gripper,
+    /// A's probe, at its centre.
+    Probe,
+}
+
+/// A load while clasped (world frame), to provoke slip.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Disturbance {
+    /// The body pushed.
+    pub on: Pushed,
+    /// Force (N) at its centre.
+    pub force_n: Vector3<f64>,
+    /// Torque (N m).
+    pub torque_nm: Vector3<f64>,
+    /// `None`: steady until the readings; `Some(t)`: an impulse of `t` seconds.
+    pub impulse_s: Option<f64>,
+    /// A's probe moves this far while clasped (m).
+    pub a_shift_m: Vector3<f64>,
+}
+
+impl Disturbance {
+    /// Whether the force or torque is non-zero.
+    pub fn loads(&self) -> bool {
+        self.force_n.norm() > 0.0 || self.torque_nm.norm() > 0.0
+    }
 }
 
 impl Scene {
@@ -582,22 +614,48 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
         joint_stiffness: c.non_negative("sensors.joint_stiffness", s.joint_stiffness)?,
         kinematic_errors: s.kinematic_errors,
     };
-    let disturbance_n = match &f.disturbance {
-        None => Vector3::zeros(),
+    let disturbance = match &f.disturbance {
+        None => Disturbance::default(),
         Some(d) => {
             c.finite("disturbance.direction_world", &d.direction_world)?;
             let dir = Vector3::from(d.direction_world);
             if dir.norm() < 1e-9 {
                 return Err(c.err("disturbance.direction_world", "must not be the zero vector"));
             }
-            dir.normalize() * c.non_negative("disturbance.force_n", d.force_n)?
+            let dir = dir.normalize();
+            let on = match d.on.as_deref() {
+                None | Some("gripper") => Pushed::Gripper,
+                Some("probe") => Pushed::Probe,
+                Some(other) => {
+                    return Err(c.err("disturbance.on", format!("`{other}`: expected \"gripper\" or \"probe\"")));
+                }
+            };
+            let torque = match d.torque_nm {
+                Some(t) => c.non_negative("disturbance.torque_nm", t)?,
+                None => 0.0,
+            };
+            let duration = match d.duration_s {
+                Some(t) => c.non_negative("disturbance.duration_s", t)?,
+                None => 0.0,
+            };
+            let shift = match d.a_shift_mm {
+                Some(mm) => c.non_negative("disturbance.a_shift_mm", mm)? * 1e-3,
+                None => 0.0,
+            };
+            Disturbance {
+                on,
+                force_n: dir * c.non_negative("disturbance.force_n", d.force_n)?,
+                torque_nm: dir * torque,
+                impulse_s: (duration > 0.0).then_some(duration),
+                a_shift_m: dir * shift,
+            }
         }
     };
     if sensors.encoder_noise_counts > 0.0 && sensors.encoder_counts_per_rev == 0.0 {
         return Err(c.err("sensors.encoder_noise_counts", "noise in counts needs encoder_counts_per_rev > 0"));
     }
     Ok(Scene {
-        disturbance_n,
+        disturbance,
         path: path.into(),
         text: text.into(),
         name: f.name.clone(),

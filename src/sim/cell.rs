@@ -15,7 +15,7 @@ use rapier3d::prelude::*;
 use super::convert::{pose_to_na, vec_to_glam};
 use super::{SimArm, SimError};
 use crate::kinematics::{Chain, ChainSpec, RobotModel};
-use crate::scene::{GravityCompensation, RobotSpec, Scene, SoftFloatJoints};
+use crate::scene::{GravityCompensation, Pushed, RobotSpec, Scene, SoftFloatJoints};
 
 /// One robot: its nominal model (what the controller and the calibration know), its true
 /// model (what the physics simulates), and its simulated body.
@@ -331,16 +331,22 @@ impl Cell {
         };
     }
 
-    /// Applies (or, with zero, removes) an external force at B's clasp centre (world, N).
-    pub fn set_disturbance(&mut self, force: &Vector3<f64>) {
-        let (link, off) = &self.b.tcp_body;
-        let Some(&h) = self.b.sim.bodies.get(link) else { return };
-        let tcp = self.b.sim.link_pose(&self.world, link).unwrap_or_else(Isometry3::identity) * off;
-        if let Some(b) = self.world.bodies.get_mut(h) {
-            b.reset_forces(true);
-            b.reset_torques(true);
-            if force.norm() > 0.0 {
-                b.add_force_at_point(vec_to_glam(force), vec_to_glam(&tcp.translation.vector), true);
+    /// Applies a load (world force in N at the tool centre, torque in N m) to B's gripper or
+    /// A's probe, replacing last step's; `None` removes every load.
+    pub fn set_load(&mut self, load: Option<(Pushed, Vector3<f64>, Vector3<f64>)>) {
+        for (which, robot) in [(Pushed::Probe, &self.a), (Pushed::Gripper, &self.b)] {
+            let (link, off) = &robot.tcp_body;
+            let Some(&h) = robot.sim.bodies.get(link) else { continue };
+            let tcp = robot.sim.link_pose(&self.world, link).unwrap_or_else(Isometry3::identity) * off;
+            if let Some(b) = self.world.bodies.get_mut(h) {
+                b.reset_forces(true);
+                b.reset_torques(true);
+                if let Some((on, force, torque)) = &load
+                    && *on == which
+                {
+                    b.add_force_at_point(vec_to_glam(force), vec_to_glam(&tcp.translation.vector), true);
+                    b.add_torque(vec_to_glam(torque), true);
+                }
             }
         }
     }

@@ -15,7 +15,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::cell::{Cell, Which};
 use crate::kinematics::{Chain, IkOptions, solve_ik};
-use crate::scene::{ClaspTargets, OnFailure, Scene};
+use crate::scene::{ClaspTargets, OnFailure, Pushed, Scene};
 
 /// Why a clasp failed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -105,6 +105,8 @@ pub struct ClaspPlan {
     pub q_b_far: Vec<f64>,
     /// B's approach waypoints (stand-off to clasp).
     pub approach: Vec<Vec<f64>>,
+    /// A's joint target after it shifts while clasped (the scene's `disturbance.a_shift_mm`).
+    pub q_a_shifted: Option<Vec<f64>>,
 }
 
 /// Everything a scene run produced.
@@ -187,6 +189,17 @@ pub fn plan_clasp(
     if min_singular_value(a_chain, &ra.q) < scene.limits.min_singular_value {
         return Err("robot A: the pose is too close to a singularity".into());
     }
+    let shift = scene.a.world_from_base.rotation.inverse() * scene.disturbance.a_shift_m;
+    let q_a_shifted = if shift.norm() > 0.0 {
+        let shifted = Translation3::from(shift) * probe;
+        let r = solve_ik(a_chain, &shifted, &ra.q, &full);
+        if !r.converged || !a_chain.within_limits(&r.q, margin) {
+            return Err(format!("robot A: the shifted probe pose is unreachable ({:.2} mm left)", r.position_error_m * 1e3));
+        }
+        Some(r.q)
+    } else {
+        None
+    };
     // B's gripper faces the probe: z opposite, as predicted through the nominal transform.
     let flip = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
     let grip_in_b = nominal.inverse() * probe * Isometry3::from_parts(Translation3::identity(), flip);
@@ -219,7 +232,15 @@ pub fn plan_clasp(
     if min_singular_value(b_chain, &q) < scene.limits.min_singular_value {
         return Err("robot B: the clasp pose is too close to a singularity".into());
     }
-    Ok(ClaspPlan { id: id.into(), target_in_a: *target, q_a: ra.q, q_b_far: rf.q, q_b_standoff: rs.q, approach })
+    Ok(ClaspPlan {
+        id: id.into(),
+        target_in_a: *target,
+        q_a: ra.q,
+        q_b_far: rf.q,
+        q_b_standoff: rs.q,
+        approach,
+        q_a_shifted,
+    })
 }
 
 /// Plans every clasp of the scene. Explicit targets that cannot be reached are errors naming
@@ -313,15 +334,28 @@ impl Trajectory {
 struct Runner<'a, O: Observer> {
     cell: &'a mut Cell,
     observer: &'a mut O,
-    /// The disturbance force now acting (world, N).
-    disturbed: Vector3<f64>,
+    /// The load now acting (body, force, torque) and until when (s of simulated time).
+    load: Option<Load>,
+}
+
+/// A load on a body while clasped.
+#[derive(Debug, Clone, Copy)]
+struct Load {
+    on: Pushed,
+    force: Vector3<f64>,
+    torque: Vector3<f64>,
+    until_s: Option<f64>,
 }
 
 impl<O: Observer> Runner<'_, O> {
     fn step(&mut self) -> Result<(), (FailureKind, String)> {
-        // the force acts at the moving clasp centre: re-apply it every step
-        let d = self.disturbed;
-        self.cell.set_disturbance(&d);
+        // the force acts at the moving tool centre: re-apply it every step; an impulse ends
+        if let Some(l) = self.load
+            && l.until_s.is_some_and(|t| self.cell.time_s >= t)
+        {
+            self.load = None;
+        }
+        self.cell.set_load(self.load.map(|l| (l.on, l.force, l.torque)));
         self.cell.step().map_err(|m| (FailureKind::Diverged, m))?;
         self.observer.step(self.cell);
         Ok(())
@@ -525,8 +559,20 @@ impl<O: Observer> Runner<'_, O> {
         self.close(scene)?;
         let probe_in_finger_0 = self.finger_frame().inverse() * self.probe_center();
         self.cell.set_soft_float(scene, true);
-        self.disturbed = scene.disturbance_n;
-        let settle_s = self.settle(scene)?;
+        let float_start = self.cell.time_s;
+        let d = &scene.disturbance;
+        self.load = d.loads().then_some(Load {
+            on: d.on,
+            force: d.force_n,
+            torque: d.torque_nm,
+            until_s: d.impulse_s.map(|t| float_start + t),
+        });
+        if let Some(q) = &plan.q_a_shifted {
+            let shift = joint_move(&self.cell.a.command, q, &self.cell.a.nominal.chain, speed);
+            self.moves(Some(shift), None, false)?;
+        }
+        self.settle(scene)?;
+        let settle_s = self.cell.time_s - float_start;
         let q_a = self.cell.read_encoders(Which::A, &scene.sensors, rng);
         let q_b = self.cell.read_encoders(Which::B, &scene.sensors, rng);
         let probe_world = self.probe_center();
@@ -561,7 +607,7 @@ impl<O: Observer> Runner<'_, O> {
 
     /// Bumpless stiffening where B is, open, retreat to the stand-off.
     fn release(&mut self, scene: &Scene, plan: &ClaspPlan) -> Result<(), (FailureKind, String)> {
-        self.disturbed = Vector3::zeros();
+        self.load = None;
         let b = &mut self.cell.b;
         let here: Vec<f64> = b.q_phys(&self.cell.world).iter().zip(&b.zero_offsets).map(|(q, o)| q + o).collect();
         b.command = here.clone();
@@ -593,7 +639,7 @@ pub fn run_clasps<O: Observer>(
     let mut rng = ChaCha8Rng::seed_from_u64(scene.seed ^ 0x5E45_0125);
     let mut records = Vec::new();
     let mut failures = Vec::new();
-    let mut runner = Runner { cell, observer, disturbed: Vector3::zeros() };
+    let mut runner = Runner { cell, observer, load: None };
     for (k, plan) in plans.iter().enumerate() {
         runner.observer.progress(k, plans.len());
         match runner.clasp(scene, plan, &mut rng) {
@@ -605,7 +651,7 @@ pub fn run_clasps<O: Observer>(
                     return Err(failure);
                 }
                 failures.push(failure);
-                runner.disturbed = Vector3::zeros();
+                runner.load = None;
                 // recover: stiff, open, back to the last stand-off
                 runner.cell.set_soft_float(scene, false);
                 for f in &mut runner.cell.b.fingers {
