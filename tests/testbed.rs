@@ -119,11 +119,11 @@ fn misalignment_grows_with_an_external_load_and_friction_resists_centring() {
     assert!(s > p, "friction: {s:.3} (mu 1.0) vs {p:.3} (mu 0.2) mm");
 }
 
-/// The largest misalignment while B floats, and the final one, per clasp (mm).
+/// The misalignment at every step while B floats (mm), per clasp.
 #[derive(Default)]
 struct FloatWatch {
-    current: f64,
-    peaks: Vec<f64>,
+    current: Vec<f64>,
+    traces: Vec<Vec<f64>>,
 }
 
 impl Observer for FloatWatch {
@@ -131,12 +131,11 @@ impl Observer for FloatWatch {
         if cell.b.gain_scale.iter().any(|g| g.0 < 1.0) {
             let a = cell.a.tcp_world(&cell.world).translation.vector;
             let b = cell.b.tcp_world(&cell.world).translation.vector;
-            self.current = self.current.max((a - b).norm() * 1e3);
+            self.current.push((a - b).norm() * 1e3);
         }
     }
     fn clasp(&mut self, _cell: &Cell, _record: &ClaspRecord) {
-        self.peaks.push(self.current);
-        self.current = 0.0;
+        self.traces.push(std::mem::take(&mut self.current));
     }
 }
 
@@ -151,20 +150,27 @@ fn watched(overrides: &[(&str, &str)]) -> (RunResult, FloatWatch) {
 
 #[test]
 fn disturbances_steady_impulse_on_the_probe_and_a_shifting_probe() {
-    let (free, _) = watched(&[]);
+    let (free, free_watch) = watched(&[]);
     let (steady, _) = watched(&[("disturbance.force_n", "2.0")]);
-    // 20 N for 50 ms on the gripper: it acts (the peak misalignment while floating grows) and
+    // 20 N for 50 ms on the gripper once the clasp has settled: it acts (the float is step
+    // for step the unloaded one until it settles, then the misalignment departs from there) and
     // ends (the grooves pull the probe back: the settled misalignment is the unloaded one)
     let (impulse, watch) = watched(&[("disturbance.force_n", "20.0"), ("disturbance.duration_s", "0.05")]);
     // 2 N on A's probe goes into A's stiff arm (2e5 N m/rad), not into the floating clasp
     let (probe, _) = watched(&[("disturbance.force_n", "2.0"), ("disturbance.on", "\"probe\"")]);
     let (f, s) = (mean_misalignment_mm(&free), mean_misalignment_mm(&steady));
     let (i, p) = (mean_misalignment_mm(&impulse), mean_misalignment_mm(&probe));
-    let peak = watch.peaks.iter().sum::<f64>() / watch.peaks.len() as f64;
-    eprintln!("no load {f:.3} mm, steady 2 N {s:.3}, impulse {i:.3} (peak {peak:.3}), 2 N on the probe {p:.3}");
+    let knocked: Vec<f64> = watch
+        .traces
+        .iter()
+        .zip(&free_watch.traces)
+        .map(|(a, b)| a.get(b.len()..).unwrap_or_default().iter().map(|x| (x - b[b.len() - 1]).abs()).fold(0.0, f64::max))
+        .collect();
+    let least = knocked.iter().copied().fold(f64::INFINITY, f64::min);
+    eprintln!("no load {f:.3} mm, steady 2 N {s:.3}, knock {i:.3} (moved {knocked:.2?}), 2 N on the probe {p:.3}");
     assert!(s > 1.5 * f, "steady load: {f:.3} -> {s:.3} mm");
-    assert!((i - f).abs() < 0.1 * (s - f), "after the impulse: {i:.3} vs {f:.3} mm");
-    assert!(peak > 2.0 * s, "the impulse acted: peak {peak:.3} mm");
+    assert!((i - f).abs() < 0.1 * (s - f), "after the knock: {i:.3} vs {f:.3} mm");
+    assert!(least > 1.0, "every knock moved the probe in the fingers by over 1 mm: {knocked:.2?}");
     assert!((p - f).abs() < 0.1 * (s - f), "load on the probe: {p:.3} vs {f:.3} mm");
     // A shifts its probe 3 mm along world y while clasped and B follows it: the probe centre
     // where the readings are taken is 3 mm from the unshifted run's (A's servo error under

@@ -188,11 +188,11 @@ pub struct DisturbanceFile {
     #[serde(default)]
     pub torque_nm: Option<f64>,
     /// 0 (default): the load acts from the moment B floats until the readings are taken;
-    /// > 0: an impulse lasting this long (s) from the moment B floats, then settling.
+    /// > 0: a knock lasting this long (s) once the clasp has settled, then it settles again.
     #[serde(default)]
     pub duration_s: Option<f64>,
-    /// A moves its probe this far (mm) along `direction_world` while clasped (over 0.3 s,
-    /// from the moment B floats), then settling.
+    /// A moves its probe this far (mm) along `direction_world` once the clasp has settled
+    /// (a joint move of at least 0.3 s), then it settles again.
     #[serde(default)]
     pub a_shift_mm: Option<f64>,
 }

@@ -561,17 +561,25 @@ impl<O: Observer> Runner<'_, O> {
         self.cell.set_soft_float(scene, true);
         let float_start = self.cell.time_s;
         let d = &scene.disturbance;
-        self.load = d.loads().then_some(Load {
-            on: d.on,
-            force: d.force_n,
-            torque: d.torque_nm,
-            until_s: d.impulse_s.map(|t| float_start + t),
-        });
+        let load = |until_s| Load { on: d.on, force: d.force_n, torque: d.torque_nm, until_s };
+        // a steady load acts from the start of the float; a knock (impulse) and A's shift come
+        // once the clasp has settled, and the clasp settles again after them
+        if d.loads() && d.impulse_s.is_none() {
+            self.load = Some(load(None));
+        }
+        self.settle(scene)?;
+        if d.loads()
+            && let Some(t) = d.impulse_s
+        {
+            self.load = Some(load(Some(self.cell.time_s + t)));
+        }
         if let Some(q) = &plan.q_a_shifted {
             let shift = joint_move(&self.cell.a.command, q, &self.cell.a.nominal.chain, speed);
             self.moves(Some(shift), None, false)?;
         }
-        self.settle(scene)?;
+        if d.impulse_s.is_some() || plan.q_a_shifted.is_some() {
+            self.settle(scene)?;
+        }
         let settle_s = self.cell.time_s - float_start;
         let q_a = self.cell.read_encoders(Which::A, &scene.sensors, rng);
         let q_b = self.cell.read_encoders(Which::B, &scene.sensors, rng);
