@@ -164,7 +164,9 @@ fn disturbances_steady_impulse_on_the_probe_and_a_shifting_probe() {
         .traces
         .iter()
         .zip(&free_watch.traces)
-        .map(|(a, b)| a.get(b.len()..).unwrap_or_default().iter().map(|x| (x - b[b.len() - 1]).abs()).fold(0.0, f64::max))
+        .map(|(a, b)| {
+            a.get(b.len()..).unwrap_or_default().iter().map(|x| (x - b[b.len() - 1]).abs()).fold(0.0, f64::max)
+        })
         .collect();
     let least = knocked.iter().copied().fold(f64::INFINITY, f64::min);
     eprintln!("no load {f:.3} mm, steady 2 N {s:.3}, knock {i:.3} (moved {knocked:.2?}), 2 N on the probe {p:.3}");

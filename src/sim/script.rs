@@ -194,7 +194,10 @@ pub fn plan_clasp(
         let shifted = Translation3::from(shift) * probe;
         let r = solve_ik(a_chain, &shifted, &ra.q, &full);
         if !r.converged || !a_chain.within_limits(&r.q, margin) {
-            return Err(format!("robot A: the shifted probe pose is unreachable ({:.2} mm left)", r.position_error_m * 1e3));
+            return Err(format!(
+                "robot A: the shifted probe pose is unreachable ({:.2} mm left)",
+                r.position_error_m * 1e3
+            ));
         }
         Some(r.q)
     } else {
