@@ -71,3 +71,50 @@ fn the_default_scene_recording_has_the_cell_the_clasps_and_the_errors() {
     assert!(find("/world/tcp/b/commanded").is_some() && find("/world/tcp/b/actual").is_some());
     assert!(blueprint, "a default blueprint");
 }
+
+#[test]
+fn a_stress_campaign_recording_has_the_trials_and_the_error_bands() {
+    let dir = scratch("stress-recording");
+    let rrd = dir.join("campaign.rrd");
+    let out = handclasp(&[
+        "stress",
+        "scenes/default.toml",
+        "--sweep",
+        "controller.grip_force_n=5:8:2",
+        "--trials",
+        "2",
+        "--set",
+        "clasps.count=4",
+        "--jobs",
+        "2",
+        "--out",
+        dir.to_str().unwrap(),
+        "--rrd",
+        rrd.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let trials: Vec<serde_json::Value> = std::fs::read_to_string(dir.join("trials.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(trials.len(), 4);
+    let calibrated = |solver: &str| trials.iter().filter(|t| t["solvers"].get(solver).is_some()).count();
+    let (rows, timelines, _) = decode(&rrd);
+    let key = "controller.grip_force_n";
+    // one row per trial on the `trial` timeline; two values of the key on its own timeline
+    assert_eq!(rows.get("/stress/trials/misalignment_mm"), Some(&4), "{rows:?}");
+    assert_eq!(rows.get(&format!("/stress/trials/{key}")), Some(&4), "{rows:?}");
+    assert_eq!(rows.get(&format!("/stress/by_key/{key}/value")), Some(&2), "{rows:?}");
+    for solver in ["gan-dai", "horn", "svd", "refined"] {
+        let n = calibrated(solver);
+        assert!(n > 0, "{solver} calibrated no trial");
+        assert_eq!(rows.get(&format!("/stress/trials/translation_mm/{solver}")), Some(&n), "{solver}");
+        for band in ["median", "p05", "p95"] {
+            let path = format!("/stress/by_key/{key}/translation_mm/{solver}/{band}");
+            assert_eq!(rows.get(&path), Some(&2), "{path}: {rows:?}");
+            assert_eq!(timelines.get(&path).map(|t| t.contains(&key.to_string())), Some(true), "{path}");
+        }
+    }
+    assert!(timelines["/stress/trials/misalignment_mm"].contains(&"trial".to_string()));
+}

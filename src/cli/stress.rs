@@ -44,6 +44,10 @@ pub struct StressArgs {
     /// Output folder: trials.jsonl (appended as trials finish), summary.csv, summary.md, plots.
     #[arg(long, value_name = "DIR", required = true)]
     pub out: Option<PathBuf>,
+    /// Also write the errors as Rerun time series (per trial, and per swept key as the plots).
+    #[cfg(feature = "record")]
+    #[arg(long, value_name = "FILE.rrd")]
+    pub rrd: Option<PathBuf>,
 }
 
 /// Subcommands of `stress`.
@@ -135,6 +139,11 @@ pub(crate) fn run(args: &StressArgs) -> anyhow::Result<ExitCode> {
     print!("{}", std::fs::read_to_string(out.join("summary.md")).unwrap_or_default());
     for p in plots {
         println!("wrote {}", p.display());
+    }
+    #[cfg(feature = "record")]
+    if let Some(rrd) = &args.rrd {
+        crate::record::record_campaign(&crate::record::Sink::File(rrd.clone()), &trials)?;
+        println!("wrote {}", rrd.display());
     }
     Ok(ExitCode::SUCCESS)
 }

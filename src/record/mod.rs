@@ -36,6 +36,8 @@ pub const MISALIGNMENT: &str = "world/clasps/misalignment";
 pub const MISALIGNMENT_SCALE: f32 = 100.0;
 /// Decimation rate of the `sim_time` timeline (Hz).
 pub const RATE_HZ: f64 = 60.0;
+/// Root of a stress campaign's recording.
+pub const STRESS: &str = "stress";
 
 fn v3(p: &Vector3<f64>) -> [f32; 3] {
     [p.x as f32, p.y as f32, p.z as f32]
@@ -480,4 +482,51 @@ impl<A: Observer, B: Observer> Observer for Both<'_, A, B> {
         self.0.progress(k, n);
         self.1.progress(k, n);
     }
+}
+
+/// Records a stress campaign as Rerun time series: per trial (timeline `trial`, the trials in
+/// grid order) each solver's translation and rotation error, the mean misalignment and the
+/// failed clasps; and per swept key (a timeline named after the key, counting its values in
+/// ascending order) the key's value and each solver's median and 5–95% band of the
+/// translation error, as the PNG plots show them.
+pub fn record_campaign(sink: &Sink, trials: &[crate::stress::TrialResult]) -> anyhow::Result<()> {
+    use crate::stress::{bands, key_values};
+    let rec = open(sink)?;
+    let mut sorted: Vec<&crate::stress::TrialResult> = trials.iter().collect();
+    sorted.sort_by_key(|t| (t.grid_index, t.trial));
+    for (i, t) in sorted.iter().enumerate() {
+        rec.set_time_sequence("trial", i as i64);
+        for (solver, e) in &t.solvers {
+            rec.log(format!("{STRESS}/trials/translation_mm/{solver}"), &rerun::Scalars::single(e.translation_mm))?;
+            rec.log(format!("{STRESS}/trials/rotation_deg/{solver}"), &rerun::Scalars::single(e.rotation_deg))?;
+        }
+        rec.log(format!("{STRESS}/trials/misalignment_mm"), &rerun::Scalars::single(t.misalignment_mm.mean))?;
+        rec.log(format!("{STRESS}/trials/failed_clasps"), &rerun::Scalars::single(t.failed_clasps.len() as f64))?;
+        for (key, v) in &t.grid_point {
+            rec.log(format!("{STRESS}/trials/{key}"), &rerun::Scalars::single(*v))?;
+        }
+    }
+    rec.disable_timeline("trial");
+    let keys: Vec<String> = sorted.first().map(|t| t.grid_point.keys().cloned().collect()).unwrap_or_default();
+    for key in &keys {
+        let timeline = rerun::TimelineName::try_new(key).map_err(|e| anyhow::anyhow!("timeline {key}: {e}"))?;
+        let values = key_values(trials, key);
+        for (i, v) in values.iter().enumerate() {
+            rec.set_time_sequence(timeline, i as i64);
+            rec.log(format!("{STRESS}/by_key/{key}/value"), &rerun::Scalars::single(*v))?;
+        }
+        for solver in crate::stress::SOLVERS {
+            for (x, p5, p50, p95) in bands(trials, key, solver) {
+                let Some(i) = values.iter().position(|v| *v == x) else { continue };
+                rec.set_time_sequence(timeline, i as i64);
+                let base = format!("{STRESS}/by_key/{key}/translation_mm/{solver}");
+                rec.log(format!("{base}/median"), &rerun::Scalars::single(p50))?;
+                rec.log(format!("{base}/p05"), &rerun::Scalars::single(p5))?;
+                rec.log(format!("{base}/p95"), &rerun::Scalars::single(p95))?;
+            }
+        }
+        rec.disable_timeline(timeline);
+    }
+    rec.flush_blocking().map_err(|e| anyhow::anyhow!("recording: {e}"))?;
+    Ok(())
 }

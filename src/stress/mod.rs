@@ -15,8 +15,9 @@ use std::time::Instant;
 use anyhow::Context as _;
 
 pub use campaign::{Campaign, Sweep, TrialSpec};
+pub use plot::{bands, key_values};
 pub use store::{SolverError, Stat, Store, TrialResult, read_trials};
-pub use summary::{Row, percentile, summarize, summary_csv, summary_md, write_summary};
+pub use summary::{Row, SOLVERS, percentile, summarize, summary_csv, summary_md, write_summary};
 
 use crate::calib::Method;
 use crate::run::run_scene;

@@ -26,6 +26,31 @@ fn register_font() {
 const COLORS: [RGBColor; 4] =
     [RGBColor(214, 39, 40), RGBColor(31, 119, 180), RGBColor(44, 160, 44), RGBColor(148, 103, 189)];
 
+/// The distinct values of a swept key, ascending.
+pub fn key_values(trials: &[TrialResult], key: &str) -> Vec<f64> {
+    let mut xs: Vec<f64> = trials.iter().filter_map(|t| t.grid_point.get(key).copied()).collect();
+    xs.sort_by(f64::total_cmp);
+    xs.dedup();
+    xs
+}
+
+/// A solver's translation error (mm) against `key`: (value, p5, median, p95) for every value
+/// with a calibration, trials of grid points that share the value pooled.
+pub fn bands(trials: &[TrialResult], key: &str, solver: &str) -> Vec<(f64, f64, f64, f64)> {
+    key_values(trials, key)
+        .iter()
+        .filter_map(|x| {
+            let mut v: Vec<f64> = trials
+                .iter()
+                .filter(|t| t.grid_point.get(key) == Some(x))
+                .filter_map(|t| t.solvers.get(solver).map(|e| e.translation_mm))
+                .collect();
+            v.sort_by(f64::total_cmp);
+            (!v.is_empty()).then(|| (*x, percentile(&v, 0.05), percentile(&v, 0.5), percentile(&v, 0.95)))
+        })
+        .collect()
+}
+
 /// Translation error (mm) against `key`.
 pub fn error_vs_key(path: &Path, trials: &[TrialResult], key: &str) -> anyhow::Result<()> {
     draw(path, trials, key).map_err(|e| anyhow::anyhow!("{e}"))
@@ -33,25 +58,8 @@ pub fn error_vs_key(path: &Path, trials: &[TrialResult], key: &str) -> anyhow::R
 
 fn draw(path: &Path, trials: &[TrialResult], key: &str) -> Result<(), Box<dyn std::error::Error>> {
     register_font();
-    let mut xs: Vec<f64> = trials.iter().filter_map(|t| t.grid_point.get(key).copied()).collect();
-    xs.sort_by(f64::total_cmp);
-    xs.dedup();
-    let series: Vec<Vec<(f64, f64, f64, f64)>> = SOLVERS
-        .iter()
-        .map(|s| {
-            xs.iter()
-                .filter_map(|x| {
-                    let mut v: Vec<f64> = trials
-                        .iter()
-                        .filter(|t| t.grid_point.get(key) == Some(x))
-                        .filter_map(|t| t.solvers.get(*s).map(|e| e.translation_mm))
-                        .collect();
-                    v.sort_by(f64::total_cmp);
-                    (!v.is_empty()).then(|| (*x, percentile(&v, 0.05), percentile(&v, 0.5), percentile(&v, 0.95)))
-                })
-                .collect()
-        })
-        .collect();
+    let xs = key_values(trials, key);
+    let series: Vec<Vec<(f64, f64, f64, f64)>> = SOLVERS.iter().map(|s| bands(trials, key, s)).collect();
     let (x0, x1) = match (xs.first(), xs.last()) {
         (Some(a), Some(b)) if b > a => (*a, *b),
         (Some(a), _) => (a - 0.5, a + 0.5),
