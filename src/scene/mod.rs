@@ -623,25 +623,15 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
                 return Err(c.err("disturbance.direction_world", "must not be the zero vector"));
             }
             let dir = dir.normalize();
-            let on = match d.on.as_deref() {
-                None | Some("gripper") => Pushed::Gripper,
-                Some("probe") => Pushed::Probe,
-                Some(other) => {
-                    return Err(c.err("disturbance.on", format!("`{other}`: expected \"gripper\" or \"probe\"")));
-                }
-            };
-            let torque = match d.torque_nm {
-                Some(t) => c.non_negative("disturbance.torque_nm", t)?,
-                None => 0.0,
-            };
-            let duration = match d.duration_s {
-                Some(t) => c.non_negative("disturbance.duration_s", t)?,
-                None => 0.0,
-            };
-            let shift = match d.a_shift_mm {
-                Some(mm) => c.non_negative("disturbance.a_shift_mm", mm)? * 1e-3,
-                None => 0.0,
-            };
+            let on = one_of(
+                &c,
+                "disturbance.on",
+                d.on.as_deref().unwrap_or("gripper"),
+                &[("gripper", Pushed::Gripper), ("probe", Pushed::Probe)],
+            )?;
+            let torque = c.non_negative("disturbance.torque_nm", d.torque_nm.unwrap_or(0.0))?;
+            let duration = c.non_negative("disturbance.duration_s", d.duration_s.unwrap_or(0.0))?;
+            let shift = c.non_negative("disturbance.a_shift_mm", d.a_shift_mm.unwrap_or(0.0))? * 1e-3;
             Disturbance {
                 on,
                 force_n: dir * c.non_negative("disturbance.force_n", d.force_n)?,

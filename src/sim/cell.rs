@@ -337,15 +337,17 @@ impl Cell {
         for (which, robot) in [(Pushed::Probe, &self.a), (Pushed::Gripper, &self.b)] {
             let (link, off) = &robot.tcp_body;
             let Some(&h) = robot.sim.bodies.get(link) else { continue };
-            let tcp = robot.sim.link_pose(&self.world, link).unwrap_or_else(Isometry3::identity) * off;
+            // the tool centre moves: the point of application is looked up only when loaded
+            let applied = load.filter(|l| l.0 == which).map(|(_, force, torque)| {
+                let tcp = robot.sim.link_pose(&self.world, link).unwrap_or_else(Isometry3::identity) * off;
+                (force, torque, tcp.translation.vector)
+            });
             if let Some(b) = self.world.bodies.get_mut(h) {
                 b.reset_forces(true);
                 b.reset_torques(true);
-                if let Some((on, force, torque)) = &load
-                    && *on == which
-                {
-                    b.add_force_at_point(vec_to_glam(force), vec_to_glam(&tcp.translation.vector), true);
-                    b.add_torque(vec_to_glam(torque), true);
+                if let Some((force, torque, at)) = applied {
+                    b.add_force_at_point(vec_to_glam(&force), vec_to_glam(&at), true);
+                    b.add_torque(vec_to_glam(&torque), true);
                 }
             }
         }
