@@ -45,7 +45,7 @@
     <child link="finger_1"/>
     <origin xyz="0 0 0.1" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
-    <limit lower="0" upper="0.032" effort="40" velocity="0.1"/>
+    <limit lower="0" upper="0.042" effort="40" velocity="0.1"/>
   </joint>
   <link name="finger_1">
     <inertial>
@@ -54,22 +54,22 @@
       <inertia ixx="1.2083333333333335e-05" ixy="0" ixz="0" iyy="1.4166666666666668e-05" iyz="0" izz="5.416666666666666e-06"/>
     </inertial>
     <visual>
-      <origin xyz="0.0070710678118654745 0.04338477631085024 0" rpy="0 0 -0.7853981633974483"/>
-      <geometry><box size="0.02 0.006 0.04"/></geometry>
+      <origin xyz="0.012727922061357855 0.037727922061357846 0" rpy="0 0 -0.7853981633974483"/>
+      <geometry><box size="0.036 0.006 0.04"/></geometry>
       <material name="orange"/>
     </visual>
     <collision>
-      <origin xyz="0.0070710678118654745 0.04338477631085024 0" rpy="0 0 -0.7853981633974483"/>
-      <geometry><box size="0.02 0.006 0.04"/></geometry>
+      <origin xyz="0.012727922061357855 0.037727922061357846 0" rpy="0 0 -0.7853981633974483"/>
+      <geometry><box size="0.036 0.006 0.04"/></geometry>
     </collision>
     <visual>
-      <origin xyz="-0.0070710678118654745 0.04338477631085024 0" rpy="0 0 0.7853981633974483"/>
-      <geometry><box size="0.02 0.006 0.04"/></geometry>
+      <origin xyz="-0.012727922061357855 0.037727922061357846 0" rpy="0 0 0.7853981633974483"/>
+      <geometry><box size="0.036 0.006 0.04"/></geometry>
       <material name="orange"/>
     </visual>
     <collision>
-      <origin xyz="-0.0070710678118654745 0.04338477631085024 0" rpy="0 0 0.7853981633974483"/>
-      <geometry><box size="0.02 0.006 0.04"/></geometry>
+      <origin xyz="-0.012727922061357855 0.037727922061357846 0" rpy="0 0 0.7853981633974483"/>
+      <geometry><box size="0.036 0.006 0.04"/></geometry>
     </collision>
     <visual>
       <origin xyz="0 0.04972792206135786 -0.04" rpy="0 0 0"/>
@@ -86,7 +86,7 @@
     <child link="finger_2"/>
     <origin xyz="0 0 0.1" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="0" upper="0.032" effort="40" velocity="0.1"/>
+    <limit lower="0" upper="0.042" effort="40" velocity="0.1"/>
   </joint>
   <link name="finger_2">
     <inertial>
@@ -95,22 +95,22 @@
       <inertia ixx="1.2083333333333335e-05" ixy="0" ixz="0" iyy="1.4166666666666668e-05" iyz="0" izz="5.416666666666666e-06"/>
     </inertial>
     <visual>
-      <origin xyz="0 -0.04338477631085024 0.0070710678118654745" rpy="-0.7853981633974483 0 0"/>
-      <geometry><box size="0.04 0.006 0.02"/></geometry>
+      <origin xyz="0 -0.04126345596729058 0.009192388155425118" rpy="-0.7853981633974483 0 0"/>
+      <geometry><box size="0.04 0.006 0.026"/></geometry>
       <material name="orange"/>
     </visual>
     <collision>
-      <origin xyz="0 -0.04338477631085024 0.0070710678118654745" rpy="-0.7853981633974483 0 0"/>
-      <geometry><box size="0.04 0.006 0.02"/></geometry>
+      <origin xyz="0 -0.04126345596729058 0.009192388155425118" rpy="-0.7853981633974483 0 0"/>
+      <geometry><box size="0.04 0.006 0.026"/></geometry>
     </collision>
     <visual>
-      <origin xyz="0 -0.04338477631085024 -0.0070710678118654745" rpy="0.7853981633974483 0 0"/>
-      <geometry><box size="0.04 0.006 0.02"/></geometry>
+      <origin xyz="0 -0.037727922061357846 -0.012727922061357855" rpy="0.7853981633974483 0 0"/>
+      <geometry><box size="0.04 0.006 0.036"/></geometry>
       <material name="orange"/>
     </visual>
     <collision>
-      <origin xyz="0 -0.04338477631085024 -0.0070710678118654745" rpy="0.7853981633974483 0 0"/>
-      <geometry><box size="0.04 0.006 0.02"/></geometry>
+      <origin xyz="0 -0.037727922061357846 -0.012727922061357855" rpy="0.7853981633974483 0 0"/>
+      <geometry><box size="0.04 0.006 0.036"/></geometry>
     </collision>
     <visual>
       <origin xyz="0 -0.04972792206135786 -0.04" rpy="0 0 0"/>

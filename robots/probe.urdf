@@ -50,12 +50,12 @@
     </collision>
     <visual>
       <origin xyz="0 0 -0.0615" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.006" length="0.093"/></geometry>
+      <geometry><cylinder radius="0.003" length="0.093"/></geometry>
       <material name="grey"/>
     </visual>
     <collision>
       <origin xyz="0 0 -0.0615" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.006" length="0.093"/></geometry>
+      <geometry><cylinder radius="0.003" length="0.093"/></geometry>
     </collision>
   </link>
 </robot>

@@ -10,7 +10,7 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");
-            ExitCode::from(handclasp::cli::EXIT_BAD_INPUT)
+            ExitCode::from(handclasp::cli::exit_code(&e))
         }
     }
 }

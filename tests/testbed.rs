@@ -128,7 +128,7 @@ struct FloatWatch {
 
 impl Observer for FloatWatch {
     fn step(&mut self, cell: &Cell) {
-        if cell.b.gain_scale.iter().any(|g| g.0 < 1.0) {
+        if cell.b.floating() {
             let a = cell.a.tcp_world(&cell.world).translation.vector;
             let b = cell.b.tcp_world(&cell.world).translation.vector;
             self.current.push((a - b).norm() * 1e3);

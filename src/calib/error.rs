@@ -73,6 +73,27 @@ pub enum CalibError {
         /// The relevant singular value over the largest.
         relative: f64,
     },
+    /// The clasp points span a direction the method needs by less than the point noise: the
+    /// rotation about the remaining axis (or out of the plane) is not determined.
+    #[error(
+        "the clasp points are all but {kind}: their spread across the {what} is {spread_m:.3e} m, \
+         not above the point noise {noise_m:.3e} m, so method `{method}` cannot determine the rotation \
+         (centred spread singular values {singular_values_m:?} m)"
+    )]
+    Undetermined {
+        /// Kind of (near) degeneracy.
+        kind: Degeneracy,
+        /// "line" or "plane".
+        what: &'static str,
+        /// Method name.
+        method: &'static str,
+        /// The spread the method needs (m).
+        spread_m: f64,
+        /// The point noise it is compared with (m).
+        noise_m: f64,
+        /// RMS extents of the centred point set along its principal axes (m), largest first.
+        singular_values_m: [f64; 3],
+    },
     /// The iterative refinement did not converge; its last estimate is kept.
     #[error("refinement did not converge in {iterations} iterations (last step {last_step:.3e})")]
     NotConverged {

@@ -1,6 +1,6 @@
 //! The input of a calibration: clasp point pairs, their validation and their conditioning.
 
-use nalgebra::{Matrix3, Point3, SymmetricEigen, Vector3};
+use nalgebra::{DMatrix, Point3, Vector3};
 
 use super::{CalibError, Degeneracy};
 
@@ -43,17 +43,22 @@ pub struct Conditioning {
 }
 
 impl Conditioning {
-    /// The principal spread of a set of points.
+    /// The principal spread of a set of points: an SVD of the centred N x 3 matrix itself,
+    /// not an eigen-decomposition of its scatter matrix, whose rounding (about 1e-8 of the
+    /// largest spread after the square root) would hide an exactly collinear set.
     pub fn of_points<'a>(points: impl Iterator<Item = &'a Point3<f64>> + Clone) -> Conditioning {
-        let n = points.clone().count().max(1) as f64;
-        let centroid = points.clone().fold(Vector3::zeros(), |s, p| s + p.coords) / n;
-        let cov = points.fold(Matrix3::zeros(), |s, p| {
-            let d = p.coords - centroid;
-            s + d * d.transpose()
-        }) / n;
-        let mut ev: Vec<f64> = SymmetricEigen::new(cov).eigenvalues.iter().map(|v| v.max(0.0).sqrt()).collect();
-        ev.sort_by(|a, b| b.total_cmp(a));
-        let sv = [ev[0], ev[1], ev[2]];
+        let points: Vec<&Point3<f64>> = points.collect();
+        let n = points.len();
+        if n == 0 {
+            return Conditioning { singular_values_m: [0.0; 3], condition_number: f64::INFINITY };
+        }
+        let centroid = points.iter().fold(Vector3::zeros(), |s, p| s + p.coords) / n as f64;
+        // at least 3 rows, so the SVD has 3 singular values (missing rows are zero)
+        let centred =
+            DMatrix::from_fn(n.max(3), 3, |i, j| points.get(i).map_or(0.0, |p| p.coords[j] - centroid[j]));
+        let mut sv: Vec<f64> = centred.svd(false, false).singular_values.iter().map(|s| s / (n as f64).sqrt()).collect();
+        sv.sort_by(|a, b| b.total_cmp(a));
+        let sv = [sv[0], sv[1], sv[2]];
         Conditioning { singular_values_m: sv, condition_number: sv[0] / sv[2] }
     }
 
@@ -92,14 +97,15 @@ pub(crate) fn validate(pairs: &[ClaspPair]) -> Result<(), CalibError> {
     Ok(())
 }
 
-/// Refuses a set whose spread (in either base) leaves the transform undetermined for `method`.
+/// Refuses a set whose spread (in either base) leaves the transform undetermined for `method`;
+/// returns the conditioning in base A and in base B.
 ///
 /// `need_volume` is true for methods that need non-coplanar points (Gan & Dai's eq. 13).
 pub(crate) fn check_spread(
     pairs: &[ClaspPair],
     method: &'static str,
     need_volume: bool,
-) -> Result<Conditioning, CalibError> {
+) -> Result<(Conditioning, Conditioning), CalibError> {
     let in_a = Conditioning::of_points(pairs.iter().filter(|p| p.weight > 0.0).map(|p| &p.p_in_a));
     let in_b = Conditioning::of_points(pairs.iter().filter(|p| p.weight > 0.0).map(|p| &p.p_in_b));
     for c in [in_a, in_b] {
@@ -117,5 +123,5 @@ pub(crate) fn check_spread(
             return Err(CalibError::Degenerate { kind, method, singular_values_m: c.singular_values_m, relative });
         }
     }
-    Ok(in_a)
+    Ok((in_a, in_b))
 }

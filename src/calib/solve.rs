@@ -5,7 +5,7 @@ use nalgebra::{Isometry3, Matrix3, Vector3};
 use super::problem::NEAR_DEGENERATE_CONDITION;
 use super::refine::{RefineOptions, refine, scale_and_outliers};
 use super::uncertainty::{Uncertainty, cramer_rao, gan_dai_covariance, m_estimator_covariance};
-use super::{CalibError, ClaspPair, Conditioning, check_spread, gan_dai, horn, svd, validate};
+use super::{CalibError, ClaspPair, Conditioning, Degeneracy, check_spread, gan_dai, horn, svd, validate};
 
 /// A calibration method, selectable by name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -201,7 +201,7 @@ pub fn calibrate(pairs: &[ClaspPair], options: &CalibOptions) -> Result<Calibrat
         return Err(CalibError::BadSigma(s));
     }
     let need_volume = method == Method::GanDai;
-    let conditioning = check_spread(pairs, method.name(), need_volume)?;
+    let (conditioning, conditioning_b) = check_spread(pairs, method.name(), need_volume)?;
     let mut warnings = Vec::new();
     let relevant = if need_volume {
         conditioning.condition_number
@@ -256,6 +256,25 @@ pub fn calibrate(pairs: &[ClaspPair], options: &CalibOptions) -> Result<Calibrat
             ((ss / dof.max(1) as f64).sqrt() / std::f64::consts::SQRT_2, true)
         }
     };
+    // A direction spread by less than the noise is not determined, whatever the algebra
+    // returns: refuse it rather than report a rotation (and an uncertainty) it cannot have.
+    for c in [&conditioning, &conditioning_b] {
+        let (spread_m, kind, what) = if need_volume {
+            (c.singular_values_m[2], Degeneracy::Coplanar, "plane")
+        } else {
+            (c.singular_values_m[1], Degeneracy::Collinear, "line")
+        };
+        if spread_m <= sigma_point_m {
+            return Err(CalibError::Undetermined {
+                kind,
+                what,
+                method: method.name(),
+                spread_m,
+                noise_m: sigma_point_m,
+                singular_values_m: c.singular_values_m,
+            });
+        }
+    }
     let sigma_r = sigma_point_m * std::f64::consts::SQRT_2;
     let covariance = match method {
         Method::GanDai => gan_dai_covariance(pairs, &x, sigma_r),

@@ -21,8 +21,24 @@ pub use stress::{StressArgs, StressSub};
 
 /// Exit code for bad input (the file, line or field is named in the message).
 pub const EXIT_BAD_INPUT: u8 = 2;
-/// Exit code when a calibration misses its tolerance.
+/// Exit code when a calibration misses its tolerance, or too few clasps survived to calibrate.
 pub const EXIT_TOLERANCE: u8 = 1;
+/// Exit code when the simulation itself failed (it diverged).
+pub const EXIT_SIM_FAILED: u8 = 3;
+
+/// The exit code of an error: 1 for a simulation outcome that gave no calibration, 3 for a
+/// diverging simulation, 2 (bad input) for everything else.
+pub fn exit_code(e: &anyhow::Error) -> u8 {
+    #[cfg(feature = "sim")]
+    if let Some(r) = e.chain().find_map(|c| c.downcast_ref::<crate::run::RunError>()) {
+        return match r.kind() {
+            crate::run::RunFailure::BadInput => EXIT_BAD_INPUT,
+            crate::run::RunFailure::Outcome => EXIT_TOLERANCE,
+            crate::run::RunFailure::Simulation => EXIT_SIM_FAILED,
+        };
+    }
+    EXIT_BAD_INPUT
+}
 
 /// handclasp: base-frame calibration of coordinated robots by handclasps.
 #[derive(Debug, Parser)]

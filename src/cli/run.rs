@@ -9,7 +9,7 @@ use clap::Args;
 use crate::calib::Method;
 use crate::run::{run_report, run_scene, write_outputs};
 use crate::scene::load_scene;
-use crate::sim::{ClaspFailure, Observer};
+use crate::sim::{ClaspFailure, FailureKind, Observer};
 
 /// Run a scene: simulate the handclasps, calibrate from the readings, compare with the truth.
 #[derive(Debug, Args)]
@@ -53,6 +53,9 @@ impl Observer for Progress {
         } else {
             eprintln!("clasp {}/{n}", k + 1);
         }
+    }
+    fn retry(&mut self, clasp: &str, kind: FailureKind, message: &str) {
+        eprintln!("\nclasp {clasp}: {kind}: {message}; trying again from the stand-off");
     }
     fn failed(&mut self, f: &ClaspFailure) {
         eprintln!("\nclasp {} failed ({}): {}", f.clasp, f.kind, f.message);

@@ -17,6 +17,7 @@ use crate::stress::{Campaign, StressTable, Sweep, merge, run_campaign, write_sum
   handclasp stress scenes/default.toml --sweep physics.finger_friction=0.1:0.5:3 \\
       --sweep controller.grip_force_n=4:8:2 --trials 10 --jobs 2 --out out/grid
   handclasp stress scenes/default.toml --sweep ... --shard 2/4 --out out/part2    (one of 4 shards)
+  handclasp stress scenes/default.toml --trials 100 --out out/seeds                (seeds alone)
   handclasp stress merge out/part1 out/part2 out/part3 out/part4 --out out/all")]
 pub struct StressArgs {
     /// `merge`: join shard outputs.
@@ -86,13 +87,8 @@ pub fn campaign(args: &StressArgs) -> anyhow::Result<Campaign> {
         Some(v) => v.clone().try_into().map_err(|e| scene.error("stress", format!("{e}")))?,
         None => StressTable::default(),
     };
+    // no sweep at all is a campaign over seeds alone: one grid point
     let sweeps_text = if args.sweep.is_empty() { table.sweeps.clone() } else { args.sweep.clone() };
-    if sweeps_text.is_empty() {
-        anyhow::bail!(
-            "{}: no sweeps: give --sweep KEY=START:STOP:COUNT or a [stress] table with `sweeps`",
-            scene_path.display()
-        );
-    }
     let sweeps = sweeps_text
         .iter()
         .map(|s| Sweep::parse(s).map_err(|e| anyhow::anyhow!("--sweep {e}")))

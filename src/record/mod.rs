@@ -16,7 +16,7 @@ use nalgebra::{Isometry3, Point3, Vector3};
 use rerun::RecordingStream;
 
 use crate::calib::{CalibOptions, ClaspPair, Method, calibrate, forms};
-use crate::sim::{Cell, ClaspFailure, ClaspRecord, Observer, Which};
+use crate::sim::{Cell, ClaspFailure, ClaspRecord, FailureKind, Observer, Which};
 
 /// Application id of every recording.
 pub const APP_ID: &str = "handclasp";
@@ -438,6 +438,11 @@ impl Observer for Recorder {
         self.try_log(|rec| Ok(rec.log(LOG, &rerun::TextLog::new(text).with_level(rerun::TextLogLevel::WARN))?));
     }
 
+    fn retry(&mut self, clasp: &str, kind: FailureKind, message: &str) {
+        let text = format!("clasp {clasp} is tried again after {kind}: {message}");
+        self.try_log(|rec| Ok(rec.log(LOG, &rerun::TextLog::new(text).with_level(rerun::TextLogLevel::WARN))?));
+    }
+
     fn progress(&mut self, k: usize, n: usize) {
         let text = format!("clasp {}/{n} begins", k + 1);
         self.try_log(|rec| Ok(rec.log(LOG, &rerun::TextLog::new(text).with_level(rerun::TextLogLevel::INFO))?));
@@ -481,6 +486,10 @@ impl<A: Observer, B: Observer> Observer for Both<'_, A, B> {
     fn progress(&mut self, k: usize, n: usize) {
         self.0.progress(k, n);
         self.1.progress(k, n);
+    }
+    fn retry(&mut self, clasp: &str, kind: FailureKind, message: &str) {
+        self.0.retry(clasp, kind, message);
+        self.1.retry(clasp, kind, message);
     }
 }
 

@@ -74,9 +74,46 @@ pub enum RunError {
     /// A clasp failed and the scene says to stop.
     #[error("clasp {}: {}: {}", .0.clasp, .0.kind, .0.message)]
     Clasp(crate::sim::ClaspFailure),
-    /// The calibration refused the readings.
-    #[error("calibration from the simulated readings: {0}")]
-    Calib(String),
+    /// The calibration refused the readings (too few or degenerate clasps survived).
+    #[error("calibration from the simulated readings: {message}; {}", survivors(*.clasps, .failures))]
+    Calib {
+        /// Why the calibration refused.
+        message: String,
+        /// Clasps that produced readings.
+        clasps: usize,
+        /// The clasps that failed, and why.
+        failures: Vec<crate::sim::ClaspFailure>,
+    },
+}
+
+fn survivors(clasps: usize, failures: &[crate::sim::ClaspFailure]) -> String {
+    let mut s = format!("{clasps} of {} clasps survived", clasps + failures.len());
+    for f in failures {
+        s.push_str(&format!("; clasp {} failed ({}): {}", f.clasp, f.kind, f.message));
+    }
+    s
+}
+
+/// What kind of failure a run error is, for the exit code.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RunFailure {
+    /// The scene or a robot model is bad input.
+    BadInput,
+    /// The simulation ran but gave no usable calibration (clasps failed, too few survived).
+    Outcome,
+    /// The simulation itself failed (diverged).
+    Simulation,
+}
+
+impl RunError {
+    /// The kind of failure.
+    pub fn kind(&self) -> RunFailure {
+        match self {
+            RunError::Scene(_) | RunError::Sim(_) => RunFailure::BadInput,
+            RunError::Clasp(f) if f.kind == crate::sim::FailureKind::Diverged => RunFailure::Simulation,
+            RunError::Clasp(_) | RunError::Calib { .. } => RunFailure::Outcome,
+        }
+    }
 }
 
 /// Runs a scene with `method` for the verdict.
@@ -94,8 +131,13 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
     };
     let names = |c: &crate::kinematics::Chain| c.joints().iter().map(|j| j.name.clone()).collect::<Vec<_>>();
     let joints = (names(&cell.a.nominal.chain), names(&cell.b.nominal.chain));
-    let pairs =
-        pairs_from_readings(&cell.a.nominal, &cell.b.nominal, &readings).map_err(|e| RunError::Calib(e.to_string()))?;
+    let calib_error = |message: String| RunError::Calib {
+        message,
+        clasps: sim.records.len(),
+        failures: sim.failures.clone(),
+    };
+    let pairs = pairs_from_readings(&cell.a.nominal, &cell.b.nominal, &readings)
+        .map_err(|e| calib_error(e.to_string()))?;
     let truth = scene.truth_base_a_from_base_b();
     let per_method: Vec<_> = Method::ALL
         .iter()
@@ -111,8 +153,8 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
         .collect();
     let (calibration, error) = match per_method.iter().find(|(m, _)| *m == method) {
         Some((_, Ok((c, e)))) => (c.clone(), *e),
-        Some((_, Err(e))) => return Err(RunError::Calib(e.clone())),
-        None => return Err(RunError::Calib("no such method".into())),
+        Some((_, Err(e))) => return Err(calib_error(e.clone())),
+        None => return Err(calib_error(format!("method {method} was not run"))),
     };
     let true_pairs: Vec<ClaspPair> = sim
         .records

@@ -54,6 +54,18 @@ pub struct ApproachFile {
     /// An explicit nominal `base_a_from_base_b` instead of a random perturbation.
     #[serde(default)]
     pub nominal_base_a_from_base_b: Option<PoseFile>,
+    /// B's approach uses a running estimate from the clasps made so far instead of the
+    /// nominal guess: after the first clasp the translation is refitted, and from
+    /// `full_estimate_after` clasps on the whole transform (as a careful operator would).
+    #[serde(default)]
+    pub running_estimate: bool,
+    /// Clasps after which the running estimate refits the rotation too (at least 3).
+    #[serde(default = "default_full_estimate_after")]
+    pub full_estimate_after: usize,
+}
+
+fn default_full_estimate_after() -> usize {
+    4
 }
 
 /// The clasp targets.
@@ -84,6 +96,10 @@ pub struct ClaspsFile {
     /// Random tilt of the probe axis per clasp (deg), for varied joint configurations.
     #[serde(default)]
     pub probe_tilt_deg: f64,
+}
+
+fn default_soft_float() -> String {
+    "joint".into()
 }
 
 fn default_limit_margin() -> f64 {
@@ -119,7 +135,18 @@ pub struct ControllerFile {
     pub arm_stiffness: f64,
     /// Arm joint damping (N m s/rad).
     pub arm_damping: f64,
-    /// Scale of B's stiffness during the clasp (soft float).
+    /// How B floats during the clasp: "joint" (its joint gains scaled by `soft_float_scale`,
+    /// on `soft_float_joints`) or "cartesian" (a spring at the clasp centre with the
+    /// `float_*` stiffnesses, mapped to joint torques through the Jacobian at every step).
+    #[serde(default = "default_soft_float")]
+    pub soft_float: String,
+    /// Cartesian float: translational stiffness along the gripper's x, y, z (N/m).
+    #[serde(default)]
+    pub float_stiffness_n_per_m: Option<[f64; 3]>,
+    /// Cartesian float: rotational stiffness about the gripper's x, y, z (N m/rad).
+    #[serde(default)]
+    pub float_stiffness_nm_per_rad: Option<[f64; 3]>,
+    /// Scale of B's stiffness during the clasp (joint soft float).
     pub soft_float_scale: f64,
     /// Scale of B's damping during the clasp (keep the floating joints near critical damping).
     pub soft_float_damping_scale: f64,
@@ -147,7 +174,8 @@ pub struct MotionFile {
     pub approach_s: f64,
     /// IK waypoints along the approach.
     pub approach_waypoints: usize,
-    /// Settling: the joints must change less than this (rad or m) ...
+    /// Settling: both TCPs (through the nominal models) and the fingers must move less than
+    /// this (m) ...
     pub settle_threshold: f64,
     /// ... over a window this long (s).
     pub settle_window_s: f64,
@@ -155,6 +183,10 @@ pub struct MotionFile {
     pub settle_timeout_s: f64,
     /// A failed clasp is "skip"ped (and reported) or "fail"s the run.
     pub on_failure: String,
+    /// A clasp that fails (no contact, no settling, a collision) is tried again this many
+    /// times from its stand-off before it counts as failed.
+    #[serde(default)]
+    pub retries: usize,
 }
 
 /// Sensor model.

@@ -72,6 +72,21 @@ pub enum SoftFloatJoints {
     All,
 }
 
+/// How B floats during the clasp.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SoftFloat {
+    /// B's joint gains scaled down (`soft_float_scale`, on `soft_float_joints`).
+    Joint,
+    /// A Cartesian spring at the clasp centre: stiffness along and about the gripper's axes,
+    /// mapped to joint torques `J^T (K_t dp; K_r dθ)` at every step, with joint damping.
+    Cartesian {
+        /// Translational stiffness along the gripper's x, y, z (N/m).
+        translation_n_per_m: Vector3<f64>,
+        /// Rotational stiffness about the gripper's x, y, z (N m/rad).
+        rotation_nm_per_rad: Vector3<f64>,
+    },
+}
+
 /// When gravity is compensated by feed-forward.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum GravityCompensation {
@@ -116,6 +131,8 @@ pub struct Controller {
     pub arm_stiffness: f64,
     /// Arm damping (N m s/rad).
     pub arm_damping: f64,
+    /// How B floats.
+    pub soft_float: SoftFloat,
     /// Soft-float stiffness scale.
     pub soft_float_scale: f64,
     /// Soft-float damping scale.
@@ -143,7 +160,7 @@ pub struct Motion {
     pub approach_s: f64,
     /// Approach IK waypoints.
     pub approach_waypoints: usize,
-    /// Settling threshold (rad or m).
+    /// Settling threshold (m, at the TCPs and fingers).
     pub settle_threshold: f64,
     /// Settling window (s).
     pub settle_window_s: f64,
@@ -151,6 +168,17 @@ pub struct Motion {
     pub settle_timeout_s: f64,
     /// Failed clasps.
     pub on_failure: OnFailure,
+    /// Tries again after a failed clasp (from its stand-off).
+    pub retries: usize,
+}
+
+/// How B aims at A's probe.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Aiming {
+    /// Refit the base estimate from the clasps made so far before each approach.
+    pub running_estimate: bool,
+    /// From this many clasps on, the running estimate refits the rotation too.
+    pub full_estimate_after: usize,
 }
 
 /// Sensor model.
@@ -196,6 +224,8 @@ pub struct Scene {
     pub b: RobotSpec,
     /// The nominal `base_a_from_base_b` that B uses to find A's probe.
     pub nominal_base_a_from_base_b: Isometry3<f64>,
+    /// How B aims at the probe (nominal guess or running estimate).
+    pub aiming: Aiming,
     /// Targets.
     pub clasps: ClaspTargets,
     /// Target limits.
@@ -562,7 +592,25 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
         gravity: Vector3::from(p.gravity_m_s2),
     };
     let k = &f.controller;
+    let soft_float = match one_of(&c, "controller.soft_float", &k.soft_float, &[("joint", false), ("cartesian", true)])? {
+        false => SoftFloat::Joint,
+        true => {
+            let stiffness = |key: &str, v: Option<[f64; 3]>| -> Result<Vector3<f64>, SceneError> {
+                let field = format!("controller.{key}");
+                let v = v.ok_or_else(|| c.err(&field, "required with soft_float = \"cartesian\""))?;
+                for x in v {
+                    c.non_negative(&field, x)?;
+                }
+                Ok(Vector3::from(v))
+            };
+            SoftFloat::Cartesian {
+                translation_n_per_m: stiffness("float_stiffness_n_per_m", k.float_stiffness_n_per_m)?,
+                rotation_nm_per_rad: stiffness("float_stiffness_nm_per_rad", k.float_stiffness_nm_per_rad)?,
+            }
+        }
+    };
     let controller = Controller {
+        soft_float,
         arm_stiffness: c.positive("controller.arm_stiffness", k.arm_stiffness)?,
         arm_damping: c.non_negative("controller.arm_damping", k.arm_damping)?,
         soft_float_scale: c.positive("controller.soft_float_scale", k.soft_float_scale)?,
@@ -606,7 +654,16 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
             &m.on_failure,
             &[("skip", OnFailure::Skip), ("fail", OnFailure::Fail)],
         )?,
+        retries: m.retries,
     };
+    if f.approach.full_estimate_after < 3 {
+        return Err(c.err(
+            "approach.full_estimate_after",
+            format!("{}: the rotation needs at least 3 clasps", f.approach.full_estimate_after),
+        ));
+    }
+    let aiming =
+        Aiming { running_estimate: f.approach.running_estimate, full_estimate_after: f.approach.full_estimate_after };
     let s = &f.sensors;
     let sensors = Sensors {
         encoder_counts_per_rev: c.non_negative("sensors.encoder_counts_per_rev", s.encoder_counts_per_rev)?,
@@ -654,6 +711,7 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
         a,
         b,
         nominal_base_a_from_base_b: nominal,
+        aiming,
         clasps,
         limits,
         physics,

@@ -23,6 +23,13 @@ pub struct DofRef {
     pub axis: usize,
 }
 
+impl DofRef {
+    /// The motor axis of the joint: linear x for a prismatic joint, angular x for a revolute one.
+    pub fn joint_axis(&self) -> JointAxis {
+        if self.axis == 0 { JointAxis::LinX } else { JointAxis::AngX }
+    }
+}
+
 /// A robot inserted in the world.
 #[derive(Debug, Clone)]
 pub struct SimArm {

@@ -15,7 +15,7 @@ use rapier3d::prelude::*;
 use super::convert::{pose_to_na, vec_to_glam};
 use super::{SimArm, SimError};
 use crate::kinematics::{Chain, ChainSpec, RobotModel};
-use crate::scene::{GravityCompensation, Pushed, RobotSpec, Scene, SoftFloatJoints};
+use crate::scene::{GravityCompensation, Pushed, RobotSpec, Scene, SoftFloat, SoftFloatJoints};
 
 /// One robot: its nominal model (what the controller and the calibration know), its true
 /// model (what the physics simulates), and its simulated body.
@@ -38,12 +38,35 @@ pub struct Robot {
     pub gravity_ff: bool,
     /// Finger joints (B only) and their commands.
     pub fingers: Vec<Finger>,
+    /// While the gripper is closed: every finger's target is the mean finger position plus
+    /// this (m), so each pushes with stiffness times it (the grip force) wherever the fingers
+    /// are, and a difference between them is pulled back with half the finger stiffness.
+    pub grip_overshoot_m: Option<f64>,
     /// URDF link name of the body carrying the TCP, and the fixed TCP offset from it.
     pub tcp_body: (String, Isometry3<f64>),
     /// Per-link masses and chains, for gravity compensation.
     mass_chains: Vec<MassChain>,
     /// Motor target (physical joint coordinate) and stiffness last applied, per chain joint.
     pub applied: Vec<(f64, f64)>,
+    /// The Cartesian float while it is on.
+    cartesian: Option<CartesianFloat>,
+    /// Per chain joint: the bodies of its child and parent links and its axis in the child
+    /// body's frame, to apply a joint torque as a couple on the two bodies.
+    joint_bodies: Vec<(RigidBodyHandle, RigidBodyHandle, Vector3<f64>)>,
+    /// Joint torques (N m) last commanded by the Cartesian float, chain order.
+    pub float_torques: Vec<f64>,
+    /// Whether user forces were applied to its bodies last step (so they must be reset).
+    forced: bool,
+}
+
+/// A Cartesian spring at the TCP, in the nominal model's base frame (what the controller
+/// knows): the reference pose is where B was commanded when the float began.
+#[derive(Debug, Clone)]
+struct CartesianFloat {
+    base_from_reference: Isometry3<f64>,
+    translation_n_per_m: Vector3<f64>,
+    rotation_nm_per_rad: Vector3<f64>,
+    damping: f64,
 }
 
 /// A link's mass, its centre in the link frame, the chain from the base to the link, and
@@ -62,8 +85,10 @@ pub struct Finger {
     pub name: String,
     /// Where it lives.
     pub dof: super::DofRef,
-    /// Position target (m).
+    /// Position target (m) while the gripper is open or closing.
     pub target: f64,
+    /// The target last applied (m): `target`, or the closed grip's.
+    pub applied_target: f64,
     /// Target velocity (m/s).
     pub target_vel: f64,
     /// Stiffness (N/m).
@@ -103,6 +128,8 @@ pub struct Cell {
     pub colliders_a: Vec<ColliderHandle>,
     /// Every collider of B.
     pub colliders_b: Vec<ColliderHandle>,
+    /// The load on a tool now (body, world force, torque).
+    load: Option<(Pushed, Vector3<f64>, Vector3<f64>)>,
 }
 
 /// The true robot: each chain joint's origin lengthened by its error (along the origin).
@@ -201,6 +228,7 @@ impl Robot {
                     name: j.name.clone(),
                     dof: sim.dofs[&j.name],
                     target: j.limit.lower,
+                    applied_target: j.limit.lower,
                     target_vel: 0.0,
                     stiffness: scene.controller.finger_stiffness,
                     damping: scene.controller.finger_damping,
@@ -209,6 +237,15 @@ impl Robot {
                     colliders: colliders_of(world, &sim, Some(std::slice::from_ref(&j.child.link))),
                 });
             }
+        }
+        let mut joint_bodies = Vec::with_capacity(n);
+        for cj in nominal.chain.joints() {
+            let missing = || SimError::Model { robot: label.into(), message: format!("joint `{}` has no bodies", cj.name) };
+            let j = truth.robot.joints.iter().find(|j| j.name == cj.name).ok_or_else(missing)?;
+            let (child, child_off) = body_of(&truth.robot, &sim, &j.child.link)?;
+            let (parent, _) = body_of(&truth.robot, &sim, &j.parent.link)?;
+            let handle = |l: &str| sim.bodies.get(l).copied().ok_or_else(missing);
+            joint_bodies.push((handle(&child)?, handle(&parent)?, child_off.rotation * Vector3::from(j.axis.xyz.0)));
         }
         let home_phys: Vec<f64> = spec.home.iter().zip(&zero_offsets).map(|(q, o)| q - o).collect();
         sim.set_chain_q(world, &home_phys);
@@ -225,7 +262,36 @@ impl Robot {
             tcp_body,
             mass_chains,
             applied: vec![(0.0, 0.0); n],
+            grip_overshoot_m: None,
+            cartesian: None,
+            joint_bodies,
+            float_torques: vec![0.0; n],
+            forced: false,
         })
+    }
+
+    /// Whether the robot floats now (joint or Cartesian soft float).
+    pub fn floating(&self) -> bool {
+        self.cartesian.is_some() || self.gain_scale.iter().any(|g| g.0 < 1.0)
+    }
+
+    /// Encoder-side joint values the controller sees (physical plus zero offset), chain order.
+    pub fn q_encoder(&self, world: &PhysicsWorld) -> Vec<f64> {
+        self.q_phys(world).iter().zip(&self.zero_offsets).map(|(q, o)| q + o).collect()
+    }
+
+    /// The Cartesian float's joint torques at encoder-side joint values `q`:
+    /// `tau = J^T (K_t (p_ref - p); K_r θ)`, with the stiffness diagonal in the TCP's frame and
+    /// `θ` the rotation vector from the current to the reference orientation (base frame).
+    fn cartesian_torques(&self, f: &CartesianFloat, q: &[f64]) -> Vec<f64> {
+        let chain = &self.nominal.chain;
+        let x = chain.base_from_tip(q);
+        let r = x.rotation;
+        let stiff = |k: &Vector3<f64>, v: Vector3<f64>| r * k.component_mul(&(r.inverse() * v));
+        let force = stiff(&f.translation_n_per_m, f.base_from_reference.translation.vector - x.translation.vector);
+        let moment = stiff(&f.rotation_nm_per_rad, (f.base_from_reference.rotation * r.inverse()).scaled_axis());
+        let wrench = nalgebra::Vector6::new(force.x, force.y, force.z, moment.x, moment.y, moment.z);
+        (chain.jacobian(q).transpose() * wrench).iter().copied().collect()
     }
 
     /// Physical joint values (rad), chain order.
@@ -301,6 +367,7 @@ impl Cell {
             finger_colliders,
             colliders_a,
             colliders_b,
+            load: None,
         };
         if scene.controller.gravity_compensation == GravityCompensation::Always {
             cell.a.gravity_ff = true;
@@ -310,20 +377,28 @@ impl Cell {
         Ok(cell)
     }
 
-    /// Sets B's soft-float mode on or off.
+    /// Sets B's soft-float mode on or off. The Cartesian float holds B's TCP at the pose
+    /// its command reaches through the nominal model.
     pub fn set_soft_float(&mut self, scene: &Scene, on: bool) {
         let n = self.b.command.len();
-        let first = match scene.controller.soft_float_joints {
-            SoftFloatJoints::Wrist => n.saturating_sub(3),
-            SoftFloatJoints::All => 0,
+        let ctl = &scene.controller;
+        let first = match (ctl.soft_float, ctl.soft_float_joints) {
+            (SoftFloat::Cartesian { .. }, _) => n,
+            (SoftFloat::Joint, SoftFloatJoints::Wrist) => n.saturating_sub(3),
+            (SoftFloat::Joint, SoftFloatJoints::All) => 0,
         };
         for (i, s) in self.b.gain_scale.iter_mut().enumerate() {
-            *s = if on && i >= first {
-                (scene.controller.soft_float_scale, scene.controller.soft_float_damping_scale)
-            } else {
-                (1.0, 1.0)
-            };
+            *s = if on && i >= first { (ctl.soft_float_scale, ctl.soft_float_damping_scale) } else { (1.0, 1.0) };
         }
+        self.b.cartesian = match ctl.soft_float {
+            SoftFloat::Cartesian { translation_n_per_m, rotation_nm_per_rad } if on => Some(CartesianFloat {
+                base_from_reference: self.b.nominal.chain.base_from_tip(&self.b.command),
+                translation_n_per_m,
+                rotation_nm_per_rad,
+                damping: self.damping * ctl.soft_float_damping_scale,
+            }),
+            _ => None,
+        };
         self.b.gravity_ff = match scene.controller.gravity_compensation {
             GravityCompensation::Always => true,
             GravityCompensation::SoftFloat => on,
@@ -331,51 +406,112 @@ impl Cell {
         };
     }
 
-    /// Applies a load (world force in N at the tool centre, torque in N m) to B's gripper or
-    /// A's probe, replacing last step's; `None` removes every load.
+    /// Sets the load (world force in N at the tool centre, torque in N m) on B's gripper or
+    /// A's probe from the next step on, replacing the last; `None` removes it.
     pub fn set_load(&mut self, load: Option<(Pushed, Vector3<f64>, Vector3<f64>)>) {
+        self.load = load;
+    }
+
+    /// The external forces of the next step, all set anew (Rapier keeps user forces until
+    /// they are reset): the load, and the joint torques of the Cartesian float (gravity
+    /// compensation plus the spring), each as a couple on its joint's child and parent
+    /// bodies, which is a generalised force on that joint alone.
+    fn apply_forces(&mut self) {
         for (which, robot) in [(Pushed::Probe, &self.a), (Pushed::Gripper, &self.b)] {
-            let (link, off) = &robot.tcp_body;
-            let Some(&h) = robot.sim.bodies.get(link) else { continue };
-            // the tool centre moves: the point of application is looked up only when loaded
-            let applied = load.filter(|l| l.0 == which).map(|(_, force, torque)| {
+            let couples = robot.cartesian.as_ref().map(|_| &robot.float_torques);
+            let active = couples.is_some() || self.load.is_some_and(|l| l.0 == which);
+            if !active && !robot.forced {
+                continue;
+            }
+            for h in robot.sim.bodies.values() {
+                if let Some(b) = self.world.bodies.get_mut(*h) {
+                    b.reset_forces(false);
+                    b.reset_torques(false);
+                }
+            }
+            if let Some(tau) = couples {
+                for ((child, parent, axis), t) in robot.joint_bodies.iter().zip(tau) {
+                    let Some(rot) = self.world.bodies.get(*child).map(|b| pose_to_na(b.position()).rotation) else {
+                        continue;
+                    };
+                    let torque = vec_to_glam(&(rot * axis * *t));
+                    if let Some(b) = self.world.bodies.get_mut(*child) {
+                        b.add_torque(torque, true);
+                    }
+                    if let Some(b) = self.world.bodies.get_mut(*parent) {
+                        b.add_torque(-torque, true);
+                    }
+                }
+            }
+            if let Some((_, force, torque)) = self.load.filter(|l| l.0 == which) {
+                let (link, off) = &robot.tcp_body;
+                let Some(&h) = robot.sim.bodies.get(link) else { continue };
+                // the tool centre moves: the point of application is looked up every step
                 let tcp = robot.sim.link_pose(&self.world, link).unwrap_or_else(Isometry3::identity) * off;
-                (force, torque, tcp.translation.vector)
-            });
-            if let Some(b) = self.world.bodies.get_mut(h) {
-                b.reset_forces(true);
-                b.reset_torques(true);
-                if let Some((force, torque, at)) = applied {
-                    b.add_force_at_point(vec_to_glam(&force), vec_to_glam(&at), true);
+                if let Some(b) = self.world.bodies.get_mut(h) {
+                    b.add_force_at_point(vec_to_glam(&force), vec_to_glam(&tcp.translation.vector), true);
                     b.add_torque(vec_to_glam(&torque), true);
                 }
             }
         }
+        let forced = |w: Pushed, r: &Robot| r.cartesian.is_some() || self.load.is_some_and(|l| l.0 == w);
+        self.a.forced = forced(Pushed::Probe, &self.a);
+        self.b.forced = forced(Pushed::Gripper, &self.b);
     }
 
-    /// Pushes the commands of both robots into the joint motors.
+    /// Pushes the commands of both robots into the joint motors. Under the Cartesian float a
+    /// joint's motor is a pure damper, and the float's torque plus gravity (at the joint values
+    /// the encoders see now, clamped to the joint's effort) is an external couple.
     pub fn apply_motors(&mut self) {
-        for which in [0, 1] {
-            let robot = if which == 0 { &self.a } else { &self.b };
+        for which in [Which::A, Which::B] {
+            let robot = self.robot(which);
             let g_base = robot.sim.world_from_base.rotation.inverse() * self.gravity;
+            let q_now = robot.cartesian.as_ref().map(|_| robot.q_encoder(&self.world));
             let tau = if robot.gravity_ff {
-                robot.gravity_torques(&robot.command, &g_base)
+                robot.gravity_torques(q_now.as_deref().unwrap_or(&robot.command), &g_base)
             } else {
                 vec![0.0; robot.command.len()]
+            };
+            let float = match (&robot.cartesian, &q_now) {
+                (Some(f), Some(q)) => Some((robot.cartesian_torques(f, q), f.damping)),
+                _ => None,
             };
             let mut settings = Vec::new();
             let mut applied = Vec::new();
             for (i, d) in robot.sim.chain_dofs.iter().enumerate() {
-                let k = self.stiffness * robot.gain_scale[i].0;
-                let c = self.damping * robot.gain_scale[i].1;
                 let effort = robot.nominal.chain.joints()[i].effort;
-                let target = robot.command[i] - robot.zero_offsets[i] + tau[i] / k;
-                settings.push((*d, JointAxis::AngX, target, robot.command_vel[i], k, c, effort));
-                applied.push((target, k));
+                let axis = d.joint_axis();
+                match &float {
+                    Some((_, c)) => {
+                        // the torque itself is applied as a couple (`apply_forces`): a target
+                        // velocity of tau / c would leave part of it to the solver's iterations
+                        settings.push((*d, axis, 0.0, 0.0, 0.0, *c, effort));
+                        applied.push((0.0, 0.0));
+                    }
+                    None => {
+                        let k = self.stiffness * robot.gain_scale[i].0;
+                        let c = self.damping * robot.gain_scale[i].1;
+                        let target = robot.command[i] - robot.zero_offsets[i] + tau[i] / k;
+                        settings.push((*d, axis, target, robot.command_vel[i], k, c, effort));
+                        applied.push((target, k));
+                    }
+                }
             }
+            let finger_q: Vec<f64> = robot.fingers.iter().map(|f| robot.sim.coord(&self.world, &f.dof)).collect();
+            let closed_at = robot
+                .grip_overshoot_m
+                .map(|o| finger_q.iter().sum::<f64>() / finger_q.len().max(1) as f64 + o);
             for f in &robot.fingers {
-                settings.push((f.dof, JointAxis::LinX, f.target, f.target_vel, f.stiffness, f.damping, f.max_force));
+                settings.push((f.dof, f.dof.joint_axis(), closed_at.unwrap_or(f.target), f.target_vel, f.stiffness, f.damping, f.max_force));
             }
+            let efforts: Vec<f64> = robot.nominal.chain.joints().iter().map(|j| j.effort).collect();
+            let float_torques = float.map(|(t, _)| {
+                t.iter()
+                    .zip(&tau)
+                    .zip(&efforts)
+                    .map(|((a, b), e)| if *e > 0.0 { (a + b).clamp(-e, *e) } else { a + b })
+                    .collect()
+            });
             for (d, axis, target, vel, k, c, max) in settings {
                 if let Some((mb, link)) = self.world.multibody_joints.get_mut(d.handle)
                     && let Some(l) = mb.link_mut(link)
@@ -386,11 +522,14 @@ impl Cell {
                     data.set_motor_max_force(axis, if max > 0.0 { max as Real } else { Real::MAX });
                 }
             }
-            if which == 0 {
-                self.a.applied = applied;
+            let robot = self.robot_mut(which);
+            if let Some(t) = closed_at {
+                robot.fingers.iter_mut().for_each(|f| f.applied_target = t);
             } else {
-                self.b.applied = applied;
+                robot.fingers.iter_mut().for_each(|f| f.applied_target = f.target);
             }
+            robot.applied = applied;
+            robot.float_torques = float_torques.unwrap_or_else(|| vec![0.0; robot.command.len()]);
         }
     }
 
@@ -412,7 +551,9 @@ impl Cell {
                 if sensors.joint_stiffness > 0.0 {
                     let (target, k) = robot.applied[i];
                     let effort = robot.nominal.chain.joints()[i].effort;
-                    let mut tau = k * (target - qi);
+                    // the motor's torque: its spring, or the Cartesian float's command (at rest
+                    // the damper adds nothing)
+                    let mut tau = if robot.cartesian.is_some() { robot.float_torques[i] } else { k * (target - qi) };
                     if effort > 0.0 {
                         tau = tau.clamp(-effort, effort);
                     }
@@ -443,12 +584,21 @@ impl Cell {
         }
     }
 
-    /// All joint coordinates of both robots (chains and fingers), for settling.
-    pub fn all_coords(&self) -> Vec<f64> {
-        let mut v = self.a.q_phys(&self.world);
-        v.extend(self.b.q_phys(&self.world));
+    /// What must come to rest before the readings are taken, with a name for messages:
+    /// both TCPs through the nominal models at the encoder-side joint values (m, base
+    /// frames), as the calibration will see them, and the finger coordinates (m). A rotation
+    /// of B's gripper about the probe ball leaves all of them unchanged, as it leaves the
+    /// clasp point, so a slow wrist drift at the friction limit does not hold up a reading.
+    pub fn settle_coords(&self) -> Vec<(String, f64)> {
+        let mut v = Vec::with_capacity(8 + self.b.fingers.len());
+        for (label, r) in [("A", &self.a), ("B", &self.b)] {
+            let p = r.nominal.chain.base_from_tip(&r.q_encoder(&self.world)).translation.vector;
+            for (axis, x) in ["x", "y", "z"].iter().zip(p.iter()) {
+                v.push((format!("{label}'s TCP {axis}"), *x));
+            }
+        }
         for f in &self.b.fingers {
-            v.push(self.b.sim.coord(&self.world, &f.dof));
+            v.push((format!("B {}", f.name), self.b.sim.coord(&self.world, &f.dof)));
         }
         v
     }
@@ -467,6 +617,7 @@ impl Cell {
     /// One physics step; refuses a diverging simulation.
     pub fn step(&mut self) -> Result<(), String> {
         self.apply_motors();
+        self.apply_forces();
         self.world.step();
         self.time_s += self.world.integration_parameters.dt as f64;
         self.steps += 1;

@@ -97,6 +97,8 @@ pub struct ClaspPlan {
     pub id: String,
     /// Probe-centre target in base A (m).
     pub target_in_a: Point3<f64>,
+    /// The probe pose A is commanded to (nominal model, base A).
+    pub probe_in_a: Isometry3<f64>,
     /// A's joint target.
     pub q_a: Vec<f64>,
     /// B's stand-off configuration.
@@ -134,6 +136,8 @@ pub trait Observer {
     fn failed(&mut self, _failure: &ClaspFailure) {}
     /// Progress: clasp `k` of `n` begins.
     fn progress(&mut self, _k: usize, _n: usize) {}
+    /// A clasp failed and is tried again from its stand-off.
+    fn retry(&mut self, _clasp: &str, _kind: FailureKind, _message: &str) {}
 }
 
 /// An observer that observes nothing.
@@ -165,9 +169,68 @@ fn probe_pose(target: &Point3<f64>, b_base_in_a: &Vector3<f64>, tilt: (f64, f64)
     Isometry3::from_parts(Translation3::from(target.coords), rot)
 }
 
+/// B's moves toward one probe pose: the far stand-off, the stand-off and the straight
+/// approach, planned through an estimate of `base_a_from_base_b`.
+#[derive(Debug, Clone)]
+pub struct BPlan {
+    /// Far stand-off configuration (three stand-off distances back on the approach line).
+    pub q_far: Vec<f64>,
+    /// Stand-off configuration.
+    pub q_standoff: Vec<f64>,
+    /// Approach waypoints (stand-off to clasp).
+    pub approach: Vec<Vec<f64>>,
+}
+
+/// Plans B's moves toward `probe_in_a` (A's probe pose in base A) as predicted through
+/// `base_a_from_base_b`, seeding the IK at `seed`.
+pub fn plan_b(
+    chain: &Chain,
+    scene: &Scene,
+    probe_in_a: &Isometry3<f64>,
+    base_a_from_base_b: &Isometry3<f64>,
+    seed: &[f64],
+) -> Result<BPlan, String> {
+    let margin = scene.limits.limit_margin_rad;
+    let full = IkOptions { orientation_weight: 0.5, tolerance_m: 1e-9, tolerance_rad: 1e-8, ..Default::default() };
+    // B's gripper faces the probe: z opposite, as predicted through the estimate.
+    let flip = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
+    let grip_in_b = base_a_from_base_b.inverse() * probe_in_a * Isometry3::from_parts(Translation3::identity(), flip);
+    let back = |s: f64| grip_in_b * Translation3::new(0.0, 0.0, -s);
+    // A far stand-off on the same line: B's joint-space moves end there, well clear of A, so
+    // the last stretch to the stand-off is short and stays near the approach line.
+    let far = back(3.0 * scene.motion.standoff_m);
+    let rf = solve_ik(chain, &far, seed, &full);
+    if !rf.converged || !chain.within_limits(&rf.q, margin) {
+        return Err(format!("robot B: no far stand-off pose within limits ({:.2} mm left)", rf.position_error_m * 1e3));
+    }
+    let standoff = back(scene.motion.standoff_m);
+    let rs = solve_ik(chain, &standoff, &rf.q, &full);
+    if !rs.converged || !chain.within_limits(&rs.q, margin) {
+        return Err(format!("robot B: no stand-off pose within limits ({:.2} mm left)", rs.position_error_m * 1e3));
+    }
+    let n = scene.motion.approach_waypoints;
+    let mut approach = Vec::with_capacity(n);
+    let mut q = rs.q.clone();
+    for k in 1..=n {
+        let pose = back(scene.motion.standoff_m * (1.0 - k as f64 / n as f64));
+        let r = solve_ik(chain, &pose, &q, &full);
+        if !r.converged || !chain.within_limits(&r.q, margin * 0.5) {
+            return Err(format!("robot B: approach waypoint {k} of {n} unreachable"));
+        }
+        q = r.q;
+        approach.push(q.clone());
+    }
+    if min_singular_value(chain, &q) < scene.limits.min_singular_value {
+        return Err("robot B: the clasp pose is too close to a singularity".into());
+    }
+    Ok(BPlan { q_far: rf.q, q_standoff: rs.q, approach })
+}
+
 /// Plans one clasp at `target` (probe centre in base A) or says why it cannot be done.
+/// B's part is planned through the nominal guess; a running estimate may replan it.
 pub fn plan_clasp(
-    cell: &Cell,
+    a_chain: &Chain,
+    b_chain: &Chain,
     scene: &Scene,
     id: &str,
     target: &Point3<f64>,
@@ -178,7 +241,6 @@ pub fn plan_clasp(
     let margin = scene.limits.limit_margin_rad;
     let probe = probe_pose(target, &nominal.translation.vector, tilt);
     let full = IkOptions { orientation_weight: 0.5, tolerance_m: 1e-9, tolerance_rad: 1e-8, ..Default::default() };
-    let a_chain = &cell.a.nominal.chain;
     let ra = solve_ik(a_chain, &probe, seeds.0, &full);
     if !ra.converged {
         return Err(format!("robot A: IK did not converge ({:.2} mm left)", ra.position_error_m * 1e3));
@@ -203,45 +265,15 @@ pub fn plan_clasp(
     } else {
         None
     };
-    // B's gripper faces the probe: z opposite, as predicted through the nominal transform.
-    let flip = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
-    let grip_in_b = nominal.inverse() * probe * Isometry3::from_parts(Translation3::identity(), flip);
-    let b_chain = &cell.b.nominal.chain;
-    let back = |s: f64| grip_in_b * Translation3::new(0.0, 0.0, -s);
-    // A far stand-off on the same line: B's joint-space moves end there, well clear of A, so
-    // the last stretch to the stand-off is short and stays near the approach line.
-    let far = back(3.0 * scene.motion.standoff_m);
-    let rf = solve_ik(b_chain, &far, seeds.1, &full);
-    if !rf.converged || !b_chain.within_limits(&rf.q, margin) {
-        return Err(format!("robot B: no far stand-off pose within limits ({:.2} mm left)", rf.position_error_m * 1e3));
-    }
-    let standoff = back(scene.motion.standoff_m);
-    let rs = solve_ik(b_chain, &standoff, &rf.q, &full);
-    if !rs.converged || !b_chain.within_limits(&rs.q, margin) {
-        return Err(format!("robot B: no stand-off pose within limits ({:.2} mm left)", rs.position_error_m * 1e3));
-    }
-    let n = scene.motion.approach_waypoints;
-    let mut approach = Vec::with_capacity(n);
-    let mut q = rs.q.clone();
-    for k in 1..=n {
-        let pose = back(scene.motion.standoff_m * (1.0 - k as f64 / n as f64));
-        let r = solve_ik(b_chain, &pose, &q, &full);
-        if !r.converged || !b_chain.within_limits(&r.q, margin * 0.5) {
-            return Err(format!("robot B: approach waypoint {k} of {n} unreachable"));
-        }
-        q = r.q;
-        approach.push(q.clone());
-    }
-    if min_singular_value(b_chain, &q) < scene.limits.min_singular_value {
-        return Err("robot B: the clasp pose is too close to a singularity".into());
-    }
+    let b = plan_b(b_chain, scene, &probe, nominal, seeds.1)?;
     Ok(ClaspPlan {
         id: id.into(),
         target_in_a: *target,
+        probe_in_a: probe,
         q_a: ra.q,
-        q_b_far: rf.q,
-        q_b_standoff: rs.q,
-        approach,
+        q_b_far: b.q_far,
+        q_b_standoff: b.q_standoff,
+        approach: b.approach,
         q_a_shifted,
     })
 }
@@ -258,6 +290,7 @@ pub fn plan_all(cell: &Cell, scene: &Scene) -> Result<Vec<ClaspPlan>, crate::sce
             (0.0, 0.0)
         }
     };
+    let chains = (&cell.a.nominal.chain, &cell.b.nominal.chain);
     let mut plans: Vec<ClaspPlan> = Vec::new();
     let mut seed_a = scene.a.home.clone();
     let mut seed_b = scene.b.home.clone();
@@ -265,7 +298,7 @@ pub fn plan_all(cell: &Cell, scene: &Scene) -> Result<Vec<ClaspPlan>, crate::sce
         ClaspTargets::Explicit(targets) => {
             for (i, (p, _line)) in targets.iter().enumerate() {
                 let t = tilt(&mut rng);
-                let plan = plan_clasp(cell, scene, &format!("{}", i + 1), p, t, (&seed_a, &seed_b))
+                let plan = plan_clasp(chains.0, chains.1, scene, &format!("{}", i + 1), p, t, (&seed_a, &seed_b))
                     .map_err(|m| scene.error(&format!("clasps.targets_m[{i}]"), format!("clasp {}: {m}", i + 1)))?;
                 seed_a.clone_from(&plan.q_a);
                 seed_b.clone_from(&plan.q_b_standoff);
@@ -294,9 +327,8 @@ pub fn plan_all(cell: &Cell, scene: &Scene) -> Result<Vec<ClaspPlan>, crate::sce
                 if plans.iter().any(|q| (q.target_in_a - p).norm() < *min_spread_m) {
                     continue;
                 }
-                if let Ok(plan) =
-                    plan_clasp(cell, scene, &format!("{}", plans.len() + 1), &p, t, (&scene.a.home, &scene.b.home))
-                {
+                let id = format!("{}", plans.len() + 1);
+                if let Ok(plan) = plan_clasp(chains.0, chains.1, scene, &id, &p, t, (&scene.a.home, &scene.b.home)) {
                     plans.push(plan);
                 }
             }
@@ -452,10 +484,11 @@ impl<O: Observer> Runner<'_, O> {
         self.cell.b.sim.link_pose(&self.cell.world, &f.link).unwrap_or_else(Isometry3::identity)
     }
 
-    /// Closes the fingers until each touches the probe, then squeezes: both fingers are
-    /// commanded to the same closed position, the mean of their contact positions (where a
-    /// centred probe is touched) plus grip force over stiffness, so the two springs push the
-    /// probe toward the clasp centre with twice the finger stiffness, as a parallel gripper.
+    /// Closes the fingers until each touches the probe, then squeezes: from then on both
+    /// fingers are commanded, at every step, to the mean of their current positions plus grip
+    /// force over stiffness (see [`Robot::grip_overshoot_m`](super::Robot)), so the grip force
+    /// stays the commanded one however far the probe travels while it centres, and the two
+    /// springs keep the fingers synchronised, as a parallel gripper.
     fn close(&mut self, scene: &Scene) -> Result<(), (FailureKind, String)> {
         let dt = self.cell.world.integration_parameters.dt as f64;
         let speed = 0.05;
@@ -483,10 +516,7 @@ impl<O: Observer> Runner<'_, O> {
                 }
             }
             if touched.iter().all(Option::is_some) {
-                let mean = touched.iter().flatten().sum::<f64>() / nf as f64;
-                for f in &mut self.cell.b.fingers {
-                    f.target = mean + grip_overshoot;
-                }
+                self.cell.b.grip_overshoot_m = Some(grip_overshoot);
                 return Ok(());
             }
             self.step()?;
@@ -494,6 +524,8 @@ impl<O: Observer> Runner<'_, O> {
         Err((FailureKind::NoContact, "the fingers closed without touching the probe".into()))
     }
 
+    /// Steps until the clasp point and the fingers rest: every one of
+    /// [`Cell::settle_coords`] changes less than `settle_threshold` (m) over the window.
     fn settle(&mut self, scene: &Scene) -> Result<f64, (FailureKind, String)> {
         let dt = self.cell.world.integration_parameters.dt as f64;
         let window = (scene.motion.settle_window_s / dt).ceil() as usize;
@@ -501,7 +533,7 @@ impl<O: Observer> Runner<'_, O> {
         let start = self.cell.time_s;
         loop {
             self.step()?;
-            history.push_back(self.cell.all_coords());
+            history.push_back(self.cell.settle_coords().into_iter().map(|(_, x)| x).collect());
             if history.len() > window + 1 {
                 history.pop_front();
             }
@@ -523,20 +555,14 @@ impl<O: Observer> Runner<'_, O> {
                     .map(|(a, b)| (a - b).abs())
                     .enumerate()
                     .fold((0, 0.0), |w, (i, c)| if c > w.1 { (i, c) } else { w });
-                let na = self.cell.a.command.len();
-                let nb = self.cell.b.command.len();
-                let name = if worst < na {
-                    format!("A {}", self.cell.a.nominal.chain.joints()[worst].name)
-                } else if worst < na + nb {
-                    format!("B {}", self.cell.b.nominal.chain.joints()[worst - na].name)
-                } else {
-                    format!("B {}", self.cell.b.fingers[worst - na - nb].name)
-                };
+                let name = self.cell.settle_coords().swap_remove(worst).0;
                 return Err((
                     FailureKind::NoSettling,
                     format!(
-                        "not settled after {:.2} s: joint {name} still moved {change:.2e} in the last {:.2} s",
-                        scene.motion.settle_timeout_s, scene.motion.settle_window_s
+                        "not settled after {:.2} s: {name} still moved {:.1} um in the last {:.2} s",
+                        scene.motion.settle_timeout_s,
+                        change * 1e6,
+                        scene.motion.settle_window_s
                     ),
                 ));
             }
@@ -594,7 +620,7 @@ impl<O: Observer> Runner<'_, O> {
             .b
             .fingers
             .iter()
-            .map(|f| (f.stiffness * (f.target - self.cell.b.sim.coord(&self.cell.world, &f.dof))).min(f.max_force))
+            .map(|f| (f.stiffness * (f.applied_target - self.cell.b.sim.coord(&self.cell.world, &f.dof))).min(f.max_force))
             .sum::<f64>()
             / self.cell.b.fingers.len().max(1) as f64;
         if !self.cell.fingers_touch_probe() {
@@ -616,6 +642,30 @@ impl<O: Observer> Runner<'_, O> {
         Ok(record)
     }
 
+    /// After a failed try: B stiff where it is, fingers open, no load, then back to the
+    /// stand-off, the far stand-off and home, out of A's way.
+    fn recover(&mut self, scene: &Scene, plan: &ClaspPlan) -> Result<(), (FailureKind, String)> {
+        self.load = None;
+        let b = &mut self.cell.b;
+        b.command = b.q_phys(&self.cell.world).iter().zip(&b.zero_offsets).map(|(q, o)| q + o).collect();
+        self.cell.set_soft_float(scene, false);
+        self.cell.b.grip_overshoot_m = None;
+        for f in &mut self.cell.b.fingers {
+            f.target = 0.0;
+            f.target_vel = 0.0;
+        }
+        self.hold(0.15)?;
+        let chain = &self.cell.b.nominal.chain;
+        let speed = scene.motion.speed_scale;
+        let back = joint_move(&self.cell.b.command, &plan.q_b_standoff, chain, speed);
+        let far = joint_move(&plan.q_b_standoff, &plan.q_b_far, chain, speed);
+        let home = joint_move(&plan.q_b_far, &scene.b.home, chain, speed);
+        for m in [back, far, home] {
+            self.moves(None, Some(m), false)?;
+        }
+        Ok(())
+    }
+
     /// Bumpless stiffening where B is, open, retreat to the stand-off.
     fn release(&mut self, scene: &Scene, plan: &ClaspPlan) -> Result<(), (FailureKind, String)> {
         self.load = None;
@@ -623,6 +673,7 @@ impl<O: Observer> Runner<'_, O> {
         let here: Vec<f64> = b.q_phys(&self.cell.world).iter().zip(&b.zero_offsets).map(|(q, o)| q + o).collect();
         b.command = here.clone();
         self.cell.set_soft_float(scene, false);
+        self.cell.b.grip_overshoot_m = None;
         for f in &mut self.cell.b.fingers {
             f.target = 0.0;
             f.target_vel = 0.0;
@@ -640,7 +691,37 @@ impl<O: Observer> Runner<'_, O> {
     }
 }
 
-/// Runs every planned clasp.
+/// The base estimate B aims through before its next clasp: the nominal guess until a clasp
+/// has been made; then the nominal rotation with the translation refitted to the clasps so
+/// far; from `full_estimate_after` clasps on, the whole transform (SVD). The readings go
+/// through the nominal models only, as on a real controller: no truth here.
+pub fn running_estimate(cell: &Cell, scene: &Scene, records: &[ClaspRecord]) -> Isometry3<f64> {
+    let nominal = scene.nominal_base_a_from_base_b;
+    if !scene.aiming.running_estimate || records.is_empty() {
+        return nominal;
+    }
+    let pairs: Vec<crate::calib::ClaspPair> = records
+        .iter()
+        .map(|r| {
+            let p_in_a = Point3::from(cell.a.nominal.chain.base_from_tip(&r.q_a).translation.vector);
+            let p_in_b = Point3::from(cell.b.nominal.chain.base_from_tip(&r.q_b).translation.vector);
+            crate::calib::ClaspPair::new(r.id.clone(), p_in_a, p_in_b)
+        })
+        .collect();
+    if pairs.len() >= scene.aiming.full_estimate_after
+        && let Ok(c) = crate::calib::calibrate(&pairs, &crate::calib::CalibOptions::with_method(crate::calib::Method::Svd))
+    {
+        return c.base_a_from_base_b;
+    }
+    // a degenerate set (or too few clasps) fixes the translation only
+    let r = nominal.rotation;
+    let t = pairs.iter().map(|p| p.p_in_a.coords - r * p.p_in_b.coords).sum::<Vector3<f64>>() / pairs.len() as f64;
+    Isometry3::from_parts(Translation3::from(t), r)
+}
+
+/// Runs every planned clasp. Before each, B's moves are replanned through the running
+/// estimate (when the scene asks for it); a clasp that fails is tried again up to
+/// `motion.retries` times from its stand-off.
 pub fn run_clasps<O: Observer>(
     cell: &mut Cell,
     scene: &Scene,
@@ -650,28 +731,55 @@ pub fn run_clasps<O: Observer>(
     let mut rng = ChaCha8Rng::seed_from_u64(scene.seed ^ 0x5E45_0125);
     let mut records = Vec::new();
     let mut failures = Vec::new();
+    let mut done = Vec::with_capacity(plans.len());
     let mut runner = Runner { cell, observer, load: None };
-    for (k, plan) in plans.iter().enumerate() {
+    for (k, planned) in plans.iter().enumerate() {
         runner.observer.progress(k, plans.len());
-        match runner.clasp(scene, plan, &mut rng) {
+        let mut plan = planned.clone();
+        let mut outcome = Ok(());
+        if scene.aiming.running_estimate && !records.is_empty() {
+            let estimate = running_estimate(runner.cell, scene, &records);
+            match plan_b(&runner.cell.b.nominal.chain, scene, &plan.probe_in_a, &estimate, &plan.q_b_far) {
+                Ok(b) => {
+                    plan.q_b_far = b.q_far;
+                    plan.q_b_standoff = b.q_standoff;
+                    plan.approach = b.approach;
+                }
+                Err(m) => outcome = Err((FailureKind::Unreachable, format!("through the running estimate: {m}"))),
+            }
+        }
+        let mut tries = 0;
+        let outcome = loop {
+            if let Err(e) = outcome {
+                break Err(e);
+            }
+            match runner.clasp(scene, &plan, &mut rng) {
+                Ok(r) => break Ok(r),
+                Err((kind, message)) => {
+                    if kind == FailureKind::Diverged
+                        || scene.motion.on_failure == OnFailure::Fail
+                        || tries >= scene.motion.retries
+                    {
+                        break Err((kind, message));
+                    }
+                    tries += 1;
+                    runner.observer.retry(&plan.id, kind, &message);
+                    outcome = runner.recover(scene, &plan);
+                }
+            }
+        };
+        done.push(plan.clone());
+        match outcome {
             Ok(r) => records.push(r),
             Err((kind, message)) => {
+                let message = if tries > 0 { format!("{message} (after {tries} retries)") } else { message };
                 let failure = ClaspFailure { clasp: plan.id.clone(), kind, message };
                 runner.observer.failed(&failure);
                 if scene.motion.on_failure == OnFailure::Fail || kind == FailureKind::Diverged {
                     return Err(failure);
                 }
                 failures.push(failure);
-                runner.load = None;
-                // recover: stiff, open, back to the last stand-off
-                runner.cell.set_soft_float(scene, false);
-                for f in &mut runner.cell.b.fingers {
-                    f.target = 0.0;
-                }
-                let here = runner.cell.b.command.clone();
-                let back =
-                    joint_move(&here, &plan.q_b_standoff, &runner.cell.b.nominal.chain, scene.motion.speed_scale);
-                runner.moves(None, Some(back), false).map_err(|(kind, message)| ClaspFailure {
+                runner.recover(scene, &plan).map_err(|(kind, message)| ClaspFailure {
                     clasp: plan.id.clone(),
                     kind,
                     message,
@@ -679,5 +787,5 @@ pub fn run_clasps<O: Observer>(
             }
         }
     }
-    Ok(SimRun { plans: plans.to_vec(), records, failures, sim_time_s: runner.cell.time_s, steps: runner.cell.steps })
+    Ok(SimRun { plans: done, records, failures, sim_time_s: runner.cell.time_s, steps: runner.cell.steps })
 }

@@ -99,7 +99,8 @@ impl Campaign {
     }
 
     /// The seed of a trial: a hash of (scene, grid point, trial index), so results depend on
-    /// neither `--jobs` nor the order trials run in.
+    /// neither `--jobs` nor the order trials run in. It is below 2^63, so it fits a TOML
+    /// integer and `handclasp run --seed` replays the trial.
     pub fn seed(&self, grid_point: &[(String, f64)], trial: usize) -> u64 {
         let mut h = fnv1a(self.scene_name.as_bytes(), 0xcbf2_9ce4_8422_2325);
         h = fnv1a(&self.scene_seed.to_le_bytes(), h);
@@ -107,7 +108,7 @@ impl Campaign {
             h = fnv1a(k.as_bytes(), h);
             h = fnv1a(&v.to_bits().to_le_bytes(), h);
         }
-        fnv1a(&(trial as u64).to_le_bytes(), h)
+        fnv1a(&(trial as u64).to_le_bytes(), h) >> 1
     }
 
     /// Every trial, or the `k`-th of `m` disjoint shards (1-based `k`).

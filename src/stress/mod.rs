@@ -44,8 +44,7 @@ pub fn trial_overrides(c: &Campaign, t: &TrialSpec) -> Vec<(String, String)> {
     for (k, v) in &t.grid_point {
         o.push((k.clone(), format!("{v:?}")));
     }
-    // TOML integers are i64: keep the seed in range
-    o.push(("seed".into(), (t.seed >> 1).to_string()));
+    o.push(("seed".into(), t.seed.to_string()));
     o
 }
 
@@ -63,6 +62,8 @@ pub fn run_trial(c: &Campaign, t: &TrialSpec) -> TrialResult {
         clasps: 0,
         failed_clasps: Vec::new(),
         error: None,
+        within_tolerance: false,
+        misalignments_mm: Vec::new(),
     };
     let scene = match load_scene(&c.scene, &trial_overrides(c, t)) {
         Ok(s) => s,
@@ -84,6 +85,8 @@ pub fn run_trial(c: &Campaign, t: &TrialSpec) -> TrialResult {
             let mis: Vec<f64> = r.sim.records.iter().map(|x| x.truth.misalignment_m.norm() * 1e3).collect();
             let slip: Vec<f64> = r.sim.records.iter().map(|x| x.truth.slip_m * 1e3).collect();
             out.misalignment_mm = Stat::of(&mis);
+            out.misalignments_mm = mis;
+            out.within_tolerance = r.within_tolerance;
             out.slip_mm = Stat::of(&slip);
             out.clasps = r.sim.plans.len();
             out.failed_clasps = r.sim.failures.iter().map(|f| format!("{}: {}", f.clasp, f.kind)).collect();

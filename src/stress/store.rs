@@ -70,6 +70,12 @@ pub struct TrialResult {
     pub failed_clasps: Vec<String>,
     /// Why the whole trial produced no calibration, if it did not.
     pub error: Option<String>,
+    /// Whether the verdict method's calibration met the scene's tolerance (false without one).
+    #[serde(default)]
+    pub within_tolerance: bool,
+    /// Misalignment of each successful clasp (mm), in clasp order.
+    #[serde(default)]
+    pub misalignments_mm: Vec<f64>,
 }
 
 /// The campaign folder.

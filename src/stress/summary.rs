@@ -42,8 +42,10 @@ pub struct Row {
     pub rotation_deg: [f64; 3],
     /// Failed clasps over attempted clasps.
     pub failure_rate: f64,
-    /// Median of the trials' mean misalignment (mm).
-    pub misalignment_mm: f64,
+    /// Trials whose verdict calibration met the scene's tolerance, over all trials.
+    pub within_tolerance: f64,
+    /// Misalignment of the successful clasps, median and p95 over all of them (mm).
+    pub misalignment_mm: [f64; 2],
     /// Median of the trials' mean slip (mm).
     pub slip_mm: f64,
 }
@@ -61,7 +63,8 @@ pub fn summarize(trials: &[TrialResult]) -> Vec<Row> {
     for (g, ts) in by_point {
         let attempted: usize = ts.iter().map(|t| t.clasps).sum();
         let failed: usize = ts.iter().map(|t| t.failed_clasps.len()).sum();
-        let mis = sorted(ts.iter().filter(|t| t.error.is_none()).map(|t| t.misalignment_mm.mean).collect());
+        let mis = sorted(ts.iter().filter(|t| t.error.is_none()).flat_map(|t| t.misalignments_mm.iter().copied()).collect());
+        let within = ts.iter().filter(|t| t.within_tolerance).count() as f64 / ts.len() as f64;
         let slip = sorted(ts.iter().filter(|t| t.error.is_none()).map(|t| t.slip_mm.mean).collect());
         for solver in SOLVERS {
             let tr = sorted(ts.iter().filter_map(|t| t.solvers.get(solver)).map(|e| e.translation_mm).collect());
@@ -75,7 +78,8 @@ pub fn summarize(trials: &[TrialResult]) -> Vec<Row> {
                 translation_mm: three(&tr),
                 rotation_deg: three(&rot),
                 failure_rate: if attempted > 0 { failed as f64 / attempted as f64 } else { 0.0 },
-                misalignment_mm: percentile(&mis, 0.5),
+                within_tolerance: within,
+                misalignment_mm: [percentile(&mis, 0.5), percentile(&mis, 0.95)],
                 slip_mm: percentile(&slip, 0.5),
             });
         }
@@ -95,7 +99,7 @@ pub fn summary_csv(rows: &[Row]) -> String {
     for k in &keys {
         let _ = write!(s, ",{k}");
     }
-    s.push_str(",solver,trials,translation_mm_median,translation_mm_p95,translation_mm_max,rotation_deg_median,rotation_deg_p95,rotation_deg_max,clasp_failure_rate,misalignment_mm_median,slip_mm_median\n");
+    s.push_str(",solver,trials,translation_mm_median,translation_mm_p95,translation_mm_max,rotation_deg_median,rotation_deg_p95,rotation_deg_max,clasp_failure_rate,within_tolerance,misalignment_mm_median,misalignment_mm_p95,slip_mm_median\n");
     for r in rows {
         let _ = write!(s, "{}", r.grid_index);
         for k in &keys {
@@ -103,7 +107,7 @@ pub fn summary_csv(rows: &[Row]) -> String {
         }
         let _ = writeln!(
             s,
-            ",{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.4},{:.6},{:.6}",
+            ",{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.4},{:.4},{:.6},{:.6},{:.6}",
             r.solver,
             r.trials,
             r.translation_mm[0],
@@ -113,7 +117,9 @@ pub fn summary_csv(rows: &[Row]) -> String {
             r.rotation_deg[1],
             r.rotation_deg[2],
             r.failure_rate,
-            r.misalignment_mm,
+            r.within_tolerance,
+            r.misalignment_mm[0],
+            r.misalignment_mm[1],
             r.slip_mm
         );
     }
@@ -128,8 +134,8 @@ pub fn summary_md(rows: &[Row], title: &str) -> String {
     for k in &keys {
         let _ = write!(s, " {k} |");
     }
-    s.push_str(" solver | trials | translation mm (median / p95 / max) | rotation deg (median / p95 / max) | failed clasps | misalignment mm | slip mm |\n|");
-    for _ in 0..keys.len() + 7 {
+    s.push_str(" solver | trials | translation mm (median / p95 / max) | rotation deg (median / p95 / max) | failed clasps | within tolerance | misalignment mm (median / p95) | slip mm |\n|");
+    for _ in 0..keys.len() + 8 {
         s.push_str("---|");
     }
     s.push('\n');
@@ -140,7 +146,7 @@ pub fn summary_md(rows: &[Row], title: &str) -> String {
         }
         let _ = writeln!(
             s,
-            " {} | {} | {:.3} / {:.3} / {:.3} | {:.4} / {:.4} / {:.4} | {:.1}% | {:.3} | {:.3} |",
+            " {} | {} | {:.3} / {:.3} / {:.3} | {:.4} / {:.4} / {:.4} | {:.1}% | {:.0}% | {:.3} / {:.3} | {:.3} |",
             r.solver,
             r.trials,
             r.translation_mm[0],
@@ -150,7 +156,9 @@ pub fn summary_md(rows: &[Row], title: &str) -> String {
             r.rotation_deg[1],
             r.rotation_deg[2],
             100.0 * r.failure_rate,
-            r.misalignment_mm,
+            100.0 * r.within_tolerance,
+            r.misalignment_mm[0],
+            r.misalignment_mm[1],
             r.slip_mm
         );
     }
@@ -168,6 +176,12 @@ pub fn write_summary(dir: &Path, trials: &[TrialResult], title: &str) -> anyhow:
     w("summary.md", summary_md(&rows, title))?;
     let keys: Vec<String> = trials.first().map(|t| t.grid_point.keys().cloned().collect()).unwrap_or_default();
     let mut plots = Vec::new();
+    if keys.is_empty() && !trials.is_empty() {
+        // a campaign over seeds alone: the distribution of the error over the trials
+        let path = dir.join("error_cdf.png");
+        super::plot::error_cdf(&path, trials).with_context(|| format!("{}: cannot draw", path.display()))?;
+        plots.push(path);
+    }
     for key in keys {
         let path = dir.join(format!("error_vs_{}.png", key.replace('.', "_")));
         super::plot::error_vs_key(&path, trials, &key).with_context(|| format!("{}: cannot draw", path.display()))?;
