@@ -182,15 +182,15 @@ pub struct BPlan {
 }
 
 /// Plans B's moves toward `probe_in_a` (A's probe pose in base A) as predicted through
-/// `base_a_from_base_b`, seeding the IK at `seed`.
+/// `base_a_from_base_b`, seeding the IK at `seed`, keeping `margin` (rad) from the limits.
 pub fn plan_b(
     chain: &Chain,
     scene: &Scene,
     probe_in_a: &Isometry3<f64>,
     base_a_from_base_b: &Isometry3<f64>,
     seed: &[f64],
+    margin: f64,
 ) -> Result<BPlan, String> {
-    let margin = scene.limits.limit_margin_rad;
     let full = IkOptions { orientation_weight: 0.5, tolerance_m: 1e-9, tolerance_rad: 1e-8, ..Default::default() };
     // B's gripper faces the probe: z opposite, as predicted through the estimate.
     let flip = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
@@ -265,7 +265,7 @@ pub fn plan_clasp(
     } else {
         None
     };
-    let b = plan_b(b_chain, scene, &probe, nominal, seeds.1)?;
+    let b = plan_b(b_chain, scene, &probe, nominal, seeds.1, margin)?;
     Ok(ClaspPlan {
         id: id.into(),
         target_in_a: *target,
@@ -739,7 +739,10 @@ pub fn run_clasps<O: Observer>(
         let mut outcome = Ok(());
         if scene.aiming.running_estimate && !records.is_empty() {
             let estimate = running_estimate(runner.cell, scene, &records);
-            match plan_b(&runner.cell.b.nominal.chain, scene, &plan.probe_in_a, &estimate, &plan.q_b_far) {
+            // The plan met the full margin through the nominal guess; the estimate moves the
+            // same target by millimetres, so half the margin still keeps it clear of the limits.
+            let margin = 0.5 * scene.limits.limit_margin_rad;
+            match plan_b(&runner.cell.b.nominal.chain, scene, &plan.probe_in_a, &estimate, &plan.q_b_far, margin) {
                 Ok(b) => {
                     plan.q_b_far = b.q_far;
                     plan.q_b_standoff = b.q_standoff;
