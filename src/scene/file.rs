@@ -160,6 +160,17 @@ pub struct ControllerFile {
     pub finger_damping: f64,
     /// Grip force (N): the fingers are commanded this far past contact over their stiffness.
     pub grip_force_n: f64,
+    /// Finger position while the gripper is open (m, 0 = fully open): a pre-closed gripper
+    /// closes faster but leaves a smaller opening for the probe.
+    #[serde(default)]
+    pub finger_open_m: f64,
+    /// Finger closing speed until contact (m/s).
+    #[serde(default = "default_finger_speed")]
+    pub finger_speed_m_s: f64,
+}
+
+fn default_finger_speed() -> f64 {
+    0.05
 }
 
 /// Motion script.
@@ -187,6 +198,10 @@ pub struct MotionFile {
     /// times from its stand-off before it counts as failed.
     #[serde(default)]
     pub retries: usize,
+    /// B moves from one clasp's far stand-off straight to the next one's while A moves to its
+    /// next target (both collision-checked), instead of going home and waiting for A.
+    #[serde(default)]
+    pub concurrent_moves: bool,
 }
 
 /// Sensor model.

@@ -147,6 +147,10 @@ pub struct Controller {
     pub finger_damping: f64,
     /// Grip force (N).
     pub grip_force_n: f64,
+    /// Finger position while open (m).
+    pub finger_open_m: f64,
+    /// Finger closing speed (m/s).
+    pub finger_speed_m_s: f64,
 }
 
 /// Motion settings.
@@ -170,6 +174,8 @@ pub struct Motion {
     pub on_failure: OnFailure,
     /// Tries again after a failed clasp (from its stand-off).
     pub retries: usize,
+    /// B goes from far stand-off to far stand-off while A moves (else home, after A).
+    pub concurrent_moves: bool,
 }
 
 /// How B aims at A's probe.
@@ -634,6 +640,8 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
         finger_stiffness: c.positive("controller.finger_stiffness", k.finger_stiffness)?,
         finger_damping: c.non_negative("controller.finger_damping", k.finger_damping)?,
         grip_force_n: c.positive("controller.grip_force_n", k.grip_force_n)?,
+        finger_open_m: c.non_negative("controller.finger_open_m", k.finger_open_m)?,
+        finger_speed_m_s: c.positive("controller.finger_speed_m_s", k.finger_speed_m_s)?,
     };
     let m = &f.motion;
     let motion = Motion {
@@ -655,6 +663,7 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
             &[("skip", OnFailure::Skip), ("fail", OnFailure::Fail)],
         )?,
         retries: m.retries,
+        concurrent_moves: m.concurrent_moves,
     };
     if f.approach.full_estimate_after < 3 {
         return Err(c.err(

@@ -332,9 +332,37 @@ pub fn plan_all(cell: &Cell, scene: &Scene) -> Result<Vec<ClaspPlan>, crate::sce
                     plans.push(plan);
                 }
             }
+            // generated targets have no order of their own: visit them on a short tour
+            plans = tour(plans, cell, scene);
+            for (k, p) in plans.iter_mut().enumerate() {
+                p.id = format!("{}", k + 1);
+            }
         }
     }
     Ok(plans)
+}
+
+/// Orders clasps greedily by the next one that is quickest to reach (the longer of A's move
+/// and B's move between far stand-offs), starting from the one nearest home: a handful of
+/// joint-space moves instead of a random walk through the box.
+fn tour(mut left: Vec<ClaspPlan>, cell: &Cell, scene: &Scene) -> Vec<ClaspPlan> {
+    let speed = scene.motion.speed_scale;
+    let (a, b) = (&cell.a.nominal.chain, &cell.b.nominal.chain);
+    let cost = |qa: &[f64], qb: &[f64], p: &ClaspPlan| {
+        joint_move(qa, &p.q_a, a, speed).duration.max(joint_move(qb, &p.q_b_far, b, speed).duration)
+    };
+    let mut out: Vec<ClaspPlan> = Vec::with_capacity(left.len());
+    let (mut qa, mut qb) = (scene.a.home.clone(), scene.b.home.clone());
+    while !left.is_empty() {
+        let next = (0..left.len())
+            .min_by(|&i, &j| cost(&qa, &qb, &left[i]).total_cmp(&cost(&qa, &qb, &left[j])))
+            .unwrap_or(0);
+        let p = left.swap_remove(next);
+        qa.clone_from(&p.q_a);
+        qb.clone_from(&p.q_b_far);
+        out.push(p);
+    }
+    out
 }
 
 struct Trajectory {
@@ -353,7 +381,7 @@ fn joint_move(from: &[f64], to: &[f64], chain: &Chain, speed_scale: f64) -> Traj
             let v = if j.velocity > 0.0 { j.velocity } else { 1.0 } * speed_scale;
             1.5 * (b - a).abs() / v
         })
-        .fold(0.3, f64::max);
+        .fold(0.2, f64::max);
     Trajectory { from: from.to_vec(), to: to.to_vec(), duration }
 }
 
@@ -491,7 +519,7 @@ impl<O: Observer> Runner<'_, O> {
     /// springs keep the fingers synchronised, as a parallel gripper.
     fn close(&mut self, scene: &Scene) -> Result<(), (FailureKind, String)> {
         let dt = self.cell.world.integration_parameters.dt as f64;
-        let speed = 0.05;
+        let speed = scene.controller.finger_speed_m_s;
         let grip_overshoot = scene.controller.grip_force_n / scene.controller.finger_stiffness;
         let nf = self.cell.b.fingers.len();
         let mut touched: Vec<Option<f64>> = vec![None; nf];
@@ -574,16 +602,23 @@ impl<O: Observer> Runner<'_, O> {
         scene: &Scene,
         plan: &ClaspPlan,
         rng: &mut ChaCha8Rng,
+        concurrent: bool,
     ) -> Result<ClaspRecord, (FailureKind, String)> {
         let speed = scene.motion.speed_scale;
         let a_move = joint_move(&self.cell.a.command, &plan.q_a, &self.cell.a.nominal.chain, speed);
         let b_far = joint_move(&self.cell.b.command, &plan.q_b_far, &self.cell.b.nominal.chain, speed);
         let b_near = joint_move(&plan.q_b_far, &plan.q_b_standoff, &self.cell.b.nominal.chain, speed);
-        // A first, then B: B waits away from A's path.
-        self.moves(Some(a_move), None, true)?;
-        self.moves(None, Some(b_far), true)?;
+        if concurrent {
+            // B from the last far stand-off (or home) to this one while A moves
+            self.moves(Some(a_move), Some(b_far), true)?;
+        } else {
+            // A first, then B: B waits at home, away from A's path
+            self.moves(Some(a_move), None, true)?;
+            self.moves(None, Some(b_far), true)?;
+        }
+        self.set_fingers(scene.controller.finger_open_m);
         self.moves(None, Some(b_near), true)?;
-        self.hold(0.1)?;
+        self.hold(0.05)?;
         self.follow(&plan.q_b_standoff.clone(), &plan.approach, scene.motion.approach_s, true)?;
         self.close(scene)?;
         let probe_in_finger_0 = self.finger_frame().inverse() * self.probe_center();
@@ -642,6 +677,15 @@ impl<O: Observer> Runner<'_, O> {
         Ok(record)
     }
 
+    /// Opens (or closes) the fingers to `q` (m), ending a grip.
+    fn set_fingers(&mut self, q: f64) {
+        self.cell.b.grip_overshoot_m = None;
+        for f in &mut self.cell.b.fingers {
+            f.target = q;
+            f.target_vel = 0.0;
+        }
+    }
+
     /// After a failed try: B stiff where it is, fingers open, no load, then back to the
     /// stand-off, the far stand-off and home, out of A's way.
     fn recover(&mut self, scene: &Scene, plan: &ClaspPlan) -> Result<(), (FailureKind, String)> {
@@ -649,11 +693,7 @@ impl<O: Observer> Runner<'_, O> {
         let b = &mut self.cell.b;
         b.command = b.q_phys(&self.cell.world).iter().zip(&b.zero_offsets).map(|(q, o)| q + o).collect();
         self.cell.set_soft_float(scene, false);
-        self.cell.b.grip_overshoot_m = None;
-        for f in &mut self.cell.b.fingers {
-            f.target = 0.0;
-            f.target_vel = 0.0;
-        }
+        self.set_fingers(0.0);
         self.hold(0.15)?;
         let chain = &self.cell.b.nominal.chain;
         let speed = scene.motion.speed_scale;
@@ -673,20 +713,19 @@ impl<O: Observer> Runner<'_, O> {
         let here: Vec<f64> = b.q_phys(&self.cell.world).iter().zip(&b.zero_offsets).map(|(q, o)| q + o).collect();
         b.command = here.clone();
         self.cell.set_soft_float(scene, false);
-        self.cell.b.grip_overshoot_m = None;
-        for f in &mut self.cell.b.fingers {
-            f.target = 0.0;
-            f.target_vel = 0.0;
-        }
-        self.hold(0.15)?;
+        self.set_fingers(scene.controller.finger_open_m);
+        self.hold(0.1)?;
         let back: Vec<Vec<f64>> =
             plan.approach.iter().rev().skip(1).cloned().chain([plan.q_b_standoff.clone()]).collect();
         self.follow(&here, &back, scene.motion.approach_s * 0.5, false)?;
-        // B backs off to the far stand-off and waits at home, out of A's way, while A moves.
+        // B backs off to the far stand-off; unless it moves on from there with A's next move,
+        // it waits at home, out of A's way, while A moves.
         let far = joint_move(&self.cell.b.command, &plan.q_b_far, &self.cell.b.nominal.chain, scene.motion.speed_scale);
         self.moves(None, Some(far), false)?;
-        let home = joint_move(&plan.q_b_far, &scene.b.home, &self.cell.b.nominal.chain, scene.motion.speed_scale);
-        self.moves(None, Some(home), false)?;
+        if !scene.motion.concurrent_moves {
+            let home = joint_move(&plan.q_b_far, &scene.b.home, &self.cell.b.nominal.chain, scene.motion.speed_scale);
+            self.moves(None, Some(home), false)?;
+        }
         Ok(())
     }
 }
@@ -756,7 +795,8 @@ pub fn run_clasps<O: Observer>(
             if let Err(e) = outcome {
                 break Err(e);
             }
-            match runner.clasp(scene, &plan, &mut rng) {
+            // a retry moves the arms one after the other, whatever the scene says
+            match runner.clasp(scene, &plan, &mut rng, scene.motion.concurrent_moves && tries == 0) {
                 Ok(r) => break Ok(r),
                 Err((kind, message)) => {
                     if kind == FailureKind::Diverged
