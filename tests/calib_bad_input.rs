@@ -39,6 +39,55 @@ fn collinear_points_are_refused_by_every_method() {
 }
 
 #[test]
+fn a_rotated_collinear_set_in_floating_point_is_refused_not_solved() {
+    //! Regression: points on a line through random rotations were accepted by horn, svd and
+    //! refined with zero residuals and a zero uncertainty, because the spread came from the
+    //! scatter matrix's eigenvalues, whose square roots leave rounding near 1e-8 of the
+    //! largest spread (above the 1e-9 threshold). The SVD of the centred points sees 1e-16.
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    for trial in 0..200 {
+        let axis = Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+        let rot = UnitQuaternion::from_scaled_axis(axis * 3.0);
+        let dir = rot * Vector3::x();
+        let origin = Point3::new(0.5, -0.1, 0.3);
+        let pts: Vec<_> = (0..12).map(|k| origin + dir * (0.04 * k as f64 - 0.2)).collect();
+        let pairs = exact_pairs(&truth(), &pts);
+        for m in Method::ALL {
+            match solve(&pairs, m) {
+                Err(CalibError::Degenerate { kind: Degeneracy::Collinear, .. }) => {}
+                other => panic!("trial {trial}, {m}: {other:?}"),
+            }
+        }
+    }
+}
+
+#[test]
+fn a_spread_below_the_noise_is_refused_as_undetermined() {
+    // Points 0.5 mm off a line, measured with 1 mm noise: the rotation about the line is not
+    // determined by the data; the methods refuse it instead of returning a number.
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    let noise = Normal::new(0.0, 1e-3).unwrap();
+    let pts: Vec<_> = (0..12)
+        .map(|k| Point3::new(0.3 + 0.04 * k as f64, 0.1 + 5e-4 * (k % 2) as f64, 0.4 + 5e-4 * ((k / 2) % 2) as f64))
+        .collect();
+    let mut pairs = exact_pairs(&truth(), &pts);
+    for p in &mut pairs {
+        p.p_in_a += Vector3::new(noise.sample(&mut rng), noise.sample(&mut rng), noise.sample(&mut rng));
+    }
+    for m in [Method::Horn, Method::Svd, Method::Refined] {
+        match solve(&pairs, m) {
+            Err(CalibError::Undetermined { kind: Degeneracy::Collinear, spread_m, noise_m, .. }) => {
+                assert!(spread_m <= noise_m, "{m}: {spread_m} vs {noise_m}");
+            }
+            other => panic!("{m}: {other:?}"),
+        }
+    }
+}
+
+#[test]
 fn coplanar_points_are_refused_by_gan_dai_only() {
     let mut rng = rng(1);
     let pts: Vec<_> = workspace_points(&mut rng, 10, 0.6).iter().map(|p| Point3::new(p.x, p.y, 0.25)).collect();

@@ -1,5 +1,5 @@
-//! `handclasp stress` (issue 6): a small campaign's outputs, kill -9 and resume, jobs and
-//! shards that do not change the results. Campaigns here are 2 grid points x 3 trials of
+//! `handclasp stress`: a small campaign's outputs, kill -9 and resume, jobs and shards that
+//! do not change the results, a campaign over seeds alone whose stored seeds replay. Campaigns here are 2 grid points x 3 trials of
 //! 4-clasp runs (about 0.4 s of wall time each).
 
 use std::collections::BTreeSet;
@@ -161,4 +161,50 @@ fn bad_sweeps_are_refused_before_any_trial() {
         assert_eq!(out.status.code(), Some(2), "{sweep}: {stderr}");
         assert!(stderr.contains(needle), "{sweep}: `{needle}` not in {stderr}");
     }
+}
+
+#[test]
+fn a_campaign_over_seeds_alone_runs_and_its_stored_seed_replays() {
+    // No sweep: one grid point, seeds only (the first campaign a user runs on a cell). The
+    // summary and the error distribution plot are written, and `run --seed` with a seed copied
+    // from trials.jsonl reproduces that trial's error exactly.
+    let dir = scratch("stress-seeds");
+    let out = handclasp(&[
+        "stress",
+        "scenes/default.toml",
+        "--trials",
+        "2",
+        "--set",
+        "clasps.count=4",
+        "--jobs",
+        "2",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let l = lines(&dir);
+    assert_eq!(l.len(), 2);
+    assert!(dir.join("error_cdf.png").is_file());
+    let summary = std::fs::read_to_string(dir.join("summary.csv")).unwrap();
+    assert_eq!(summary.lines().count(), 1 + 4, "a header and one row per solver: {summary}");
+    let t: serde_json::Value = serde_json::from_str(&l[0]).unwrap();
+    let seed = t["seed"].as_u64().unwrap();
+    assert!(seed >= 1 << 40, "a hashed seed, not a small one: {seed}");
+    let replay = dir.join("replay");
+    let out = handclasp(&[
+        "run",
+        "scenes/default.toml",
+        "--seed",
+        &seed.to_string(),
+        "--set",
+        "clasps.count=4",
+        "--out",
+        replay.to_str().unwrap(),
+    ]);
+    assert!(out.status.code().is_some_and(|c| c <= 1), "{}", String::from_utf8_lossy(&out.stderr));
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(replay.join("result.json")).unwrap()).unwrap();
+    let stored = t["solvers"]["refined"]["translation_mm"].as_f64().unwrap();
+    let again = r["errors_by_method"]["refined"]["translation_mm"].as_f64().unwrap();
+    assert_eq!(stored.to_bits(), again.to_bits(), "stored {stored} mm, replayed {again} mm");
 }
