@@ -1,14 +1,19 @@
 //! Scratch: B floating in free space at home; prints joint drift.
-use std::path::Path;
 use handclasp::scene::load_scene;
 use handclasp::sim::Cell;
+use std::path::Path;
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let mut o = Vec::new();
-    for a in &args { let (k, v) = a.split_once('=').unwrap(); o.push((k.to_string(), v.to_string())); }
+    for a in &args {
+        let (k, v) = a.split_once('=').unwrap();
+        o.push((k.to_string(), v.to_string()));
+    }
     let scene = load_scene(Path::new("scenes/default.toml"), &o)?;
     let mut cell = Cell::new(&scene)?;
-    for _ in 0..120 { cell.step().map_err(|e| anyhow::anyhow!(e))?; }
+    for _ in 0..120 {
+        cell.step().map_err(|e| anyhow::anyhow!(e))?;
+    }
     cell.set_soft_float(&scene, true);
     let q0 = cell.b.q_encoder(&cell.world);
     for k in 0..480 {

@@ -42,25 +42,38 @@ impl Observer for Trace {
                     [&cell.a, &cell.b]
                         .iter()
                         .find_map(|r| {
-                            r.sim.bodies.iter().find(|(_, b)| Some(**b) == body).map(|(n, _)| format!("{} {n}", r.sim.label))
+                            r.sim
+                                .bodies
+                                .iter()
+                                .find(|(_, b)| Some(**b) == body)
+                                .map(|(n, _)| format!("{} {n}", r.sim.label))
                         })
                         .unwrap_or_else(|| "?".into())
                 };
                 for (at, imp) in cell.grip_contacts() {
                     let q = tcp.rotation.inverse() * (at - tcp.translation.vector) * 1e3;
                     let f = tcp.rotation.inverse() * imp * 240.0;
-                    println!("           grip contact at {:8.3} {:8.3} {:8.3} mm  force {:7.3} {:7.3} {:7.3} N", q.x, q.y, q.z, f.x, f.y, f.z);
+                    println!(
+                        "           grip contact at {:8.3} {:8.3} {:8.3} mm  force {:7.3} {:7.3} {:7.3} N",
+                        q.x, q.y, q.z, f.x, f.y, f.z
+                    );
                 }
                 for p in cell.world.narrow_phase.contact_pairs() {
                     if let Some((_, c)) = p.find_deepest_contact()
                         && c.dist <= 2e-4
                     {
-                        println!("           contact {} - {} dist {:.3} mm", name(p.collider1), name(p.collider2), c.dist * 1e3);
+                        println!(
+                            "           contact {} - {} dist {:.3} mm",
+                            name(p.collider1),
+                            name(p.collider2),
+                            c.dist * 1e3
+                        );
                     }
                 }
             }
             if std::env::var_os("FLOAT_TRACE_JOINTS").is_some() {
-                let q: Vec<String> = cell.b.q_encoder(&cell.world).iter().map(|v| format!("{:9.4}", v.to_degrees())).collect();
+                let q: Vec<String> =
+                    cell.b.q_encoder(&cell.world).iter().map(|v| format!("{:9.4}", v.to_degrees())).collect();
                 let t: Vec<String> = cell.b.float_torques.iter().map(|v| format!("{v:8.3}")).collect();
                 println!("           B joints (deg) {}   float torques (N m) {}", q.join(" "), t.join(" "));
             }

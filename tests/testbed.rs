@@ -107,10 +107,14 @@ fn the_clasp_captures_the_approach_error_and_centres_the_probe() {
     // the clasp's own (about 0.3 mm), not the approach error's. Three seeds x 6 clasps each;
     // measured 0.302 mm (no error) and 0.304 mm (7 mm / 0.7 deg) with these seeds' sibling
     // campaign; 0.1 mm allows for the seed spread of 18-clasp medians.
-    let (none, f0) =
-        median_misalignment_over_seeds(&[1, 2, 3], &[("approach.approach_error_mm", "0.0"), ("approach.approach_error_deg", "0.0")]);
-    let (large, f1) =
-        median_misalignment_over_seeds(&[1, 2, 3], &[("approach.approach_error_mm", "7.0"), ("approach.approach_error_deg", "0.7")]);
+    let (none, f0) = median_misalignment_over_seeds(
+        &[1, 2, 3],
+        &[("approach.approach_error_mm", "0.0"), ("approach.approach_error_deg", "0.0")],
+    );
+    let (large, f1) = median_misalignment_over_seeds(
+        &[1, 2, 3],
+        &[("approach.approach_error_mm", "7.0"), ("approach.approach_error_deg", "0.7")],
+    );
     eprintln!("median misalignment: no approach error {none:.3} mm; 7 mm / 0.7 deg {large:.3} mm");
     assert_eq!((f0, f1), (0, 0), "every clasp succeeds");
     assert!((large - none).abs() < 0.1, "misalignment {none:.3} -> {large:.3} mm");

@@ -54,9 +54,9 @@ impl Conditioning {
         }
         let centroid = points.iter().fold(Vector3::zeros(), |s, p| s + p.coords) / n as f64;
         // at least 3 rows, so the SVD has 3 singular values (missing rows are zero)
-        let centred =
-            DMatrix::from_fn(n.max(3), 3, |i, j| points.get(i).map_or(0.0, |p| p.coords[j] - centroid[j]));
-        let mut sv: Vec<f64> = centred.svd(false, false).singular_values.iter().map(|s| s / (n as f64).sqrt()).collect();
+        let centred = DMatrix::from_fn(n.max(3), 3, |i, j| points.get(i).map_or(0.0, |p| p.coords[j] - centroid[j]));
+        let mut sv: Vec<f64> =
+            centred.svd(false, false).singular_values.iter().map(|s| s / (n as f64).sqrt()).collect();
         sv.sort_by(|a, b| b.total_cmp(a));
         let sv = [sv[0], sv[1], sv[2]];
         Conditioning { singular_values_m: sv, condition_number: sv[0] / sv[2] }

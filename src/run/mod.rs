@@ -131,13 +131,10 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
     };
     let names = |c: &crate::kinematics::Chain| c.joints().iter().map(|j| j.name.clone()).collect::<Vec<_>>();
     let joints = (names(&cell.a.nominal.chain), names(&cell.b.nominal.chain));
-    let calib_error = |message: String| RunError::Calib {
-        message,
-        clasps: sim.records.len(),
-        failures: sim.failures.clone(),
-    };
-    let pairs = pairs_from_readings(&cell.a.nominal, &cell.b.nominal, &readings)
-        .map_err(|e| calib_error(e.to_string()))?;
+    let calib_error =
+        |message: String| RunError::Calib { message, clasps: sim.records.len(), failures: sim.failures.clone() };
+    let pairs =
+        pairs_from_readings(&cell.a.nominal, &cell.b.nominal, &readings).map_err(|e| calib_error(e.to_string()))?;
     let truth = scene.truth_base_a_from_base_b();
     let per_method: Vec<_> = Method::ALL
         .iter()

@@ -598,7 +598,8 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
         gravity: Vector3::from(p.gravity_m_s2),
     };
     let k = &f.controller;
-    let soft_float = match one_of(&c, "controller.soft_float", &k.soft_float, &[("joint", false), ("cartesian", true)])? {
+    let soft_float = match one_of(&c, "controller.soft_float", &k.soft_float, &[("joint", false), ("cartesian", true)])?
+    {
         false => SoftFloat::Joint,
         true => {
             let stiffness = |key: &str, v: Option<[f64; 3]>| -> Result<Vector3<f64>, SceneError> {

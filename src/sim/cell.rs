@@ -240,7 +240,8 @@ impl Robot {
         }
         let mut joint_bodies = Vec::with_capacity(n);
         for cj in nominal.chain.joints() {
-            let missing = || SimError::Model { robot: label.into(), message: format!("joint `{}` has no bodies", cj.name) };
+            let missing =
+                || SimError::Model { robot: label.into(), message: format!("joint `{}` has no bodies", cj.name) };
             let j = truth.robot.joints.iter().find(|j| j.name == cj.name).ok_or_else(missing)?;
             let (child, child_off) = body_of(&truth.robot, &sim, &j.child.link)?;
             let (parent, _) = body_of(&truth.robot, &sim, &j.parent.link)?;
@@ -498,11 +499,18 @@ impl Cell {
                 }
             }
             let finger_q: Vec<f64> = robot.fingers.iter().map(|f| robot.sim.coord(&self.world, &f.dof)).collect();
-            let closed_at = robot
-                .grip_overshoot_m
-                .map(|o| finger_q.iter().sum::<f64>() / finger_q.len().max(1) as f64 + o);
+            let closed_at =
+                robot.grip_overshoot_m.map(|o| finger_q.iter().sum::<f64>() / finger_q.len().max(1) as f64 + o);
             for f in &robot.fingers {
-                settings.push((f.dof, f.dof.joint_axis(), closed_at.unwrap_or(f.target), f.target_vel, f.stiffness, f.damping, f.max_force));
+                settings.push((
+                    f.dof,
+                    f.dof.joint_axis(),
+                    closed_at.unwrap_or(f.target),
+                    f.target_vel,
+                    f.stiffness,
+                    f.damping,
+                    f.max_force,
+                ));
             }
             let efforts: Vec<f64> = robot.nominal.chain.joints().iter().map(|j| j.effort).collect();
             let float_torques = float.map(|(t, _)| {

@@ -11,8 +11,8 @@ mod script;
 pub use arm::{DofRef, SimArm};
 pub use cell::{Cell, Finger, Robot, Which};
 pub use script::{
-    BPlan, ClaspFailure, ClaspPlan, ClaspRecord, ClaspTruth, FailureKind, NoObserver, Observer, SimRun, plan_all, plan_b,
-    plan_clasp, run_clasps, running_estimate,
+    BPlan, ClaspFailure, ClaspPlan, ClaspRecord, ClaspTruth, FailureKind, NoObserver, Observer, SimRun, plan_all,
+    plan_b, plan_clasp, run_clasps, running_estimate,
 };
 
 /// An error of the simulator.

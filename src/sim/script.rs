@@ -354,9 +354,8 @@ fn tour(mut left: Vec<ClaspPlan>, cell: &Cell, scene: &Scene) -> Vec<ClaspPlan> 
     let mut out: Vec<ClaspPlan> = Vec::with_capacity(left.len());
     let (mut qa, mut qb) = (scene.a.home.clone(), scene.b.home.clone());
     while !left.is_empty() {
-        let next = (0..left.len())
-            .min_by(|&i, &j| cost(&qa, &qb, &left[i]).total_cmp(&cost(&qa, &qb, &left[j])))
-            .unwrap_or(0);
+        let next =
+            (0..left.len()).min_by(|&i, &j| cost(&qa, &qb, &left[i]).total_cmp(&cost(&qa, &qb, &left[j]))).unwrap_or(0);
         let p = left.swap_remove(next);
         qa.clone_from(&p.q_a);
         qb.clone_from(&p.q_b_far);
@@ -655,7 +654,9 @@ impl<O: Observer> Runner<'_, O> {
             .b
             .fingers
             .iter()
-            .map(|f| (f.stiffness * (f.applied_target - self.cell.b.sim.coord(&self.cell.world, &f.dof))).min(f.max_force))
+            .map(|f| {
+                (f.stiffness * (f.applied_target - self.cell.b.sim.coord(&self.cell.world, &f.dof))).min(f.max_force)
+            })
             .sum::<f64>()
             / self.cell.b.fingers.len().max(1) as f64;
         if !self.cell.fingers_touch_probe() {
@@ -748,7 +749,8 @@ pub fn running_estimate(cell: &Cell, scene: &Scene, records: &[ClaspRecord]) -> 
         })
         .collect();
     if pairs.len() >= scene.aiming.full_estimate_after
-        && let Ok(c) = crate::calib::calibrate(&pairs, &crate::calib::CalibOptions::with_method(crate::calib::Method::Svd))
+        && let Ok(c) =
+            crate::calib::calibrate(&pairs, &crate::calib::CalibOptions::with_method(crate::calib::Method::Svd))
     {
         return c.base_a_from_base_b;
     }

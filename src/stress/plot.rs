@@ -118,7 +118,11 @@ fn draw_cdf(path: &Path, trials: &[TrialResult]) -> Result<(), Box<dyn std::erro
         .x_label_area_size(44)
         .y_label_area_size(64)
         .build_cartesian_2d(0.0..x1, 0.0..1.0)?;
-    chart.configure_mesh().x_desc("translation error (mm)").y_desc("fraction of trials with at most this error").draw()?;
+    chart
+        .configure_mesh()
+        .x_desc("translation error (mm)")
+        .y_desc("fraction of trials with at most this error")
+        .draw()?;
     for (i, (s, v)) in SOLVERS.iter().zip(&series).enumerate() {
         let c = COLORS[i];
         let n = v.len().max(1) as f64;
@@ -128,7 +132,12 @@ fn draw_cdf(path: &Path, trials: &[TrialResult]) -> Result<(), Box<dyn std::erro
             .label(*s)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
     }
-    chart.configure_series_labels().position(SeriesLabelPosition::LowerRight).background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
     root.present()?;
     Ok(())
 }

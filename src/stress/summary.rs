@@ -63,7 +63,8 @@ pub fn summarize(trials: &[TrialResult]) -> Vec<Row> {
     for (g, ts) in by_point {
         let attempted: usize = ts.iter().map(|t| t.clasps).sum();
         let failed: usize = ts.iter().map(|t| t.failed_clasps.len()).sum();
-        let mis = sorted(ts.iter().filter(|t| t.error.is_none()).flat_map(|t| t.misalignments_mm.iter().copied()).collect());
+        let mis =
+            sorted(ts.iter().filter(|t| t.error.is_none()).flat_map(|t| t.misalignments_mm.iter().copied()).collect());
         let within = ts.iter().filter(|t| t.within_tolerance).count() as f64 / ts.len() as f64;
         let slip = sorted(ts.iter().filter(|t| t.error.is_none()).map(|t| t.slip_mm.mean).collect());
         for solver in SOLVERS {
