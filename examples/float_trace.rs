@@ -2,7 +2,9 @@
 //! the tool behind the "Rapier's friction creeps" paragraph of the README.
 //!
 //! `cargo run --release --example float_trace -- SCENE.toml [KEY=VALUE]...`
-//! (the overrides are `--set` values of `handclasp run`).
+//! (the overrides are `--set` values of `handclasp run`). With `FLOAT_TRACE_CONTACTS=1` it
+//! also prints each finger contact (point in the clasp frame, force) and every touching
+//! collider pair; with `FLOAT_TRACE_JOINTS=1`, B's encoder-side joints and float torques.
 
 use std::path::Path;
 

@@ -104,7 +104,7 @@ fn median_misalignment_over_seeds(seeds: &[u64], overrides: &[(&str, &str)]) -> 
 fn the_clasp_captures_the_approach_error_and_centres_the_probe() {
     // The V-grooves pull the probe to the clasp centre wherever it first touches inside the
     // capture range, and the running estimate aims the later clasps: the misalignment left is
-    // the clasp's own (about 0.3 mm), not the approach error's. Three seeds x 6 clasps each;
+    // the clasp's own (about 0.15 mm), not the approach error's. Three seeds x 6 clasps each;
     // measured 0.302 mm (no error) and 0.304 mm (7 mm / 0.7 deg) with these seeds' sibling
     // campaign; 0.1 mm allows for the seed spread of 18-clasp medians.
     let (none, f0) = median_misalignment_over_seeds(
@@ -125,7 +125,7 @@ fn the_clasp_captures_the_approach_error_and_centres_the_probe() {
 fn friction_resists_the_centring_more_as_the_grip_tightens() {
     // The fingers centre the probe against the friction of their own contacts: the friction
     // limit grows with the normal (grip) force, so a tighter grip leaves the probe further
-    // from the clasp centre. Measured over three seeds: 4 N 0.263 mm, 8 N 0.321, 16 N 0.426.
+    // from the clasp centre. Measured over three seeds: 4 N 0.098 mm, 16 N 0.251 mm.
     let (light, _) = median_misalignment_over_seeds(&[1, 2, 3], &[("controller.grip_force_n", "4.0")]);
     let (tight, _) = median_misalignment_over_seeds(&[1, 2, 3], &[("controller.grip_force_n", "16.0")]);
     eprintln!("median misalignment: grip 4 N {light:.3} mm; 16 N {tight:.3} mm");
@@ -178,13 +178,13 @@ fn watched(overrides: &[(&str, &str)]) -> (RunResult, FloatWatch) {
 #[test]
 fn disturbances_steady_impulse_on_the_probe_and_a_shifting_probe() {
     let (free, free_watch) = watched(&[]);
-    let (steady, _) = watched(&[("disturbance.force_n", "2.0")]);
+    let (steady, _) = watched(&[("disturbance.force_n", "6.0")]);
     // 20 N for 50 ms on the gripper once the clasp has settled: it acts (the float is step
     // for step the unloaded one until it settles, then the misalignment departs from there) and
     // ends (the grooves pull the probe back: the settled misalignment is the unloaded one)
     let (impulse, watch) = watched(&[("disturbance.force_n", "20.0"), ("disturbance.duration_s", "0.05")]);
-    // 2 N on A's probe goes into A's stiff arm (2e5 N m/rad), not into the floating clasp
-    let (probe, _) = watched(&[("disturbance.force_n", "2.0"), ("disturbance.on", "\"probe\"")]);
+    // 6 N on A's probe goes into A's stiff arm (2e5 N m/rad), not into the floating clasp
+    let (probe, _) = watched(&[("disturbance.force_n", "6.0"), ("disturbance.on", "\"probe\"")]);
     let (f, s) = (mean_misalignment_mm(&free), mean_misalignment_mm(&steady));
     let (i, p) = (mean_misalignment_mm(&impulse), mean_misalignment_mm(&probe));
     let knocked: Vec<f64> = watch
@@ -196,9 +196,11 @@ fn disturbances_steady_impulse_on_the_probe_and_a_shifting_probe() {
         })
         .collect();
     let least = knocked.iter().copied().fold(f64::INFINITY, f64::min);
-    eprintln!("no load {f:.3} mm, steady 2 N {s:.3}, knock {i:.3} (moved {knocked:.2?}), 2 N on the probe {p:.3}");
-    // the steady 2 N (world -z) is carried by the clasp and moves the probe in it; the load
-    // along gravity partly offsets the fingers' own weight, so it can lower the misalignment
+    eprintln!("no load {f:.3} mm, steady 6 N {s:.3}, knock {i:.3} (moved {knocked:.2?}), 6 N on the probe {p:.3}");
+    // the steady 6 N (world -z) on the gripper is carried by the clasp and moves the probe in
+    // it, against the fingers' synchronising stiffness along the closing axis (its component
+    // there pushes the palm against the fingers' own weight, so it can first lower the
+    // misalignment); well below the clasp's capacity nothing slides away
     assert!((s - f).abs() > 0.05, "steady load: {f:.3} -> {s:.3} mm");
     assert!((i - f).abs() < 0.2 * (s - f).abs(), "after the knock: {i:.3} vs {f:.3} mm");
     assert!(least > 0.3, "every knock moved the probe in the fingers by over 0.3 mm: {knocked:.2?}");
