@@ -105,8 +105,8 @@ fn the_clasp_captures_the_approach_error_and_centres_the_probe() {
     // The V-grooves pull the probe to the clasp centre wherever it first touches inside the
     // capture range, and the running estimate aims the later clasps: the misalignment left is
     // the clasp's own (about 0.15 mm), not the approach error's. Three seeds x 6 clasps each;
-    // measured 0.302 mm (no error) and 0.304 mm (7 mm / 0.7 deg) with these seeds' sibling
-    // campaign; 0.1 mm allows for the seed spread of 18-clasp medians.
+    // measured 0.146 mm (no error) and 0.144 mm (7 mm / 0.7 deg); 0.1 mm allows for the seed
+    // spread of 18-clasp medians.
     let (none, f0) = median_misalignment_over_seeds(
         &[1, 2, 3],
         &[("approach.approach_error_mm", "0.0"), ("approach.approach_error_deg", "0.0")],
