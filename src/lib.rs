@@ -20,3 +20,5 @@ pub mod scene;
 pub mod sim;
 #[cfg(feature = "sim")]
 pub mod stress;
+#[cfg(feature = "sim")]
+pub mod validate;

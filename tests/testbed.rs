@@ -326,11 +326,42 @@ fn bad_scene_files_name_file_line_and_field() {
     for (name, text, needle) in cases {
         let path = dir.join(format!("{name}.toml"));
         std::fs::write(&path, text).unwrap();
-        let out = handclasp(&["run", path.to_str().unwrap(), "--out", dir.join("out").to_str().unwrap()]);
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{name}: {stderr}");
-        assert!(stderr.contains(&format!("{name}.toml")), "{name}: no file name in {stderr}");
-        assert!(stderr.contains(&needle), "{name}: `{needle}` not in {stderr}");
+        // the same error, at the same line, with an override of another key (the merged
+        // scene is re-serialised: errors are placed in the text the user wrote) and in a
+        // stress campaign of the file
+        let out_dir = dir.join("out");
+        let runs: [Vec<&str>; 3] = [
+            vec!["run", path.to_str().unwrap(), "--out", out_dir.to_str().unwrap()],
+            vec![
+                "run",
+                path.to_str().unwrap(),
+                "--set",
+                "physics.gravity_m_s2=[0.0, 0.0, -9.81]",
+                "--out",
+                out_dir.to_str().unwrap(),
+            ],
+            vec![
+                "stress",
+                path.to_str().unwrap(),
+                "--trials",
+                "1",
+                "--set",
+                "motion.retries=0",
+                "--out",
+                out_dir.to_str().unwrap(),
+            ],
+        ];
+        for args in runs {
+            if name == "unreachable" && args[0] == "stress" {
+                // found while planning, so a campaign records it as the trial's error
+                continue;
+            }
+            let out = handclasp(&args);
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(2), "{name} {args:?}: {stderr}");
+            assert!(stderr.contains(&format!("{name}.toml")), "{name} {args:?}: no file name in {stderr}");
+            assert!(stderr.contains(&needle), "{name} {args:?}: `{needle}` not in {stderr}");
+        }
     }
     let out = handclasp(&["run", "scenes/none.toml"]);
     assert_eq!(out.status.code(), Some(2));
@@ -378,4 +409,41 @@ fn too_few_surviving_clasps_exit_1_naming_each_failure() {
     for k in 1..=4 {
         assert!(stderr.contains(&format!("clasp {k} failed (no settling)")), "clasp {k}: {stderr}");
     }
+}
+
+#[test]
+fn validate_compares_the_physics_with_mechanics() {
+    //! `handclasp validate` at the default scene's physics (about 4 s). What it finds today:
+    //! the block obeys Coulomb (onset within 10% of mu m g, hold drift under 1 um/s) and B's
+    //! Cartesian float deflects as 1/K_t along each gripper axis (10%); the grip force the
+    //! contacts carry is about 5% below the commanded one at 4 solver iterations (the
+    //! fingers' motor rows are not fully converged; 8 iterations give 3.4%), so `grip-force`
+    //! fails its 5% and the command exits 1. If the grip is made faithful, this test changes.
+    let dir = scratch("validate");
+    let json = dir.join("validate.json");
+    let out = handclasp(&["validate", "scenes/default.toml", "--json", json.to_str().unwrap()]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["scene"], "default");
+    let experiments = v["experiments"].as_array().unwrap();
+    let find = |name: &str, axis: Option<&str>| {
+        experiments
+            .iter()
+            .find(|e| e["name"] == name && e["axis"].as_str() == axis)
+            .unwrap_or_else(|| panic!("{name} {axis:?} missing: {stdout}"))
+    };
+    for (name, axis) in [
+        ("block-slip-onset", None),
+        ("block-hold-drift", None),
+        ("float-compliance", Some("x")),
+        ("float-compliance", Some("y")),
+        ("float-compliance", Some("z")),
+    ] {
+        assert_eq!(find(name, axis)["pass"], true, "{name} {axis:?}: {stdout}");
+    }
+    let grip = find("grip-force", None);
+    let (m, p) = (grip["measured"].as_f64().unwrap(), grip["predicted"].as_f64().unwrap());
+    assert!((m - p).abs() < 0.1 * p, "grip force {m} N vs {p} N: {stdout}");
+    let all_pass = experiments.iter().all(|e| e["pass"] == true);
+    assert_eq!(out.status.code(), Some(if all_pass { 0 } else { 1 }), "{stdout}");
 }

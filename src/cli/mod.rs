@@ -7,6 +7,8 @@ mod fk;
 mod run;
 #[cfg(feature = "sim")]
 mod stress;
+#[cfg(feature = "sim")]
+mod validate;
 
 use std::process::ExitCode;
 
@@ -18,6 +20,8 @@ pub use fk::FkArgs;
 pub use run::RunArgs;
 #[cfg(feature = "sim")]
 pub use stress::{StressArgs, StressSub};
+#[cfg(feature = "sim")]
+pub use validate::ValidateArgs;
 
 /// Exit code for bad input (the file, line or field is named in the message).
 pub const EXIT_BAD_INPUT: u8 = 2;
@@ -37,6 +41,8 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
             crate::run::RunFailure::Simulation => EXIT_SIM_FAILED,
         };
     }
+    #[cfg(not(feature = "sim"))]
+    let _ = e; // without the testbed every error is bad input
     EXIT_BAD_INPUT
 }
 
@@ -62,6 +68,9 @@ pub enum Command {
     /// Stress campaigns: seeded scene runs over swept scene keys.
     #[cfg(feature = "sim")]
     Stress(StressArgs),
+    /// Canonical contact and compliance experiments at a scene's physics, against mechanics.
+    #[cfg(feature = "sim")]
+    Validate(ValidateArgs),
 }
 
 /// Runs a parsed command line. Errors are bad input (exit code 2); a missed tolerance is `Ok(1)`.
@@ -73,5 +82,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Run(args) => run::run(&args),
         #[cfg(feature = "sim")]
         Command::Stress(args) => stress::run(&args),
+        #[cfg(feature = "sim")]
+        Command::Validate(args) => validate::run(&args),
     }
 }

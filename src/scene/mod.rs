@@ -477,7 +477,20 @@ pub fn load_scene(path: &Path, overrides: &[(String, String)]) -> Result<Scene, 
         field: "(overrides)".into(),
         message: e.to_string(),
     })?;
-    parse_scene(&merged, path)
+    // The merged text is re-serialised (keys sorted, comments gone): every error is placed
+    // by its dotted field in the text the user wrote, and so are the scene's later errors.
+    match parse_scene(&merged, path) {
+        Ok(mut scene) => {
+            scene.text = text;
+            Ok(scene)
+        }
+        Err(mut e) => {
+            if e.field != "(scene)" {
+                e.line = locate(&text, &e.field);
+            }
+            Err(e)
+        }
+    }
 }
 
 /// Replaces the value at a dotted key (which must exist) by a TOML value given as text.

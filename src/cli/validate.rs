@@ -1,0 +1,46 @@
+//! `handclasp validate`: the scene's contact and compliance physics against mechanics.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context as _;
+use clap::Args;
+
+use crate::scene::load_scene;
+use crate::validate::validate;
+
+/// Run canonical experiments (a block's slip onset and hold drift, the grip force, B's float
+/// compliance per axis) with the scene's physics, each against its closed-form prediction.
+/// Exit 0 when all pass, 1 when one fails.
+#[derive(Debug, Args)]
+#[command(after_help = "Examples:
+  handclasp validate                                     (the default scene's physics)
+  handclasp validate scenes/slip.toml --set physics.finger_friction=1.0 --json out/validate.json")]
+pub struct ValidateArgs {
+    /// Scene file whose physics, controller and gripper settings are used.
+    #[arg(default_value = "scenes/default.toml")]
+    pub scene: PathBuf,
+    /// Override a scene value by its dotted key (repeatable), as for `run`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Also write the results as JSON here.
+    #[arg(long, value_name = "OUT.json")]
+    pub json: Option<PathBuf>,
+}
+
+pub(crate) fn run(args: &ValidateArgs) -> anyhow::Result<ExitCode> {
+    let mut overrides = Vec::new();
+    for kv in &args.set {
+        let (k, v) = kv.split_once('=').with_context(|| format!("--set {kv}: expected KEY=VALUE"))?;
+        overrides.push((k.trim().to_string(), v.trim().to_string()));
+    }
+    let scene = load_scene(&args.scene, &overrides)?;
+    let report = validate(&scene)?;
+    print!("{}", report.table());
+    if let Some(path) = &args.json {
+        let text = serde_json::to_string_pretty(&report)?;
+        std::fs::write(path, text + "\n").with_context(|| format!("{}: cannot write", path.display()))?;
+        println!("wrote {}", path.display());
+    }
+    Ok(if report.pass() { ExitCode::SUCCESS } else { ExitCode::from(super::EXIT_TOLERANCE) })
+}

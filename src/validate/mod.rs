@@ -1,0 +1,349 @@
+//! `handclasp validate`: canonical contact and compliance experiments run with a scene's own
+//! physics settings, each against a closed-form prediction, so that a user can see whether
+//! the engine and the cell obey the mechanics the testbed's claims rest on.
+//!
+//! Built so far (the clasp experiments of the issue, pull-out, hold drift per clasp axis
+//! and centring, are not yet): `block-slip-onset`, `block-hold-drift`, `grip-force` and
+//! `float-compliance` (per gripper axis). Conventions: SI units inside; reported in the
+//! unit named per experiment (`N`, `um/s`, `mm`).
+
+use nalgebra::Vector3;
+use rapier3d::prelude::*;
+use serde::Serialize;
+
+use crate::scene::{Pushed, Scene, SoftFloat, SoftFloatJoints};
+use crate::sim::convert::{vec_to_glam, vec_to_na};
+use crate::sim::{Cell, ClaspRecord, Observer, SimError, plan_all, run_clasps};
+
+/// How a tolerance is meant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ToleranceKind {
+    /// `|measured - predicted| <= tolerance * |predicted|`.
+    Relative,
+    /// `|measured - predicted| <= tolerance`, or for a drift `measured <= tolerance`.
+    Absolute,
+}
+
+/// One experiment's outcome.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Experiment {
+    /// Name, as in the README (`block-slip-onset`, ...).
+    pub name: String,
+    /// The gripper axis (`x`, `y`, `z`) for per-axis experiments.
+    pub axis: Option<String>,
+    /// What the simulation gave.
+    pub measured: f64,
+    /// What mechanics predicts.
+    pub predicted: f64,
+    /// Unit of both.
+    pub unit: String,
+    /// Tolerance.
+    pub tolerance: f64,
+    /// How the tolerance is meant.
+    pub tolerance_kind: ToleranceKind,
+    /// Whether the measurement is within it.
+    pub pass: bool,
+}
+
+impl Experiment {
+    fn new(
+        name: &str,
+        axis: Option<&str>,
+        measured: f64,
+        predicted: f64,
+        unit: &str,
+        tolerance: f64,
+        kind: ToleranceKind,
+    ) -> Self {
+        let pass = measured.is_finite()
+            && match kind {
+                ToleranceKind::Relative => (measured - predicted).abs() <= tolerance * predicted.abs(),
+                ToleranceKind::Absolute => (measured - predicted).abs() <= tolerance,
+            };
+        Experiment {
+            name: name.into(),
+            axis: axis.map(String::from),
+            measured,
+            predicted,
+            unit: unit.into(),
+            tolerance,
+            tolerance_kind: kind,
+            pass,
+        }
+    }
+}
+
+/// All experiments of one scene.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Report {
+    /// Scene name.
+    pub scene: String,
+    /// The experiments, in run order.
+    pub experiments: Vec<Experiment>,
+}
+
+impl Report {
+    /// Whether every experiment passed.
+    pub fn pass(&self) -> bool {
+        self.experiments.iter().all(|e| e.pass)
+    }
+
+    /// The table printed on stdout.
+    pub fn table(&self) -> String {
+        let mut s = format!("validate {}:\n", self.scene);
+        s.push_str("  experiment          axis   measured    predicted   unit   tolerance      result\n");
+        for e in &self.experiments {
+            let tol = match e.tolerance_kind {
+                ToleranceKind::Relative => format!("{:.0}% rel", e.tolerance * 100.0),
+                ToleranceKind::Absolute => format!("{} abs", e.tolerance),
+            };
+            s.push_str(&format!(
+                "  {:<19} {:<5} {:>10.4} {:>12.4}   {:<6} {:<14} {}\n",
+                e.name,
+                e.axis.as_deref().unwrap_or("-"),
+                e.measured,
+                e.predicted,
+                e.unit,
+                tol,
+                if e.pass { "pass" } else { "FAIL" }
+            ));
+        }
+        s
+    }
+}
+
+/// Runs every built experiment at the scene's physics.
+pub fn validate(scene: &Scene) -> Result<Report, SimError> {
+    let mut experiments = block_experiments(scene);
+    experiments.push(grip_force(scene)?);
+    experiments.extend(float_compliance(scene)?);
+    Ok(Report { scene: scene.name.clone(), experiments })
+}
+
+/// A world with the scene's integration settings (as the cell sets them).
+fn world_of(scene: &Scene) -> PhysicsWorld {
+    let mut world = PhysicsWorld::default();
+    let p = &scene.physics;
+    world.gravity = vec_to_glam(&p.gravity);
+    world.integration_parameters.dt = p.dt_s as f32;
+    world.integration_parameters.num_solver_iterations = p.solver_iterations;
+    world.integration_parameters.contact_softness.natural_frequency = p.contact_natural_frequency_hz as f32;
+    world.integration_parameters.contact_recycling = false;
+    world
+}
+
+/// `block-slip-onset` and `block-hold-drift`: a 1 kg block (0.1 m cube) on a fixed plate,
+/// friction `mu` = finger friction x probe friction (the clasp's, combined by product as in
+/// the cell), pushed horizontally at its centre of mass. Coulomb: it stays while the push is
+/// below `mu m g` and slides above. The push holds at 0.8 `mu m g` for 5 s (the drift over
+/// its last 4 s must stay below 1 um/s), then ramps to 1.5 `mu m g` over 15 s; the onset is
+/// the push when the block has moved 50 um from where the ramp began. Onset within 10%.
+fn block_experiments(scene: &Scene) -> Vec<Experiment> {
+    let mu = scene.physics.finger_friction * scene.physics.probe_friction;
+    let g = scene.physics.gravity.norm();
+    let mut world = world_of(scene);
+    let plate = world.insert_body(RigidBodyBuilder::fixed());
+    world.insert_collider(
+        ColliderBuilder::cuboid(2.0, 2.0, 0.05)
+            .translation(vec_to_glam(&Vector3::new(0.0, 0.0, -0.05)))
+            .friction(1.0)
+            .friction_combine_rule(CoefficientCombineRule::Multiply),
+        Some(plate),
+    );
+    let down = scene.physics.gravity.try_normalize(1e-12).unwrap_or(-Vector3::z());
+    let (block, _) = world.insert(
+        RigidBodyBuilder::dynamic().translation(vec_to_glam(&(-down * 0.05))).can_sleep(false),
+        ColliderBuilder::cuboid(0.05, 0.05, 0.05)
+            .mass(1.0)
+            .friction(mu as f32)
+            .friction_combine_rule(CoefficientCombineRule::Multiply),
+    );
+    // a horizontal direction (perpendicular to gravity)
+    let push_dir = down.cross(&Vector3::y()).try_normalize(1e-9).unwrap_or(Vector3::x());
+    let capacity = mu * 1.0 * g;
+    let dt = scene.physics.dt_s;
+    let position = |w: &PhysicsWorld| w.bodies.get(block).map(|b| vec_to_na(b.translation())).unwrap_or_default();
+    let push = |w: &mut PhysicsWorld, f: f64| {
+        if let Some(b) = w.bodies.get_mut(block) {
+            b.reset_forces(true);
+            b.add_force(vec_to_glam(&(push_dir * f)), true);
+        }
+        w.step();
+    };
+    // settle on the plate, then hold
+    for _ in 0..(0.5 / dt) as usize {
+        push(&mut world, 0.0);
+    }
+    let hold_steps = (5.0 / dt) as usize;
+    let mut at_1s = Vector3::zeros();
+    for k in 0..hold_steps {
+        push(&mut world, 0.8 * capacity);
+        if k == (1.0 / dt) as usize {
+            at_1s = position(&world);
+        }
+    }
+    let drift_um_s = (position(&world) - at_1s).dot(&push_dir).abs() / 4.0 * 1e6;
+    let start = position(&world);
+    let ramp_steps = (15.0 / dt) as usize;
+    let mut onset = f64::NAN;
+    for k in 0..ramp_steps {
+        let f = capacity * (0.8 + 0.7 * k as f64 / ramp_steps as f64);
+        push(&mut world, f);
+        if (position(&world) - start).dot(&push_dir) > 50e-6 {
+            onset = f;
+            break;
+        }
+    }
+    vec![
+        Experiment::new("block-slip-onset", None, onset, capacity, "N", 0.10, ToleranceKind::Relative),
+        Experiment::new("block-hold-drift", None, drift_um_s, 0.0, "um/s", 1.0, ToleranceKind::Absolute),
+    ]
+}
+
+/// Records the finger forces along the closing axis at the first clasp's readings.
+struct GripProbe {
+    measured: Option<f64>,
+}
+
+impl Observer for GripProbe {
+    fn clasp(&mut self, cell: &Cell, _record: &ClaspRecord) {
+        if self.measured.is_some() {
+            return;
+        }
+        // contact force of each finger on the probe along the gripper's closing axis (y): the
+        // normal and friction impulses of the last step over dt, resolved in the clasp frame
+        // (each contact's impulses act on its first collider: the normal one against the
+        // manifold normal, which points from the first collider to the second)
+        let dt = cell.world.integration_parameters.dt as f64;
+        let r = cell.b.tcp_world(&cell.world).rotation;
+        let mut per_finger = Vec::new();
+        for f in &cell.b.fingers {
+            let mut impulse = Vector3::zeros();
+            for p in cell.world.narrow_phase.contact_pairs() {
+                let (c1, c2) = (p.collider1, p.collider2);
+                let ours = (f.colliders.contains(&c1) && cell.probe_colliders.contains(&c2))
+                    || (f.colliders.contains(&c2) && cell.probe_colliders.contains(&c1));
+                if !ours {
+                    continue;
+                }
+                for m in p.solver_manifolds() {
+                    let n = vec_to_na(m.data.normal);
+                    for c in &m.points {
+                        impulse += -n * c.data.impulse as f64 + vec_to_na(c.data.warmstart_tangent_world);
+                    }
+                }
+            }
+            per_finger.push((r.inverse() * impulse).y.abs() / dt);
+        }
+        if !per_finger.is_empty() {
+            self.measured = Some(per_finger.iter().sum::<f64>() / per_finger.len() as f64);
+        }
+    }
+}
+
+/// `grip-force`: the scene's gripper closed on the probe at its first clasp; the mean contact
+/// force of a finger along the closing axis against the commanded grip force; 5%.
+fn grip_force(scene: &Scene) -> Result<Experiment, SimError> {
+    let mut one = scene.clone();
+    one.motion.retries = 1;
+    let mut cell = Cell::new(&one)?;
+    let plans = plan_all(&cell, &one).map_err(|e| SimError::Model { robot: "B".into(), message: e.to_string() })?;
+    let mut probe = GripProbe { measured: None };
+    let _ = run_clasps(&mut cell, &one, &plans[..1.min(plans.len())], &mut probe);
+    let measured = probe.measured.unwrap_or(f64::NAN);
+    Ok(Experiment::new("grip-force", None, measured, scene.controller.grip_force_n, "N", 0.05, ToleranceKind::Relative))
+}
+
+/// `float-compliance` (per gripper axis): B floating at its first clasp's stand-off, free of
+/// any contact, a 0.5 N force at its clasp centre along one of the gripper's axes. The static
+/// deflection along the force against the float's compliance: for the Cartesian float
+/// `1 / K_t` on that axis; for the joint float `f^T J K^-1 J^T f` (J the nominal Jacobian,
+/// K the floating joint gains, the stiff joints' as they are). 10%. Each load acts until the
+/// deflection rests (the float's slowest time constant is seconds: its joint damping is
+/// heavy along directions that need large wrist motion).
+fn float_compliance(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
+    let force_n = 0.5;
+    let mut out = Vec::new();
+    let dt = scene.physics.dt_s;
+    let step = |cell: &mut Cell, n: usize| -> Result<(), SimError> {
+        for _ in 0..n {
+            cell.step().map_err(|m| SimError::Model { robot: "B".into(), message: m })?;
+        }
+        Ok(())
+    };
+    // the deflection under +F and under -F from the same floating start: half their
+    // difference, so that a static offset of the float (the gravity model's residual) cancels
+    // B floats where it works: at the first planned clasp's stand-off (its home pose is
+    // close to a singularity, where the float settles too slowly to measure)
+    let q_b = {
+        let cell = Cell::new(scene)?;
+        let plans =
+            plan_all(&cell, scene).map_err(|e| SimError::Model { robot: "B".into(), message: e.to_string() })?;
+        plans.first().map_or_else(|| scene.b.home.clone(), |p| p.q_b_standoff.clone())
+    };
+    let deflect = |k: usize, sign: f64| -> Result<(f64, Cell, Vector3<f64>), SimError> {
+        let mut cell = Cell::new(scene)?;
+        let physical: Vec<f64> = q_b.iter().zip(&cell.b.zero_offsets).map(|(q, o)| q - o).collect();
+        cell.b.sim.set_chain_q(&mut cell.world, &physical);
+        cell.b.command.clone_from(&q_b);
+        step(&mut cell, (0.5 / dt) as usize)?;
+        cell.set_soft_float(scene, true);
+        let tcp0 = cell.b.tcp_world(&cell.world);
+        let dir_world = tcp0.rotation * Vector3::ith(k, 1.0);
+        cell.set_load(Some((Pushed::Gripper, dir_world * (sign * force_n), Vector3::zeros())));
+        // until the deflection changes by less than 2 um over 0.5 s (at most 30 s)
+        let along =
+            |cell: &Cell| (cell.b.tcp_world(&cell.world).translation.vector - tcp0.translation.vector).dot(&dir_world);
+        let mut last = along(&cell);
+        for _ in 0..60 {
+            step(&mut cell, (0.5 / dt) as usize)?;
+            let now = along(&cell);
+            let settled = (now - last).abs() < 2e-6;
+            last = now;
+            if settled {
+                break;
+            }
+        }
+        let moved = last;
+        Ok((moved, cell, dir_world))
+    };
+    for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+        let (plus, cell, dir_world) = deflect(k, 1.0)?;
+        let (minus, _, _) = deflect(k, -1.0)?;
+        let moved = 0.5 * (plus - minus);
+        let predicted = match scene.controller.soft_float {
+            SoftFloat::Cartesian { translation_n_per_m, .. } => force_n / translation_n_per_m[k],
+            SoftFloat::Joint => {
+                let q = cell.b.q_encoder(&cell.world);
+                let chain = &cell.b.nominal.chain;
+                let j = chain.jacobian(&q);
+                let n = q.len();
+                let first = match scene.controller.soft_float_joints {
+                    SoftFloatJoints::Wrist => n.saturating_sub(3),
+                    SoftFloatJoints::All => 0,
+                };
+                let base_dir = cell.b.sim.world_from_base.rotation.inverse() * dir_world;
+                (0..n)
+                    .map(|i| {
+                        let k_i = scene.controller.arm_stiffness
+                            * if i >= first { scene.controller.soft_float_scale } else { 1.0 };
+                        let lin: Vector3<f64> = j.fixed_view::<3, 1>(0, i).into_owned();
+                        lin.dot(&base_dir).powi(2) / k_i
+                    })
+                    .sum::<f64>()
+                    * force_n
+            }
+        };
+        out.push(Experiment::new(
+            "float-compliance",
+            Some(axis),
+            moved * 1e3,
+            predicted * 1e3,
+            "mm",
+            0.10,
+            ToleranceKind::Relative,
+        ));
+    }
+    Ok(out)
+}
