@@ -323,17 +323,24 @@ impl Robot {
     }
 }
 
+/// An empty world with a scene's physics settings: the one place they are set, for the cell
+/// and for the `validate` experiments alike.
+pub fn world_for(p: &crate::scene::Physics) -> PhysicsWorld {
+    let mut world = PhysicsWorld::default();
+    world.gravity = vec_to_glam(&p.gravity);
+    world.integration_parameters.dt = p.dt_s as f32;
+    world.integration_parameters.num_solver_iterations = p.solver_iterations;
+    world.integration_parameters.contact_softness.natural_frequency = p.contact_natural_frequency_hz as f32;
+    // contact distances are read back: no stale recycled contacts
+    world.integration_parameters.contact_recycling = false;
+    world
+}
+
 impl Cell {
     /// Builds the cell of a scene.
     pub fn new(scene: &Scene) -> Result<Cell, SimError> {
-        let mut world = PhysicsWorld::default();
+        let mut world = world_for(&scene.physics);
         let p = &scene.physics;
-        world.gravity = vec_to_glam(&p.gravity);
-        world.integration_parameters.dt = p.dt_s as f32;
-        world.integration_parameters.num_solver_iterations = p.solver_iterations;
-        world.integration_parameters.contact_softness.natural_frequency = p.contact_natural_frequency_hz as f32;
-        // contact distances are read back: no stale recycled contacts
-        world.integration_parameters.contact_recycling = false;
         let a = Robot::new(&mut world, &scene.a, scene, "A")?;
         let b = Robot::new(&mut world, &scene.b, scene, "B")?;
         let probe_links: Vec<String> =

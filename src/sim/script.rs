@@ -678,6 +678,16 @@ impl<O: Observer> Runner<'_, O> {
         Ok(record)
     }
 
+    /// Ends the load and the float: B is commanded where its encoders say it is (bumpless),
+    /// stiff again; returns that command.
+    fn stiffen_where_b_is(&mut self, scene: &Scene) -> Vec<f64> {
+        self.load = None;
+        let here = self.cell.b.q_encoder(&self.cell.world);
+        self.cell.b.command.clone_from(&here);
+        self.cell.set_soft_float(scene, false);
+        here
+    }
+
     /// Opens (or closes) the fingers to `q` (m), ending a grip.
     fn set_fingers(&mut self, q: f64) {
         self.cell.b.grip_overshoot_m = None;
@@ -690,10 +700,7 @@ impl<O: Observer> Runner<'_, O> {
     /// After a failed try: B stiff where it is, fingers open, no load, then back to the
     /// stand-off, the far stand-off and home, out of A's way.
     fn recover(&mut self, scene: &Scene, plan: &ClaspPlan) -> Result<(), (FailureKind, String)> {
-        self.load = None;
-        let b = &mut self.cell.b;
-        b.command = b.q_phys(&self.cell.world).iter().zip(&b.zero_offsets).map(|(q, o)| q + o).collect();
-        self.cell.set_soft_float(scene, false);
+        self.stiffen_where_b_is(scene);
         self.set_fingers(0.0);
         self.hold(0.15)?;
         let chain = &self.cell.b.nominal.chain;
@@ -709,11 +716,7 @@ impl<O: Observer> Runner<'_, O> {
 
     /// Bumpless stiffening where B is, open, retreat to the stand-off.
     fn release(&mut self, scene: &Scene, plan: &ClaspPlan) -> Result<(), (FailureKind, String)> {
-        self.load = None;
-        let b = &mut self.cell.b;
-        let here: Vec<f64> = b.q_phys(&self.cell.world).iter().zip(&b.zero_offsets).map(|(q, o)| q + o).collect();
-        b.command = here.clone();
-        self.cell.set_soft_float(scene, false);
+        let here = self.stiffen_where_b_is(scene);
         self.set_fingers(scene.controller.finger_open_m);
         self.hold(0.1)?;
         let back: Vec<Vec<f64>> =

@@ -13,7 +13,7 @@ use serde::Serialize;
 
 use crate::scene::{Pushed, Scene, SoftFloat, SoftFloatJoints};
 use crate::sim::convert::{vec_to_glam, vec_to_na};
-use crate::sim::{Cell, ClaspRecord, Observer, SimError, plan_all, run_clasps};
+use crate::sim::{Cell, ClaspRecord, Observer, SimError, plan_all, run_clasps, world_for};
 
 /// How a tolerance is meant.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -121,18 +121,6 @@ pub fn validate(scene: &Scene) -> Result<Report, SimError> {
     Ok(Report { scene: scene.name.clone(), experiments })
 }
 
-/// A world with the scene's integration settings (as the cell sets them).
-fn world_of(scene: &Scene) -> PhysicsWorld {
-    let mut world = PhysicsWorld::default();
-    let p = &scene.physics;
-    world.gravity = vec_to_glam(&p.gravity);
-    world.integration_parameters.dt = p.dt_s as f32;
-    world.integration_parameters.num_solver_iterations = p.solver_iterations;
-    world.integration_parameters.contact_softness.natural_frequency = p.contact_natural_frequency_hz as f32;
-    world.integration_parameters.contact_recycling = false;
-    world
-}
-
 /// `block-slip-onset` and `block-hold-drift`: a 1 kg block (0.1 m cube) on a fixed plate,
 /// friction `mu` = finger friction x probe friction (the clasp's, combined by product as in
 /// the cell), pushed horizontally at its centre of mass. Coulomb: it stays while the push is
@@ -142,7 +130,7 @@ fn world_of(scene: &Scene) -> PhysicsWorld {
 fn block_experiments(scene: &Scene) -> Vec<Experiment> {
     let mu = scene.physics.finger_friction * scene.physics.probe_friction;
     let g = scene.physics.gravity.norm();
-    let mut world = world_of(scene);
+    let mut world = world_for(&scene.physics);
     let plate = world.insert_body(RigidBodyBuilder::fixed());
     world.insert_collider(
         ColliderBuilder::cuboid(2.0, 2.0, 0.05)
