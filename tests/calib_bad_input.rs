@@ -40,10 +40,10 @@ fn collinear_points_are_refused_by_every_method() {
 
 #[test]
 fn a_rotated_collinear_set_in_floating_point_is_refused_not_solved() {
-    //! Regression: points on a line through random rotations were accepted by horn, svd and
-    //! refined with zero residuals and a zero uncertainty, because the spread came from the
-    //! scatter matrix's eigenvalues, whose square roots leave rounding near 1e-8 of the
-    //! largest spread (above the 1e-9 threshold). The SVD of the centred points sees 1e-16.
+    // Regression: points on a line through random rotations were accepted by horn, svd and
+    // refined with zero residuals and a zero uncertainty, because the spread came from the
+    // scatter matrix's eigenvalues, whose square roots leave rounding near 1e-8 of the
+    // largest spread (above the 1e-9 threshold). The SVD of the centred points sees 1e-16.
     use rand::{Rng, SeedableRng};
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
     for trial in 0..200 {

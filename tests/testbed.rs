@@ -413,12 +413,12 @@ fn too_few_surviving_clasps_exit_1_naming_each_failure() {
 
 #[test]
 fn validate_compares_the_physics_with_mechanics() {
-    //! `handclasp validate` at the default scene's physics (about 4 s). What it finds today:
-    //! the block obeys Coulomb (onset within 10% of mu m g, hold drift under 1 um/s) and B's
-    //! Cartesian float deflects as 1/K_t along each gripper axis (10%); the grip force the
-    //! contacts carry is about 5% below the commanded one at 4 solver iterations (the
-    //! fingers' motor rows are not fully converged; 8 iterations give 3.4%), so `grip-force`
-    //! fails its 5% and the command exits 1. If the grip is made faithful, this test changes.
+    // `handclasp validate` at the default scene's physics (about 4 s). What it finds today:
+    // the block obeys Coulomb (onset within 10% of mu m g, hold drift under 1 um/s) and B's
+    // Cartesian float deflects as 1/K_t along each gripper axis (10%); the grip force the
+    // contacts carry is 5.2% below the commanded one (3.4% at 8 solver iterations, more at
+    // higher friction; README), so `grip-force` fails its 5% and the command exits 1. The
+    // grip is held to 10% here; the exit code must follow the experiments' verdicts.
     let dir = scratch("validate");
     let json = dir.join("validate.json");
     let out = handclasp(&["validate", "scenes/default.toml", "--json", json.to_str().unwrap()]);
@@ -446,4 +446,23 @@ fn validate_compares_the_physics_with_mechanics() {
     assert!((m - p).abs() < 0.1 * p, "grip force {m} N vs {p} N: {stdout}");
     let all_pass = experiments.iter().all(|e| e["pass"] == true);
     assert_eq!(out.status.code(), Some(if all_pass { 0 } else { 1 }), "{stdout}");
+}
+
+#[test]
+fn a_gripper_without_fingers_is_bad_input_not_a_panic() {
+    // B holding the probe instead of a gripper: nothing can clasp. Refused when the cell is
+    // built (exit 2, naming the robot and the tool), not a panic on the first finger.
+    let dir = scratch("no-fingers");
+    let text = std::fs::read_to_string("scenes/default.toml").unwrap().replace("\"../robots/", "\"robots/");
+    let robots = dir.join("robots");
+    if !robots.exists() {
+        std::os::unix::fs::symlink(std::fs::canonicalize("robots").unwrap(), &robots).unwrap();
+    }
+    let path = dir.join("no_fingers.toml");
+    std::fs::write(&path, text.replace("tool = \"robots/gripper.urdf\"", "tool = \"robots/probe.urdf\"")).unwrap();
+    let out = handclasp(&["run", path.to_str().unwrap(), "--out", dir.join("out").to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("robot B: the tool") && stderr.contains("no prismatic finger joint"), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
 }

@@ -326,8 +326,7 @@ impl Robot {
 /// An empty world with a scene's physics settings: the one place they are set, for the cell
 /// and for the `validate` experiments alike.
 pub fn world_for(p: &crate::scene::Physics) -> PhysicsWorld {
-    let mut world = PhysicsWorld::default();
-    world.gravity = vec_to_glam(&p.gravity);
+    let mut world = PhysicsWorld { gravity: vec_to_glam(&p.gravity), ..Default::default() };
     world.integration_parameters.dt = p.dt_s as f32;
     world.integration_parameters.num_solver_iterations = p.solver_iterations;
     world.integration_parameters.contact_softness.natural_frequency = p.contact_natural_frequency_hz as f32;
@@ -343,6 +342,12 @@ impl Cell {
         let p = &scene.physics;
         let a = Robot::new(&mut world, &scene.a, scene, "A")?;
         let b = Robot::new(&mut world, &scene.b, scene, "B")?;
+        if b.fingers.is_empty() {
+            return Err(SimError::Model {
+                robot: "B".into(),
+                message: format!("the tool `{}` has no prismatic finger joint to clasp with", scene.b.tool.display()),
+            });
+        }
         let probe_links: Vec<String> =
             a.truth.robot.links.iter().filter(|l| is_tool_link(&a.truth, &l.name)).map(|l| l.name.clone()).collect();
         let finger_links: Vec<String> = b.fingers.iter().map(|f| f.link.clone()).collect();
