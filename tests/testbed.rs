@@ -415,10 +415,8 @@ fn too_few_surviving_clasps_exit_1_naming_each_failure() {
 fn validate_compares_the_physics_with_mechanics() {
     // `handclasp validate` at the default scene's physics (about 4 s). What it finds today:
     // the block obeys Coulomb (onset within 10% of mu m g, hold drift under 1 um/s) and B's
-    // Cartesian float deflects as 1/K_t along each gripper axis (10%); the grip force the
-    // contacts carry is 5.2% below the commanded one (3.4% at 8 solver iterations, more at
-    // higher friction; README), so `grip-force` fails its 5% and the command exits 1. The
-    // grip is held to 10% here; the exit code must follow the experiments' verdicts.
+    // Cartesian float deflects as 1/K_t along each gripper axis (10%); the contacts carry
+    // the commanded grip force to 2.3% (5% allowed). Every experiment passes, so exit 0.
     let dir = scratch("validate");
     let json = dir.join("validate.json");
     let out = handclasp(&["validate", "scenes/default.toml", "--json", json.to_str().unwrap()]);
@@ -432,6 +430,7 @@ fn validate_compares_the_physics_with_mechanics() {
             .find(|e| e["name"] == name && e["axis"].as_str() == axis)
             .unwrap_or_else(|| panic!("{name} {axis:?} missing: {stdout}"))
     };
+    assert_eq!(experiments.len(), 6, "{stdout}");
     for (name, axis) in [
         ("block-slip-onset", None),
         ("block-hold-drift", None),
@@ -442,10 +441,9 @@ fn validate_compares_the_physics_with_mechanics() {
         assert_eq!(find(name, axis)["pass"], true, "{name} {axis:?}: {stdout}");
     }
     let grip = find("grip-force", None);
-    let (m, p) = (grip["measured"].as_f64().unwrap(), grip["predicted"].as_f64().unwrap());
-    assert!((m - p).abs() < 0.1 * p, "grip force {m} N vs {p} N: {stdout}");
-    let all_pass = experiments.iter().all(|e| e["pass"] == true);
-    assert_eq!(out.status.code(), Some(if all_pass { 0 } else { 1 }), "{stdout}");
+    assert_eq!(grip["pass"], true, "{stdout}");
+    assert_eq!(grip["predicted"].as_f64(), Some(8.0));
+    assert_eq!(out.status.code(), Some(0), "{stdout}");
 }
 
 #[test]

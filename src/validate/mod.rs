@@ -204,6 +204,10 @@ impl Observer for GripProbe {
         // (each contact's impulses act on its first collider: the normal one against the
         // manifold normal, which points from the first collider to the second)
         let dt = cell.world.integration_parameters.dt as f64;
+        // `impulse` is summed over the step's substeps; the world-space friction vector is the
+        // last substep's (its warm-start), so it is scaled up by their number (measured: the
+        // normal impulse is 4.00 times its warm-start value at 4 substeps)
+        let substeps = cell.world.integration_parameters.num_solver_iterations as f64;
         let r = cell.b.tcp_world(&cell.world).rotation;
         let mut per_finger = Vec::new();
         for f in &cell.b.fingers {
@@ -218,7 +222,7 @@ impl Observer for GripProbe {
                 for m in p.solver_manifolds() {
                     let n = vec_to_na(m.data.normal);
                     for c in &m.points {
-                        impulse += -n * c.data.impulse as f64 + vec_to_na(c.data.warmstart_tangent_world);
+                        impulse += -n * c.data.impulse as f64 + vec_to_na(c.data.warmstart_tangent_world) * substeps;
                     }
                 }
             }
