@@ -43,7 +43,7 @@ fn default_scene_runs_headless_within_tolerance_and_calibrate_reproduces_it() {
     // the misalignment comes from the physics: non-zero, hundredths to a few millimetres
     let truth = std::fs::read_to_string(dir.join("truth.csv")).unwrap();
     let header: Vec<&str> = truth.lines().next().unwrap().split(',').collect();
-    for col in ["clasp", "misalignment_mm", "slip_mm", "grip_force_n", "settle_s"] {
+    for col in ["clasp", "misalignment_mm", "centring_mm", "slip_mm", "grip_force_n", "settle_s"] {
         assert!(header.contains(&col), "truth.csv lacks {col}");
     }
     for line in truth.lines().skip(1) {

@@ -15,20 +15,21 @@ use crate::scene::Scene;
 /// `truth.csv`: per clasp ground truth (mm, N, s; world frame).
 pub fn truth_csv(r: &RunResult) -> String {
     let mut s = String::from(
-        "clasp,misalignment_mm,misalignment_x_mm,misalignment_y_mm,misalignment_z_mm,slip_mm,grip_force_n,settle_s,\
-         probe_x_m,probe_y_m,probe_z_m,clasp_x_m,clasp_y_m,clasp_z_m\n",
+        "clasp,misalignment_mm,misalignment_x_mm,misalignment_y_mm,misalignment_z_mm,centring_mm,slip_mm,grip_force_n,\
+         settle_s,probe_x_m,probe_y_m,probe_z_m,clasp_x_m,clasp_y_m,clasp_z_m\n",
     );
     for rec in &r.sim.records {
         let t = &rec.truth;
         let m = t.misalignment_m * 1e3;
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             rec.id,
             m.norm(),
             m.x,
             m.y,
             m.z,
+            t.centring_m * 1e3,
             t.slip_m * 1e3,
             t.grip_force_n,
             t.settle_s,
@@ -59,6 +60,7 @@ pub fn run_json(scene: &Scene, r: &RunResult) -> Value {
     let mut doc = serde_json::to_value(calibration_json(&r.calibration)).unwrap_or(Value::Null);
     let mis: Vec<f64> = r.sim.records.iter().map(|x| x.truth.misalignment_m.norm() * 1e3).collect();
     let slip: Vec<f64> = r.sim.records.iter().map(|x| x.truth.slip_m * 1e3).collect();
+    let centring: Vec<f64> = r.sim.records.iter().map(|x| x.truth.centring_m * 1e3).collect();
     let methods: serde_json::Map<String, Value> = r
         .per_method
         .iter()
@@ -93,6 +95,7 @@ pub fn run_json(scene: &Scene, r: &RunResult) -> Value {
         );
         o.insert("within_tolerance".into(), json!(r.within_tolerance));
         o.insert("misalignment_mm".into(), stats(&mis));
+        o.insert("centring_mm".into(), stats(&centring));
         o.insert("slip_mm".into(), stats(&slip));
         o.insert("failed_clasps".into(), serde_json::to_value(&r.sim.failures).unwrap_or(Value::Null));
         o.insert("sim_time_s".into(), json!(r.sim.sim_time_s));
@@ -127,17 +130,18 @@ pub fn run_report(scene: &Scene, r: &RunResult) -> String {
     );
     let _ = writeln!(
         s,
-        "  {:<6} {:>16} {:>13} {:>9} {:>9} {:>9}",
-        "clasp", "misalignment mm", "residual mm", "slip mm", "grip N", "settle s"
+        "  {:<6} {:>16} {:>13} {:>12} {:>9} {:>9} {:>9}",
+        "clasp", "misalignment mm", "residual mm", "centring mm", "slip mm", "grip N", "settle s"
     );
     for (i, rec) in r.sim.records.iter().enumerate() {
         let t = &rec.truth;
         let _ = writeln!(
             s,
-            "  {:<6} {:>16.4} {:>13.4} {:>9.4} {:>9.2} {:>9.3}",
+            "  {:<6} {:>16.4} {:>13.4} {:>12.4} {:>9.4} {:>9.2} {:>9.3}",
             rec.id,
             t.misalignment_m.norm() * 1e3,
             r.calibration.residuals_m[i].norm() * 1e3,
+            t.centring_m * 1e3,
             t.slip_m * 1e3,
             t.grip_force_n,
             t.settle_s

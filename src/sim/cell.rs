@@ -624,6 +624,9 @@ impl Cell {
     }
 }
 
+/// A finger-probe contact pair: both colliders' raw handle parts (index, generation).
+pub type ContactKey = (u32, u32, u32, u32);
+
 /// Robot A or B.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Which {
@@ -698,6 +701,40 @@ impl Cell {
                 && (self.probe_colliders.contains(&p.collider1) || self.probe_colliders.contains(&p.collider2));
             ab && !grip && touching(p)
         })
+    }
+
+    /// The sliding speed (m/s) at each touching finger-probe contact now: the relative
+    /// velocity of the two bodies at the deepest contact point, less its normal part, keyed
+    /// by the collider pair (raw handle parts, for a deterministic order).
+    pub fn grip_sliding_speeds(&self) -> Vec<(ContactKey, f64)> {
+        let mut out = Vec::new();
+        for p in self.world.narrow_phase.contact_pairs() {
+            let f1 = self.finger_colliders.contains(&p.collider1) && self.probe_colliders.contains(&p.collider2);
+            let f2 = self.finger_colliders.contains(&p.collider2) && self.probe_colliders.contains(&p.collider1);
+            if !(f1 || f2) || !touching(p) {
+                continue;
+            }
+            let (Some(c1), Some(c2)) = (self.world.colliders.get(p.collider1), self.world.colliders.get(p.collider2))
+            else {
+                continue;
+            };
+            let (Some(b1), Some(b2)) = (
+                c1.parent().and_then(|h| self.world.bodies.get(h)),
+                c2.parent().and_then(|h| self.world.bodies.get(h)),
+            ) else {
+                continue;
+            };
+            if let Some((m, contact)) = p.find_deepest_contact() {
+                let at = c1.position() * contact.local_p1;
+                let v = super::convert::vec_to_na(b2.velocity_at_point(at) - b1.velocity_at_point(at));
+                let n = super::convert::vec_to_na(m.data.normal);
+                let (a1, g1) = p.collider1.into_raw_parts();
+                let (a2, g2) = p.collider2.into_raw_parts();
+                out.push(((a1, g1, a2, g2), (v - n * v.dot(&n)).norm()));
+            }
+        }
+        out.sort_by_key(|a| a.0);
+        out
     }
 
     /// Contact points and impulses between fingers and probe (world, m; N s).

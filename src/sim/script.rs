@@ -69,7 +69,12 @@ pub struct ClaspTruth {
     pub clasp_in_base_b: Point3<f64>,
     /// Clasp centre minus probe centre (world, m).
     pub misalignment_m: Vector3<f64>,
-    /// How far the probe moved in the fingers between first grip and the reading (m).
+    /// How far the probe centre moved in the clasp frame (B's TCP) between the fingers'
+    /// first grip and the reading (m): mostly the grooves centring it.
+    pub centring_m: f64,
+    /// How far the contacts slid along the finger surfaces while B floated (m): the
+    /// tangential relative speed at each finger-probe contact integrated over the float,
+    /// averaged over the contacts.
     pub slip_m: f64,
     /// Mean finger force at the reading (N), from finger stiffness times overshoot.
     pub grip_force_n: f64,
@@ -398,6 +403,8 @@ struct Runner<'a, O: Observer> {
     observer: &'a mut O,
     /// The load now acting (body, force, torque) and until when (s of simulated time).
     load: Option<Load>,
+    /// While B floats: the sliding distance integrated at each finger-probe contact (m).
+    sliding: Option<Vec<(super::cell::ContactKey, f64)>>,
 }
 
 /// A load on a body while clasped.
@@ -419,6 +426,15 @@ impl<O: Observer> Runner<'_, O> {
         }
         self.cell.set_load(self.load.map(|l| (l.on, l.force, l.torque)));
         self.cell.step().map_err(|m| (FailureKind::Diverged, m))?;
+        if let Some(acc) = &mut self.sliding {
+            let dt = self.cell.world.integration_parameters.dt as f64;
+            for (key, speed) in self.cell.grip_sliding_speeds() {
+                match acc.iter_mut().find(|(k, _)| *k == key) {
+                    Some((_, d)) => *d += speed * dt,
+                    None => acc.push((key, speed * dt)),
+                }
+            }
+        }
         self.observer.step(self.cell);
         Ok(())
     }
@@ -506,9 +522,8 @@ impl<O: Observer> Runner<'_, O> {
         Point3::from(self.cell.a.tcp_world(&self.cell.world).translation.vector)
     }
 
-    fn finger_frame(&self) -> Isometry3<f64> {
-        let f = &self.cell.b.fingers[0];
-        self.cell.b.sim.link_pose(&self.cell.world, &f.link).unwrap_or_else(Isometry3::identity)
+    fn clasp_frame(&self) -> Isometry3<f64> {
+        self.cell.b.tcp_world(&self.cell.world)
     }
 
     /// Closes the fingers until each touches the probe, then squeezes: from then on both
@@ -620,7 +635,8 @@ impl<O: Observer> Runner<'_, O> {
         self.hold(0.05)?;
         self.follow(&plan.q_b_standoff.clone(), &plan.approach, scene.motion.approach_s, true)?;
         self.close(scene)?;
-        let probe_in_finger_0 = self.finger_frame().inverse() * self.probe_center();
+        let probe_in_clasp_0 = self.clasp_frame().inverse() * self.probe_center();
+        self.sliding = Some(Vec::new());
         self.cell.set_soft_float(scene, true);
         let float_start = self.cell.time_s;
         let d = &scene.disturbance;
@@ -648,7 +664,9 @@ impl<O: Observer> Runner<'_, O> {
         let q_b = self.cell.read_encoders(Which::B, &scene.sensors, rng);
         let probe_world = self.probe_center();
         let clasp_world = Point3::from(self.cell.b.tcp_world(&self.cell.world).translation.vector);
-        let probe_in_finger = self.finger_frame().inverse() * probe_world;
+        let probe_in_clasp = self.clasp_frame().inverse() * probe_world;
+        let slid = self.sliding.take().unwrap_or_default();
+        let slip_m = slid.iter().map(|(_, d)| d).sum::<f64>() / slid.len().max(1) as f64;
         let grip_force_n = self
             .cell
             .b
@@ -668,7 +686,8 @@ impl<O: Observer> Runner<'_, O> {
             probe_in_base_a: self.cell.a.sim.world_from_base.inverse() * probe_world,
             clasp_in_base_b: self.cell.b.sim.world_from_base.inverse() * clasp_world,
             misalignment_m: clasp_world - probe_world,
-            slip_m: (probe_in_finger - probe_in_finger_0).norm(),
+            centring_m: (probe_in_clasp - probe_in_clasp_0).norm(),
+            slip_m,
             grip_force_n,
             settle_s,
         };
@@ -682,6 +701,7 @@ impl<O: Observer> Runner<'_, O> {
     /// stiff again; returns that command.
     fn stiffen_where_b_is(&mut self, scene: &Scene) -> Vec<f64> {
         self.load = None;
+        self.sliding = None;
         let here = self.cell.b.q_encoder(&self.cell.world);
         self.cell.b.command.clone_from(&here);
         self.cell.set_soft_float(scene, false);
@@ -776,7 +796,7 @@ pub fn run_clasps<O: Observer>(
     let mut records = Vec::new();
     let mut failures = Vec::new();
     let mut done = Vec::with_capacity(plans.len());
-    let mut runner = Runner { cell, observer, load: None };
+    let mut runner = Runner { cell, observer, load: None, sliding: None };
     for (k, planned) in plans.iter().enumerate() {
         runner.observer.progress(k, plans.len());
         let mut plan = planned.clone();

@@ -59,6 +59,7 @@ pub fn run_trial(c: &Campaign, t: &TrialSpec) -> TrialResult {
         solvers: BTreeMap::new(),
         misalignment_mm: Stat::of(&[]),
         slip_mm: Stat::of(&[]),
+        centring_mm: Stat::of(&[]),
         clasps: 0,
         failed_clasps: Vec::new(),
         error: None,
@@ -88,6 +89,8 @@ pub fn run_trial(c: &Campaign, t: &TrialSpec) -> TrialResult {
             out.misalignments_mm = mis;
             out.within_tolerance = r.within_tolerance;
             out.slip_mm = Stat::of(&slip);
+            let centring: Vec<f64> = r.sim.records.iter().map(|x| x.truth.centring_m * 1e3).collect();
+            out.centring_mm = Stat::of(&centring);
             out.clasps = r.sim.plans.len();
             out.failed_clasps = r.sim.failures.iter().map(|f| format!("{}: {}", f.clasp, f.kind)).collect();
         }

@@ -33,6 +33,11 @@ pub struct Stat {
 }
 
 impl Stat {
+    /// All zeros (trials recorded before the field existed).
+    pub fn zero() -> Stat {
+        Stat::of(&[])
+    }
+
     /// Of a slice (zeros for an empty one).
     pub fn of(v: &[f64]) -> Stat {
         if v.is_empty() {
@@ -62,8 +67,11 @@ pub struct TrialResult {
     pub solvers: BTreeMap<String, SolverError>,
     /// True misalignment over the successful clasps (mm).
     pub misalignment_mm: Stat,
-    /// Slip over the successful clasps (mm).
+    /// Slip over the successful clasps (mm): how far the contacts slid during the float.
     pub slip_mm: Stat,
+    /// Centring over the successful clasps (mm): the probe's motion in the clasp frame.
+    #[serde(default = "Stat::zero")]
+    pub centring_mm: Stat,
     /// Clasps attempted.
     pub clasps: usize,
     /// Clasps that failed, with the reason.

@@ -46,8 +46,10 @@ pub struct Row {
     pub within_tolerance: f64,
     /// Misalignment of the successful clasps, median and p95 over all of them (mm).
     pub misalignment_mm: [f64; 2],
-    /// Median of the trials' mean slip (mm).
+    /// Median of the trials' mean slip (mm): the contacts' sliding during the float.
     pub slip_mm: f64,
+    /// Median of the trials' mean centring (mm): the probe's motion in the clasp frame.
+    pub centring_mm: f64,
 }
 
 /// Solvers in report order.
@@ -67,6 +69,7 @@ pub fn summarize(trials: &[TrialResult]) -> Vec<Row> {
             sorted(ts.iter().filter(|t| t.error.is_none()).flat_map(|t| t.misalignments_mm.iter().copied()).collect());
         let within = ts.iter().filter(|t| t.within_tolerance).count() as f64 / ts.len() as f64;
         let slip = sorted(ts.iter().filter(|t| t.error.is_none()).map(|t| t.slip_mm.mean).collect());
+        let centring = sorted(ts.iter().filter(|t| t.error.is_none()).map(|t| t.centring_mm.mean).collect());
         for solver in SOLVERS {
             let tr = sorted(ts.iter().filter_map(|t| t.solvers.get(solver)).map(|e| e.translation_mm).collect());
             let rot = sorted(ts.iter().filter_map(|t| t.solvers.get(solver)).map(|e| e.rotation_deg).collect());
@@ -82,6 +85,7 @@ pub fn summarize(trials: &[TrialResult]) -> Vec<Row> {
                 within_tolerance: within,
                 misalignment_mm: [percentile(&mis, 0.5), percentile(&mis, 0.95)],
                 slip_mm: percentile(&slip, 0.5),
+                centring_mm: percentile(&centring, 0.5),
             });
         }
     }
@@ -100,7 +104,7 @@ pub fn summary_csv(rows: &[Row]) -> String {
     for k in &keys {
         let _ = write!(s, ",{k}");
     }
-    s.push_str(",solver,trials,translation_mm_median,translation_mm_p95,translation_mm_max,rotation_deg_median,rotation_deg_p95,rotation_deg_max,clasp_failure_rate,within_tolerance,misalignment_mm_median,misalignment_mm_p95,slip_mm_median\n");
+    s.push_str(",solver,trials,translation_mm_median,translation_mm_p95,translation_mm_max,rotation_deg_median,rotation_deg_p95,rotation_deg_max,clasp_failure_rate,within_tolerance,misalignment_mm_median,misalignment_mm_p95,centring_mm_median,slip_mm_median\n");
     for r in rows {
         let _ = write!(s, "{}", r.grid_index);
         for k in &keys {
@@ -108,7 +112,7 @@ pub fn summary_csv(rows: &[Row]) -> String {
         }
         let _ = writeln!(
             s,
-            ",{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.4},{:.4},{:.6},{:.6},{:.6}",
+            ",{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.4},{:.4},{:.6},{:.6},{:.6},{:.6}",
             r.solver,
             r.trials,
             r.translation_mm[0],
@@ -121,6 +125,7 @@ pub fn summary_csv(rows: &[Row]) -> String {
             r.within_tolerance,
             r.misalignment_mm[0],
             r.misalignment_mm[1],
+            r.centring_mm,
             r.slip_mm
         );
     }
@@ -135,8 +140,8 @@ pub fn summary_md(rows: &[Row], title: &str) -> String {
     for k in &keys {
         let _ = write!(s, " {k} |");
     }
-    s.push_str(" solver | trials | translation mm (median / p95 / max) | rotation deg (median / p95 / max) | failed clasps | within tolerance | misalignment mm (median / p95) | slip mm |\n|");
-    for _ in 0..keys.len() + 8 {
+    s.push_str(" solver | trials | translation mm (median / p95 / max) | rotation deg (median / p95 / max) | failed clasps | within tolerance | misalignment mm (median / p95) | centring mm | slip mm |\n|");
+    for _ in 0..keys.len() + 9 {
         s.push_str("---|");
     }
     s.push('\n');
@@ -147,7 +152,7 @@ pub fn summary_md(rows: &[Row], title: &str) -> String {
         }
         let _ = writeln!(
             s,
-            " {} | {} | {:.3} / {:.3} / {:.3} | {:.4} / {:.4} / {:.4} | {:.1}% | {:.0}% | {:.3} / {:.3} | {:.3} |",
+            " {} | {} | {:.3} / {:.3} / {:.3} | {:.4} / {:.4} / {:.4} | {:.1}% | {:.0}% | {:.3} / {:.3} | {:.3} | {:.4} |",
             r.solver,
             r.trials,
             r.translation_mm[0],
@@ -160,6 +165,7 @@ pub fn summary_md(rows: &[Row], title: &str) -> String {
             100.0 * r.within_tolerance,
             r.misalignment_mm[0],
             r.misalignment_mm[1],
+            r.centring_mm,
             r.slip_mm
         );
     }
