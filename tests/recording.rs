@@ -43,7 +43,9 @@ fn the_default_scene_recording_has_the_cell_the_clasps_and_the_errors() {
         handclasp(&["run", "scenes/default.toml", "--out", dir.to_str().unwrap(), "--rrd", rrd.to_str().unwrap()]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let size = std::fs::metadata(&rrd).unwrap().len();
-    assert!(size < 30 * 1024 * 1024, "recording is {size} bytes");
+    // 2.0 MB today (12 clasps, 24 s of cell time); 6 MB leaves room for the seed's spread
+    // and catches a recording that logs every step undecimated (four times the rows)
+    assert!(size < 6 * 1024 * 1024, "recording is {size} bytes");
     let result: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("result.json")).unwrap()).unwrap();
     let clasps = result["clasps_used"].as_u64().unwrap() as usize;
@@ -61,6 +63,10 @@ fn the_default_scene_recording_has_the_cell_the_clasps_and_the_errors() {
     assert!(
         timelines.iter().any(|(k, t)| k.ends_with("/world/clasps/misalignment") && t.contains(&"clasp".to_string()))
     );
+    // the per-clasp truth series: misalignment, centring and slip, one row per clasp
+    for k in ["misalignment_mm", "centring_mm", "slip_mm"] {
+        assert_eq!(find(&format!("/clasps/{k}")), Some(clasps), "{k}");
+    }
     // error series per solver, one value per clasp from the fourth on
     for m in ["gan-dai", "horn", "svd", "refined"] {
         assert_eq!(find(&format!("/errors/translation_mm/{m}")), Some(clasps - 3), "{m}");

@@ -32,6 +32,8 @@ pub const REPORT: &str = "report";
 pub const LOG: &str = "log";
 /// Misalignment arrows, one per successful clasp so far.
 pub const MISALIGNMENT: &str = "world/clasps/misalignment";
+/// Per-clasp series on the `clasp` timeline: misalignment, centring and slip (mm).
+pub const CLASP_SERIES: &str = "clasps";
 /// Scale of the misalignment arrows (0.1 mm shows as 10 mm).
 pub const MISALIGNMENT_SCALE: f32 = 100.0;
 /// Decimation rate of the `sim_time` timeline (Hz).
@@ -414,6 +416,14 @@ impl Observer for Recorder {
             rec.log("world/clasps/probe_true", &rerun::Points3D::new(probes.clone()).with_radii([0.003]))?;
             rec.log("world/clasps/clasp_centre_true", &rerun::Points3D::new(centres).with_radii([0.002]))?;
             rec.log(MISALIGNMENT, &rerun::Arrows3D::from_vectors(arrows).with_origins(probes).with_labels(labels))?;
+            let t = &record.truth;
+            for (name, mm) in [
+                ("misalignment_mm", t.misalignment_m.norm() * 1e3),
+                ("centring_mm", t.centring_m * 1e3),
+                ("slip_mm", t.slip_m * 1e3),
+            ] {
+                rec.log(format!("{CLASP_SERIES}/{name}"), &rerun::Scalars::single(mm))?;
+            }
             rec.log(
                 "world/clasps/nominal_fk_a",
                 &rerun::Points3D::new(nominal.iter().map(|p| p.0)).with_radii([0.0025]),
