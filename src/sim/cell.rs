@@ -703,17 +703,21 @@ impl Cell {
         })
     }
 
+    /// The finger-probe contact pairs that touch now.
+    fn touching_grip_pairs(&self) -> impl Iterator<Item = &ContactPair> {
+        self.world.narrow_phase.contact_pairs().filter(|p| {
+            let f1 = self.finger_colliders.contains(&p.collider1) && self.probe_colliders.contains(&p.collider2);
+            let f2 = self.finger_colliders.contains(&p.collider2) && self.probe_colliders.contains(&p.collider1);
+            (f1 || f2) && touching(p)
+        })
+    }
+
     /// The sliding speed (m/s) at each touching finger-probe contact now: the relative
     /// velocity of the two bodies at the deepest contact point, less its normal part, keyed
     /// by the collider pair (raw handle parts, for a deterministic order).
     pub fn grip_sliding_speeds(&self) -> Vec<(ContactKey, f64)> {
         let mut out = Vec::new();
-        for p in self.world.narrow_phase.contact_pairs() {
-            let f1 = self.finger_colliders.contains(&p.collider1) && self.probe_colliders.contains(&p.collider2);
-            let f2 = self.finger_colliders.contains(&p.collider2) && self.probe_colliders.contains(&p.collider1);
-            if !(f1 || f2) || !touching(p) {
-                continue;
-            }
+        for p in self.touching_grip_pairs() {
             let (Some(c1), Some(c2)) = (self.world.colliders.get(p.collider1), self.world.colliders.get(p.collider2))
             else {
                 continue;
@@ -740,17 +744,11 @@ impl Cell {
     /// Contact points and impulses between fingers and probe (world, m; N s).
     pub fn grip_contacts(&self) -> Vec<(Vector3<f64>, Vector3<f64>)> {
         let mut out = Vec::new();
-        for p in self.world.narrow_phase.contact_pairs() {
-            let f1 = self.finger_colliders.contains(&p.collider1) && self.probe_colliders.contains(&p.collider2);
-            let f2 = self.finger_colliders.contains(&p.collider2) && self.probe_colliders.contains(&p.collider1);
-            if !(f1 || f2) || !touching(p) {
-                continue;
-            }
+        for p in self.touching_grip_pairs() {
             if let Some(c) = self.world.colliders.get(p.collider1) {
                 let pose = pose_to_na(c.position());
                 let imp = super::convert::vec_to_na(p.total_impulse());
-                if let Some((m, contact)) = p.find_deepest_contact() {
-                    let _ = m;
+                if let Some((_, contact)) = p.find_deepest_contact() {
                     let local = super::convert::vec_to_na(contact.local_p1);
                     out.push(((pose * nalgebra::Point3::from(local)).coords, imp));
                 }
