@@ -2,6 +2,7 @@
 
 mod calib_bad_input;
 mod calib_forms;
+mod calib_identify;
 mod calib_noise_free;
 mod calib_outliers;
 mod calib_statistics;

@@ -94,6 +94,17 @@ pub enum CalibError {
         /// RMS extents of the centred point set along its principal axes (m), largest first.
         singular_values_m: [f64; 3],
     },
+    /// A clasp's joint readings do not fit the robots' chains (count, NaN).
+    #[error("clasp `{clasp}`: {message}")]
+    BadReadings {
+        /// Clasp id.
+        clasp: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// The kinematic prior is not a pair of finite non-negative sigmas.
+    #[error("kinematic prior sigmas must be finite and >= 0, got {0}")]
+    BadPrior(String),
     /// The iterative refinement did not converge; its last estimate is kept.
     #[error("refinement did not converge in {iterations} iterations (last step {last_step:.3e})")]
     NotConverged {

@@ -11,6 +11,7 @@ mod error;
 pub mod forms;
 mod gan_dai;
 mod horn;
+mod identify;
 mod problem;
 mod refine;
 mod rotation;
@@ -21,6 +22,10 @@ mod uncertainty;
 pub use error::{CalibError, Degeneracy};
 pub use gan_dai::{gan_dai, preliminary_rotation};
 pub use horn::horn;
+pub use identify::{
+    INDEPENDENT_MIN, IdentifyOptions, Identification, JointClasp, KinematicPrior, Param, ParamEstimate, ParamKind,
+    ParamSet, RESIDUAL_TEST_P, ResidualTest, Side, Unidentifiable, f_distribution_tail, identify, param_name,
+};
 pub use problem::{COINCIDENT_M, ClaspPair, Conditioning, DEGENERATE_RELATIVE, NEAR_DEGENERATE_CONDITION};
 pub(crate) use problem::{check_spread, validate};
 pub use refine::{

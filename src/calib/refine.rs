@@ -35,7 +35,7 @@ pub enum Loss {
 }
 
 impl Loss {
-    fn rho(&self, e: f64) -> f64 {
+    pub(crate) fn rho(&self, e: f64) -> f64 {
         match *self {
             Loss::Squared => 0.5 * e * e,
             Loss::Huber(c) => {

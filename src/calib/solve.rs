@@ -96,6 +96,16 @@ pub enum Warning {
     WeightsIgnored,
     /// Too few clasps to estimate the noise from the residuals (no redundancy).
     NoRedundancy,
+    /// The residual test finds kinematic error the base-only model does not have: fitting the
+    /// joint offsets and link lengths lowers the residuals far beyond what noise explains.
+    UnmodelledKinematics {
+        /// F statistic of the nested-model test.
+        f: f64,
+        /// Its p-value.
+        p_value: f64,
+        /// Residual sum of squares with the parameters over without.
+        rss_ratio: f64,
+    },
 }
 
 impl std::fmt::Display for Warning {
@@ -108,6 +118,13 @@ impl std::fmt::Display for Warning {
             ),
             Warning::WeightsIgnored => write!(f, "gan-dai ignores per-clasp weights (the paper has none)"),
             Warning::NoRedundancy => write!(f, "no redundant clasps: the noise cannot be estimated from residuals"),
+            Warning::UnmodelledKinematics { f: stat, p_value, rss_ratio } => write!(
+                f,
+                "the residuals show kinematic error the base-only model ignores: fitting joint offsets and link \
+                 lengths leaves {:.0}% of the residual sum (F = {stat:.1}, p = {p_value:.1e}); the stated uncertainty \
+                 does not include it: identify (--identify joint-offsets,link-lengths) or state a kinematic prior",
+                rss_ratio * 100.0
+            ),
         }
     }
 }

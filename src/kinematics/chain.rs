@@ -360,3 +360,115 @@ fn checked_origin(robot: &Robot, joint: &urdf_rs::Joint) -> Result<Isometry3<f64
     }
     Ok(origin_isometry(xyz, rpy))
 }
+
+/// Corrections of one chain's kinematic parameters, indexed like its actuated joints: what
+/// identification estimates, and what a corrected model carries.
+///
+/// Conventions (the testbed's, and a controller's): the encoder reads the true joint value
+/// plus `zero_offsets[i]`, so the true pose at readings `q` is the nominal chain's at
+/// `q - zero_offsets`; `link_lengths_m[i]` lengthens joint i's origin translation along itself.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointCorrections {
+    /// Encoder reading minus true joint value (rad, or m for a prismatic joint).
+    pub zero_offsets: Vec<f64>,
+    /// Lengthening of each joint origin along its own direction (m).
+    pub link_lengths_m: Vec<f64>,
+}
+
+impl JointCorrections {
+    /// No correction for a chain of `dof` joints.
+    pub fn zero(dof: usize) -> JointCorrections {
+        JointCorrections { zero_offsets: vec![0.0; dof], link_lengths_m: vec![0.0; dof] }
+    }
+}
+
+/// A joint origin shorter than this has no direction to lengthen (m).
+pub const NO_LINK_LENGTH_M: f64 = 1e-9;
+
+impl Chain {
+    fn joint_segment(&self, i: usize) -> &Segment {
+        self.segments.iter().find(|s| s.joint == Some(i)).expect("every actuated joint has its segment")
+    }
+
+    /// The unit direction of joint i's origin translation (in its parent frame), `None` when
+    /// the origin has no length (then a link-length correction means nothing).
+    pub fn link_direction(&self, i: usize) -> Option<Vector3<f64>> {
+        let v = self.joint_segment(i).origin.translation.vector;
+        let n = v.norm();
+        (n > NO_LINK_LENGTH_M).then(|| v / n)
+    }
+
+    /// The chain whose forward kinematics at encoder readings `q` is the true robot's:
+    /// joint i's origin lengthened by `link_lengths_m[i]` along itself, then turned (or
+    /// shifted) by `-zero_offsets[i]` about (along) its axis. These are the joint origins a
+    /// corrected URDF carries ([`corrected_urdf`]). Panics if `c` has the wrong length.
+    pub fn corrected(&self, c: &JointCorrections) -> Chain {
+        assert!(c.zero_offsets.len() == self.dof() && c.link_lengths_m.len() == self.dof(), "corrections length");
+        let mut out = self.clone();
+        for s in &mut out.segments {
+            if let Some(i) = s.joint {
+                let v = s.origin.translation.vector;
+                let n = v.norm();
+                if n > NO_LINK_LENGTH_M {
+                    s.origin.translation.vector = v * ((n + c.link_lengths_m[i]) / n);
+                }
+                s.origin *= self.motion(i, -c.zero_offsets[i]);
+            }
+        }
+        out
+    }
+
+    /// The tip position at `q` and its derivatives (base frame, m per rad or m per m) with
+    /// respect to a further zero offset of each joint (`-J_linear` column) and a further
+    /// lengthening of each joint origin (the origin's direction in the base frame; zero for an
+    /// origin without length).
+    pub fn tip_parameter_derivatives(&self, q: &[f64]) -> (Vector3<f64>, Vec<Vector3<f64>>, Vec<Vector3<f64>>) {
+        assert_eq!(q.len(), self.dof(), "joint vector length (invariant: checked by the caller)");
+        let p_tip = self.base_from_tip(q).translation.vector;
+        let mut d_offset = vec![Vector3::zeros(); self.dof()];
+        let mut d_length = vec![Vector3::zeros(); self.dof()];
+        let mut t = self.base_from_branch;
+        for s in &self.segments {
+            if let Some(i) = s.joint {
+                let v = s.origin.translation.vector;
+                let n = v.norm();
+                if n > NO_LINK_LENGTH_M {
+                    d_length[i] = t.rotation * (v / n);
+                }
+            }
+            t *= s.origin;
+            if let Some(i) = s.joint {
+                let z = t.rotation * self.joints[i].axis.into_inner();
+                d_offset[i] = match self.joints[i].kind {
+                    JointKind::Prismatic => -z,
+                    _ => -z.cross(&(p_tip - t.translation.vector)),
+                };
+                t *= self.motion(i, q[i]);
+            }
+        }
+        (p_tip, d_offset, d_length)
+    }
+}
+
+/// `robot` (the arm's URDF description) with the chain's joint origins corrected as
+/// [`Chain::corrected`] does, so that its forward kinematics at the controller's readings is
+/// the identified robot's. Joints of `robot` not in the chain are left alone.
+pub fn corrected_urdf(robot: &Robot, chain: &Chain, c: &JointCorrections) -> Robot {
+    let mut out = robot.clone();
+    for (i, cj) in chain.joints().iter().enumerate() {
+        let Some(j) = out.joints.iter_mut().find(|j| j.name == cj.name) else { continue };
+        let origin = origin_isometry(j.origin.xyz.0, j.origin.rpy.0);
+        let v = origin.translation.vector;
+        let n = v.norm();
+        let mut corrected = origin;
+        if n > NO_LINK_LENGTH_M {
+            corrected.translation.vector = v * ((n + c.link_lengths_m[i]) / n);
+        }
+        corrected *= chain.motion(i, -c.zero_offsets[i]);
+        let (r, p, y) = corrected.rotation.euler_angles();
+        let t = corrected.translation.vector;
+        j.origin.xyz.0 = [t.x, t.y, t.z];
+        j.origin.rpy.0 = [r, p, y];
+    }
+    out
+}

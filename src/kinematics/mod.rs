@@ -9,8 +9,10 @@ mod ik;
 mod model;
 mod pairs;
 
-pub use chain::{Chain, ChainJoint, JointKind, origin_isometry};
+pub use chain::{Chain, ChainJoint, JointCorrections, JointKind, NO_LINK_LENGTH_M, corrected_urdf, origin_isometry};
 pub use error::KinematicsError;
 pub use ik::{IkOptions, IkResult, solve_ik};
 pub use model::{ChainSpec, RobotModel, attach_tool, parse_urdf, read_urdf};
 pub use pairs::pairs_from_readings;
+mod synthetic;
+pub use synthetic::{SyntheticRobot, clasp_readings, reach};

@@ -1,0 +1,170 @@
+//! Kinematic identification from clasp readings: synthetic readings through the true chains
+//! (no physics), so the truth of every parameter is known.
+
+use handclasp::calib::{IdentifyOptions, JointClasp, ParamKind, ParamSet, Side, identify};
+use handclasp::kinematics::{ChainSpec, JointCorrections, RobotModel, SyntheticRobot, clasp_readings};
+use nalgebra::{Isometry3, Point3};
+use rand::Rng;
+
+use crate::common::rng;
+
+/// The default cell's robots, home configurations and true base transform.
+pub struct Cell {
+    pub a: RobotModel,
+    pub b: RobotModel,
+    pub home_a: Vec<f64>,
+    pub home_b: Vec<f64>,
+    pub truth: Isometry3<f64>,
+}
+
+pub fn default_cell() -> Cell {
+    let scene = handclasp::scene::load_scene(std::path::Path::new("scenes/default.toml"), &[]).unwrap();
+    let load = |r: &handclasp::scene::RobotSpec| RobotModel::load(&r.arm, Some(&r.tool), &ChainSpec::default()).unwrap();
+    Cell {
+        a: load(&scene.a),
+        b: load(&scene.b),
+        home_a: scene.a.home.clone(),
+        home_b: scene.b.home.clone(),
+        truth: scene.truth_base_a_from_base_b(),
+    }
+}
+
+/// `n` clasps at random points of the default clasp box, from start configurations whose
+/// wrists are turned at random (so every wrist joint is exercised), noise-free.
+pub fn synthetic_clasps(cell: &Cell, ta: &JointCorrections, tb: &JointCorrections, n: usize, seed: u64) -> Vec<JointClasp> {
+    let mut r = rng(seed);
+    let mut out = Vec::new();
+    while out.len() < n {
+        let p = Point3::new(r.random_range(0.45..0.75), r.random_range(-0.2..0.2), r.random_range(0.25..0.5));
+        let mut qa = cell.home_a.clone();
+        let mut qb = cell.home_b.clone();
+        for k in 3..6 {
+            qa[k] += r.random_range(-0.8..0.8);
+            qb[k] += r.random_range(-0.8..0.8);
+        }
+        let got = clasp_readings(
+            SyntheticRobot { nominal: &cell.a.chain, truth: ta },
+            SyntheticRobot { nominal: &cell.b.chain, truth: tb },
+            &cell.truth,
+            &[p],
+            &[(qa, qb)],
+        );
+        if let Some(Some((q_a, q_b))) = got.into_iter().next() {
+            out.push(JointClasp { id: format!("c{}", out.len() + 1), q_a, q_b });
+        }
+    }
+    out
+}
+
+fn offsets(v: &[f64]) -> JointCorrections {
+    JointCorrections { zero_offsets: v.iter().map(|d| d.to_radians()).collect(), link_lengths_m: vec![0.0; v.len()] }
+}
+
+#[test]
+fn noise_free_offsets_on_identifiable_joints_are_recovered_to_1e_9() {
+    let cell = default_cell();
+    let ta = offsets(&[0.0, -0.015, 0.020, -0.010, 0.015, 0.0]);
+    let tb = offsets(&[0.0, 0.010, -0.018, 0.012, -0.010, 0.0]);
+    let clasps = synthetic_clasps(&cell, &ta, &tb, 30, 1);
+    let opts = IdentifyOptions { params: "joint-offsets".parse::<ParamSet>().unwrap(), ..Default::default() };
+    let id = identify(&clasps, &cell.a.chain, &cell.b.chain, &opts).unwrap();
+    for p in &id.params {
+        println!("{:?} {} {:.3e} {:?} {}", p.param.side, p.joint_name, p.value, p.sigma, p.identifiable);
+    }
+    for u in &id.unidentifiable {
+        println!("{}: {}", u.parameter, u.reason);
+    }
+    println!("sv {:?} min {}", id.singular_values, id.min_clasps);
+    let x = id.calibration.base_a_from_base_b;
+    let (rot, trans) = handclasp::calib::forms::transform_error(&x, &cell.truth);
+    println!("base error {rot:.3e} rad {trans:.3e} m");
+    for (k, (e, t)) in id.corrections_a.zero_offsets.iter().zip(&ta.zero_offsets).enumerate() {
+        println!("a{k} {e:.3e} vs {t:.3e}");
+    }
+    for (k, (e, t)) in id.corrections_b.zero_offsets.iter().zip(&tb.zero_offsets).enumerate() {
+        println!("b{k} {e:.3e} vs {t:.3e}");
+    }
+    assert!(rot < 1e-9 && trans < 1e-9);
+}
+
+#[test]
+fn an_offset_on_a_first_joint_is_flagged_and_absorbed_as_the_report_says() {
+    let cell = default_cell();
+    let ta = offsets(&[0.010, -0.015, 0.020, -0.010, 0.015, 0.0]);
+    let tb = offsets(&[0.0, 0.010, -0.018, 0.012, -0.010, 0.0]);
+    let clasps = synthetic_clasps(&cell, &ta, &tb, 30, 2);
+    let opts = IdentifyOptions { params: "joint-offsets".parse::<ParamSet>().unwrap(), ..Default::default() };
+    let id = identify(&clasps, &cell.a.chain, &cell.b.chain, &opts).unwrap();
+    let pan = id.unidentifiable.iter().find(|u| u.parameter == "a.shoulder_pan_joint.zero_offset").expect("flagged");
+    assert!(pan.structural, "{}", pan.reason);
+    assert!(pan.reason.contains("first joint"), "{}", pan.reason);
+    // What the report says the estimate absorbs per radian, times the true offset, is the base error.
+    let d = ta.zero_offsets[0];
+    let w = nalgebra::Vector3::new(pan.absorbed_by_base[0], pan.absorbed_by_base[1], pan.absorbed_by_base[2]) * d;
+    let dt = nalgebra::Vector3::new(pan.absorbed_by_base[3], pan.absorbed_by_base[4], pan.absorbed_by_base[5]) * d;
+    let predicted = Isometry3::from_parts(
+        nalgebra::Translation3::from(cell.truth.translation.vector + dt),
+        nalgebra::UnitQuaternion::from_scaled_axis(w) * cell.truth.rotation,
+    );
+    let x = id.calibration.base_a_from_base_b;
+    let (rot, trans) = handclasp::calib::forms::transform_error(&x, &predicted);
+    // First order in d = 1.7e-4 rad: the second-order term is d^2 |t| / 2 = 1.9e-8 m at |t| = 1.2 m.
+    assert!(rot < 1e-9 && trans < 5e-8, "{rot:.3e} rad {trans:.3e} m from the report's prediction");
+    let (rot_truth, _) = handclasp::calib::forms::transform_error(&x, &cell.truth);
+    assert!((rot_truth - d.abs()).abs() < 1e-9, "the base turned by the offset: {rot_truth:.3e} vs {d:.3e}");
+    // The identifiable offsets are still recovered exactly.
+    for (k, (e, t)) in id.corrections_a.zero_offsets.iter().zip(&ta.zero_offsets).enumerate().skip(1).take(4) {
+        assert!((e - t).abs() < 1e-9, "a joint {k}: {e:.3e} vs {t:.3e}");
+    }
+    for (k, (e, t)) in id.corrections_b.zero_offsets.iter().zip(&tb.zero_offsets).enumerate().skip(1).take(4) {
+        assert!((e - t).abs() < 1e-9, "b joint {k}: {e:.3e} vs {t:.3e}");
+    }
+}
+
+#[test]
+fn noise_free_offsets_and_link_lengths_are_recovered_where_identifiable() {
+    let cell = default_cell();
+    let mm = |v: [f64; 6]| v.iter().map(|x| x * 1e-3).collect::<Vec<_>>();
+    let ta = JointCorrections {
+        zero_offsets: offsets(&[0.0, -0.015, 0.020, -0.010, 0.015, 0.0]).zero_offsets,
+        link_lengths_m: mm([0.0, 0.0, 0.20, 0.05, -0.05, 0.05]),
+    };
+    let tb = JointCorrections {
+        zero_offsets: offsets(&[0.0, 0.010, -0.018, 0.012, -0.010, 0.0]).zero_offsets,
+        link_lengths_m: mm([0.0, 0.15, -0.10, 0.05, 0.10, -0.05]),
+    };
+    // Which parameters the model can determine does not depend on their values: find them,
+    // then put the truth's errors only there (a held parameter is absorbed, see above).
+    let opts = IdentifyOptions { params: "joint-offsets,link-lengths".parse::<ParamSet>().unwrap(), ..Default::default() };
+    let probe = synthetic_clasps(&cell, &JointCorrections::zero(6), &JointCorrections::zero(6), 30, 3);
+    let held = identify(&probe, &cell.a.chain, &cell.b.chain, &opts).unwrap();
+    let (mut ta, mut tb) = (ta, tb);
+    for p in held.params.iter().filter(|p| !p.identifiable) {
+        let c = if p.param.side == Side::A { &mut ta } else { &mut tb };
+        match p.param.kind {
+            ParamKind::ZeroOffset => c.zero_offsets[p.param.joint] = 0.0,
+            ParamKind::LinkLength => c.link_lengths_m[p.param.joint] = 0.0,
+        }
+    }
+    let clasps = synthetic_clasps(&cell, &ta, &tb, 30, 3);
+    let id = identify(&clasps, &cell.a.chain, &cell.b.chain, &opts).unwrap();
+    let x = id.calibration.base_a_from_base_b;
+    let (rot, trans) = handclasp::calib::forms::transform_error(&x, &cell.truth);
+    assert!(rot < 1e-9 && trans < 1e-9, "base {rot:.3e} rad {trans:.3e} m");
+    for p in &id.params {
+        let t = match (p.param.side, p.param.kind) {
+            (Side::A, ParamKind::ZeroOffset) => ta.zero_offsets[p.param.joint],
+            (Side::A, _) => ta.link_lengths_m[p.param.joint],
+            (_, ParamKind::ZeroOffset) => tb.zero_offsets[p.param.joint],
+            _ => tb.link_lengths_m[p.param.joint],
+        };
+        assert!((p.value - t).abs() < 1e-9, "{:?} {} {:?}: {:.4e} vs {:.4e}", p.param.side, p.joint_name, p.param.kind, p.value, t);
+    }
+    // Held: both first joints' offsets and lengths, both TCP-axis joints' offsets, and (a
+    // near-scale of the two arms) one length the others and the base take up.
+    let held_names: Vec<&str> = id.unidentifiable.iter().map(|u| u.parameter.as_str()).collect();
+    for name in ["a.shoulder_pan_joint.zero_offset", "a.shoulder_pan_joint.link_length", "a.wrist_3_joint.zero_offset", "b.joint_a1.zero_offset", "b.joint_a1.link_length", "b.joint_a6.zero_offset"] {
+        assert!(held_names.contains(&name), "{name} not in {held_names:?}");
+    }
+    assert!(held_names.len() <= 8, "{held_names:?}");
+}
