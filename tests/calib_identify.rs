@@ -168,3 +168,90 @@ fn noise_free_offsets_and_link_lengths_are_recovered_where_identifiable() {
     }
     assert!(held_names.len() <= 8, "{held_names:?}");
 }
+
+/// Coverage of the reported 1-sigma intervals of the base transform's six components over
+/// `trials` seeded trials: kinematic errors drawn from the stated prior on every joint of both
+/// robots (identifiable or not) at `kin_scale` times the prior, `n` clasps, and `s_point` per-axis
+/// point noise on each side; returns the coverage and the trials the residual test warned in.
+fn coverage(params: &str, prior: bool, n: usize, trials: u64, s_point: f64, kin_scale: f64) -> (f64, usize) {
+    use handclasp::calib::KinematicPrior;
+    use handclasp::kinematics::reach;
+    use rand_distr::{Distribution, Normal};
+    let cell = default_cell();
+    let (s_off, s_len) = (0.015f64.to_radians(), 0.1e-3);
+    let opts = IdentifyOptions {
+        params: params.parse::<ParamSet>().unwrap(),
+        prior: prior.then_some(KinematicPrior { zero_offset_sigma_rad: s_off, link_length_sigma_m: s_len }),
+        ..Default::default()
+    };
+    let (mut inside, mut total, mut warned) = (0, 0, 0);
+    for trial in 0..trials {
+        let mut r = rng(1000 + trial);
+        let mut draw = |s: f64| kin_scale * Normal::new(0.0, s).unwrap().sample(&mut r);
+        let mut truth = |chain: &handclasp::kinematics::Chain| JointCorrections {
+            zero_offsets: (0..6).map(|_| draw(s_off)).collect(),
+            link_lengths_m: (0..6).map(|j| if chain.link_direction(j).is_some() { draw(s_len) } else { 0.0 }).collect(),
+        };
+        let (ta, tb) = (truth(&cell.a.chain), truth(&cell.b.chain));
+        let (ca, cb) = (cell.a.chain.corrected(&ta), cell.b.chain.corrected(&tb));
+        let mut clasps = Vec::new();
+        let mut r = rng(5000 + trial);
+        let noise = Normal::new(0.0, s_point).unwrap();
+        while clasps.len() < n {
+            let p = Point3::new(r.random_range(0.45..0.75), r.random_range(-0.2..0.2), r.random_range(0.25..0.5));
+            let (mut qa, mut qb) = (cell.home_a.clone(), cell.home_b.clone());
+            for k in 3..6 {
+                qa[k] += r.random_range(-0.8..0.8);
+                qb[k] += r.random_range(-0.8..0.8);
+            }
+            // each side's measured point is off the true clasp point by its own noise
+            let ea = nalgebra::Vector3::from_fn(|_, _| noise.sample(&mut r));
+            let eb = nalgebra::Vector3::from_fn(|_, _| noise.sample(&mut r));
+            let (Some(q_a), Some(q_b)) =
+                (reach(&ca, &(p + ea), &qa), reach(&cb, &cell.truth.inverse_transform_point(&(p + eb)), &qb))
+            else {
+                continue;
+            };
+            clasps.push(JointClasp { id: format!("c{}", clasps.len() + 1), q_a, q_b });
+        }
+        let id = identify(&clasps, &cell.a.chain, &cell.b.chain, &opts).unwrap();
+        if id.calibration.warnings.iter().any(|w| matches!(w, handclasp::calib::Warning::UnmodelledKinematics { .. })) {
+            warned += 1;
+        }
+        let x = id.calibration.base_a_from_base_b;
+        let omega = (cell.truth.rotation * x.rotation.inverse()).scaled_axis();
+        let dt = cell.truth.translation.vector - x.translation.vector;
+        let cov = id.calibration.uncertainty.covariance;
+        for k in 0..6 {
+            let e = if k < 3 { omega[k] } else { dt[k - 3] };
+            inside += usize::from(e.abs() <= cov[(k, k)].sqrt());
+            total += 1;
+        }
+    }
+    (inside as f64 / total as f64, warned)
+}
+
+#[test]
+fn reported_sigmas_cover_the_truth_68_percent_of_the_time_with_a_kinematic_prior() {
+    // 100 trials x 6 components; the 1-sigma coverage of a correct Gaussian is 68.3%, and the
+    // binomial sd of 600 (correlated by threes) samples is about 2.6%: the band is 68% +- 5%.
+    for (params, n) in [("none", 12), ("none", 30), ("joint-offsets,link-lengths", 30)] {
+        let (c, _) = coverage(params, true, n, 100, 0.1e-3, 1.0);
+        println!("{params} n={n}: coverage {:.1}%", c * 100.0);
+        assert!((0.63..=0.73).contains(&c), "{params}, {n} clasps: 1-sigma coverage {:.1}%", c * 100.0);
+    }
+}
+
+#[test]
+fn without_a_prior_the_residual_test_flags_kinematic_error_where_it_dominates() {
+    // The testbed's case: kinematic error well above the point noise (0.02 mm per axis).
+    let (c, warned) = coverage("none", false, 30, 40, 0.02e-3, 1.0);
+    println!("kinematic error dominant, no prior: coverage {:.1}%, warned in {warned}/40", c * 100.0);
+    assert!(c < 0.4, "overconfident as expected: coverage {:.1}%", c * 100.0);
+    assert!(warned >= 36, "the residual test fired in only {warned} of 40 trials");
+    // No kinematic error: the base-only sigma is right and the test stays quiet (p < 1e-3 each).
+    let (c, warned) = coverage("none", false, 30, 40, 0.1e-3, 0.0);
+    println!("no kinematic error, no prior: coverage {:.1}%, warned in {warned}/40", c * 100.0);
+    assert!((0.60..=0.76).contains(&c), "coverage {:.1}%", c * 100.0);
+    assert!(warned <= 1, "false alarms in {warned} of 40 trials");
+}
