@@ -576,17 +576,51 @@ fn generic_clasps(clasps: &[JointClasp], a: &Chain, b: &Chain, x: &Isometry3<f64
     out
 }
 
-/// The words for why parameter `p` is held, from its column's combination of the kept ones.
-fn reason(p: &Param, a: &Chain, b: &Chain, x: &Isometry3<f64>, structural: bool, no_effect: bool, coef: &DVector<f64>, kept: &[Param], jac: &DMatrix<f64>, k: usize) -> String {
+/// Why a parameter is held.
+enum Held {
+    /// Its column is (all but) a combination of the base and kept columns.
+    Dependent {
+        /// At generic clasps too.
+        structural: bool,
+    },
+    /// Determined by these clasps, but to no better than the prior: `(sigma, prior sigma)`.
+    PriorBetter(f64, f64),
+}
+
+/// The words for why parameter `p` (column `k` of `jac`: base 6, then `cands`) is held, with
+/// what the estimate absorbs of it (`coef`: its combination of the base and kept columns).
+#[allow(clippy::too_many_arguments)]
+fn reason(
+    p: &Param,
+    a: &Chain,
+    b: &Chain,
+    x: &Isometry3<f64>,
+    why: &Held,
+    jac: &DMatrix<f64>,
+    k: usize,
+    kept: &[(usize, Param)],
+    coef: &DVector<f64>,
+) -> String {
     let chain = if p.side == Side::A { a } else { b };
     let robot = if p.side == Side::A { "A" } else { "B" };
     let joint = &chain.joints()[p.joint];
-    let (what, unit) = match (p.kind, joint.kind) {
-        (ParamKind::ZeroOffset, JointKind::Prismatic) => ("offset", "mm"),
-        (ParamKind::ZeroOffset, _) => ("offset", "deg"),
-        (ParamKind::LinkLength, _) => ("length", "mm"),
+    let (what, unit, per_unit) = match (p.kind, joint.kind) {
+        (ParamKind::ZeroOffset, JointKind::Prismatic) => ("offset", "mm", 1e-3),
+        (ParamKind::ZeroOffset, _) => ("offset", "deg", 1f64.to_radians()),
+        (ParamKind::LinkLength, _) => ("length", "mm", 1e-3),
     };
-    if no_effect {
+    let col = jac.column(k);
+    let per_clasp = (jac.nrows() as f64 / 3.0).sqrt();
+    if let Held::PriorBetter(sigma, prior) = why {
+        return format!(
+            "these clasps determine it to ±{:.4} {unit}, no better than the prior's ±{:.4} {unit}: it stays at \
+             zero and the prior's spread is in the uncertainty",
+            sigma / per_unit,
+            prior / per_unit
+        );
+    }
+    let structural = matches!(why, Held::Dependent { structural: true });
+    if col.norm() / per_clasp <= NO_EFFECT_M {
         return match p.kind {
             ParamKind::ZeroOffset => format!(
                 "robot {robot}'s joint `{}` turns about an axis through the TCP at every clasp: its {what} moves no clasp point",
@@ -595,23 +629,15 @@ fn reason(p: &Param, a: &Chain, b: &Chain, x: &Isometry3<f64>, structural: bool,
             ParamKind::LinkLength => format!("lengthening joint `{}`'s origin moves no clasp point", joint.name),
         };
     }
-    // The share of the combination carried by other joint parameters.
-    let col_norm = jac.column(k).norm().max(1e-300);
-    let joint_part: f64 = kept
-        .iter()
-        .enumerate()
-        .map(|(m, _)| (jac.column(6 + m) * coef[6 + m]).norm())
-        .fold(0.0, f64::max);
-    let per_unit = match unit {
-        "deg" => 1f64.to_radians(),
-        _ => 1e-3,
-    };
-    let omega = Vector3::new(coef[0], coef[1], coef[2]) * per_unit;
-    let shift = Vector3::new(coef[3], coef[4], coef[5]) * per_unit;
     let head = if structural { "no clasp set can determine it" } else { "these clasps do not determine it" };
-    if joint_part <= 1e-3 * col_norm {
+    let base_cols: Vec<usize> = (0..6).collect();
+    let on_base = combination(jac, k, &base_cols);
+    let base_fit = (DMatrix::from_fn(jac.nrows(), 6, |i, j| jac[(i, j)]) * &on_base - col).norm() / col.norm();
+    if base_fit <= INDEPENDENT_MIN {
         let first = if p.joint == 0 { format!(": robot {robot}'s first joint carries all its points rigidly") } else { String::new() };
-        if omega.norm() > 1e-12 {
+        let omega = Vector3::new(on_base[0], on_base[1], on_base[2]) * per_unit;
+        let shift = Vector3::new(on_base[3], on_base[4], on_base[5]) * per_unit;
+        return if omega.norm() > 1e-12 {
             // Turning every point of base A about the line through c is X' = M X with
             // dt = omega x (t - c), so c (across the line) = t + omega x dt / |omega|^2.
             let axis = omega.normalize();
@@ -641,18 +667,20 @@ fn reason(p: &Param, a: &Chain, b: &Chain, x: &Isometry3<f64>, structural: bool,
                 dir.y,
                 dir.z
             )
-        }
-    } else {
-        let mut parts: Vec<(f64, String)> = kept
-            .iter()
-            .enumerate()
-            .map(|(m, q)| ((jac.column(6 + m) * coef[6 + m]).norm() / col_norm, param_name(q, a, b)))
-            .filter(|(w, _)| *w > 0.05)
-            .collect();
-        parts.sort_by(|x, y| y.0.total_cmp(&x.0));
-        let names: Vec<String> = parts.iter().take(4).map(|(_, n)| n.clone()).collect();
-        format!("{head}: its effect on the clasp points is a combination of {} and the base transform", names.join(", "))
+        };
     }
+    let mut parts: Vec<(f64, String)> = kept
+        .iter()
+        .enumerate()
+        .map(|(m, (col_k, q))| ((jac.column(*col_k) * coef[6 + m]).norm() / col.norm(), param_name(q, a, b)))
+        .collect();
+    parts.sort_by(|x, y| y.0.total_cmp(&x.0));
+    let names: Vec<String> = parts.iter().take(4).map(|(w, n)| format!("{n} ({:.0}%)", w * 100.0)).collect();
+    format!(
+        "{head}: its effect on the clasp points is a combination of the base transform and {} (each term's size \
+         relative to its own)",
+        names.join(", ")
+    )
 }
 
 /// Regularised incomplete beta `I_x(a, b)` (continued fraction, Numerical Recipes' `betacf`).
@@ -783,6 +811,46 @@ pub fn identify(clasps: &[JointClasp], a: &Chain, b: &Chain, options: &IdentifyO
     let mut held_all: Vec<usize> = held_cols.iter().chain(&structural_held).copied().collect();
     held_all.sort_unstable();
     held_all.dedup();
+    // With a prior, a parameter these clasps determine no better than the prior is better left
+    // at zero (its spread then enters the model-error term): drop the worst, one at a time.
+    let mut kept_cols = kept_cols;
+    let mut prior_better: Vec<(usize, f64, f64)> = Vec::new();
+    if let Some(prior) = options.prior {
+        // The noise from a least-squares fit of every determinable parameter (the base-only
+        // residuals would count the kinematic error as noise).
+        let all_kept: Vec<Param> = kept_cols.iter().map(|&k| cands[k - 6]).collect();
+        let sq = RefineOptions { loss: Loss::Squared, ..options.refine };
+        let sigma_r = match options.sigma_point_m {
+            Some(sp) => sp * std::f64::consts::SQRT_2,
+            None => match solve_lm(clasps, a, b, zero.clone(), &all_kept, &vec![true; n], 1.0, &sq) {
+                Ok((fit, _)) => {
+                    let (res, _) = linearise(clasps, a, b, &fit, &[]);
+                    let dof = (3 * n) as f64 - (6 + all_kept.len()) as f64;
+                    (res.iter().map(|r| r.norm_squared()).sum::<f64>() / dof.max(1.0)).sqrt()
+                }
+                Err(_) => base_only.uncertainty.sigma_point_m * std::f64::consts::SQRT_2,
+            },
+        };
+        loop {
+            let cols: Vec<usize> = (0..6).chain(kept_cols.iter().copied()).collect();
+            let js = DMatrix::from_fn(jac0.nrows(), cols.len(), |i, j| jac0[(i, cols[j])]);
+            let Some(inv) = (js.transpose() * &js).try_inverse() else { break };
+            let worst = kept_cols
+                .iter()
+                .enumerate()
+                .map(|(m, &k)| {
+                    let sigma = sigma_r * inv[(6 + m, 6 + m)].max(0.0).sqrt();
+                    (m, k, sigma, prior.sigma(cands[k - 6].kind))
+                })
+                .filter(|(.., sigma, p)| sigma > p)
+                .max_by(|x, y| (x.2 / x.3).total_cmp(&(y.2 / y.3)));
+            let Some((m, k, sigma, p)) = worst else { break };
+            kept_cols.remove(m);
+            prior_better.push((k, sigma, p));
+            held_all.push(k);
+        }
+        held_all.sort_unstable();
+    }
     let kept: Vec<Param> = kept_cols.iter().map(|&k| cands[k - 6]).collect();
 
     // Robust LM with scale and outlier rounds, on the kept parameters.
@@ -793,7 +861,13 @@ pub fn identify(clasps: &[JointClasp], a: &Chain, b: &Chain, options: &IdentifyO
     let (mut scale, _) = robust_scale(&res0, &use_, np);
     let mut flags = vec![false; n];
     let mut iterations = 0;
-    for _round in 0..20 {
+    if kept.is_empty() {
+        // Base only: the refined solution as it is (the model-error term and the test come below).
+        flags = (0..n).map(|i| base_only.outliers.contains(&i)).collect();
+        use_ = flags.iter().map(|f| !f).collect();
+        iterations = base_only.iterations;
+    }
+    for _round in 0..if kept.is_empty() { 0 } else { 20 } {
         let (next, it) = solve_lm(clasps, a, b, s.clone(), &kept, &use_, scale, &options.refine)?;
         iterations += it;
         s = next;
@@ -887,22 +961,21 @@ pub fn identify(clasps: &[JointClasp], a: &Chain, b: &Chain, options: &IdentifyO
     // Reasons for the held parameters.
     let (_, jac_reason) = linearise(clasps, a, b, &s, &cands);
     let over: Vec<usize> = (0..6).chain(kept_cols.iter().copied()).collect();
-    let per_clasp = (n as f64).sqrt();
+    let kept_pairs: Vec<(usize, Param)> = kept_cols.iter().copied().zip(kept.iter().copied()).collect();
     let unidentifiable: Vec<Unidentifiable> = held_all
         .iter()
         .map(|&k| {
             let p = cands[k - 6];
             let coef = combination(&jac_reason, k, &over);
-            // the kept columns, then this one
-            let jac_for_reason = DMatrix::from_fn(jac_reason.nrows(), over.len() + 1, |i, j| {
-                jac_reason[(i, if j < over.len() { over[j] } else { k })]
-            });
-            let no_effect = jac_reason.column(k).norm() / per_clasp <= NO_EFFECT_M;
             let structural = structural_held.contains(&k);
+            let why = match prior_better.iter().find(|(c, ..)| *c == k) {
+                Some(&(_, sigma, prior)) => Held::PriorBetter(sigma, prior),
+                None => Held::Dependent { structural },
+            };
             Unidentifiable {
                 parameter: param_name(&p, a, b),
                 structural,
-                reason: reason(&p, a, b, &s.x, structural, no_effect, &coef, &kept, &jac_for_reason, over.len()),
+                reason: reason(&p, a, b, &s.x, &why, &jac_reason, k, &kept_pairs, &coef),
                 absorbed_by_base: std::array::from_fn(|i| coef[i]),
             }
         })
@@ -926,6 +999,22 @@ pub fn identify(clasps: &[JointClasp], a: &Chain, b: &Chain, options: &IdentifyO
     let mut singular_values: Vec<f64> = scaled.svd(false, false).singular_values.iter().copied().collect();
     singular_values.sort_by(|x, y| y.total_cmp(x));
 
+    if kept.is_empty() && options.prior.is_none() {
+        let mut calibration = base_only;
+        calibration.warnings = warnings;
+        return Ok(Identification {
+            calibration,
+            params_asked: options.params,
+            params,
+            corrections_a: s.ca,
+            corrections_b: s.cb,
+            singular_values,
+            unidentifiable,
+            min_clasps,
+            prior: None,
+            residual_test,
+        });
+    }
     let (res_final, _) = linearise(clasps, a, b, &s, &[]);
     let normalized_residuals = res_final.iter().map(|r| r.norm() / scale).collect();
     let outliers = (0..n).filter(|&i| flags[i]).collect();

@@ -6,10 +6,13 @@ use std::process::ExitCode;
 use anyhow::Context as _;
 use clap::{Args, ValueEnum};
 
-use crate::calib::{CAUCHY_DEFAULT, CalibOptions, ClaspPair, HUBER_DEFAULT, Loss, Method, RefineOptions, calibrate};
+use crate::calib::{
+    CAUCHY_DEFAULT, CalibOptions, ClaspPair, HUBER_DEFAULT, IdentifyOptions, JointClasp, KinematicPrior, Loss, Method,
+    ParamSet, RefineOptions, calibrate, identify,
+};
 use crate::data::read_readings;
-use crate::kinematics::{ChainSpec, RobotModel, pairs_from_readings};
-use crate::report::{calibration_json, text_report};
+use crate::kinematics::{ChainSpec, JointCorrections, RobotModel, corrected_urdf, pairs_from_readings};
+use crate::report::{calibration_json, identification_text, identified_json, text_report};
 
 /// Robust loss of the `refined` method.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -28,7 +31,9 @@ pub enum LossArg {
   handclasp calibrate --points tests/data/example_points.csv --method refined --json out/result.json
   handclasp calibrate --robot-a robots/ur5e.urdf --tool-a robots/probe.urdf \\
       --robot-b robots/kr6r900sixx.urdf --tool-b robots/gripper.urdf \\
-      --readings tests/data/example_readings.csv")]
+      --readings tests/data/example_readings.csv
+  handclasp calibrate --scene scenes/identify.toml --readings out/identify/readings.csv \\
+      --identify joint-offsets,link-lengths --write-urdf-a out/ur5e_identified.urdf")]
 #[command(group(clap::ArgGroup::new("input").required(true).args(["points", "readings"])))]
 pub struct CalibrateArgs {
     /// Point-pair CSV with header `clasp,a_x_m,a_y_m,a_z_m,b_x_m,b_y_m,b_z_m` (optional `,weight`):
@@ -75,9 +80,31 @@ pub struct CalibrateArgs {
     /// Robust loss of the refined method.
     #[arg(long, value_enum, default_value_t = LossArg::Huber)]
     pub loss: LossArg,
+    /// Identify kinematic parameters beside the base transform from the joint readings (needs
+    /// --readings; method refined): `joint-offsets`, `joint-offsets,link-lengths`, or `none`
+    /// (base only, the default). Parameters the clasps cannot determine are held and listed.
+    #[arg(long, value_name = "SET", value_parser = parse_params)]
+    pub identify: Option<ParamSet>,
+    /// Kinematic prior for an honest uncertainty: 1-sigma of every joint's zero offset (deg),
+    /// for what is not identified (needs --readings).
+    #[arg(long, value_name = "DEG")]
+    pub offset_sigma_deg: Option<f64>,
+    /// Kinematic prior: 1-sigma of every joint origin's length (mm), for what is not identified.
+    #[arg(long, value_name = "MM")]
+    pub link_sigma_mm: Option<f64>,
+    /// Write robot A's arm URDF with the identified corrections in its joint origins (needs --identify).
+    #[arg(long, value_name = "URDF", requires = "identify")]
+    pub write_urdf_a: Option<PathBuf>,
+    /// Write robot B's arm URDF with the identified corrections in its joint origins (needs --identify).
+    #[arg(long, value_name = "URDF", requires = "identify")]
+    pub write_urdf_b: Option<PathBuf>,
     /// Write the result as JSON here.
     #[arg(long, value_name = "OUT.json")]
     pub json: Option<PathBuf>,
+}
+
+fn parse_params(s: &str) -> Result<ParamSet, String> {
+    s.parse()
 }
 
 fn parse_method(s: &str) -> Result<Method, String> {
@@ -85,6 +112,24 @@ fn parse_method(s: &str) -> Result<Method, String> {
 }
 
 impl CalibrateArgs {
+    /// The kinematic prior these flags state (either sigma may be left out: 0).
+    pub fn prior(&self) -> anyhow::Result<Option<KinematicPrior>> {
+        if self.offset_sigma_deg.is_none() && self.link_sigma_mm.is_none() {
+            return Ok(None);
+        }
+        for (flag, v) in [("--offset-sigma-deg", self.offset_sigma_deg), ("--link-sigma-mm", self.link_sigma_mm)] {
+            if let Some(v) = v
+                && !(v.is_finite() && v >= 0.0)
+            {
+                anyhow::bail!("{flag} must be a finite number >= 0, got {v}");
+            }
+        }
+        Ok(Some(KinematicPrior {
+            zero_offset_sigma_rad: self.offset_sigma_deg.unwrap_or(0.0).to_radians(),
+            link_length_sigma_m: self.link_sigma_mm.unwrap_or(0.0) * 1e-3,
+        }))
+    }
+
     /// The calibration options these flags ask for.
     pub fn options(&self) -> anyhow::Result<CalibOptions> {
         let sigma_point_m = match self.sigma_mm {
@@ -141,7 +186,63 @@ pub(crate) fn input_pairs(args: &CalibrateArgs) -> anyhow::Result<Vec<ClaspPair>
     Ok(pairs_from_readings(&a, &b, &readings)?)
 }
 
+/// Writes `model`'s arm URDF with `corrections` in its joint origins.
+fn write_corrected(path: &std::path::Path, model: &RobotModel, corrections: &JointCorrections) -> anyhow::Result<()> {
+    let arm = crate::kinematics::read_urdf(&model.arm_path)?;
+    let robot = corrected_urdf(&arm, &model.chain, corrections);
+    let text = urdf_rs::write_to_string(&robot).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    std::fs::write(path, text).with_context(|| format!("{}: cannot write", path.display()))?;
+    println!("wrote {} (the arm of {} with the identified joint origins)", path.display(), model.arm_path.display());
+    Ok(())
+}
+
+/// `calibrate --readings` with the refined method: identification (base only unless --identify).
+fn run_identification(args: &CalibrateArgs, readings_path: &std::path::Path) -> anyhow::Result<ExitCode> {
+    let (a, b) = load_pair(args)?;
+    let names = |m: &RobotModel| m.chain.joints().iter().map(|j| j.name.clone()).collect::<Vec<_>>();
+    let readings = read_readings(readings_path, &names(&a), &names(&b))?;
+    let clasps: Vec<JointClasp> =
+        readings.clasps.iter().map(|c| JointClasp { id: c.id.clone(), q_a: c.q_a.clone(), q_b: c.q_b.clone() }).collect();
+    let base = args.options()?;
+    let options = IdentifyOptions {
+        params: args.identify.unwrap_or_default(),
+        sigma_point_m: base.sigma_point_m,
+        prior: args.prior()?,
+        refine: base.refine,
+    };
+    let id = identify(&clasps, &a.chain, &b.chain, &options)
+        .with_context(|| format!("{}: calibration refused", readings_path.display()))?;
+    print!("{}", text_report(&id.calibration));
+    print!("{}", identification_text(&id, &a.chain, &b.chain));
+    if let Some(path) = &args.write_urdf_a {
+        write_corrected(path, &a, &id.corrections_a)?;
+    }
+    if let Some(path) = &args.write_urdf_b {
+        write_corrected(path, &b, &id.corrections_b)?;
+    }
+    if let Some(path) = &args.json {
+        let mut doc = serde_json::to_value(calibration_json(&id.calibration))?;
+        if let serde_json::Value::Object(o) = &mut doc {
+            o.insert("identified".into(), serde_json::to_value(identified_json(&id, &a.chain, &b.chain))?);
+        }
+        crate::report::write_json(path, &doc)?;
+        println!("wrote {}", path.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 pub(crate) fn run(args: &CalibrateArgs) -> anyhow::Result<ExitCode> {
+    let kinematic = args.identify.is_some() || args.offset_sigma_deg.is_some() || args.link_sigma_mm.is_some();
+    if let Some(readings) = &args.readings
+        && args.method == Method::Refined
+    {
+        return run_identification(args, readings);
+    }
+    if kinematic {
+        anyhow::bail!(
+            "--identify, --offset-sigma-deg and --link-sigma-mm need joint readings (--readings) and the refined method"
+        );
+    }
     let options = args.options()?;
     let pairs = input_pairs(args)?;
     let source = args.points.as_ref().or(args.readings.as_ref()).map(|p| p.display().to_string()).unwrap_or_default();

@@ -1,8 +1,10 @@
 //! What a person or a program reads of a calibration: the terminal report and the JSON file.
 
+mod identify;
 mod json;
 mod text;
 
+pub use identify::{IdentifiedJson, identification_text, identified_json};
 pub use json::{CalibrationJson, TransformJson, calibration_json};
 pub use text::{format_transform, text_report};
 

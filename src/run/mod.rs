@@ -4,18 +4,22 @@
 //! The calibration side sees only the readings and the nominal models; the truth meets the
 //! estimate here, in the report.
 
+mod coordination;
 mod outputs;
 
 use std::time::Instant;
 
 use nalgebra::Isometry3;
 
-use crate::calib::{CalibOptions, Calibration, ClaspPair, Method, calibrate, forms};
+use crate::calib::{
+    CalibOptions, Calibration, ClaspPair, Identification, IdentifyOptions, JointClasp, Method, calibrate, forms, identify,
+};
 use crate::data::{ClaspReading, JointReadings};
 use crate::kinematics::pairs_from_readings;
 use crate::scene::Scene;
 use crate::sim::{Cell, Observer, SimRun, plan_all, run_clasps};
 
+pub use coordination::{CellModel, CoordinationError, TrueRobot, coordination_error, held_out_points};
 pub use outputs::{run_json, run_report, truth_csv, write_outputs};
 
 /// Errors of one estimate against the truth.
@@ -46,6 +50,8 @@ pub struct RunResult {
     pub readings: JointReadings,
     /// Joint names of A and B (CSV columns).
     pub joints: (Vec<String>, Vec<String>),
+    /// The nominal chains of A and B (what the calibration used).
+    pub chains: (crate::kinematics::Chain, crate::kinematics::Chain),
     /// The calibration of the verdict method.
     pub calibration: Calibration,
     /// All four methods on the same readings, with their errors.
@@ -60,6 +66,15 @@ pub struct RunResult {
     pub wall_s: f64,
     /// Whether the error is within the scene's tolerance.
     pub within_tolerance: bool,
+    /// The identification of the scene's `[calibration]` (base only when it names no
+    /// parameters: then it carries the model-error term of the prior and the residual test).
+    pub identification: Identification,
+    /// The error of each model against the truth: `base-only`, and `identified` when identifying.
+    pub error_by_model: Vec<(&'static str, TruthError)>,
+    /// The coordination error of each model on the held-out points.
+    pub coordination: Vec<(&'static str, CoordinationError)>,
+    /// Held-out points drawn.
+    pub held_out_points: usize,
 }
 
 /// Why a run did not produce a calibration.
@@ -148,11 +163,47 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
             (*m, r)
         })
         .collect();
+    let clasps: Vec<JointClasp> =
+        readings.clasps.iter().map(|c| JointClasp { id: c.id.clone(), q_a: c.q_a.clone(), q_b: c.q_b.clone() }).collect();
+    let id_options = IdentifyOptions {
+        params: scene.calibration.identify,
+        prior: scene.calibration.prior,
+        ..IdentifyOptions::default()
+    };
+    let identification = identify(&clasps, &cell.a.nominal.chain, &cell.b.nominal.chain, &id_options)
+        .map_err(|e| calib_error(format!("identification: {e}")))?;
     let (calibration, error) = match per_method.iter().find(|(m, _)| *m == method) {
+        // the refined verdict is the identification's (the same base-only estimate when it
+        // identifies nothing, with the prior's model-error term in its uncertainty)
+        Some((_, Ok(_))) if method == Method::Refined => {
+            let c = identification.calibration.clone();
+            let e = TruthError::of(&c.base_a_from_base_b, &truth);
+            (c, e)
+        }
         Some((_, Ok((c, e)))) => (c.clone(), *e),
         Some((_, Err(e))) => return Err(calib_error(e.clone())),
         None => return Err(calib_error(format!("method {method} was not run"))),
     };
+    // Coordination error on held-out points: base-only (nominal chains) and identified.
+    let points = held_out_points(scene);
+    let true_a = TrueRobot { chain: &cell.a.truth.chain, zero_offsets: &cell.a.zero_offsets, home: &scene.a.home };
+    let true_b = TrueRobot { chain: &cell.b.truth.chain, zero_offsets: &cell.b.zero_offsets, home: &scene.b.home };
+    let mut error_by_model = Vec::new();
+    let mut coordination = Vec::new();
+    if let Some((_, Ok((c, e)))) = per_method.iter().find(|(m, _)| *m == Method::Refined) {
+        error_by_model.push(("base-only", *e));
+        let model =
+            CellModel { a: &cell.a.nominal.chain, b: &cell.b.nominal.chain, base_a_from_base_b: &c.base_a_from_base_b };
+        coordination.push(("base-only", coordination_error(model, true_a, true_b, &truth, &points)));
+    }
+    if !scene.calibration.identify.is_empty() {
+        let x = identification.calibration.base_a_from_base_b;
+        error_by_model.push(("identified", TruthError::of(&x, &truth)));
+        let ca = cell.a.nominal.chain.corrected(&identification.corrections_a);
+        let cb = cell.b.nominal.chain.corrected(&identification.corrections_b);
+        let model = CellModel { a: &ca, b: &cb, base_a_from_base_b: &x };
+        coordination.push(("identified", coordination_error(model, true_a, true_b, &truth, &points)));
+    }
     let true_pairs: Vec<ClaspPair> = sim
         .records
         .iter()
@@ -173,5 +224,10 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
         misalignment_only,
         wall_s: start.elapsed().as_secs_f64(),
         within_tolerance,
+        chains: (cell.a.nominal.chain.clone(), cell.b.nominal.chain.clone()),
+        identification,
+        error_by_model,
+        coordination,
+        held_out_points: points.len(),
     })
 }

@@ -15,7 +15,8 @@ use crate::scene::Scene;
 /// `truth.csv`: per clasp ground truth (mm, N, s; world frame).
 pub fn truth_csv(r: &RunResult) -> String {
     let mut s = String::from(
-        "clasp,misalignment_mm,misalignment_x_mm,misalignment_y_mm,misalignment_z_mm,centring_mm,slip_mm,grip_force_n,\
+        "clasp,misalignment_mm,misalignment_x_mm,misalignment_y_mm,misalignment_z_mm,\
+         misalignment_clasp_x_mm,misalignment_clasp_y_mm,misalignment_clasp_z_mm,centring_mm,slip_mm,grip_force_n,\
          settle_s,probe_x_m,probe_y_m,probe_z_m,clasp_x_m,clasp_y_m,clasp_z_m\n",
     );
     for rec in &r.sim.records {
@@ -23,12 +24,15 @@ pub fn truth_csv(r: &RunResult) -> String {
         let m = t.misalignment_m * 1e3;
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             rec.id,
             m.norm(),
             m.x,
             m.y,
             m.z,
+            t.misalignment_in_clasp_m.x * 1e3,
+            t.misalignment_in_clasp_m.y * 1e3,
+            t.misalignment_in_clasp_m.z * 1e3,
             t.centring_m * 1e3,
             t.slip_m * 1e3,
             t.grip_force_n,
@@ -89,6 +93,28 @@ pub fn run_json(scene: &Scene, r: &RunResult) -> Value {
             },
         );
         o.insert("errors_by_method".into(), Value::Object(methods));
+        let by_model: serde_json::Map<String, Value> = r
+            .error_by_model
+            .iter()
+            .map(|(m, e)| (m.to_string(), json!({ "translation_mm": e.translation_mm, "rotation_deg": e.rotation_deg })))
+            .collect();
+        o.insert("errors_by_model".into(), Value::Object(by_model));
+        let coord = |c: &crate::run::CoordinationError| json!({ "rms": c.rms_mm, "max": c.max_mm, "points": c.points });
+        let verdict_model = if scene.calibration.identify.is_empty() { "base-only" } else { "identified" };
+        o.insert(
+            "coordination_error_mm".into(),
+            r.coordination.iter().find(|(m, _)| *m == verdict_model).map_or(Value::Null, |(_, c)| coord(c)),
+        );
+        o.insert(
+            "coordination_error_mm_by_model".into(),
+            Value::Object(r.coordination.iter().map(|(m, c)| (m.to_string(), coord(c))).collect()),
+        );
+        o.insert("held_out_points".into(), json!(r.held_out_points));
+        o.insert(
+            "identified".into(),
+            serde_json::to_value(crate::report::identified_json(&r.identification, &r.chains.0, &r.chains.1))
+                .unwrap_or(Value::Null),
+        );
         o.insert(
             "tolerance".into(),
             json!({ "translation_mm": scene.tolerance_mm, "rotation_deg": scene.tolerance_deg }),
@@ -152,6 +178,7 @@ pub fn run_report(scene: &Scene, r: &RunResult) -> String {
     }
     s.push('\n');
     s.push_str(&text_report(&r.calibration));
+    s.push_str(&crate::report::identification_text(&r.identification, &r.chains.0, &r.chains.1));
     let _ = writeln!(s, "\ntruth base_a_from_base_b:");
     s.push_str(&format_transform(&r.truth, "base_a", "base_b", "  "));
     let _ = writeln!(s, "errors against the truth:");
@@ -176,6 +203,16 @@ pub fn run_report(scene: &Scene, r: &RunResult) -> String {
             s,
             "  from the true clasp points ({}; misalignment only, no model or sensor error): {:.4} mm, {:.5} deg",
             r.calibration.method, e.translation_mm, e.rotation_deg
+        );
+    }
+    for (m, e) in &r.error_by_model {
+        let _ = writeln!(s, "  model {m:<10} translation {:>8.4} mm   rotation {:>8.5} deg", e.translation_mm, e.rotation_deg);
+    }
+    for (m, c) in &r.coordination {
+        let _ = writeln!(
+            s,
+            "coordination error ({m}): both robots sent to {} held-out points, true TCPs apart by rms {:.4} mm, max {:.4} mm",
+            c.points, c.rms_mm, c.max_mm
         );
     }
     let verdict = if r.within_tolerance { "PASS" } else { "FAIL" };

@@ -254,6 +254,24 @@ pub struct ToleranceFile {
     pub rotation_deg: f64,
 }
 
+/// How the readings are calibrated beyond the method.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct CalibrationFile {
+    /// Kinematic parameters to identify beside the base: `joint-offsets`, `link-lengths`.
+    #[serde(default)]
+    pub identify: Option<Vec<String>>,
+    /// Kinematic prior: 1-sigma of every joint's zero offset (deg).
+    #[serde(default)]
+    pub joint_offset_sigma_deg: Option<f64>,
+    /// Kinematic prior: 1-sigma of every joint origin's length (mm).
+    #[serde(default)]
+    pub link_length_sigma_mm: Option<f64>,
+    /// Points of the shared workspace (the clasp box) where the coordination error is measured.
+    #[serde(default)]
+    pub held_out_points: Option<usize>,
+}
+
 /// The whole scene file.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -284,6 +302,9 @@ pub struct SceneFile {
     pub disturbance: Option<DisturbanceFile>,
     /// Tolerance.
     pub tolerance: ToleranceFile,
+    /// Identification and the kinematic prior (base only, no prior, when absent).
+    #[serde(default)]
+    pub calibration: Option<CalibrationFile>,
     /// Stress campaign defaults (read by `handclasp stress`).
     #[serde(default)]
     pub stress: Option<toml::Value>,

@@ -252,7 +252,23 @@ pub struct Scene {
     pub tolerance_deg: f64,
     /// The `[stress]` table, if any.
     pub stress: Option<toml::Value>,
+    /// Identification, the kinematic prior and the held-out points.
+    pub calibration: CalibrationSpec,
 }
+
+/// How a run calibrates beyond the method (`[calibration]`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CalibrationSpec {
+    /// Kinematic parameters identified beside the base (empty: base only).
+    pub identify: crate::calib::ParamSet,
+    /// The kinematic prior of the model-error term, if stated.
+    pub prior: Option<crate::calib::KinematicPrior>,
+    /// Held-out points where the coordination error is measured.
+    pub held_out_points: usize,
+}
+
+/// Held-out points by default.
+pub const DEFAULT_HELD_OUT_POINTS: usize = 40;
 
 /// Which body a disturbance pushes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -721,6 +737,28 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
             }
         }
     };
+    let calibration = {
+        let cf = f.calibration.clone().unwrap_or_default();
+        let identify = cf
+            .identify
+            .as_deref()
+            .unwrap_or(&[])
+            .join(",")
+            .parse::<crate::calib::ParamSet>()
+            .map_err(|e| c.err("calibration.identify", e))?;
+        let prior = match (cf.joint_offset_sigma_deg, cf.link_length_sigma_mm) {
+            (None, None) => None,
+            (o, l) => Some(crate::calib::KinematicPrior {
+                zero_offset_sigma_rad: c.non_negative("calibration.joint_offset_sigma_deg", o.unwrap_or(0.0))?.to_radians(),
+                link_length_sigma_m: c.non_negative("calibration.link_length_sigma_mm", l.unwrap_or(0.0))? * 1e-3,
+            }),
+        };
+        let held_out_points = cf.held_out_points.unwrap_or(DEFAULT_HELD_OUT_POINTS);
+        if held_out_points == 0 {
+            return Err(c.err("calibration.held_out_points", "must be at least 1"));
+        }
+        CalibrationSpec { identify, prior, held_out_points }
+    };
     if sensors.encoder_noise_counts > 0.0 && sensors.encoder_counts_per_rev == 0.0 {
         return Err(c.err("sensors.encoder_noise_counts", "noise in counts needs encoder_counts_per_rev > 0"));
     }
@@ -744,5 +782,6 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
         tolerance_mm: c.positive("tolerance.translation_mm", f.tolerance.translation_mm)?,
         tolerance_deg: c.positive("tolerance.rotation_deg", f.tolerance.rotation_deg)?,
         stress: f.stress,
+        calibration,
     })
 }

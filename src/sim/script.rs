@@ -69,6 +69,8 @@ pub struct ClaspTruth {
     pub clasp_in_base_b: Point3<f64>,
     /// Clasp centre minus probe centre (world, m).
     pub misalignment_m: Vector3<f64>,
+    /// The same in B's clasp frame (its TCP: x, y closing, z along the tool), m.
+    pub misalignment_in_clasp_m: Vector3<f64>,
     /// How far the probe centre moved in the clasp frame (B's TCP) between the fingers'
     /// first grip and the reading (m): mostly the grooves centring it.
     pub centring_m: f64,
@@ -162,7 +164,7 @@ fn min_singular_value(chain: &Chain, q: &[f64]) -> f64 {
 }
 
 /// The probe pose at a target: its axis (z) toward B's nominal base, tilted by `tilt`.
-fn probe_pose(target: &Point3<f64>, b_base_in_a: &Vector3<f64>, tilt: (f64, f64)) -> Isometry3<f64> {
+pub(crate) fn probe_pose(target: &Point3<f64>, b_base_in_a: &Vector3<f64>, tilt: (f64, f64)) -> Isometry3<f64> {
     let mut d = b_base_in_a - target.coords;
     d.z = 0.0;
     let d = if d.norm() < 1e-6 { Vector3::x() } else { d.normalize() };
@@ -686,6 +688,7 @@ impl<O: Observer> Runner<'_, O> {
             probe_in_base_a: self.cell.a.sim.world_from_base.inverse() * probe_world,
             clasp_in_base_b: self.cell.b.sim.world_from_base.inverse() * clasp_world,
             misalignment_m: clasp_world - probe_world,
+            misalignment_in_clasp_m: -probe_in_clasp.coords,
             centring_m: (probe_in_clasp - probe_in_clasp_0).norm(),
             slip_m,
             grip_force_n,

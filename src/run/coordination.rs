@@ -1,0 +1,115 @@
+//! The figure a coordinated cell lives with: command both robots to the same point through
+//! their calibrated models and measure how far apart their true TCPs are.
+//!
+//! The points are held out (drawn in the clasp region, never used to calibrate), each with a
+//! pose as a clasp has (A's probe toward B, tilted at random within the scene's probe tilt; B's
+//! tool facing it). Each model (nominal chains with the base-only estimate, or corrected chains
+//! with the identified one) gives both robots' encoder targets by IK from their home
+//! configurations; the true TCPs are the true chains at those readings minus the true zero
+//! offsets.
+
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::kinematics::{Chain, IkOptions, solve_ik};
+use crate::scene::{ClaspTargets, Scene};
+
+/// A calibrated model of the cell: what a coordinated program would command through.
+#[derive(Debug, Clone, Copy)]
+pub struct CellModel<'a> {
+    /// Robot A's chain (nominal, or corrected).
+    pub a: &'a Chain,
+    /// Robot B's chain.
+    pub b: &'a Chain,
+    /// `base_a_from_base_b`.
+    pub base_a_from_base_b: &'a Isometry3<f64>,
+}
+
+/// One robot's truth: its true geometry and the encoder's true zero offsets.
+#[derive(Debug, Clone, Copy)]
+pub struct TrueRobot<'a> {
+    /// The true chain (true link lengths) in physical joint values.
+    pub chain: &'a Chain,
+    /// Encoder reading minus physical joint value.
+    pub zero_offsets: &'a [f64],
+    /// Home configuration (encoder values), where IK starts.
+    pub home: &'a [f64],
+}
+
+impl TrueRobot<'_> {
+    fn tcp(&self, q_encoder: &[f64]) -> Point3<f64> {
+        let q: Vec<f64> = q_encoder.iter().zip(self.zero_offsets).map(|(q, o)| q - o).collect();
+        Point3::from(self.chain.base_from_tip(&q).translation.vector)
+    }
+}
+
+/// The coordination error of one model over the held-out points.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CoordinationError {
+    /// RMS distance between the true TCPs (mm).
+    pub rms_mm: f64,
+    /// Largest distance (mm).
+    pub max_mm: f64,
+    /// Poses both robots reached through the model.
+    pub points: usize,
+}
+
+/// Held-out poses of A's TCP (base A): points uniform in the clasp box (generated clasps) or
+/// in the targets' bounding box (explicit ones), oriented as clasps are, from their own
+/// seeded stream.
+pub fn held_out_points(scene: &Scene) -> Vec<Isometry3<f64>> {
+    let (min, max) = match &scene.clasps {
+        ClaspTargets::Generated { min, max, .. } => (*min, *max),
+        ClaspTargets::Explicit(targets) => targets.iter().fold(
+            (Point3::from([f64::INFINITY; 3]), Point3::from([f64::NEG_INFINITY; 3])),
+            |(lo, hi), (p, _)| (lo.inf(p), hi.sup(p)),
+        ),
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(scene.seed ^ 0x4845_4c44_4f55_5453);
+    let tilt_max = scene.limits.probe_tilt_rad;
+    let b_base = scene.nominal_base_a_from_base_b.translation.vector;
+    (0..scene.calibration.held_out_points)
+        .map(|_| {
+            let p = Point3::from(Vector3::from_fn(|k, _| {
+                if max[k] > min[k] { rng.random_range(min[k]..max[k]) } else { min[k] }
+            }));
+            let tilt = if tilt_max > 0.0 {
+                (rng.random_range(-tilt_max..tilt_max), rng.random_range(-tilt_max..tilt_max))
+            } else {
+                (0.0, 0.0)
+            };
+            crate::sim::probe_pose(&p, &b_base, tilt)
+        })
+        .collect()
+}
+
+/// The distance between the true TCPs when both robots are sent to each pose through `model`
+/// (B's tool facing A's: z opposite).
+pub fn coordination_error(
+    model: CellModel<'_>,
+    a: TrueRobot<'_>,
+    b: TrueRobot<'_>,
+    truth_base_a_from_base_b: &Isometry3<f64>,
+    poses: &[Isometry3<f64>],
+) -> CoordinationError {
+    let full = IkOptions { orientation_weight: 0.5, tolerance_m: 1e-10, tolerance_rad: 1e-9, ..Default::default() };
+    let flip = Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI));
+    let mut d = Vec::with_capacity(poses.len());
+    for pose in poses {
+        let ra = solve_ik(model.a, pose, a.home, &full);
+        let rb = solve_ik(model.b, &(model.base_a_from_base_b.inverse() * pose * flip), b.home, &full);
+        if !ra.converged || !rb.converged {
+            continue;
+        }
+        let (qa, qb) = (ra.q, rb.q);
+        let gap = a.tcp(&qa) - truth_base_a_from_base_b.transform_point(&b.tcp(&qb));
+        d.push(gap.norm() * 1e3);
+    }
+    let n = d.len().max(1) as f64;
+    CoordinationError {
+        rms_mm: (d.iter().map(|x| x * x).sum::<f64>() / n).sqrt(),
+        max_mm: d.iter().copied().fold(0.0, f64::max),
+        points: d.len(),
+    }
+}
