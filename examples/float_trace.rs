@@ -52,6 +52,16 @@ impl Observer for Trace {
                         })
                         .unwrap_or_else(|| "?".into())
                 };
+                for f in &cell.b.fingers {
+                    let x = cell.b.sim.coord(&cell.world, &f.dof);
+                    println!(
+                        "           finger {} at {:.4} mm, target {:.4} mm, spring force {:.3} N",
+                        f.name,
+                        x * 1e3,
+                        f.applied_target * 1e3,
+                        f.stiffness * (f.applied_target - x)
+                    );
+                }
                 for (at, imp) in cell.grip_contacts() {
                     let q = tcp.rotation.inverse() * (at - tcp.translation.vector) * 1e3;
                     let f = tcp.rotation.inverse() * imp * 240.0;

@@ -40,7 +40,8 @@ fn default_scene_runs_headless_within_tolerance_and_calibrate_reproduces_it() {
     for m in ["gan-dai", "horn", "svd", "refined"] {
         assert!(v["errors_by_method"][m]["translation_mm"].as_f64().is_some(), "{m}");
     }
-    // the misalignment comes from the physics: non-zero, hundredths to a few millimetres
+    // the misalignment comes from the physics: non-zero (micrometres with stiff contacts and a
+    // force-driven grip), at most a few millimetres
     let truth = std::fs::read_to_string(dir.join("truth.csv")).unwrap();
     let header: Vec<&str> = truth.lines().next().unwrap().split(',').collect();
     for col in ["clasp", "misalignment_mm", "centring_mm", "slip_mm", "grip_force_n", "settle_s"] {
@@ -48,7 +49,7 @@ fn default_scene_runs_headless_within_tolerance_and_calibrate_reproduces_it() {
     }
     for line in truth.lines().skip(1) {
         let m: f64 = line.split(',').nth(1).unwrap().parse().unwrap();
-        assert!((0.01..5.0).contains(&m), "misalignment {m} mm out of range");
+        assert!((0.001..5.0).contains(&m), "misalignment {m} mm out of range");
     }
     // the simulated readings go through the real-robot path and reproduce the estimate exactly
     let json = dir.join("again.json");
@@ -104,8 +105,8 @@ fn median_misalignment_over_seeds(seeds: &[u64], overrides: &[(&str, &str)]) -> 
 fn the_clasp_captures_the_approach_error_and_centres_the_probe() {
     // The V-grooves pull the probe to the clasp centre wherever it first touches inside the
     // capture range, and the running estimate aims the later clasps: the misalignment left is
-    // the clasp's own (about 0.15 mm), not the approach error's. Three seeds x 6 clasps each;
-    // measured 0.146 mm (no error) and 0.144 mm (7 mm / 0.7 deg); 0.1 mm allows for the seed
+    // the clasp's own (about 0.03 mm), not the approach error's. Three seeds x 6 clasps each;
+    // measured 0.031 mm (no error) and 0.029 mm (7 mm / 0.7 deg); 0.1 mm allows for the seed
     // spread of 18-clasp medians.
     let (none, f0) = median_misalignment_over_seeds(
         &[1, 2, 3],
@@ -125,7 +126,7 @@ fn the_clasp_captures_the_approach_error_and_centres_the_probe() {
 fn friction_resists_the_centring_more_as_the_grip_tightens() {
     // The fingers centre the probe against the friction of their own contacts: the friction
     // limit grows with the normal (grip) force, so a tighter grip leaves the probe further
-    // from the clasp centre. Measured over three seeds: 4 N 0.098 mm, 16 N 0.251 mm.
+    // from the clasp centre. Measured over three seeds: 4 N 0.018 mm, 16 N 0.044 mm.
     let (light, _) = median_misalignment_over_seeds(&[1, 2, 3], &[("controller.grip_force_n", "4.0")]);
     let (tight, _) = median_misalignment_over_seeds(&[1, 2, 3], &[("controller.grip_force_n", "16.0")]);
     eprintln!("median misalignment: grip 4 N {light:.3} mm; 16 N {tight:.3} mm");
@@ -198,13 +199,14 @@ fn disturbances_steady_impulse_on_the_probe_and_a_shifting_probe() {
     let least = knocked.iter().copied().fold(f64::INFINITY, f64::min);
     eprintln!("no load {f:.3} mm, steady 6 N {s:.3}, knock {i:.3} (moved {knocked:.2?}), 6 N on the probe {p:.3}");
     // the steady 6 N (world -z) on the gripper is carried by the clasp and moves the probe in
-    // it, against the fingers' synchronising stiffness along the closing axis (its component
-    // there pushes the palm against the fingers' own weight, so it can first lower the
-    // misalignment); well below the clasp's capacity nothing slides away
-    assert!((s - f).abs() > 0.05, "steady load: {f:.3} -> {s:.3} mm");
-    assert!((i - f).abs() < 0.2 * (s - f).abs(), "after the knock: {i:.3} vs {f:.3} mm");
-    assert!(least > 0.3, "every knock moved the probe in the fingers by over 0.3 mm: {knocked:.2?}");
-    assert!((p - f).abs() < 0.2 * (s - f).abs(), "load on the probe: {p:.3} vs {f:.3} mm");
+    // it, against the fingers' synchronising stiffness along the closing axis: at most
+    // F / (2 k_sync) = 6 / 80000 m = 0.075 mm there (the grooves hold the other two axes
+    // through the stiff contacts); well below the clasp's capacity nothing slides away
+    assert!((s - f).abs() > 0.01 && (s - f).abs() < 0.075, "steady load: {f:.3} -> {s:.3} mm");
+    // back within 10 um of the unloaded misalignment (the steady load's effect is 20 um)
+    assert!((i - f).abs() < 0.01, "after the knock: {i:.3} vs {f:.3} mm");
+    assert!(least > 0.05, "every knock moved the probe in the fingers by over 0.05 mm: {knocked:.2?}");
+    assert!((p - f).abs() < 0.01, "load on the probe: {p:.3} vs {f:.3} mm");
     // A shifts its probe 3 mm along world y while clasped and B follows it: the probe centre
     // where the readings are taken is 3 mm from the unshifted run's (A's servo error under
     // the clasp forces is micrometres; 0.3 mm is the tolerance), the misalignment stays small

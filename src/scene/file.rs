@@ -158,8 +158,15 @@ pub struct ControllerFile {
     pub finger_stiffness: f64,
     /// Finger damping (N s/m).
     pub finger_damping: f64,
-    /// Grip force (N): the fingers are commanded this far past contact over their stiffness.
+    /// Grip force (N): applied to each finger along its closing axis while the gripper is closed.
     pub grip_force_n: f64,
+    /// Stiffness (N/m) holding the closed fingers at their mean position: a parallel gripper's
+    /// synchronisation (default: 5 x finger_stiffness).
+    #[serde(default)]
+    pub finger_sync_stiffness: Option<f64>,
+    /// Damping (N s/m) of that synchronisation (default: 2.5 x finger_damping).
+    #[serde(default)]
+    pub finger_sync_damping: Option<f64>,
     /// Finger position while the gripper is open (m, 0 = fully open): a pre-closed gripper
     /// closes faster but leaves a smaller opening for the probe.
     #[serde(default)]

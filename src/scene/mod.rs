@@ -147,6 +147,10 @@ pub struct Controller {
     pub finger_damping: f64,
     /// Grip force (N).
     pub grip_force_n: f64,
+    /// Synchronisation stiffness of the closed fingers (N/m).
+    pub finger_sync_stiffness: f64,
+    /// Synchronisation damping of the closed fingers (N s/m).
+    pub finger_sync_damping: f64,
     /// Finger position while open (m).
     pub finger_open_m: f64,
     /// Finger closing speed (m/s).
@@ -670,6 +674,14 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
         finger_stiffness: c.positive("controller.finger_stiffness", k.finger_stiffness)?,
         finger_damping: c.non_negative("controller.finger_damping", k.finger_damping)?,
         grip_force_n: c.positive("controller.grip_force_n", k.grip_force_n)?,
+        finger_sync_stiffness: c.positive(
+            "controller.finger_sync_stiffness",
+            k.finger_sync_stiffness.unwrap_or(5.0 * k.finger_stiffness),
+        )?,
+        finger_sync_damping: c.non_negative(
+            "controller.finger_sync_damping",
+            k.finger_sync_damping.unwrap_or(2.5 * k.finger_damping),
+        )?,
         finger_open_m: c.non_negative("controller.finger_open_m", k.finger_open_m)?,
         finger_speed_m_s: c.positive("controller.finger_speed_m_s", k.finger_speed_m_s)?,
     };

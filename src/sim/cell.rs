@@ -38,10 +38,12 @@ pub struct Robot {
     pub gravity_ff: bool,
     /// Finger joints (B only) and their commands.
     pub fingers: Vec<Finger>,
-    /// While the gripper is closed: every finger's target is the mean finger position plus
-    /// this (m), so each pushes with stiffness times it (the grip force) wherever the fingers
-    /// are, and a difference between them is pulled back with half the finger stiffness.
-    pub grip_overshoot_m: Option<f64>,
+    /// While the gripper is closed: the grip force (N). Each finger is pushed along its closing
+    /// axis with it, as a force pair between the finger and the palm (a force-controlled
+    /// gripper's drive: an applied force is exact, where a stiff servo's force falls short by
+    /// a solver deficit that differs between the fingers), and each finger's servo holds it at
+    /// the fingers' mean position, so the two stay synchronised as a parallel gripper's.
+    pub grip_force_n: Option<f64>,
     /// URDF link name of the body carrying the TCP, and the fixed TCP offset from it.
     pub tcp_body: (String, Isometry3<f64>),
     /// Per-link masses and chains, for gravity compensation.
@@ -95,12 +97,16 @@ pub struct Finger {
     pub stiffness: f64,
     /// Damping (N s/m).
     pub damping: f64,
+    /// Stiffness and damping holding the closed fingers at their mean (N/m, N s/m).
+    pub sync: (f64, f64),
     /// Force limit (N).
     pub max_force: f64,
     /// URDF link of the finger.
     pub link: String,
     /// Its colliders.
     pub colliders: Vec<ColliderHandle>,
+    /// The finger's body, the body it slides on, and its closing axis in the finger body's frame.
+    pub bodies: (RigidBodyHandle, RigidBodyHandle, Vector3<f64>),
 }
 
 /// The cell.
@@ -224,7 +230,14 @@ impl Robot {
         for j in &nominal.robot.joints {
             let is_chain = nominal.chain.joints().iter().any(|c| c.name == j.name);
             if j.joint_type == urdf_rs::JointType::Prismatic && !is_chain {
+                let missing =
+                    || SimError::Model { robot: label.into(), message: format!("finger `{}` has no bodies", j.name) };
+                let (child, child_off) = body_of(&truth.robot, &sim, &j.child.link)?;
+                let (parent, _) = body_of(&truth.robot, &sim, &j.parent.link)?;
+                let handle = |l: &str| sim.bodies.get(l).copied().ok_or_else(missing);
+                let axis = child_off.rotation * Vector3::from(j.axis.xyz.0).normalize();
                 fingers.push(Finger {
+                    bodies: (handle(&child)?, handle(&parent)?, axis),
                     name: j.name.clone(),
                     dof: sim.dofs[&j.name],
                     target: j.limit.lower,
@@ -232,6 +245,7 @@ impl Robot {
                     target_vel: 0.0,
                     stiffness: scene.controller.finger_stiffness,
                     damping: scene.controller.finger_damping,
+                    sync: (scene.controller.finger_sync_stiffness, scene.controller.finger_sync_damping),
                     max_force: if j.limit.effort > 0.0 { j.limit.effort } else { 40.0 },
                     link: j.child.link.clone(),
                     colliders: colliders_of(world, &sim, Some(std::slice::from_ref(&j.child.link))),
@@ -263,7 +277,7 @@ impl Robot {
             tcp_body,
             mass_chains,
             applied: vec![(0.0, 0.0); n],
-            grip_overshoot_m: None,
+            grip_force_n: None,
             cartesian: None,
             joint_bodies,
             float_torques: vec![0.0; n],
@@ -432,7 +446,7 @@ impl Cell {
     fn apply_forces(&mut self) {
         for (which, robot) in [(Pushed::Probe, &self.a), (Pushed::Gripper, &self.b)] {
             let couples = robot.cartesian.as_ref().map(|_| &robot.float_torques);
-            let active = couples.is_some() || self.load.is_some_and(|l| l.0 == which);
+            let active = couples.is_some() || self.load.is_some_and(|l| l.0 == which) || robot.grip_force_n.is_some();
             if !active && !robot.forced {
                 continue;
             }
@@ -456,6 +470,22 @@ impl Cell {
                     }
                 }
             }
+            if let Some(grip) = robot.grip_force_n {
+                for f in &robot.fingers {
+                    let (finger, palm, axis) = f.bodies;
+                    let Some((rot, com)) = self.world.bodies.get(finger).map(|b| (b.position().rotation, b.center_of_mass()))
+                    else {
+                        continue;
+                    };
+                    let force = rot * vec_to_glam(&(axis * grip.min(f.max_force)));
+                    if let Some(b) = self.world.bodies.get_mut(finger) {
+                        b.add_force_at_point(force, com, true);
+                    }
+                    if let Some(b) = self.world.bodies.get_mut(palm) {
+                        b.add_force_at_point(-force, com, true);
+                    }
+                }
+            }
             if let Some((_, force, torque)) = self.load.filter(|l| l.0 == which) {
                 let (link, off) = &robot.tcp_body;
                 let Some(&h) = robot.sim.bodies.get(link) else { continue };
@@ -467,7 +497,9 @@ impl Cell {
                 }
             }
         }
-        let forced = |w: Pushed, r: &Robot| r.cartesian.is_some() || self.load.is_some_and(|l| l.0 == w);
+        let forced = |w: Pushed, r: &Robot| {
+            r.cartesian.is_some() || self.load.is_some_and(|l| l.0 == w) || r.grip_force_n.is_some()
+        };
         self.a.forced = forced(Pushed::Probe, &self.a);
         self.b.forced = forced(Pushed::Gripper, &self.b);
     }
@@ -511,16 +543,15 @@ impl Cell {
                 }
             }
             let finger_q: Vec<f64> = robot.fingers.iter().map(|f| robot.sim.coord(&self.world, &f.dof)).collect();
-            let closed_at =
-                robot.grip_overshoot_m.map(|o| finger_q.iter().sum::<f64>() / finger_q.len().max(1) as f64 + o);
+            let closed_at = robot.grip_force_n.map(|_| finger_q.iter().sum::<f64>() / finger_q.len().max(1) as f64);
             for f in &robot.fingers {
                 settings.push((
                     f.dof,
                     f.dof.joint_axis(),
                     closed_at.unwrap_or(f.target),
-                    f.target_vel,
-                    f.stiffness,
-                    f.damping,
+                    if closed_at.is_some() { 0.0 } else { f.target_vel },
+                    if closed_at.is_some() { f.sync.0 } else { f.stiffness },
+                    if closed_at.is_some() { f.sync.1 } else { f.damping },
                     f.max_force,
                 ));
             }

@@ -78,7 +78,7 @@ pub struct ClaspTruth {
     /// tangential relative speed at each finger-probe contact integrated over the float,
     /// averaged over the contacts.
     pub slip_m: f64,
-    /// Mean finger force at the reading (N), from finger stiffness times overshoot.
+    /// Mean finger force at the reading (N): the applied grip force plus the servo's.
     pub grip_force_n: f64,
     /// Time from floating to settled (s).
     pub settle_s: f64,
@@ -529,14 +529,13 @@ impl<O: Observer> Runner<'_, O> {
     }
 
     /// Closes the fingers until each touches the probe, then squeezes: from then on both
-    /// fingers are commanded, at every step, to the mean of their current positions plus grip
-    /// force over stiffness (see [`Robot::grip_overshoot_m`](super::Robot)), so the grip force
-    /// stays the commanded one however far the probe travels while it centres, and the two
-    /// springs keep the fingers synchronised, as a parallel gripper.
+    /// fingers are pushed with the grip force and their servos hold them at their mean
+    /// position (see [`Robot::grip_force_n`](super::Robot)), so the grip force stays the
+    /// commanded one however far the probe travels while it centres, and the fingers stay
+    /// synchronised, as a parallel gripper's.
     fn close(&mut self, scene: &Scene) -> Result<(), (FailureKind, String)> {
         let dt = self.cell.world.integration_parameters.dt as f64;
         let speed = scene.controller.finger_speed_m_s;
-        let grip_overshoot = scene.controller.grip_force_n / scene.controller.finger_stiffness;
         let nf = self.cell.b.fingers.len();
         let mut touched: Vec<Option<f64>> = vec![None; nf];
         let limit = (0.5 / speed / dt) as usize;
@@ -560,7 +559,7 @@ impl<O: Observer> Runner<'_, O> {
                 }
             }
             if touched.iter().all(Option::is_some) {
-                self.cell.b.grip_overshoot_m = Some(grip_overshoot);
+                self.cell.b.grip_force_n = Some(scene.controller.grip_force_n);
                 return Ok(());
             }
             self.step()?;
@@ -675,7 +674,8 @@ impl<O: Observer> Runner<'_, O> {
             .fingers
             .iter()
             .map(|f| {
-                (f.stiffness * (f.applied_target - self.cell.b.sim.coord(&self.cell.world, &f.dof))).min(f.max_force)
+                let servo = f.sync.0 * (f.applied_target - self.cell.b.sim.coord(&self.cell.world, &f.dof));
+                (servo + self.cell.b.grip_force_n.unwrap_or(0.0)).min(f.max_force)
             })
             .sum::<f64>()
             / self.cell.b.fingers.len().max(1) as f64;
@@ -713,7 +713,7 @@ impl<O: Observer> Runner<'_, O> {
 
     /// Opens (or closes) the fingers to `q` (m), ending a grip.
     fn set_fingers(&mut self, q: f64) {
-        self.cell.b.grip_overshoot_m = None;
+        self.cell.b.grip_force_n = None;
         for f in &mut self.cell.b.fingers {
             f.target = q;
             f.target_vel = 0.0;
