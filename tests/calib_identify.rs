@@ -255,3 +255,129 @@ fn without_a_prior_the_residual_test_flags_kinematic_error_where_it_dominates() 
     assert!((0.60..=0.76).contains(&c), "coverage {:.1}%", c * 100.0);
     assert!(warned <= 1, "false alarms in {warned} of 40 trials");
 }
+
+fn write_synthetic(dir: &std::path::Path, clasps: &[JointClasp], cell: &Cell) -> String {
+    use handclasp::data::{ClaspReading, JointReadings, write_readings};
+    let names = |m: &RobotModel| m.chain.joints().iter().map(|j| j.name.clone()).collect::<Vec<_>>();
+    let r = JointReadings {
+        clasps: clasps
+            .iter()
+            .map(|c| ClaspReading { id: c.id.clone(), line: 0, q_a: c.q_a.clone(), q_b: c.q_b.clone() })
+            .collect(),
+    };
+    let p = dir.join("readings.csv");
+    std::fs::write(&p, write_readings(&r, &names(&cell.a), &names(&cell.b))).unwrap();
+    p.to_string_lossy().into_owned()
+}
+
+#[test]
+fn calibrate_identify_writes_the_identified_block_and_corrected_urdfs_that_fk_and_calibrate_accept() {
+    use crate::cli_calibrate::{handclasp, scratch};
+    let cell = default_cell();
+    let ta = offsets(&[0.0, -0.015, 0.020, -0.010, 0.015, 0.0]);
+    let tb = offsets(&[0.0, 0.010, -0.018, 0.012, -0.010, 0.0]);
+    let clasps = synthetic_clasps(&cell, &ta, &tb, 30, 7);
+    let dir = scratch("identify-cli");
+    let readings = write_synthetic(&dir, &clasps, &cell);
+    let (json, urdf_a, urdf_b) = (dir.join("id.json"), dir.join("a.urdf"), dir.join("b.urdf"));
+    let out = handclasp(&[
+        "calibrate",
+        "--scene",
+        "scenes/default.toml",
+        "--readings",
+        &readings,
+        "--identify",
+        "joint-offsets",
+        "--json",
+        json.to_str().unwrap(),
+        "--write-urdf-a",
+        urdf_a.to_str().unwrap(),
+        "--write-urdf-b",
+        urdf_b.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("identified joint-offsets with the base transform: 8 parameters"), "{stdout}");
+    assert!(stdout.contains("held at zero"), "{stdout}");
+    // the pendant's view: degrees per joint
+    assert!(stdout.contains("elbow_joint") && stdout.contains("+0.0200 ±"), "{stdout}");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let id = &v["identified"];
+    let joints = id["a"]["joints"].as_array().unwrap();
+    assert_eq!(joints.len(), 6);
+    assert_eq!(joints[0]["name"], "shoulder_pan_joint");
+    assert_eq!(joints[0]["identifiable"], false);
+    assert!(joints[0]["zero_offset_rad_1sigma"].is_null());
+    assert!((joints[2]["zero_offset_rad"].as_f64().unwrap() - 0.020f64.to_radians()).abs() < 1e-9);
+    let held: Vec<&str> =
+        id["unidentifiable"].as_array().unwrap().iter().map(|u| u["parameters"][0].as_str().unwrap()).collect();
+    assert!(held.contains(&"a.wrist_3_joint.zero_offset") && held.contains(&"b.joint_a1.zero_offset"), "{held:?}");
+    assert!(id["singular_values"].as_array().unwrap().len() >= 18);
+    // The corrected URDFs: their nominal FK at the readings is the true robots', so a plain
+    // base-only calibration through them recovers the truth from the same readings.
+    for (written, truth, model) in [(&urdf_a, &ta, &cell.a), (&urdf_b, &tb, &cell.b)] {
+        let corrected = RobotModel::load(written, model.tool_path.as_deref(), &ChainSpec::default()).unwrap();
+        let q = if std::ptr::eq(model, &cell.a) { clasps[0].q_a.clone() } else { clasps[0].q_b.clone() };
+        let want = model.chain.corrected(truth).base_from_tip(&q);
+        let got = corrected.chain.base_from_tip(&q);
+        assert!((want.translation.vector - got.translation.vector).norm() < 1e-12, "{}", written.display());
+    }
+    let again = handclasp(&[
+        "calibrate",
+        "--robot-a",
+        urdf_a.to_str().unwrap(),
+        "--tool-a",
+        "robots/probe.urdf",
+        "--robot-b",
+        urdf_b.to_str().unwrap(),
+        "--tool-b",
+        "robots/gripper.urdf",
+        "--readings",
+        &readings,
+        "--json",
+        dir.join("again.json").to_str().unwrap(),
+    ]);
+    assert!(again.status.success(), "{}", String::from_utf8_lossy(&again.stderr));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("again.json")).unwrap()).unwrap();
+    let t: Vec<f64> =
+        v["base_a_from_base_b"]["translation_m"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    let err = (nalgebra::Vector3::new(t[0], t[1], t[2]) - cell.truth.translation.vector).norm();
+    assert!(err < 1e-9, "base through the corrected URDFs is off by {err:.3e} m");
+    let fk = handclasp(&["fk", "--urdf", urdf_a.to_str().unwrap(), "--tool", "robots/probe.urdf", "--q", "0,-1.57,1.57,-1.57,-1.57,0"]);
+    assert!(fk.status.success(), "fk refuses the corrected URDF: {}", String::from_utf8_lossy(&fk.stderr));
+}
+
+#[test]
+fn identification_refuses_bad_requests_with_clear_errors() {
+    use crate::cli_calibrate::{handclasp, scratch};
+    let cell = default_cell();
+    let z = JointCorrections::zero(6);
+    let dir = scratch("identify-bad");
+    let few = synthetic_clasps(&cell, &z, &z, 5, 8);
+    let readings = write_synthetic(&dir, &few, &cell);
+    let base = ["calibrate", "--scene", "scenes/default.toml", "--readings", &readings];
+    let run = |extra: &[&str]| {
+        let mut args: Vec<&str> = base.to_vec();
+        args.extend_from_slice(extra);
+        let out = handclasp(&args);
+        (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+    };
+    let (code, err) = run(&["--identify", "joint-offsets,link-lengths"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("needs at least") && err.contains("got 5"), "{err}");
+    let (code, err) = run(&["--identify", "joint-angles"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("unknown parameter set `joint-angles`"), "{err}");
+    let (code, err) = run(&["--offset-sigma-deg=-1"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("--offset-sigma-deg"), "{err}");
+    let out = handclasp(&["calibrate", "--points", "tests/data/example_points.csv", "--identify", "joint-offsets"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("need joint readings"));
+    // a clasp whose readings are NaN is named
+    let mut bad = few.clone();
+    bad[2].q_b[3] = f64::NAN;
+    let opts = IdentifyOptions::default();
+    let e = identify(&bad, &cell.a.chain, &cell.b.chain, &opts).unwrap_err().to_string();
+    assert!(e.contains("clasp `c3`") && e.contains("robot B"), "{e}");
+}

@@ -5,8 +5,10 @@
 //! pose as a clasp has (A's probe toward B, tilted at random within the scene's probe tilt; B's
 //! tool facing it). Each model (nominal chains with the base-only estimate, or corrected chains
 //! with the identified one) gives both robots' encoder targets by IK from their home
-//! configurations; the true TCPs are the true chains at those readings minus the true zero
-//! offsets.
+//! configurations. Each robot's servo brings its encoders there; its links then sit at the
+//! encoder value minus the true zero offset minus the gearbox wind-up under the gravity
+//! holding torque (the encoder model of the readings, `tau / k_joint`), and the true TCPs are
+//! the true chains there.
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
@@ -26,8 +28,9 @@ pub struct CellModel<'a> {
     pub base_a_from_base_b: &'a Isometry3<f64>,
 }
 
-/// One robot's truth: its true geometry and the encoder's true zero offsets.
-#[derive(Debug, Clone, Copy)]
+/// One robot's truth: its true geometry, the encoder's true zero offsets and its joints'
+/// wind-up under gravity.
+#[derive(Clone, Copy)]
 pub struct TrueRobot<'a> {
     /// The true chain (true link lengths) in physical joint values.
     pub chain: &'a Chain,
@@ -35,11 +38,22 @@ pub struct TrueRobot<'a> {
     pub zero_offsets: &'a [f64],
     /// Home configuration (encoder values), where IK starts.
     pub home: &'a [f64],
+    /// The gravity holding torque of each joint at physical joint values (N m).
+    pub holding_torque: &'a dyn Fn(&[f64]) -> Vec<f64>,
+    /// Joint (gearbox) stiffness of the encoder model (N m/rad; 0: rigid).
+    pub joint_stiffness: f64,
 }
 
 impl TrueRobot<'_> {
     fn tcp(&self, q_encoder: &[f64]) -> Point3<f64> {
-        let q: Vec<f64> = q_encoder.iter().zip(self.zero_offsets).map(|(q, o)| q - o).collect();
+        let mut q: Vec<f64> = q_encoder.iter().zip(self.zero_offsets).map(|(q, o)| q - o).collect();
+        if self.joint_stiffness > 0.0 {
+            // one fixed-point step: the wind-up (1e-4 rad) changes the torque by far less
+            let tau = (self.holding_torque)(&q);
+            for (v, t) in q.iter_mut().zip(tau) {
+                *v -= t / self.joint_stiffness;
+            }
+        }
         Point3::from(self.chain.base_from_tip(&q).translation.vector)
     }
 }

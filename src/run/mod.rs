@@ -186,8 +186,25 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
     };
     // Coordination error on held-out points: base-only (nominal chains) and identified.
     let points = held_out_points(scene);
-    let true_a = TrueRobot { chain: &cell.a.truth.chain, zero_offsets: &cell.a.zero_offsets, home: &scene.a.home };
-    let true_b = TrueRobot { chain: &cell.b.truth.chain, zero_offsets: &cell.b.zero_offsets, home: &scene.b.home };
+    let g_a = cell.a.sim.world_from_base.rotation.inverse() * scene.physics.gravity;
+    let g_b = cell.b.sim.world_from_base.rotation.inverse() * scene.physics.gravity;
+    let hold_a = |q: &[f64]| cell.a.gravity_torques(q, &g_a);
+    let hold_b = |q: &[f64]| cell.b.gravity_torques(q, &g_b);
+    let k_joint = scene.sensors.joint_stiffness;
+    let true_a = TrueRobot {
+        chain: &cell.a.truth.chain,
+        zero_offsets: &cell.a.zero_offsets,
+        home: &scene.a.home,
+        holding_torque: &hold_a,
+        joint_stiffness: k_joint,
+    };
+    let true_b = TrueRobot {
+        chain: &cell.b.truth.chain,
+        zero_offsets: &cell.b.zero_offsets,
+        home: &scene.b.home,
+        holding_torque: &hold_b,
+        joint_stiffness: k_joint,
+    };
     let mut error_by_model = Vec::new();
     let mut coordination = Vec::new();
     if let Some((_, Ok((c, e)))) = per_method.iter().find(|(m, _)| *m == Method::Refined) {
