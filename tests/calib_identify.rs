@@ -50,14 +50,18 @@ pub fn synthetic_clasps(cell: &Cell, ta: &JointCorrections, tb: &JointCorrection
             &[(qa, qb)],
         );
         if let Some(Some((q_a, q_b))) = got.into_iter().next() {
-            out.push(JointClasp { id: format!("c{}", out.len() + 1), q_a, q_b });
+            out.push(JointClasp { id: format!("c{}", out.len() + 1), q_a, q_b, torques: None });
         }
     }
     out
 }
 
 fn offsets(v: &[f64]) -> JointCorrections {
-    JointCorrections { zero_offsets: v.iter().map(|d| d.to_radians()).collect(), link_lengths_m: vec![0.0; v.len()] }
+    JointCorrections {
+        zero_offsets: v.iter().map(|d| d.to_radians()).collect(),
+        link_lengths_m: vec![0.0; v.len()],
+        compliance_rad_per_nm: vec![0.0; v.len()],
+    }
 }
 
 #[test]
@@ -128,10 +132,12 @@ fn noise_free_offsets_and_link_lengths_are_recovered_where_identifiable() {
     let ta = JointCorrections {
         zero_offsets: offsets(&[0.0, -0.015, 0.020, -0.010, 0.015, 0.0]).zero_offsets,
         link_lengths_m: mm([0.0, 0.0, 0.20, 0.05, -0.05, 0.05]),
+        compliance_rad_per_nm: vec![0.0; 6],
     };
     let tb = JointCorrections {
         zero_offsets: offsets(&[0.0, 0.010, -0.018, 0.012, -0.010, 0.0]).zero_offsets,
         link_lengths_m: mm([0.0, 0.15, -0.10, 0.05, 0.10, -0.05]),
+        compliance_rad_per_nm: vec![0.0; 6],
     };
     // Which parameters the model can determine does not depend on their values: find them,
     // then put the truth's errors only there (a held parameter is absorbed, see above).
@@ -144,6 +150,7 @@ fn noise_free_offsets_and_link_lengths_are_recovered_where_identifiable() {
         match p.param.kind {
             ParamKind::ZeroOffset => c.zero_offsets[p.param.joint] = 0.0,
             ParamKind::LinkLength => c.link_lengths_m[p.param.joint] = 0.0,
+            ParamKind::Compliance => c.compliance_rad_per_nm[p.param.joint] = 0.0,
         }
     }
     let clasps = synthetic_clasps(&cell, &ta, &tb, 30, 3);
@@ -181,7 +188,7 @@ fn coverage(params: &str, prior: bool, n: usize, trials: u64, s_point: f64, kin_
     let (s_off, s_len) = (0.015f64.to_radians(), 0.1e-3);
     let opts = IdentifyOptions {
         params: params.parse::<ParamSet>().unwrap(),
-        prior: prior.then_some(KinematicPrior { zero_offset_sigma_rad: s_off, link_length_sigma_m: s_len }),
+        prior: prior.then_some(KinematicPrior { zero_offset_sigma_rad: s_off, link_length_sigma_m: s_len, compliance_sigma_rad_per_nm: None }),
         ..Default::default()
     };
     let (mut inside, mut total, mut warned) = (0, 0, 0);
@@ -191,6 +198,7 @@ fn coverage(params: &str, prior: bool, n: usize, trials: u64, s_point: f64, kin_
         let mut truth = |chain: &handclasp::kinematics::Chain| JointCorrections {
             zero_offsets: (0..6).map(|_| draw(s_off)).collect(),
             link_lengths_m: (0..6).map(|j| if chain.link_direction(j).is_some() { draw(s_len) } else { 0.0 }).collect(),
+            compliance_rad_per_nm: vec![0.0; 6],
         };
         let (ta, tb) = (truth(&cell.a.chain), truth(&cell.b.chain));
         let (ca, cb) = (cell.a.chain.corrected(&ta), cell.b.chain.corrected(&tb));
@@ -212,7 +220,7 @@ fn coverage(params: &str, prior: bool, n: usize, trials: u64, s_point: f64, kin_
             else {
                 continue;
             };
-            clasps.push(JointClasp { id: format!("c{}", clasps.len() + 1), q_a, q_b });
+            clasps.push(JointClasp { id: format!("c{}", clasps.len() + 1), q_a, q_b, torques: None });
         }
         let id = identify(&clasps, &cell.a.chain, &cell.b.chain, &opts).unwrap();
         if id.calibration.warnings.iter().any(|w| matches!(w, handclasp::calib::Warning::UnmodelledKinematics { .. })) {
@@ -380,4 +388,45 @@ fn identification_refuses_bad_requests_with_clear_errors() {
     let opts = IdentifyOptions::default();
     let e = identify(&bad, &cell.a.chain, &cell.b.chain, &opts).unwrap_err().to_string();
     assert!(e.contains("clasp `c3`") && e.contains("robot B"), "{e}");
+}
+
+#[test]
+fn noise_free_joint_compliance_is_recovered_from_the_holding_torques() {
+    use handclasp::kinematics::GravityModel;
+    let cell = default_cell();
+    let (ga, gb) = (GravityModel::new(&cell.a), GravityModel::new(&cell.b));
+    let g_a = nalgebra::Vector3::new(0.0, 0.0, -9.81);
+    let g_b = cell.truth.rotation.inverse() * g_a;
+    // 200 kN m/rad gearboxes on the joints that carry the arms' weight
+    let c = 5e-6;
+    let mut ta = offsets(&[0.0, -0.015, 0.020, -0.010, 0.015, 0.0]);
+    let mut tb = offsets(&[0.0, 0.010, -0.018, 0.012, -0.010, 0.0]);
+    ta.compliance_rad_per_nm = vec![0.0, c, c, 0.0, 0.0, 0.0];
+    tb.compliance_rad_per_nm = vec![0.0, c, c, 0.0, 0.0, 0.0];
+    // the synthetic readings put the link values where the truth's offsets and lengths need
+    // them; the gearbox then winds up by compliance x holding torque on top
+    let mut clasps = synthetic_clasps(&cell, &JointCorrections { compliance_rad_per_nm: vec![0.0; 6], ..ta.clone() }, &JointCorrections { compliance_rad_per_nm: vec![0.0; 6], ..tb.clone() }, 30, 11);
+    for k in &mut clasps {
+        let (tau_a, tau_b) = (ga.holding_torques(&k.q_a, &g_a), gb.holding_torques(&k.q_b, &g_b));
+        // encoder = link + c tau (tau evaluated at the link values, as the model does)
+        k.q_a = k.q_a.iter().zip(&tau_a).zip(&ta.compliance_rad_per_nm).map(|((q, t), c)| q + c * t).collect();
+        k.q_b = k.q_b.iter().zip(&tau_b).zip(&tb.compliance_rad_per_nm).map(|((q, t), c)| q + c * t).collect();
+        k.torques = Some((tau_a, tau_b));
+    }
+    let opts = IdentifyOptions { params: "joint-offsets,joint-compliance".parse::<ParamSet>().unwrap(), ..Default::default() };
+    let id = identify(&clasps, &cell.a.chain, &cell.b.chain, &opts).unwrap();
+    let (rot, trans) = handclasp::calib::forms::transform_error(&id.calibration.base_a_from_base_b, &cell.truth);
+    assert!(rot < 1e-9 && trans < 1e-9, "base {rot:.3e} rad {trans:.3e} m");
+    for (side, truth) in [(Side::A, &ta), (Side::B, &tb)] {
+        for j in 1..3 {
+            let got = id.corrections(side).compliance_rad_per_nm[j];
+            assert!((got - c).abs() < 1e-9 * c.max(1.0), "{side:?} joint {j}: {got:.4e} vs {c:.1e}");
+            assert!((id.corrections(side).zero_offsets[j] - truth.zero_offsets[j]).abs() < 1e-9);
+        }
+    }
+    // without the torques, compliance cannot be asked for
+    let mut bare = clasps.clone();
+    bare[4].torques = None;
+    let e = identify(&bare, &cell.a.chain, &cell.b.chain, &opts).unwrap_err().to_string();
+    assert!(e.contains("clasp `c5`") && e.contains("joint torques"), "{e}");
 }

@@ -69,6 +69,9 @@ pub enum ParamKind {
     ZeroOffset,
     /// The lengthening of the joint's origin along itself (m).
     LinkLength,
+    /// The joint's compliance (rad per N m): its gearbox winds up by this times its holding
+    /// torque, which the clasps must carry ([`JointClasp::torques`]).
+    Compliance,
 }
 
 /// One kinematic parameter: a robot, a joint (chain index) and a kind.
@@ -89,35 +92,43 @@ pub struct ParamSet {
     pub zero_offsets: bool,
     /// Link-length corrections of both robots.
     pub link_lengths: bool,
+    /// Joint compliances of both robots (needs each clasp's holding torques).
+    pub compliance: bool,
 }
 
 impl ParamSet {
     /// Nothing beyond the base transform.
     pub fn is_empty(&self) -> bool {
-        !self.zero_offsets && !self.link_lengths
+        !self.zero_offsets && !self.link_lengths && !self.compliance
     }
     /// Whether parameters of this kind are in the set.
     pub fn contains(&self, kind: ParamKind) -> bool {
         match kind {
             ParamKind::ZeroOffset => self.zero_offsets,
             ParamKind::LinkLength => self.link_lengths,
+            ParamKind::Compliance => self.compliance,
         }
     }
+
+    /// Every kind.
+    pub const ALL: ParamSet = ParamSet { zero_offsets: true, link_lengths: true, compliance: true };
 }
 
 impl std::str::FromStr for ParamSet {
     type Err = String;
-    /// A comma-separated list of `joint-offsets` and `link-lengths`; `none` (or nothing) is base only.
+    /// A comma-separated list of `joint-offsets`, `link-lengths` and `joint-compliance`; `none`
+    /// (or nothing) is base only.
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         let mut set = ParamSet::default();
         for word in s.split(',').map(str::trim).filter(|w| !w.is_empty()) {
             match word {
                 "joint-offsets" => set.zero_offsets = true,
                 "link-lengths" => set.link_lengths = true,
+                "joint-compliance" => set.compliance = true,
                 "none" => {}
                 other => {
                     return Err(format!(
-                        "unknown parameter set `{other}` (expected joint-offsets, link-lengths or none, comma-separated)"
+                        "unknown parameter set `{other}` (expected joint-offsets, link-lengths, joint-compliance or none, comma-separated)"
                     ));
                 }
             }
@@ -128,7 +139,11 @@ impl std::str::FromStr for ParamSet {
 
 impl std::fmt::Display for ParamSet {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let words: Vec<&str> = [(self.zero_offsets, "joint-offsets"), (self.link_lengths, "link-lengths")]
+        let words: Vec<&str> = [
+            (self.zero_offsets, "joint-offsets"),
+            (self.link_lengths, "link-lengths"),
+            (self.compliance, "joint-compliance"),
+        ]
             .iter()
             .filter(|(on, _)| *on)
             .map(|(_, w)| *w)
@@ -146,13 +161,18 @@ pub struct KinematicPrior {
     pub zero_offset_sigma_rad: f64,
     /// Link-length errors (m).
     pub link_length_sigma_m: f64,
+    /// Joint compliances (rad per N m, about a mean of zero), when known: then compliances
+    /// the clasps determine no better are held, and their spread enters the uncertainty.
+    pub compliance_sigma_rad_per_nm: Option<f64>,
 }
 
 impl KinematicPrior {
-    fn sigma(&self, kind: ParamKind) -> f64 {
+    /// The prior sigma of a kind; `None` where the prior says nothing (joint compliance).
+    fn sigma(&self, kind: ParamKind) -> Option<f64> {
         match kind {
-            ParamKind::ZeroOffset => self.zero_offset_sigma_rad,
-            ParamKind::LinkLength => self.link_length_sigma_m,
+            ParamKind::ZeroOffset => Some(self.zero_offset_sigma_rad),
+            ParamKind::LinkLength => Some(self.link_length_sigma_m),
+            ParamKind::Compliance => self.compliance_sigma_rad_per_nm,
         }
     }
 }
@@ -174,7 +194,7 @@ pub struct IdentifyOptions {
 impl Default for IdentifyOptions {
     fn default() -> Self {
         IdentifyOptions {
-            params: ParamSet { zero_offsets: true, link_lengths: false },
+            params: ParamSet { zero_offsets: true, link_lengths: false, compliance: false },
             sigma_point_m: None,
             prior: None,
             refine: RefineOptions::default(),
@@ -191,6 +211,20 @@ pub struct JointClasp {
     pub q_a: Vec<f64>,
     /// Robot B's readings.
     pub q_b: Vec<f64>,
+    /// Each robot's joint holding torques at the clasp (N m, chain order), A's then B's: the
+    /// load its gearboxes carry (from the controller's log, or its gravity model); needed only
+    /// to identify joint compliance.
+    pub torques: Option<(Vec<f64>, Vec<f64>)>,
+}
+
+impl JointClasp {
+    fn tau(&self, side: Side) -> &[f64] {
+        match (&self.torques, side) {
+            (Some((a, _)), Side::A) => a,
+            (Some((_, b)), Side::B) => b,
+            (None, _) => &[],
+        }
+    }
 }
 
 /// One parameter's estimate.
@@ -284,6 +318,7 @@ pub fn param_name(p: &Param, a: &Chain, b: &Chain) -> String {
     let kind = match p.kind {
         ParamKind::ZeroOffset => "zero_offset",
         ParamKind::LinkLength => "link_length",
+        ParamKind::Compliance => "compliance",
     };
     format!("{}.{}.{kind}", p.side.letter(), chain.joints()[p.joint].name)
 }
@@ -292,7 +327,7 @@ pub fn param_name(p: &Param, a: &Chain, b: &Chain) -> String {
 fn universe(a: &Chain, b: &Chain, set: ParamSet) -> Vec<Param> {
     let mut out = Vec::new();
     for (side, chain) in [(Side::A, a), (Side::B, b)] {
-        for kind in [ParamKind::ZeroOffset, ParamKind::LinkLength] {
+        for kind in [ParamKind::ZeroOffset, ParamKind::LinkLength, ParamKind::Compliance] {
             if !set.contains(kind) {
                 continue;
             }
@@ -321,6 +356,7 @@ impl State {
         match p.kind {
             ParamKind::ZeroOffset => c.zero_offsets[p.joint],
             ParamKind::LinkLength => c.link_lengths_m[p.joint],
+            ParamKind::Compliance => c.compliance_rad_per_nm[p.joint],
         }
     }
     fn add(&mut self, p: &Param, v: f64) {
@@ -328,6 +364,7 @@ impl State {
         match p.kind {
             ParamKind::ZeroOffset => c.zero_offsets[p.joint] += v,
             ParamKind::LinkLength => c.link_lengths_m[p.joint] += v,
+            ParamKind::Compliance => c.compliance_rad_per_nm[p.joint] += v,
         }
     }
     /// Applies a step `(omega, dt, d params)`.
@@ -351,8 +388,10 @@ fn linearise(clasps: &[JointClasp], a: &Chain, b: &Chain, s: &State, params: &[P
     let mut res = Vec::with_capacity(clasps.len());
     let mut jac = DMatrix::zeros(3 * clasps.len(), 6 + params.len());
     for (i, c) in clasps.iter().enumerate() {
-        let (pa, da_off, da_len) = ca.tip_parameter_derivatives(&c.q_a);
-        let (pb, db_off, db_len) = cb.tip_parameter_derivatives(&c.q_b);
+        let (ta, tb) = (c.tau(Side::A), c.tau(Side::B));
+        let (pa, da_off, da_len) = ca.tip_parameter_derivatives(&s.ca.unwound(&c.q_a, ta));
+        let (pb, db_off, db_len) = cb.tip_parameter_derivatives(&s.cb.unwound(&c.q_b, tb));
+        let torque = |t: &[f64], j: usize| t.get(j).copied().unwrap_or(0.0);
         let rb = r * pb;
         res.push(pa - rb - s.x.translation.vector);
         jac.fixed_view_mut::<3, 3>(3 * i, 0).copy_from(&rb.cross_matrix());
@@ -363,6 +402,9 @@ fn linearise(clasps: &[JointClasp], a: &Chain, b: &Chain, s: &State, params: &[P
                 (Side::A, ParamKind::LinkLength) => da_len[p.joint],
                 (Side::B, ParamKind::ZeroOffset) => -(r * db_off[p.joint]),
                 (Side::B, ParamKind::LinkLength) => -(r * db_len[p.joint]),
+                // the wind-up acts as an offset of compliance times torque
+                (Side::A, ParamKind::Compliance) => da_off[p.joint] * torque(ta, p.joint),
+                (Side::B, ParamKind::Compliance) => -(r * db_off[p.joint]) * torque(tb, p.joint),
             };
             jac.fixed_view_mut::<3, 1>(3 * i, 6 + k).copy_from(&col);
         }
@@ -567,7 +609,8 @@ fn generic_clasps(clasps: &[JointClasp], a: &Chain, b: &Chain, x: &Isometry3<f64
             .map(|(i, (q, j))| if i + 3 >= a.dof() { (q + rng.random_range(-0.5..0.5)).clamp(j.lower, j.upper) } else { *q })
             .collect();
         if let Some(q_a) = crate::kinematics::reach(a, &p, &start) {
-            out.push(JointClasp { id: format!("generic{k}"), q_a, q_b });
+            // the load of the clasp it was drawn near: close enough to judge what is determinable
+            out.push(JointClasp { id: format!("generic{k}"), q_a, q_b, torques: c.torques.clone() });
         }
     }
     if out.len() < n {
@@ -608,6 +651,7 @@ fn reason(
         (ParamKind::ZeroOffset, JointKind::Prismatic) => ("offset", "mm", 1e-3),
         (ParamKind::ZeroOffset, _) => ("offset", "deg", 1f64.to_radians()),
         (ParamKind::LinkLength, _) => ("length", "mm", 1e-3),
+        (ParamKind::Compliance, _) => ("compliance", "urad/(N m)", 1e-6),
     };
     let col = jac.column(k);
     let per_clasp = (jac.nrows() as f64 / 3.0).sqrt();
@@ -627,6 +671,11 @@ fn reason(
                 joint.name
             ),
             ParamKind::LinkLength => format!("lengthening joint `{}`'s origin moves no clasp point", joint.name),
+            ParamKind::Compliance => format!(
+                "robot {robot}'s joint `{}` carries no holding torque at these clasps (or turns about an axis \
+                 through the TCP): its compliance moves no clasp point",
+                joint.name
+            ),
         };
     }
     let head = if structural { "no clasp set can determine it" } else { "these clasps do not determine it" };
@@ -767,6 +816,23 @@ pub const RESIDUAL_TEST_P: f64 = 1e-3;
 /// parameters the model can determine.
 pub fn identify(clasps: &[JointClasp], a: &Chain, b: &Chain, options: &IdentifyOptions) -> Result<Identification, CalibError> {
     check_clasps(clasps, a, b)?;
+    if options.params.compliance {
+        for c in clasps {
+            match &c.torques {
+                Some((ta, tb)) if ta.len() == a.dof() && tb.len() == b.dof() => {
+                    if let Some(v) = ta.iter().chain(tb).find(|v| !v.is_finite()) {
+                        return Err(CalibError::BadReadings { clasp: c.id.clone(), message: format!("joint torque {v} is not finite") });
+                    }
+                }
+                _ => {
+                    return Err(CalibError::BadReadings {
+                        clasp: c.id.clone(),
+                        message: "joint compliance needs both robots' joint torques at every clasp".into(),
+                    });
+                }
+            }
+        }
+    }
     if let Some(s) = options.sigma_point_m
         && !(s.is_finite() && s > 0.0)
     {
@@ -776,7 +842,8 @@ pub fn identify(clasps: &[JointClasp], a: &Chain, b: &Chain, options: &IdentifyO
         && !(p.zero_offset_sigma_rad.is_finite()
             && p.zero_offset_sigma_rad >= 0.0
             && p.link_length_sigma_m.is_finite()
-            && p.link_length_sigma_m >= 0.0)
+            && p.link_length_sigma_m >= 0.0
+            && p.compliance_sigma_rad_per_nm.is_none_or(|c| c.is_finite() && c >= 0.0))
     {
         return Err(CalibError::BadPrior(format!("{p:?}")));
     }
@@ -840,7 +907,7 @@ pub fn identify(clasps: &[JointClasp], a: &Chain, b: &Chain, options: &IdentifyO
                 .enumerate()
                 .map(|(m, &k)| {
                     let sigma = sigma_r * inv[(6 + m, 6 + m)].max(0.0).sqrt();
-                    (m, k, sigma, prior.sigma(cands[k - 6].kind))
+                    (m, k, sigma, prior.sigma(cands[k - 6].kind).unwrap_or(f64::INFINITY))
                 })
                 .filter(|(.., sigma, p)| sigma > p)
                 .max_by(|x, y| (x.2 / x.3).total_cmp(&(y.2 / y.3)));
@@ -883,7 +950,8 @@ pub fn identify(clasps: &[JointClasp], a: &Chain, b: &Chain, options: &IdentifyO
     }
 
     // Final linearisation over the kept parameters and every parameter not estimated.
-    let all = universe(a, b, ParamSet { zero_offsets: true, link_lengths: true });
+    let with_torques = clasps.iter().all(|c| c.torques.is_some());
+    let all = universe(a, b, ParamSet { zero_offsets: true, link_lengths: true, compliance: with_torques });
     let unestimated: Vec<Param> = all.iter().copied().filter(|p| !kept.contains(p)).collect();
     let mut lin_params = kept.clone();
     lin_params.extend(unestimated.iter().copied());
@@ -910,7 +978,8 @@ pub fn identify(clasps: &[JointClasp], a: &Chain, b: &Chain, options: &IdentifyO
         g_mat += w * js.transpose() * ju;
     }
     let a_inv = a_mat.clone().pseudo_inverse(1e-300).unwrap_or_else(|_| DMatrix::zeros(np, np));
-    let prior_var: Vec<f64> = unestimated.iter().map(|p| options.prior.map_or(0.0, |pr| pr.sigma(p.kind).powi(2))).collect();
+    let prior_var: Vec<f64> =
+        unestimated.iter().map(|p| options.prior.and_then(|pr| pr.sigma(p.kind)).map_or(0.0, |s| s * s)).collect();
     // Point noise from the residuals, without the model error's expected share.
     let dof = 3 * rows_used.len() as i64 - np as i64;
     let rss: f64 = rows_used.iter().map(|&i| res[i].norm_squared()).sum();
@@ -1052,7 +1121,7 @@ pub fn identify(clasps: &[JointClasp], a: &Chain, b: &Chain, options: &IdentifyO
 
 /// The nested-model F test: base only against every identifiable offset and length.
 fn residual_test(clasps: &[JointClasp], a: &Chain, b: &Chain, zero: &State, options: &IdentifyOptions) -> Option<ResidualTest> {
-    let cands = universe(a, b, ParamSet { zero_offsets: true, link_lengths: true });
+    let cands = universe(a, b, ParamSet { zero_offsets: true, link_lengths: true, compliance: false });
     let idx: Vec<usize> = (6..6 + cands.len()).collect();
     let (res0, jac0) = linearise(clasps, a, b, zero, &cands);
     let (kept_cols, _) = select(&jac0, &idx);

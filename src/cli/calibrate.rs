@@ -11,7 +11,9 @@ use crate::calib::{
     ParamSet, RefineOptions, calibrate, identify,
 };
 use crate::data::read_readings;
-use crate::kinematics::{ChainSpec, JointCorrections, RobotModel, corrected_urdf, pairs_from_readings};
+use crate::kinematics::{
+    ChainSpec, GravityModel, JointCorrections, RobotModel, clasp_holding_torques, corrected_urdf, pairs_from_readings,
+};
 use crate::report::{calibration_json, identification_text, identified_json, text_report};
 
 /// Robust loss of the `refined` method.
@@ -92,6 +94,13 @@ pub struct CalibrateArgs {
     /// Kinematic prior: 1-sigma of every joint origin's length (mm), for what is not identified.
     #[arg(long, value_name = "MM")]
     pub link_sigma_mm: Option<f64>,
+    /// Kinematic prior: 1-sigma of every joint's compliance (urad per N m, about zero).
+    #[arg(long, value_name = "URAD_PER_NM")]
+    pub compliance_sigma_urad_per_nm: Option<f64>,
+    /// Gravity in base A (m/s^2) for joint compliance: the holding torques come from the URDF
+    /// masses (robot B's gravity is this turned into base B by the base estimate).
+    #[arg(long, value_name = "X,Y,Z", default_value = "0,0,-9.81", value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub gravity_a: Vec3Arg,
     /// Write robot A's arm URDF with the identified corrections in its joint origins (needs --identify).
     #[arg(long, value_name = "URDF", requires = "identify")]
     pub write_urdf_a: Option<PathBuf>,
@@ -107,6 +116,21 @@ fn parse_params(s: &str) -> Result<ParamSet, String> {
     s.parse()
 }
 
+/// Three comma-separated numbers.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Vec3Arg(pub [f64; 3]);
+
+fn parse_vec3(s: &str) -> Result<Vec3Arg, String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|x| x.trim().parse::<f64>().map_err(|e| format!("`{x}`: {e}")))
+        .collect::<Result<_, _>>()?;
+    match v.as_slice() {
+        [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok(Vec3Arg([*x, *y, *z])),
+        _ => Err(format!("expected three finite numbers X,Y,Z, got `{s}`")),
+    }
+}
+
 fn parse_method(s: &str) -> Result<Method, String> {
     s.parse()
 }
@@ -114,10 +138,14 @@ fn parse_method(s: &str) -> Result<Method, String> {
 impl CalibrateArgs {
     /// The kinematic prior these flags state (either sigma may be left out: 0).
     pub fn prior(&self) -> anyhow::Result<Option<KinematicPrior>> {
-        if self.offset_sigma_deg.is_none() && self.link_sigma_mm.is_none() {
+        if self.offset_sigma_deg.is_none() && self.link_sigma_mm.is_none() && self.compliance_sigma_urad_per_nm.is_none() {
             return Ok(None);
         }
-        for (flag, v) in [("--offset-sigma-deg", self.offset_sigma_deg), ("--link-sigma-mm", self.link_sigma_mm)] {
+        for (flag, v) in [
+            ("--offset-sigma-deg", self.offset_sigma_deg),
+            ("--link-sigma-mm", self.link_sigma_mm),
+            ("--compliance-sigma-urad-per-nm", self.compliance_sigma_urad_per_nm),
+        ] {
             if let Some(v) = v
                 && !(v.is_finite() && v >= 0.0)
             {
@@ -127,6 +155,7 @@ impl CalibrateArgs {
         Ok(Some(KinematicPrior {
             zero_offset_sigma_rad: self.offset_sigma_deg.unwrap_or(0.0).to_radians(),
             link_length_sigma_m: self.link_sigma_mm.unwrap_or(0.0) * 1e-3,
+            compliance_sigma_rad_per_nm: self.compliance_sigma_urad_per_nm.map(|k| k * 1e-6),
         }))
     }
 
@@ -201,11 +230,29 @@ fn run_identification(args: &CalibrateArgs, readings_path: &std::path::Path) -> 
     let (a, b) = load_pair(args)?;
     let names = |m: &RobotModel| m.chain.joints().iter().map(|j| j.name.clone()).collect::<Vec<_>>();
     let readings = read_readings(readings_path, &names(&a), &names(&b))?;
-    let clasps: Vec<JointClasp> =
-        readings.clasps.iter().map(|c| JointClasp { id: c.id.clone(), q_a: c.q_a.clone(), q_b: c.q_b.clone() }).collect();
+    let mut clasps: Vec<JointClasp> = readings
+        .clasps
+        .iter()
+        .map(|c| JointClasp { id: c.id.clone(), q_a: c.q_a.clone(), q_b: c.q_b.clone(), torques: None })
+        .collect();
+    let params = args.identify.unwrap_or_default();
+    if params.compliance {
+        // the holding torques from the URDF masses, robot B's gravity through a first estimate
+        let pairs = pairs_from_readings(&a, &b, &readings)?;
+        let first = calibrate(&pairs, &CalibOptions::with_method(Method::Svd))
+            .with_context(|| format!("{}: calibration refused", readings_path.display()))?;
+        let q: Vec<(&[f64], &[f64])> = clasps.iter().map(|c| (c.q_a.as_slice(), c.q_b.as_slice())).collect();
+        let g = nalgebra::Vector3::from(args.gravity_a.0);
+        let tau =
+            clasp_holding_torques(&GravityModel::new(&a), &GravityModel::new(&b), &q, &g, &first.base_a_from_base_b.rotation);
+        drop(q);
+        for (c, t) in clasps.iter_mut().zip(tau) {
+            c.torques = Some(t);
+        }
+    }
     let base = args.options()?;
     let options = IdentifyOptions {
-        params: args.identify.unwrap_or_default(),
+        params,
         sigma_point_m: base.sigma_point_m,
         prior: args.prior()?,
         refine: base.refine,
@@ -232,7 +279,10 @@ fn run_identification(args: &CalibrateArgs, readings_path: &std::path::Path) -> 
 }
 
 pub(crate) fn run(args: &CalibrateArgs) -> anyhow::Result<ExitCode> {
-    let kinematic = args.identify.is_some() || args.offset_sigma_deg.is_some() || args.link_sigma_mm.is_some();
+    let kinematic = args.identify.is_some()
+        || args.offset_sigma_deg.is_some()
+        || args.link_sigma_mm.is_some()
+        || args.compliance_sigma_urad_per_nm.is_some();
     if let Some(readings) = &args.readings
         && args.method == Method::Refined
     {

@@ -366,19 +366,33 @@ fn checked_origin(robot: &Robot, joint: &urdf_rs::Joint) -> Result<Isometry3<f64
 ///
 /// Conventions (the testbed's, and a controller's): the encoder reads the true joint value
 /// plus `zero_offsets[i]`, so the true pose at readings `q` is the nominal chain's at
-/// `q - zero_offsets`; `link_lengths_m[i]` lengthens joint i's origin translation along itself.
+/// `q - zero_offsets`; `link_lengths_m[i]` lengthens joint i's origin translation along itself;
+/// and a joint carrying torque `tau_i` winds its gearbox up by `compliance[i] * tau_i`, so its
+/// link sits that much short of the encoder value (the chain itself, [`Chain::corrected`],
+/// cannot carry this: it depends on the load).
 #[derive(Debug, Clone, PartialEq)]
 pub struct JointCorrections {
     /// Encoder reading minus true joint value (rad, or m for a prismatic joint).
     pub zero_offsets: Vec<f64>,
     /// Lengthening of each joint origin along its own direction (m).
     pub link_lengths_m: Vec<f64>,
+    /// Joint compliance: encoder minus link value per unit of holding torque (rad per N m).
+    pub compliance_rad_per_nm: Vec<f64>,
 }
 
 impl JointCorrections {
     /// No correction for a chain of `dof` joints.
     pub fn zero(dof: usize) -> JointCorrections {
-        JointCorrections { zero_offsets: vec![0.0; dof], link_lengths_m: vec![0.0; dof] }
+        JointCorrections { zero_offsets: vec![0.0; dof], link_lengths_m: vec![0.0; dof], compliance_rad_per_nm: vec![0.0; dof] }
+    }
+
+    /// The link-side joint values at encoder readings `q` under holding torques `tau` (empty:
+    /// no load known), before the zero offsets (which [`Chain::corrected`] carries).
+    pub fn unwound(&self, q: &[f64], tau: &[f64]) -> Vec<f64> {
+        if tau.is_empty() {
+            return q.to_vec();
+        }
+        q.iter().zip(tau).zip(&self.compliance_rad_per_nm).map(|((q, t), c)| q - c * t).collect()
     }
 }
 

@@ -16,3 +16,5 @@ pub use model::{ChainSpec, RobotModel, attach_tool, parse_urdf, read_urdf};
 pub use pairs::pairs_from_readings;
 mod synthetic;
 pub use synthetic::{SyntheticRobot, clasp_readings, reach};
+mod gravity;
+pub use gravity::{GravityModel, clasp_holding_torques};

@@ -34,6 +34,19 @@ pub struct LinkLengthJson {
     pub identifiable: bool,
 }
 
+/// One joint's compliance in the JSON.
+#[derive(Debug, Clone, Serialize)]
+pub struct JointComplianceJson {
+    /// URDF joint name.
+    pub name: String,
+    /// Encoder minus link value per unit of holding torque (rad per N m); 0 when held.
+    pub compliance_rad_per_nm: f64,
+    /// Its 1-sigma; null when held.
+    pub compliance_rad_per_nm_1sigma: Option<f64>,
+    /// Whether the clasps determine it.
+    pub identifiable: bool,
+}
+
 /// One robot's identified parameters.
 #[derive(Debug, Clone, Serialize)]
 pub struct RobotParamsJson {
@@ -41,6 +54,8 @@ pub struct RobotParamsJson {
     pub joints: Vec<JointOffsetJson>,
     /// Link-length corrections of the joint origins that have a length (empty when not asked for).
     pub link_length_m: Vec<LinkLengthJson>,
+    /// Joint compliances (empty when not asked for).
+    pub joint_compliance: Vec<JointComplianceJson>,
 }
 
 /// A held parameter.
@@ -104,7 +119,16 @@ fn robot_json(id: &Identification, side: Side, chain: &Chain) -> RobotParamsJson
             identifiable: p.identifiable,
         })
         .collect();
-    RobotParamsJson { joints, link_length_m }
+    let joint_compliance = (0..chain.dof())
+        .filter_map(|j| of(ParamKind::Compliance, j))
+        .map(|p| JointComplianceJson {
+            name: p.joint_name.clone(),
+            compliance_rad_per_nm: p.value,
+            compliance_rad_per_nm_1sigma: p.sigma,
+            identifiable: p.identifiable,
+        })
+        .collect();
+    RobotParamsJson { joints, link_length_m, joint_compliance }
 }
 
 /// The `identified` JSON block.
@@ -172,23 +196,35 @@ pub fn identification_text(id: &Identification, a: &Chain, b: &Chain) -> String 
         id.min_clasps
     );
     for (side, chain, label) in [(Side::A, a, "robot A"), (Side::B, b, "robot B")] {
-        let _ = writeln!(s, "  {label:<22} {:>20} {:>22}", "zero offset deg", "link length mm");
+        let _ = writeln!(
+            s,
+            "  {label:<22} {:>20} {:>22} {:>24}",
+            "zero offset deg", "link length mm", "compliance urad/(N m)"
+        );
         for (j, cj) in chain.joints().iter().enumerate() {
             let cell = |kind: ParamKind| -> String {
                 match id.params.iter().find(|p| p.param.side == side && p.param.kind == kind && p.param.joint == j) {
                     None => "-".into(),
                     Some(p) if !p.identifiable => "held".into(),
                     Some(p) => {
-                        let (scale, unit) = match (kind, cj.kind) {
-                            (ParamKind::ZeroOffset, JointKind::Prismatic) => (1e3, ""),
-                            (ParamKind::ZeroOffset, _) => (1f64.to_degrees(), ""),
-                            (ParamKind::LinkLength, _) => (1e3, ""),
+                        let scale = match (kind, cj.kind) {
+                            (ParamKind::ZeroOffset, JointKind::Prismatic) => 1e3,
+                            (ParamKind::ZeroOffset, _) => 1f64.to_degrees(),
+                            (ParamKind::LinkLength, _) => 1e3,
+                            (ParamKind::Compliance, _) => 1e6,
                         };
-                        format!("{:+.4} ± {:.4}{unit}", p.value * scale, p.sigma.unwrap_or(f64::NAN) * scale)
+                        format!("{:+.4} ± {:.4}", p.value * scale, p.sigma.unwrap_or(f64::NAN) * scale)
                     }
                 }
             };
-            let _ = writeln!(s, "  {:<22} {:>20} {:>22}", cj.name, cell(ParamKind::ZeroOffset), cell(ParamKind::LinkLength));
+            let _ = writeln!(
+                s,
+                "  {:<22} {:>20} {:>22} {:>24}",
+                cj.name,
+                cell(ParamKind::ZeroOffset),
+                cell(ParamKind::LinkLength),
+                cell(ParamKind::Compliance)
+            );
         }
     }
     if !id.unidentifiable.is_empty() {

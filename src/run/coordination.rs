@@ -17,8 +17,11 @@ use rand_chacha::ChaCha8Rng;
 use crate::kinematics::{Chain, IkOptions, solve_ik};
 use crate::scene::{ClaspTargets, Scene};
 
+/// The wind-up a model predicts at (unwound) joint values: encoder minus link value.
+pub type WindUp<'a> = &'a dyn Fn(&[f64]) -> Vec<f64>;
+
 /// A calibrated model of the cell: what a coordinated program would command through.
-#[derive(Debug, Clone, Copy)]
+#[derive(Clone, Copy)]
 pub struct CellModel<'a> {
     /// Robot A's chain (nominal, or corrected).
     pub a: &'a Chain,
@@ -26,6 +29,11 @@ pub struct CellModel<'a> {
     pub b: &'a Chain,
     /// `base_a_from_base_b`.
     pub base_a_from_base_b: &'a Isometry3<f64>,
+    /// Robot A's modelled wind-up (identified compliance times holding torque), if any: the
+    /// program commands the IK solution plus it.
+    pub wind_a: Option<WindUp<'a>>,
+    /// Robot B's.
+    pub wind_b: Option<WindUp<'a>>,
 }
 
 /// One robot's truth: its true geometry, the encoder's true zero offsets and its joints'
@@ -116,7 +124,11 @@ pub fn coordination_error(
         if !ra.converged || !rb.converged {
             continue;
         }
-        let (qa, qb) = (ra.q, rb.q);
+        let wound = |q: Vec<f64>, wind: Option<WindUp<'_>>| match wind {
+            Some(w) => q.iter().zip(w(&q)).map(|(q, d)| q + d).collect(),
+            None => q,
+        };
+        let (qa, qb) = (wound(ra.q, model.wind_a), wound(rb.q, model.wind_b));
         let gap = a.tcp(&qa) - truth_base_a_from_base_b.transform_point(&b.tcp(&qb));
         d.push(gap.norm() * 1e3);
     }

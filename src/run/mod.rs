@@ -19,7 +19,7 @@ use crate::kinematics::pairs_from_readings;
 use crate::scene::Scene;
 use crate::sim::{Cell, Observer, SimRun, plan_all, run_clasps};
 
-pub use coordination::{CellModel, CoordinationError, TrueRobot, coordination_error, held_out_points};
+pub use coordination::{CellModel, CoordinationError, TrueRobot, WindUp, coordination_error, held_out_points};
 pub use outputs::{run_json, run_report, truth_csv, write_outputs};
 
 /// Errors of one estimate against the truth.
@@ -163,8 +163,29 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
             (*m, r)
         })
         .collect();
-    let clasps: Vec<JointClasp> =
-        readings.clasps.iter().map(|c| JointClasp { id: c.id.clone(), q_a: c.q_a.clone(), q_b: c.q_b.clone() }).collect();
+    let mut clasps: Vec<JointClasp> = readings
+        .clasps
+        .iter()
+        .map(|c| JointClasp { id: c.id.clone(), q_a: c.q_a.clone(), q_b: c.q_b.clone(), torques: None })
+        .collect();
+    let g_a = cell.a.sim.world_from_base.rotation.inverse() * scene.physics.gravity;
+    if scene.calibration.identify.compliance {
+        // as a user would: the holding torques from the URDF masses, B's gravity through the
+        // base-only estimate (A's mounting is known: it is the reference)
+        let first = per_method
+            .iter()
+            .find_map(|(m, r)| (*m == Method::Svd).then_some(r))
+            .and_then(|r| r.as_ref().ok())
+            .map(|(c, _)| c.base_a_from_base_b.rotation)
+            .ok_or_else(|| calib_error("no base-only estimate to turn gravity into base B".into()))?;
+        let q: Vec<(&[f64], &[f64])> = clasps.iter().map(|c| (c.q_a.as_slice(), c.q_b.as_slice())).collect();
+        let ga = crate::kinematics::GravityModel::new(&cell.a.nominal);
+        let gb = crate::kinematics::GravityModel::new(&cell.b.nominal);
+        let tau = crate::kinematics::clasp_holding_torques(&ga, &gb, &q, &g_a, &first);
+        for (c, t) in clasps.iter_mut().zip(tau) {
+            c.torques = Some(t);
+        }
+    }
     let id_options = IdentifyOptions {
         params: scene.calibration.identify,
         prior: scene.calibration.prior,
@@ -186,7 +207,6 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
     };
     // Coordination error on held-out points: base-only (nominal chains) and identified.
     let points = held_out_points(scene);
-    let g_a = cell.a.sim.world_from_base.rotation.inverse() * scene.physics.gravity;
     let g_b = cell.b.sim.world_from_base.rotation.inverse() * scene.physics.gravity;
     let hold_a = |q: &[f64]| cell.a.gravity_torques(q, &g_a);
     let hold_b = |q: &[f64]| cell.b.gravity_torques(q, &g_b);
@@ -209,8 +229,13 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
     let mut coordination = Vec::new();
     if let Some((_, Ok((c, e)))) = per_method.iter().find(|(m, _)| *m == Method::Refined) {
         error_by_model.push(("base-only", *e));
-        let model =
-            CellModel { a: &cell.a.nominal.chain, b: &cell.b.nominal.chain, base_a_from_base_b: &c.base_a_from_base_b };
+        let model = CellModel {
+            a: &cell.a.nominal.chain,
+            b: &cell.b.nominal.chain,
+            base_a_from_base_b: &c.base_a_from_base_b,
+            wind_a: None,
+            wind_b: None,
+        };
         coordination.push(("base-only", coordination_error(model, true_a, true_b, &truth, &points)));
     }
     if !scene.calibration.identify.is_empty() {
@@ -218,7 +243,20 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
         error_by_model.push(("identified", TruthError::of(&x, &truth)));
         let ca = cell.a.nominal.chain.corrected(&identification.corrections_a);
         let cb = cell.b.nominal.chain.corrected(&identification.corrections_b);
-        let model = CellModel { a: &ca, b: &cb, base_a_from_base_b: &x };
+        // the identified compliance times the URDF masses' holding torques (B's gravity
+        // through the identified base), as the program would predict the wind-up
+        let g_b_est = x.rotation.inverse() * g_a;
+        let (ka, kb) = (&identification.corrections_a.compliance_rad_per_nm, &identification.corrections_b.compliance_rad_per_nm);
+        let wind_a = |q: &[f64]| -> Vec<f64> { hold_a(q).iter().zip(ka).map(|(t, c)| t * c).collect() };
+        let wind_b = |q: &[f64]| -> Vec<f64> { cell.b.gravity_torques(q, &g_b_est).iter().zip(kb).map(|(t, c)| t * c).collect() };
+        let compliant = scene.calibration.identify.compliance;
+        let model = CellModel {
+            a: &ca,
+            b: &cb,
+            base_a_from_base_b: &x,
+            wind_a: compliant.then_some(&wind_a as WindUp<'_>),
+            wind_b: compliant.then_some(&wind_b as WindUp<'_>),
+        };
         coordination.push(("identified", coordination_error(model, true_a, true_b, &truth, &points)));
     }
     let true_pairs: Vec<ClaspPair> = sim

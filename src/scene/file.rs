@@ -274,6 +274,9 @@ pub struct CalibrationFile {
     /// Kinematic prior: 1-sigma of every joint origin's length (mm).
     #[serde(default)]
     pub link_length_sigma_mm: Option<f64>,
+    /// Kinematic prior: 1-sigma of every joint's compliance (urad per N m), about zero.
+    #[serde(default)]
+    pub joint_compliance_sigma_urad_per_nm: Option<f64>,
     /// Points of the shared workspace (the clasp box) where the coordination error is measured.
     #[serde(default)]
     pub held_out_points: Option<usize>,

@@ -758,11 +758,14 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
             .join(",")
             .parse::<crate::calib::ParamSet>()
             .map_err(|e| c.err("calibration.identify", e))?;
-        let prior = match (cf.joint_offset_sigma_deg, cf.link_length_sigma_mm) {
-            (None, None) => None,
-            (o, l) => Some(crate::calib::KinematicPrior {
+        let prior = match (cf.joint_offset_sigma_deg, cf.link_length_sigma_mm, cf.joint_compliance_sigma_urad_per_nm) {
+            (None, None, None) => None,
+            (o, l, k) => Some(crate::calib::KinematicPrior {
                 zero_offset_sigma_rad: c.non_negative("calibration.joint_offset_sigma_deg", o.unwrap_or(0.0))?.to_radians(),
                 link_length_sigma_m: c.non_negative("calibration.link_length_sigma_mm", l.unwrap_or(0.0))? * 1e-3,
+                compliance_sigma_rad_per_nm: k
+                    .map(|k| c.non_negative("calibration.joint_compliance_sigma_urad_per_nm", k).map(|k| k * 1e-6))
+                    .transpose()?,
             }),
         };
         let held_out_points = cf.held_out_points.unwrap_or(DEFAULT_HELD_OUT_POINTS);

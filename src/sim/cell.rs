@@ -14,7 +14,7 @@ use rapier3d::prelude::*;
 
 use super::convert::{pose_to_na, vec_to_glam};
 use super::{SimArm, SimError};
-use crate::kinematics::{Chain, ChainSpec, RobotModel};
+use crate::kinematics::{Chain, ChainSpec, GravityModel, RobotModel};
 use crate::scene::{GravityCompensation, Pushed, RobotSpec, Scene, SoftFloat, SoftFloatJoints};
 
 /// One robot: its nominal model (what the controller and the calibration know), its true
@@ -47,7 +47,7 @@ pub struct Robot {
     /// URDF link name of the body carrying the TCP, and the fixed TCP offset from it.
     pub tcp_body: (String, Isometry3<f64>),
     /// Per-link masses and chains, for gravity compensation.
-    mass_chains: Vec<MassChain>,
+    gravity_model: GravityModel,
     /// Motor target (physical joint coordinate) and stiffness last applied, per chain joint.
     pub applied: Vec<(f64, f64)>,
     /// The Cartesian float while it is on.
@@ -71,14 +71,6 @@ struct CartesianFloat {
     damping: f64,
 }
 
-/// A link's mass, its centre in the link frame, the chain from the base to the link, and
-/// for each of that chain's joints its index in the arm's chain (`None` for a tool joint).
-struct MassChain {
-    mass: f64,
-    com: Vector3<f64>,
-    chain: Chain,
-    arm_index: Vec<Option<usize>>,
-}
 
 /// A finger on its spring.
 #[derive(Debug, Clone)]
@@ -210,21 +202,7 @@ impl Robot {
         let sim = SimArm::insert(world, &truth, spec.world_from_base, label)?;
         let tcp_body = body_of(&truth.robot, &sim, truth.chain.tip())?;
         // masses of the nominal model, for the controller's gravity compensation
-        let mut mass_chains = Vec::new();
-        for l in &nominal.robot.links {
-            let m = l.inertial.mass.value;
-            if m <= 0.0 {
-                continue;
-            }
-            if let Ok(chain) = Chain::new(&nominal.robot, nominal.chain.base(), &l.name) {
-                let arm_index = chain
-                    .joints()
-                    .iter()
-                    .map(|j| nominal.chain.joints().iter().position(|a| a.name == j.name))
-                    .collect();
-                mass_chains.push(MassChain { mass: m, com: Vector3::from(l.inertial.origin.xyz.0), chain, arm_index });
-            }
-        }
+        let gravity_model = GravityModel::new(&nominal);
         let n = spec.home.len();
         let mut fingers = Vec::new();
         for j in &nominal.robot.joints {
@@ -275,7 +253,7 @@ impl Robot {
             gravity_ff: false,
             fingers,
             tcp_body,
-            mass_chains,
+            gravity_model,
             applied: vec![(0.0, 0.0); n],
             grip_force_n: None,
             cartesian: None,
@@ -322,18 +300,7 @@ impl Robot {
 
     /// Gravity holding torques of the nominal model at nominal joint values `q` (N m), chain order.
     pub fn gravity_torques(&self, q: &[f64], gravity_in_base: &Vector3<f64>) -> Vec<f64> {
-        let mut tau = vec![0.0; q.len()];
-        for mc in &self.mass_chains {
-            let sub_q: Vec<f64> = mc.arm_index.iter().map(|i| i.map_or(0.0, |i| q[i])).collect();
-            let com = mc.chain.base_from_tip(&sub_q) * nalgebra::Point3::from(mc.com);
-            for (i, (axis, point)) in mc.arm_index.iter().zip(mc.chain.joint_frames(&sub_q)) {
-                if let Some(i) = i {
-                    // generalised gravity force of this mass on joint i, and the torque that holds it
-                    tau[*i] -= axis.cross(&(com.coords - point)).dot(&(gravity_in_base * mc.mass));
-                }
-            }
-        }
-        tau
+        self.gravity_model.holding_torques(q, gravity_in_base)
     }
 }
 
