@@ -1006,11 +1006,13 @@ pub fn identify(clasps: &[JointClasp], a: &Chain, b: &Chain, options: &IdentifyO
         }
     };
     let sigma_r2 = 2.0 * sigma_point_m * sigma_point_m;
-    let mut middle = &b_mat * sigma_r2;
-    if options.prior.is_some() {
-        middle += &g_mat * DMatrix::from_diagonal(&DVector::from_vec(prior_var.clone())) * g_mat.transpose();
+    let model_cov = options
+        .prior
+        .map(|_| &a_inv * (&g_mat * DMatrix::from_diagonal(&DVector::from_vec(prior_var.clone())) * g_mat.transpose()) * &a_inv);
+    let mut cov = &a_inv * (&b_mat * sigma_r2) * &a_inv;
+    if let Some(m) = &model_cov {
+        cov += m;
     }
-    let cov = &a_inv * middle * &a_inv;
     let info_inv = a_mat.pseudo_inverse(1e-300).unwrap_or_else(|_| DMatrix::zeros(np, np));
     let base_block = |m: &DMatrix<f64>| Matrix6::from_fn(|i, j| m[(i, j)]);
 
@@ -1101,6 +1103,7 @@ pub fn identify(clasps: &[JointClasp], a: &Chain, b: &Chain, options: &IdentifyO
             sigma_estimated,
             covariance: base_block(&cov),
             crb: base_block(&info_inv) * sigma_r2,
+            model_error: model_cov.as_ref().map(base_block),
         },
         warnings,
         iterations,

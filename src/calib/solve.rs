@@ -308,7 +308,7 @@ pub fn calibrate(pairs: &[ClaspPair], options: &CalibOptions) -> Result<Calibrat
         outliers,
         weights,
         conditioning,
-        uncertainty: Uncertainty { sigma_point_m, sigma_estimated, covariance, crb },
+        uncertainty: Uncertainty { sigma_point_m, sigma_estimated, covariance, crb, model_error: None },
         warnings,
         iterations,
     })

@@ -35,6 +35,9 @@ pub struct Uncertainty {
     pub covariance: Matrix6<f64>,
     /// The Cramér–Rao bound on that covariance for the same noise and clasp geometry.
     pub crb: Matrix6<f64>,
+    /// The part of `covariance` that the stated kinematic prior contributes (the errors of
+    /// kinematic parameters not estimated), if one was given; the rest is the clasp noise's.
+    pub model_error: Option<Matrix6<f64>>,
 }
 
 impl Uncertainty {
@@ -54,10 +57,22 @@ impl Uncertainty {
     pub fn crb_translation_mm_1sigma(&self) -> [f64; 3] {
         std::array::from_fn(|k| self.crb[(k + 3, k + 3)].max(0.0).sqrt() * 1e3)
     }
-    /// `sqrt(trace)` of the estimator's over the CRB's rotation block: 1 for an efficient estimator.
+    /// `sqrt(trace)` of the estimator's noise covariance over the CRB's rotation block: 1 for
+    /// an efficient estimator (the kinematic prior's part is left out: no bound covers it).
     pub fn rotation_efficiency_ratio(&self) -> f64 {
         let t = |m: &Matrix6<f64>| (0..3).map(|k| m[(k, k)]).sum::<f64>();
-        (t(&self.covariance) / t(&self.crb)).sqrt()
+        let noise = self.covariance - self.model_error.unwrap_or_else(Matrix6::zeros);
+        (t(&noise) / t(&self.crb)).sqrt()
+    }
+
+    /// The kinematic prior's share of the 1-sigma: rotation (deg) and translation (mm) per axis.
+    pub fn model_error_1sigma(&self) -> Option<([f64; 3], [f64; 3])> {
+        self.model_error.map(|m| {
+            (
+                std::array::from_fn(|k| m[(k, k)].max(0.0).sqrt().to_degrees()),
+                std::array::from_fn(|k| m[(k + 3, k + 3)].max(0.0).sqrt() * 1e3),
+            )
+        })
     }
 }
 

@@ -196,11 +196,9 @@ pub fn identification_text(id: &Identification, a: &Chain, b: &Chain) -> String 
         id.min_clasps
     );
     for (side, chain, label) in [(Side::A, a, "robot A"), (Side::B, b, "robot B")] {
-        let _ = writeln!(
-            s,
-            "  {label:<22} {:>20} {:>22} {:>24}",
-            "zero offset deg", "link length mm", "compliance urad/(N m)"
-        );
+        let compliance_head = if id.params_asked.compliance { "compliance urad/(N m)" } else { "" };
+        let head = format!("  {label:<22} {:>20} {:>22} {:>24}", "zero offset deg", "link length mm", compliance_head);
+        let _ = writeln!(s, "{}", head.trim_end());
         for (j, cj) in chain.joints().iter().enumerate() {
             let cell = |kind: ParamKind| -> String {
                 match id.params.iter().find(|p| p.param.side == side && p.param.kind == kind && p.param.joint == j) {
@@ -217,14 +215,14 @@ pub fn identification_text(id: &Identification, a: &Chain, b: &Chain) -> String 
                     }
                 }
             };
-            let _ = writeln!(
-                s,
+            let line = format!(
                 "  {:<22} {:>20} {:>22} {:>24}",
                 cj.name,
                 cell(ParamKind::ZeroOffset),
                 cell(ParamKind::LinkLength),
-                cell(ParamKind::Compliance)
+                if id.params_asked.compliance { cell(ParamKind::Compliance) } else { String::new() }
             );
+            let _ = writeln!(s, "{}", line.trim_end());
         }
     }
     if !id.unidentifiable.is_empty() {

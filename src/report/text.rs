@@ -76,7 +76,11 @@ pub fn text_report(c: &Calibration) -> String {
     );
     let outliers: Vec<&str> = c.outliers.iter().map(|&i| c.clasp_ids[i].as_str()).collect();
     let _ = writeln!(s, "  outliers: {}", if outliers.is_empty() { "none".to_string() } else { outliers.join(", ") });
-    let src = if u.sigma_estimated { "estimated from residuals" } else { "given" };
+    let src = match (u.sigma_estimated, u.model_error.is_some()) {
+        (true, true) => "estimated from the residuals less the kinematic prior's expected share",
+        (true, false) => "estimated from residuals",
+        (false, _) => "given",
+    };
     let _ = writeln!(s, "uncertainty (1 sigma; point noise {:.4} mm per axis, {src}):", u.sigma_point_m * 1e3);
     let r = u.rotation_deg_1sigma();
     let t = u.translation_mm_1sigma();
@@ -84,12 +88,19 @@ pub fn text_report(c: &Calibration) -> String {
     let ct = u.crb_translation_mm_1sigma();
     let _ = writeln!(s, "  rotation (deg)    about x {:.5}  y {:.5}  z {:.5}", r[0], r[1], r[2]);
     let _ = writeln!(s, "  translation (mm)  along x {:.4}  y {:.4}  z {:.4}", t[0], t[1], t[2]);
+    if let Some((mr, mt)) = u.model_error_1sigma() {
+        let _ = writeln!(
+            s,
+            "  of which the kinematic prior: rot {:.5} {:.5} {:.5} deg, trans {:.4} {:.4} {:.4} mm",
+            mr[0], mr[1], mr[2], mt[0], mt[1], mt[2]
+        );
+    }
     let _ = writeln!(
         s,
-        "  Cramér–Rao bound  rot {:.5} {:.5} {:.5} deg, trans {:.4} {:.4} {:.4} mm",
+        "  Cramér–Rao bound  rot {:.5} {:.5} {:.5} deg, trans {:.4} {:.4} {:.4} mm (clasp noise only)",
         cr[0], cr[1], cr[2], ct[0], ct[1], ct[2]
     );
-    let _ = writeln!(s, "  method / bound (rotation, rms over axes): {:.3}", u.rotation_efficiency_ratio());
+    let _ = writeln!(s, "  method / bound (rotation, rms over axes, noise part): {:.3}", u.rotation_efficiency_ratio());
     let sv = c.conditioning.singular_values_m;
     let _ = writeln!(
         s,
