@@ -17,7 +17,8 @@ use rand_chacha::ChaCha8Rng;
 
 fn bench(c: &mut Criterion) {
     let scene = handclasp::scene::load_scene(Path::new("scenes/default.toml"), &[]).expect("default scene");
-    let load = |r: &handclasp::scene::RobotSpec| RobotModel::load(&r.arm, Some(&r.tool), &ChainSpec::default()).unwrap();
+    let load =
+        |r: &handclasp::scene::RobotSpec| RobotModel::load(&r.arm, Some(&r.tool), &ChainSpec::default()).unwrap();
     let (a, b) = (load(&scene.a), load(&scene.b));
     let truth = scene.truth_base_a_from_base_b();
     let errors = |offsets_deg: &[f64], lengths_mm: &[f64]| JointCorrections {
@@ -25,8 +26,14 @@ fn bench(c: &mut Criterion) {
         link_lengths_m: lengths_mm.iter().map(|m| m * 1e-3).collect(),
         compliance_rad_per_nm: vec![0.0; 6],
     };
-    let ta = errors(&scene.a.zero_offsets_rad.iter().map(|r| r.to_degrees()).collect::<Vec<_>>(), &[0.0, 0.0, 0.2, 0.05, -0.05, 0.05]);
-    let tb = errors(&scene.b.zero_offsets_rad.iter().map(|r| r.to_degrees()).collect::<Vec<_>>(), &[-0.1, 0.15, -0.1, 0.05, 0.1, -0.05]);
+    let ta = errors(
+        &scene.a.zero_offsets_rad.iter().map(|r| r.to_degrees()).collect::<Vec<_>>(),
+        &[0.0, 0.0, 0.2, 0.05, -0.05, 0.05],
+    );
+    let tb = errors(
+        &scene.b.zero_offsets_rad.iter().map(|r| r.to_degrees()).collect::<Vec<_>>(),
+        &[-0.1, 0.15, -0.1, 0.05, 0.1, -0.05],
+    );
     let mut rng = ChaCha8Rng::seed_from_u64(30);
     let mut clasps = Vec::new();
     while clasps.len() < 30 {

@@ -19,7 +19,8 @@ pub struct Cell {
 
 pub fn default_cell() -> Cell {
     let scene = handclasp::scene::load_scene(std::path::Path::new("scenes/default.toml"), &[]).unwrap();
-    let load = |r: &handclasp::scene::RobotSpec| RobotModel::load(&r.arm, Some(&r.tool), &ChainSpec::default()).unwrap();
+    let load =
+        |r: &handclasp::scene::RobotSpec| RobotModel::load(&r.arm, Some(&r.tool), &ChainSpec::default()).unwrap();
     Cell {
         a: load(&scene.a),
         b: load(&scene.b),
@@ -31,7 +32,13 @@ pub fn default_cell() -> Cell {
 
 /// `n` clasps at random points of the default clasp box, from start configurations whose
 /// wrists are turned at random (so every wrist joint is exercised), noise-free.
-pub fn synthetic_clasps(cell: &Cell, ta: &JointCorrections, tb: &JointCorrections, n: usize, seed: u64) -> Vec<JointClasp> {
+pub fn synthetic_clasps(
+    cell: &Cell,
+    ta: &JointCorrections,
+    tb: &JointCorrections,
+    n: usize,
+    seed: u64,
+) -> Vec<JointClasp> {
     let mut r = rng(seed);
     let mut out = Vec::new();
     while out.len() < n {
@@ -141,7 +148,8 @@ fn noise_free_offsets_and_link_lengths_are_recovered_where_identifiable() {
     };
     // Which parameters the model can determine does not depend on their values: find them,
     // then put the truth's errors only there (a held parameter is absorbed, see above).
-    let opts = IdentifyOptions { params: "joint-offsets,link-lengths".parse::<ParamSet>().unwrap(), ..Default::default() };
+    let opts =
+        IdentifyOptions { params: "joint-offsets,link-lengths".parse::<ParamSet>().unwrap(), ..Default::default() };
     let probe = synthetic_clasps(&cell, &JointCorrections::zero(6), &JointCorrections::zero(6), 30, 3);
     let held = identify(&probe, &cell.a.chain, &cell.b.chain, &opts).unwrap();
     let (mut ta, mut tb) = (ta, tb);
@@ -165,12 +173,27 @@ fn noise_free_offsets_and_link_lengths_are_recovered_where_identifiable() {
             (_, ParamKind::ZeroOffset) => tb.zero_offsets[p.param.joint],
             _ => tb.link_lengths_m[p.param.joint],
         };
-        assert!((p.value - t).abs() < 1e-9, "{:?} {} {:?}: {:.4e} vs {:.4e}", p.param.side, p.joint_name, p.param.kind, p.value, t);
+        assert!(
+            (p.value - t).abs() < 1e-9,
+            "{:?} {} {:?}: {:.4e} vs {:.4e}",
+            p.param.side,
+            p.joint_name,
+            p.param.kind,
+            p.value,
+            t
+        );
     }
     // Held: both first joints' offsets and lengths, both TCP-axis joints' offsets, and (a
     // near-scale of the two arms) one length the others and the base take up.
     let held_names: Vec<&str> = id.unidentifiable.iter().map(|u| u.parameter.as_str()).collect();
-    for name in ["a.shoulder_pan_joint.zero_offset", "a.shoulder_pan_joint.link_length", "a.wrist_3_joint.zero_offset", "b.joint_a1.zero_offset", "b.joint_a1.link_length", "b.joint_a6.zero_offset"] {
+    for name in [
+        "a.shoulder_pan_joint.zero_offset",
+        "a.shoulder_pan_joint.link_length",
+        "a.wrist_3_joint.zero_offset",
+        "b.joint_a1.zero_offset",
+        "b.joint_a1.link_length",
+        "b.joint_a6.zero_offset",
+    ] {
         assert!(held_names.contains(&name), "{name} not in {held_names:?}");
     }
     assert!(held_names.len() <= 8, "{held_names:?}");
@@ -188,7 +211,11 @@ fn coverage(params: &str, prior: bool, n: usize, trials: u64, s_point: f64, kin_
     let (s_off, s_len) = (0.015f64.to_radians(), 0.1e-3);
     let opts = IdentifyOptions {
         params: params.parse::<ParamSet>().unwrap(),
-        prior: prior.then_some(KinematicPrior { zero_offset_sigma_rad: s_off, link_length_sigma_m: s_len, compliance_sigma_rad_per_nm: None }),
+        prior: prior.then_some(KinematicPrior {
+            zero_offset_sigma_rad: s_off,
+            link_length_sigma_m: s_len,
+            compliance_sigma_rad_per_nm: None,
+        }),
         ..Default::default()
     };
     let (mut inside, mut total, mut warned) = (0, 0, 0);
@@ -351,7 +378,15 @@ fn calibrate_identify_writes_the_identified_block_and_corrected_urdfs_that_fk_an
         v["base_a_from_base_b"]["translation_m"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
     let err = (nalgebra::Vector3::new(t[0], t[1], t[2]) - cell.truth.translation.vector).norm();
     assert!(err < 1e-9, "base through the corrected URDFs is off by {err:.3e} m");
-    let fk = handclasp(&["fk", "--urdf", urdf_a.to_str().unwrap(), "--tool", "robots/probe.urdf", "--q", "0,-1.57,1.57,-1.57,-1.57,0"]);
+    let fk = handclasp(&[
+        "fk",
+        "--urdf",
+        urdf_a.to_str().unwrap(),
+        "--tool",
+        "robots/probe.urdf",
+        "--q",
+        "0,-1.57,1.57,-1.57,-1.57,0",
+    ]);
     assert!(fk.status.success(), "fk refuses the corrected URDF: {}", String::from_utf8_lossy(&fk.stderr));
 }
 
@@ -405,7 +440,13 @@ fn noise_free_joint_compliance_is_recovered_from_the_holding_torques() {
     tb.compliance_rad_per_nm = vec![0.0, c, c, 0.0, 0.0, 0.0];
     // the synthetic readings put the link values where the truth's offsets and lengths need
     // them; the gearbox then winds up by compliance x holding torque on top
-    let mut clasps = synthetic_clasps(&cell, &JointCorrections { compliance_rad_per_nm: vec![0.0; 6], ..ta.clone() }, &JointCorrections { compliance_rad_per_nm: vec![0.0; 6], ..tb.clone() }, 30, 11);
+    let mut clasps = synthetic_clasps(
+        &cell,
+        &JointCorrections { compliance_rad_per_nm: vec![0.0; 6], ..ta.clone() },
+        &JointCorrections { compliance_rad_per_nm: vec![0.0; 6], ..tb.clone() },
+        30,
+        11,
+    );
     for k in &mut clasps {
         let (tau_a, tau_b) = (ga.holding_torques(&k.q_a, &g_a), gb.holding_torques(&k.q_b, &g_b));
         // encoder = link + c tau (tau evaluated at the link values, as the model does)
@@ -413,7 +454,8 @@ fn noise_free_joint_compliance_is_recovered_from_the_holding_torques() {
         k.q_b = k.q_b.iter().zip(&tau_b).zip(&tb.compliance_rad_per_nm).map(|((q, t), c)| q + c * t).collect();
         k.torques = Some((tau_a, tau_b));
     }
-    let opts = IdentifyOptions { params: "joint-offsets,joint-compliance".parse::<ParamSet>().unwrap(), ..Default::default() };
+    let opts =
+        IdentifyOptions { params: "joint-offsets,joint-compliance".parse::<ParamSet>().unwrap(), ..Default::default() };
     let id = identify(&clasps, &cell.a.chain, &cell.b.chain, &opts).unwrap();
     let (rot, trans) = handclasp::calib::forms::transform_error(&id.calibration.base_a_from_base_b, &cell.truth);
     assert!(rot < 1e-9 && trans < 1e-9, "base {rot:.3e} rad {trans:.3e} m");

@@ -29,7 +29,9 @@
 //! share `tr(Sigma_u J_u^T P_perp J_u)` is taken out of the residual sum before the point
 //! noise is estimated from it.
 
-use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Matrix6, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{
+    DMatrix, DVector, Isometry3, Matrix3, Matrix6, Point3, Rotation3, Translation3, UnitQuaternion, Vector3,
+};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -144,10 +146,10 @@ impl std::fmt::Display for ParamSet {
             (self.link_lengths, "link-lengths"),
             (self.compliance, "joint-compliance"),
         ]
-            .iter()
-            .filter(|(on, _)| *on)
-            .map(|(_, w)| *w)
-            .collect();
+        .iter()
+        .filter(|(on, _)| *on)
+        .map(|(_, w)| *w)
+        .collect();
         f.write_str(if words.is_empty() { "none" } else { "" })?;
         f.write_str(&words.join(","))
     }
@@ -372,7 +374,8 @@ impl State {
         let omega = Vector3::new(delta[0], delta[1], delta[2]);
         let dt = Vector3::new(delta[3], delta[4], delta[5]);
         let rot = UnitQuaternion::from_rotation_matrix(&Rotation3::new(omega)) * self.x.rotation;
-        let mut s = State { x: Isometry3::from_parts(Translation3::from(self.x.translation.vector + dt), rot), ..self.clone() };
+        let mut s =
+            State { x: Isometry3::from_parts(Translation3::from(self.x.translation.vector + dt), rot), ..self.clone() };
         for (k, p) in params.iter().enumerate() {
             s.add(p, delta[6 + k]);
         }
@@ -381,7 +384,13 @@ impl State {
 }
 
 /// Residuals and the Jacobian (3 rows a clasp; columns: base 6, then `params`) at `s`.
-fn linearise(clasps: &[JointClasp], a: &Chain, b: &Chain, s: &State, params: &[Param]) -> (Vec<Vector3<f64>>, DMatrix<f64>) {
+fn linearise(
+    clasps: &[JointClasp],
+    a: &Chain,
+    b: &Chain,
+    s: &State,
+    params: &[Param],
+) -> (Vec<Vector3<f64>>, DMatrix<f64>) {
     let ca = a.corrected(&s.ca);
     let cb = b.corrected(&s.cb);
     let r = s.x.rotation.to_rotation_matrix().into_inner();
@@ -506,17 +515,24 @@ fn cost(res: &[Vector3<f64>], use_: &[bool], loss: Loss, scale: f64) -> f64 {
     res.iter().zip(use_).filter(|(_, u)| **u).map(|(r, _)| scale * scale * loss.rho(r.norm() / scale)).sum()
 }
 
+/// The readings and the two nominal chains.
+#[derive(Clone, Copy)]
+struct Problem<'a> {
+    clasps: &'a [JointClasp],
+    a: &'a Chain,
+    b: &'a Chain,
+}
+
 /// Robust LM at a fixed scale on the clasps in `use_`: returns the state and the iterations.
 fn solve_lm(
-    clasps: &[JointClasp],
-    a: &Chain,
-    b: &Chain,
+    pb: Problem<'_>,
     mut s: State,
     params: &[Param],
     use_: &[bool],
     scale: f64,
     options: &RefineOptions,
 ) -> Result<(State, usize), CalibError> {
+    let Problem { clasps, a, b } = pb;
     let loss = options.loss;
     let mut lambda = 1e-6;
     let (mut res, mut jac) = linearise(clasps, a, b, &s, params);
@@ -576,7 +592,9 @@ fn solve_lm(
 fn check_clasps(clasps: &[JointClasp], a: &Chain, b: &Chain) -> Result<(), CalibError> {
     for c in clasps {
         for (who, chain, q) in [("A", a, &c.q_a), ("B", b, &c.q_b)] {
-            chain.check_q(q).map_err(|e| CalibError::BadReadings { clasp: c.id.clone(), message: format!("robot {who}: {e}") })?;
+            chain
+                .check_q(q)
+                .map_err(|e| CalibError::BadReadings { clasp: c.id.clone(), message: format!("robot {who}: {e}") })?;
         }
     }
     Ok(())
@@ -606,7 +624,11 @@ fn generic_clasps(clasps: &[JointClasp], a: &Chain, b: &Chain, x: &Isometry3<f64
             .iter()
             .zip(a.joints())
             .enumerate()
-            .map(|(i, (q, j))| if i + 3 >= a.dof() { (q + rng.random_range(-0.5..0.5)).clamp(j.lower, j.upper) } else { *q })
+            .map(
+                |(i, (q, j))| {
+                    if i + 3 >= a.dof() { (q + rng.random_range(-0.5..0.5)).clamp(j.lower, j.upper) } else { *q }
+                },
+            )
             .collect();
         if let Some(q_a) = crate::kinematics::reach(a, &p, &start) {
             // the load of the clasp it was drawn near: close enough to judge what is determinable
@@ -683,7 +705,11 @@ fn reason(
     let on_base = combination(jac, k, &base_cols);
     let base_fit = (DMatrix::from_fn(jac.nrows(), 6, |i, j| jac[(i, j)]) * &on_base - col).norm() / col.norm();
     if base_fit <= INDEPENDENT_MIN {
-        let first = if p.joint == 0 { format!(": robot {robot}'s first joint carries all its points rigidly") } else { String::new() };
+        let first = if p.joint == 0 {
+            format!(": robot {robot}'s first joint carries all its points rigidly")
+        } else {
+            String::new()
+        };
         let omega = Vector3::new(on_base[0], on_base[1], on_base[2]) * per_unit;
         let shift = Vector3::new(on_base[3], on_base[4], on_base[5]) * per_unit;
         return if omega.norm() > 1e-12 {
@@ -800,7 +826,7 @@ fn incomplete_beta(x: f64, a: f64, b: f64) -> f64 {
 
 /// Upper tail `P(F > f)` of the F distribution with `d1`, `d2` degrees of freedom.
 pub fn f_distribution_tail(f: f64, d1: f64, d2: f64) -> f64 {
-    if !(f > 0.0) {
+    if f.is_nan() || f <= 0.0 {
         return 1.0;
     }
     incomplete_beta(d2 / (d2 + d1 * f), d2 / 2.0, d1 / 2.0)
@@ -814,14 +840,22 @@ pub const RESIDUAL_TEST_P: f64 = 1e-3;
 /// Starts from the base-only refined solution on the nominal models; holds at zero (and
 /// reports) every parameter the clasps cannot determine; refuses too few clasps for the
 /// parameters the model can determine.
-pub fn identify(clasps: &[JointClasp], a: &Chain, b: &Chain, options: &IdentifyOptions) -> Result<Identification, CalibError> {
+pub fn identify(
+    clasps: &[JointClasp],
+    a: &Chain,
+    b: &Chain,
+    options: &IdentifyOptions,
+) -> Result<Identification, CalibError> {
     check_clasps(clasps, a, b)?;
     if options.params.compliance {
         for c in clasps {
             match &c.torques {
                 Some((ta, tb)) if ta.len() == a.dof() && tb.len() == b.dof() => {
                     if let Some(v) = ta.iter().chain(tb).find(|v| !v.is_finite()) {
-                        return Err(CalibError::BadReadings { clasp: c.id.clone(), message: format!("joint torque {v} is not finite") });
+                        return Err(CalibError::BadReadings {
+                            clasp: c.id.clone(),
+                            message: format!("joint torque {v} is not finite"),
+                        });
                     }
                 }
                 _ => {
@@ -857,10 +891,15 @@ pub fn identify(clasps: &[JointClasp], a: &Chain, b: &Chain, options: &IdentifyO
             )
         })
         .collect();
-    let base_options = super::CalibOptions { method: Method::Refined, sigma_point_m: options.sigma_point_m, refine: options.refine };
+    let base_options =
+        super::CalibOptions { method: Method::Refined, sigma_point_m: options.sigma_point_m, refine: options.refine };
     let base_only = calibrate(&nominal_pairs, &base_options)?;
     let n = clasps.len();
-    let zero = State { x: base_only.base_a_from_base_b, ca: JointCorrections::zero(a.dof()), cb: JointCorrections::zero(b.dof()) };
+    let zero = State {
+        x: base_only.base_a_from_base_b,
+        ca: JointCorrections::zero(a.dof()),
+        cb: JointCorrections::zero(b.dof()),
+    };
 
     // Structural identifiability at generic configurations, then at these clasps.
     let cands = universe(a, b, options.params);
@@ -889,7 +928,7 @@ pub fn identify(clasps: &[JointClasp], a: &Chain, b: &Chain, options: &IdentifyO
         let sq = RefineOptions { loss: Loss::Squared, ..options.refine };
         let sigma_r = match options.sigma_point_m {
             Some(sp) => sp * std::f64::consts::SQRT_2,
-            None => match solve_lm(clasps, a, b, zero.clone(), &all_kept, &vec![true; n], 1.0, &sq) {
+            None => match solve_lm(Problem { clasps, a, b }, zero.clone(), &all_kept, &vec![true; n], 1.0, &sq) {
                 Ok((fit, _)) => {
                     let (res, _) = linearise(clasps, a, b, &fit, &[]);
                     let dof = (3 * n) as f64 - (6 + all_kept.len()) as f64;
@@ -935,7 +974,7 @@ pub fn identify(clasps: &[JointClasp], a: &Chain, b: &Chain, options: &IdentifyO
         iterations = base_only.iterations;
     }
     for _round in 0..if kept.is_empty() { 0 } else { 20 } {
-        let (next, it) = solve_lm(clasps, a, b, s.clone(), &kept, &use_, scale, &options.refine)?;
+        let (next, it) = solve_lm(Problem { clasps, a, b }, s.clone(), &kept, &use_, scale, &options.refine)?;
         iterations += it;
         s = next;
         let (res, _) = linearise(clasps, a, b, &s, &kept);
@@ -1006,9 +1045,9 @@ pub fn identify(clasps: &[JointClasp], a: &Chain, b: &Chain, options: &IdentifyO
         }
     };
     let sigma_r2 = 2.0 * sigma_point_m * sigma_point_m;
-    let model_cov = options
-        .prior
-        .map(|_| &a_inv * (&g_mat * DMatrix::from_diagonal(&DVector::from_vec(prior_var.clone())) * g_mat.transpose()) * &a_inv);
+    let model_cov = options.prior.map(|_| {
+        &a_inv * (&g_mat * DMatrix::from_diagonal(&DVector::from_vec(prior_var.clone())) * g_mat.transpose()) * &a_inv
+    });
     let mut cov = &a_inv * (&b_mat * sigma_r2) * &a_inv;
     if let Some(m) = &model_cov {
         cov += m;
@@ -1026,7 +1065,11 @@ pub fn identify(clasps: &[JointClasp], a: &Chain, b: &Chain, options: &IdentifyO
     if let Some(t) = residual_test
         && t.p_value < RESIDUAL_TEST_P
     {
-        warnings.push(Warning::UnmodelledKinematics { f: t.f, p_value: t.p_value, rss_ratio: t.rss_identified / t.rss_base_only });
+        warnings.push(Warning::UnmodelledKinematics {
+            f: t.f,
+            p_value: t.p_value,
+            rss_ratio: t.rss_identified / t.rss_base_only,
+        });
     }
 
     // Reasons for the held parameters.
@@ -1123,7 +1166,13 @@ pub fn identify(clasps: &[JointClasp], a: &Chain, b: &Chain, options: &IdentifyO
 }
 
 /// The nested-model F test: base only against every identifiable offset and length.
-fn residual_test(clasps: &[JointClasp], a: &Chain, b: &Chain, zero: &State, options: &IdentifyOptions) -> Option<ResidualTest> {
+fn residual_test(
+    clasps: &[JointClasp],
+    a: &Chain,
+    b: &Chain,
+    zero: &State,
+    options: &IdentifyOptions,
+) -> Option<ResidualTest> {
     let cands = universe(a, b, ParamSet { zero_offsets: true, link_lengths: true, compliance: false });
     let idx: Vec<usize> = (6..6 + cands.len()).collect();
     let (res0, jac0) = linearise(clasps, a, b, zero, &cands);
@@ -1135,12 +1184,18 @@ fn residual_test(clasps: &[JointClasp], a: &Chain, b: &Chain, zero: &State, opti
         return None;
     }
     let opts = RefineOptions { loss: Loss::Squared, ..options.refine };
-    let (s1, _) = solve_lm(clasps, a, b, zero.clone(), &kept, &vec![true; n], 1.0, &opts).ok()?;
+    let (s1, _) = solve_lm(Problem { clasps, a, b }, zero.clone(), &kept, &vec![true; n], 1.0, &opts).ok()?;
     let (res1, _) = linearise(clasps, a, b, &s1, &[]);
     let rss0: f64 = res0.iter().map(|r| r.norm_squared()).sum();
     let rss1: f64 = res1.iter().map(|r| r.norm_squared()).sum();
     let d1 = kept.len() as f64;
     let d2 = dof1 as f64;
     let f = ((rss0 - rss1).max(0.0) / d1) / (rss1 / d2).max(1e-300);
-    Some(ResidualTest { rss_base_only: rss0, rss_identified: rss1, added: kept.len(), f, p_value: f_distribution_tail(f, d1, d2) })
+    Some(ResidualTest {
+        rss_base_only: rss0,
+        rss_identified: rss1,
+        added: kept.len(),
+        f,
+        p_value: f_distribution_tail(f, d1, d2),
+    })
 }

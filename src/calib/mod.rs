@@ -23,7 +23,7 @@ pub use error::{CalibError, Degeneracy};
 pub use gan_dai::{gan_dai, preliminary_rotation};
 pub use horn::horn;
 pub use identify::{
-    INDEPENDENT_MIN, IdentifyOptions, Identification, JointClasp, KinematicPrior, Param, ParamEstimate, ParamKind,
+    INDEPENDENT_MIN, Identification, IdentifyOptions, JointClasp, KinematicPrior, Param, ParamEstimate, ParamKind,
     ParamSet, RESIDUAL_TEST_P, ResidualTest, Side, Unidentifiable, f_distribution_tail, identify, param_name,
 };
 pub use problem::{COINCIDENT_M, ClaspPair, Conditioning, DEGENERATE_RELATIVE, NEAR_DEGENERATE_CONDITION};

@@ -121,10 +121,8 @@ fn parse_params(s: &str) -> Result<ParamSet, String> {
 pub struct Vec3Arg(pub [f64; 3]);
 
 fn parse_vec3(s: &str) -> Result<Vec3Arg, String> {
-    let v: Vec<f64> = s
-        .split(',')
-        .map(|x| x.trim().parse::<f64>().map_err(|e| format!("`{x}`: {e}")))
-        .collect::<Result<_, _>>()?;
+    let v: Vec<f64> =
+        s.split(',').map(|x| x.trim().parse::<f64>().map_err(|e| format!("`{x}`: {e}"))).collect::<Result<_, _>>()?;
     match v.as_slice() {
         [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok(Vec3Arg([*x, *y, *z])),
         _ => Err(format!("expected three finite numbers X,Y,Z, got `{s}`")),
@@ -138,7 +136,10 @@ fn parse_method(s: &str) -> Result<Method, String> {
 impl CalibrateArgs {
     /// The kinematic prior these flags state (either sigma may be left out: 0).
     pub fn prior(&self) -> anyhow::Result<Option<KinematicPrior>> {
-        if self.offset_sigma_deg.is_none() && self.link_sigma_mm.is_none() && self.compliance_sigma_urad_per_nm.is_none() {
+        if self.offset_sigma_deg.is_none()
+            && self.link_sigma_mm.is_none()
+            && self.compliance_sigma_urad_per_nm.is_none()
+        {
             return Ok(None);
         }
         for (flag, v) in [
@@ -243,20 +244,21 @@ fn run_identification(args: &CalibrateArgs, readings_path: &std::path::Path) -> 
             .with_context(|| format!("{}: calibration refused", readings_path.display()))?;
         let q: Vec<(&[f64], &[f64])> = clasps.iter().map(|c| (c.q_a.as_slice(), c.q_b.as_slice())).collect();
         let g = nalgebra::Vector3::from(args.gravity_a.0);
-        let tau =
-            clasp_holding_torques(&GravityModel::new(&a), &GravityModel::new(&b), &q, &g, &first.base_a_from_base_b.rotation);
+        let tau = clasp_holding_torques(
+            &GravityModel::new(&a),
+            &GravityModel::new(&b),
+            &q,
+            &g,
+            &first.base_a_from_base_b.rotation,
+        );
         drop(q);
         for (c, t) in clasps.iter_mut().zip(tau) {
             c.torques = Some(t);
         }
     }
     let base = args.options()?;
-    let options = IdentifyOptions {
-        params,
-        sigma_point_m: base.sigma_point_m,
-        prior: args.prior()?,
-        refine: base.refine,
-    };
+    let options =
+        IdentifyOptions { params, sigma_point_m: base.sigma_point_m, prior: args.prior()?, refine: base.refine };
     let id = identify(&clasps, &a.chain, &b.chain, &options)
         .with_context(|| format!("{}: calibration refused", readings_path.display()))?;
     print!("{}", text_report(&id.calibration));

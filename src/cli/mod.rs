@@ -59,7 +59,7 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Calibrate base_a_from_base_b from clasp point pairs or joint readings.
-    Calibrate(CalibrateArgs),
+    Calibrate(Box<CalibrateArgs>),
     /// Forward kinematics of one robot (check a URDF against the pendant).
     Fk(FkArgs),
     /// Run a scene in the physics testbed and calibrate from its readings.

@@ -383,7 +383,11 @@ pub struct JointCorrections {
 impl JointCorrections {
     /// No correction for a chain of `dof` joints.
     pub fn zero(dof: usize) -> JointCorrections {
-        JointCorrections { zero_offsets: vec![0.0; dof], link_lengths_m: vec![0.0; dof], compliance_rad_per_nm: vec![0.0; dof] }
+        JointCorrections {
+            zero_offsets: vec![0.0; dof],
+            link_lengths_m: vec![0.0; dof],
+            compliance_rad_per_nm: vec![0.0; dof],
+        }
     }
 
     /// The link-side joint values at encoder readings `q` under holding torques `tau` (empty:

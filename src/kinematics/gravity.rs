@@ -52,7 +52,8 @@ impl GravityModel {
             let sub_q: Vec<f64> = mc.arm_index.iter().map(|i| i.map_or(0.0, |i| q[i])).collect();
             let com = mc.chain.base_from_tip(&sub_q) * Point3::from(mc.com);
             let weight = gravity_in_base * mc.mass;
-            for ((i, (axis, point)), j) in mc.arm_index.iter().zip(mc.chain.joint_frames(&sub_q)).zip(mc.chain.joints()) {
+            for ((i, (axis, point)), j) in mc.arm_index.iter().zip(mc.chain.joint_frames(&sub_q)).zip(mc.chain.joints())
+            {
                 if let Some(i) = i {
                     // the generalised gravity force of this mass on joint i, and the torque that holds it
                     tau[*i] -= match j.kind {

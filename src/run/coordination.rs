@@ -83,19 +83,23 @@ pub struct CoordinationError {
 pub fn held_out_points(scene: &Scene) -> Vec<Isometry3<f64>> {
     let (min, max) = match &scene.clasps {
         ClaspTargets::Generated { min, max, .. } => (*min, *max),
-        ClaspTargets::Explicit(targets) => targets.iter().fold(
-            (Point3::from([f64::INFINITY; 3]), Point3::from([f64::NEG_INFINITY; 3])),
-            |(lo, hi), (p, _)| (lo.inf(p), hi.sup(p)),
-        ),
+        ClaspTargets::Explicit(targets) => targets
+            .iter()
+            .fold((Point3::from([f64::INFINITY; 3]), Point3::from([f64::NEG_INFINITY; 3])), |(lo, hi), (p, _)| {
+                (lo.inf(p), hi.sup(p))
+            }),
     };
     let mut rng = ChaCha8Rng::seed_from_u64(scene.seed ^ 0x4845_4c44_4f55_5453);
     let tilt_max = scene.limits.probe_tilt_rad;
     let b_base = scene.nominal_base_a_from_base_b.translation.vector;
     (0..scene.calibration.held_out_points)
         .map(|_| {
-            let p = Point3::from(Vector3::from_fn(|k, _| {
-                if max[k] > min[k] { rng.random_range(min[k]..max[k]) } else { min[k] }
-            }));
+            let p =
+                Point3::from(Vector3::from_fn(
+                    |k, _| {
+                        if max[k] > min[k] { rng.random_range(min[k]..max[k]) } else { min[k] }
+                    },
+                ));
             let tilt = if tilt_max > 0.0 {
                 (rng.random_range(-tilt_max..tilt_max), rng.random_range(-tilt_max..tilt_max))
             } else {
@@ -116,7 +120,10 @@ pub fn coordination_error(
     poses: &[Isometry3<f64>],
 ) -> CoordinationError {
     let full = IkOptions { orientation_weight: 0.5, tolerance_m: 1e-10, tolerance_rad: 1e-9, ..Default::default() };
-    let flip = Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI));
+    let flip = Isometry3::from_parts(
+        Translation3::identity(),
+        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI),
+    );
     let mut d = Vec::with_capacity(poses.len());
     for pose in poses {
         let ra = solve_ik(model.a, pose, a.home, &full);

@@ -12,7 +12,8 @@ use std::time::Instant;
 use nalgebra::Isometry3;
 
 use crate::calib::{
-    CalibOptions, Calibration, ClaspPair, Identification, IdentifyOptions, JointClasp, Method, calibrate, forms, identify,
+    CalibOptions, Calibration, ClaspPair, Identification, IdentifyOptions, JointClasp, Method, calibrate, forms,
+    identify,
 };
 use crate::data::{ClaspReading, JointReadings};
 use crate::kinematics::pairs_from_readings;
@@ -246,9 +247,12 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
         // the identified compliance times the URDF masses' holding torques (B's gravity
         // through the identified base), as the program would predict the wind-up
         let g_b_est = x.rotation.inverse() * g_a;
-        let (ka, kb) = (&identification.corrections_a.compliance_rad_per_nm, &identification.corrections_b.compliance_rad_per_nm);
+        let (ka, kb) =
+            (&identification.corrections_a.compliance_rad_per_nm, &identification.corrections_b.compliance_rad_per_nm);
         let wind_a = |q: &[f64]| -> Vec<f64> { hold_a(q).iter().zip(ka).map(|(t, c)| t * c).collect() };
-        let wind_b = |q: &[f64]| -> Vec<f64> { cell.b.gravity_torques(q, &g_b_est).iter().zip(kb).map(|(t, c)| t * c).collect() };
+        let wind_b = |q: &[f64]| -> Vec<f64> {
+            cell.b.gravity_torques(q, &g_b_est).iter().zip(kb).map(|(t, c)| t * c).collect()
+        };
         let compliant = scene.calibration.identify.compliance;
         let model = CellModel {
             a: &ca,

@@ -96,7 +96,9 @@ pub fn run_json(scene: &Scene, r: &RunResult) -> Value {
         let by_model: serde_json::Map<String, Value> = r
             .error_by_model
             .iter()
-            .map(|(m, e)| (m.to_string(), json!({ "translation_mm": e.translation_mm, "rotation_deg": e.rotation_deg })))
+            .map(|(m, e)| {
+                (m.to_string(), json!({ "translation_mm": e.translation_mm, "rotation_deg": e.rotation_deg }))
+            })
             .collect();
         o.insert("errors_by_model".into(), Value::Object(by_model));
         let coord = |c: &crate::run::CoordinationError| json!({ "rms": c.rms_mm, "max": c.max_mm, "points": c.points });
@@ -206,7 +208,11 @@ pub fn run_report(scene: &Scene, r: &RunResult) -> String {
         );
     }
     for (m, e) in &r.error_by_model {
-        let _ = writeln!(s, "  model {m:<10} translation {:>8.4} mm   rotation {:>8.5} deg", e.translation_mm, e.rotation_deg);
+        let _ = writeln!(
+            s,
+            "  model {m:<10} translation {:>8.4} mm   rotation {:>8.5} deg",
+            e.translation_mm, e.rotation_deg
+        );
     }
     for (m, c) in &r.coordination {
         let _ = writeln!(

@@ -678,10 +678,8 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
             "controller.finger_sync_stiffness",
             k.finger_sync_stiffness.unwrap_or(5.0 * k.finger_stiffness),
         )?,
-        finger_sync_damping: c.non_negative(
-            "controller.finger_sync_damping",
-            k.finger_sync_damping.unwrap_or(2.5 * k.finger_damping),
-        )?,
+        finger_sync_damping: c
+            .non_negative("controller.finger_sync_damping", k.finger_sync_damping.unwrap_or(2.5 * k.finger_damping))?,
         finger_open_m: c.non_negative("controller.finger_open_m", k.finger_open_m)?,
         finger_speed_m_s: c.positive("controller.finger_speed_m_s", k.finger_speed_m_s)?,
     };
@@ -761,7 +759,9 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
         let prior = match (cf.joint_offset_sigma_deg, cf.link_length_sigma_mm, cf.joint_compliance_sigma_urad_per_nm) {
             (None, None, None) => None,
             (o, l, k) => Some(crate::calib::KinematicPrior {
-                zero_offset_sigma_rad: c.non_negative("calibration.joint_offset_sigma_deg", o.unwrap_or(0.0))?.to_radians(),
+                zero_offset_sigma_rad: c
+                    .non_negative("calibration.joint_offset_sigma_deg", o.unwrap_or(0.0))?
+                    .to_radians(),
                 link_length_sigma_m: c.non_negative("calibration.link_length_sigma_mm", l.unwrap_or(0.0))? * 1e-3,
                 compliance_sigma_rad_per_nm: k
                     .map(|k| c.non_negative("calibration.joint_compliance_sigma_urad_per_nm", k).map(|k| k * 1e-6))

@@ -71,7 +71,6 @@ struct CartesianFloat {
     damping: f64,
 }
 
-
 /// A finger on its spring.
 #[derive(Debug, Clone)]
 pub struct Finger {
@@ -440,7 +439,8 @@ impl Cell {
             if let Some(grip) = robot.grip_force_n {
                 for f in &robot.fingers {
                     let (finger, palm, axis) = f.bodies;
-                    let Some((rot, com)) = self.world.bodies.get(finger).map(|b| (b.position().rotation, b.center_of_mass()))
+                    let Some((rot, com)) =
+                        self.world.bodies.get(finger).map(|b| (b.position().rotation, b.center_of_mass()))
                     else {
                         continue;
                     };
