@@ -8,8 +8,10 @@
   ball; how far it is pulled in depends on friction, grip force and the arm's compliance,
   and under load it slips along the grooves. The clasp centre, 100 mm out of
   the flange, is the TCP (leaf `clasp_tcp`). At finger position 0.025 m the grooves touch a
-  centred ball; the testbed commands the fingers past that on a spring, so the grip force is
-  stiffness x overshoot. Limits 0 .. 0.032 m, 40 N, 0.1 m/s.
+  centred ball; once both touch, the testbed pushes each finger with the grip force (a
+  force-controlled drive) and a stiff servo holds the two at their mean position. Groove
+  walls 36 mm long (26 mm on the mouth side of finger 2, where the probe's stem passes).
+  Limits 0 .. 0.042 m, 40 N, 0.1 m/s.
   Masses: aluminium palm 0.35 kg, fingers 0.05 kg each (estimated).
 -->
 <robot name="clasp_gripper">
