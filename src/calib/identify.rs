@@ -1113,43 +1113,32 @@ pub fn identify(
     let mut singular_values: Vec<f64> = scaled.svd(false, false).singular_values.iter().copied().collect();
     singular_values.sort_by(|x, y| y.total_cmp(x));
 
-    if kept.is_empty() && options.prior.is_none() {
-        let mut calibration = base_only;
-        calibration.warnings = warnings;
-        return Ok(Identification {
-            calibration,
-            params_asked: options.params,
-            params,
-            corrections_a: s.ca,
-            corrections_b: s.cb,
-            singular_values,
-            unidentifiable,
-            min_clasps,
-            prior: None,
-            residual_test,
-        });
-    }
-    let (res_final, _) = linearise(clasps, a, b, &s, &[]);
-    let normalized_residuals = res_final.iter().map(|r| r.norm() / scale).collect();
-    let outliers = (0..n).filter(|&i| flags[i]).collect();
-    let calibration = Calibration {
-        method: Method::Refined,
-        base_a_from_base_b: s.x,
-        clasp_ids: clasps.iter().map(|c| c.id.clone()).collect(),
-        residuals_m: res_final,
-        normalized_residuals,
-        outliers,
-        weights: robust,
-        conditioning: base_only.conditioning,
-        uncertainty: Uncertainty {
-            sigma_point_m,
-            sigma_estimated,
-            covariance: base_block(&cov),
-            crb: base_block(&info_inv) * sigma_r2,
-            model_error: model_cov.as_ref().map(base_block),
-        },
-        warnings,
-        iterations,
+    let calibration = if kept.is_empty() && options.prior.is_none() {
+        // base only, nothing to add: the refined calibration as `calibrate` gives it
+        Calibration { warnings, ..base_only }
+    } else {
+        let (res_final, _) = linearise(clasps, a, b, &s, &[]);
+        let normalized_residuals = res_final.iter().map(|r| r.norm() / scale).collect();
+        let outliers = (0..n).filter(|&i| flags[i]).collect();
+        Calibration {
+            method: Method::Refined,
+            base_a_from_base_b: s.x,
+            clasp_ids: clasps.iter().map(|c| c.id.clone()).collect(),
+            residuals_m: res_final,
+            normalized_residuals,
+            outliers,
+            weights: robust,
+            conditioning: base_only.conditioning,
+            uncertainty: Uncertainty {
+                sigma_point_m,
+                sigma_estimated,
+                covariance: base_block(&cov),
+                crb: base_block(&info_inv) * sigma_r2,
+                model_error: model_cov.as_ref().map(base_block),
+            },
+            warnings,
+            iterations,
+        }
     };
     Ok(Identification {
         calibration,
