@@ -411,6 +411,9 @@ fn identification_refuses_bad_requests_with_clear_errors() {
     let (code, err) = run(&["--identify", "joint-angles"]);
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("unknown parameter set `joint-angles`"), "{err}");
+    let (code, err) = run(&["--joint-stiffness-nm-per-rad=-5"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("--joint-stiffness-nm-per-rad must be a positive number"), "{err}");
     let (code, err) = run(&["--offset-sigma-deg=-1"]);
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("--offset-sigma-deg"), "{err}");

@@ -470,12 +470,12 @@ fn a_gripper_without_fingers_is_bad_input_not_a_panic() {
 #[test]
 fn identification_in_the_identify_scene_lowers_the_coordination_error() {
     // scenes/identify.toml: the default cell with 30 clasps, joint offsets and link lengths
-    // identified. On held-out clasp-like poses (never calibrated on) both robots are sent to
-    // the same point through each model; the true TCPs' distance is the coordination error.
-    // Measured at seeds 1-3: identified 0.058 / 0.059 / 0.079 mm, base-only 0.184 / 0.150 /
-    // 0.171 mm. The identified model must stay under 0.15 mm and at least halve the error at
-    // every seed (what is left is mostly the gearboxes' load-dependent wind-up, which offsets
-    // and lengths cannot represent).
+    // identified (the gearbox wind-up taken out with a datasheet stiffness 25% off the
+    // simulated one). On held-out clasp-like poses (never calibrated on) both robots are sent
+    // to the same point through each model; the true TCPs' distance is the coordination
+    // error. Measured at seeds 1-3: identified 0.027 / 0.032 / 0.031 mm, base-only 0.203 /
+    // 0.180 / 0.219 mm. The identified model must stay under 0.15 mm and be at least 3 times
+    // better at every seed.
     for seed in 1..=3u64 {
         let s = seed.to_string();
         let scene = load_scene(Path::new("scenes/identify.toml"), &[("seed".to_string(), s)]).unwrap();
@@ -486,7 +486,7 @@ fn identification_in_the_identify_scene_lowers_the_coordination_error() {
         eprintln!("seed {seed}: coordination base-only {:.3} mm, identified {:.3} mm", base.rms_mm, id.rms_mm);
         assert!(id.points >= 30, "seed {seed}: {} held-out poses reached", id.points);
         assert!(id.rms_mm <= 0.15, "seed {seed}: identified coordination {:.3} mm", id.rms_mm);
-        assert!(base.rms_mm >= 2.0 * id.rms_mm, "seed {seed}: {:.3} vs {:.3} mm", base.rms_mm, id.rms_mm);
+        assert!(base.rms_mm >= 3.0 * id.rms_mm, "seed {seed}: {:.3} vs {:.3} mm", base.rms_mm, id.rms_mm);
         let held: Vec<&str> = r.identification.unidentifiable.iter().map(|u| u.parameter.as_str()).collect();
         assert!(held.contains(&"a.shoulder_pan_joint.zero_offset"), "{held:?}");
     }

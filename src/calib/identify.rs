@@ -189,6 +189,10 @@ pub struct IdentifyOptions {
     pub sigma_point_m: Option<f64>,
     /// The prior of the parameters not estimated, for the model-error term.
     pub prior: Option<KinematicPrior>,
+    /// A known compliance of every joint of both robots (rad per N m: one over a datasheet's
+    /// gearbox stiffness): the wind-up it gives under the clasps' holding torques is taken
+    /// out of the readings, and with `joint-compliance` in the set the estimate starts there.
+    pub known_compliance_rad_per_nm: Option<f64>,
     /// Loss and limits (as the `refined` method).
     pub refine: RefineOptions,
 }
@@ -199,6 +203,7 @@ impl Default for IdentifyOptions {
             params: ParamSet { zero_offsets: true, link_lengths: false, compliance: false },
             sigma_point_m: None,
             prior: None,
+            known_compliance_rad_per_nm: None,
             refine: RefineOptions::default(),
         }
     }
@@ -847,7 +852,12 @@ pub fn identify(
     options: &IdentifyOptions,
 ) -> Result<Identification, CalibError> {
     check_clasps(clasps, a, b)?;
-    if options.params.compliance {
+    if let Some(c) = options.known_compliance_rad_per_nm
+        && !(c.is_finite() && c >= 0.0)
+    {
+        return Err(CalibError::BadPrior(format!("known joint compliance {c} rad/(N m)")));
+    }
+    if options.params.compliance || options.known_compliance_rad_per_nm.is_some() {
         for c in clasps {
             match &c.torques {
                 Some((ta, tb)) if ta.len() == a.dof() && tb.len() == b.dof() => {
@@ -895,11 +905,11 @@ pub fn identify(
         super::CalibOptions { method: Method::Refined, sigma_point_m: options.sigma_point_m, refine: options.refine };
     let base_only = calibrate(&nominal_pairs, &base_options)?;
     let n = clasps.len();
-    let zero = State {
-        x: base_only.base_a_from_base_b,
-        ca: JointCorrections::zero(a.dof()),
-        cb: JointCorrections::zero(b.dof()),
+    let start = |dof: usize| JointCorrections {
+        compliance_rad_per_nm: vec![options.known_compliance_rad_per_nm.unwrap_or(0.0); dof],
+        ..JointCorrections::zero(dof)
     };
+    let zero = State { x: base_only.base_a_from_base_b, ca: start(a.dof()), cb: start(b.dof()) };
 
     // Structural identifiability at generic configurations, then at these clasps.
     let cands = universe(a, b, options.params);
@@ -967,13 +977,15 @@ pub fn identify(
     let (mut scale, _) = robust_scale(&res0, &use_, np);
     let mut flags = vec![false; n];
     let mut iterations = 0;
-    if kept.is_empty() {
-        // Base only: the refined solution as it is (the model-error term and the test come below).
+    // Base only without a known wind-up: the refined solution as it is (the model-error term
+    // and the test come below).
+    let as_refined = kept.is_empty() && options.known_compliance_rad_per_nm.is_none();
+    if as_refined {
         flags = (0..n).map(|i| base_only.outliers.contains(&i)).collect();
         use_ = flags.iter().map(|f| !f).collect();
         iterations = base_only.iterations;
     }
-    for _round in 0..if kept.is_empty() { 0 } else { 20 } {
+    for _round in 0..if as_refined { 0 } else { 20 } {
         let (next, it) = solve_lm(Problem { clasps, a, b }, s.clone(), &kept, &use_, scale, &options.refine)?;
         iterations += it;
         s = next;
@@ -1113,7 +1125,7 @@ pub fn identify(
     let mut singular_values: Vec<f64> = scaled.svd(false, false).singular_values.iter().copied().collect();
     singular_values.sort_by(|x, y| y.total_cmp(x));
 
-    let calibration = if kept.is_empty() && options.prior.is_none() {
+    let calibration = if as_refined && options.prior.is_none() {
         // base only, nothing to add: the refined calibration as `calibrate` gives it
         Calibration { warnings, ..base_only }
     } else {

@@ -97,6 +97,10 @@ pub struct CalibrateArgs {
     /// Kinematic prior: 1-sigma of every joint's compliance (urad per N m, about zero).
     #[arg(long, value_name = "URAD_PER_NM")]
     pub compliance_sigma_urad_per_nm: Option<f64>,
+    /// A known gearbox stiffness of every joint of both robots (N m/rad, a datasheet figure):
+    /// its wind-up under the holding torques is taken out of the readings.
+    #[arg(long, value_name = "NM_PER_RAD")]
+    pub joint_stiffness_nm_per_rad: Option<f64>,
     /// Gravity in base A (m/s^2) for joint compliance: the holding torques come from the URDF
     /// masses (robot B's gravity is this turned into base B by the base estimate).
     #[arg(long, value_name = "X,Y,Z", default_value = "0,0,-9.81", value_parser = parse_vec3, allow_hyphen_values = true)]
@@ -237,7 +241,12 @@ fn run_identification(args: &CalibrateArgs, readings_path: &std::path::Path) -> 
         .map(|c| JointClasp { id: c.id.clone(), q_a: c.q_a.clone(), q_b: c.q_b.clone(), torques: None })
         .collect();
     let params = args.identify.unwrap_or_default();
-    if params.compliance {
+    if let Some(k) = args.joint_stiffness_nm_per_rad
+        && !(k.is_finite() && k > 0.0)
+    {
+        anyhow::bail!("--joint-stiffness-nm-per-rad must be a positive number, got {k}");
+    }
+    if params.compliance || args.joint_stiffness_nm_per_rad.is_some() {
         // the holding torques from the URDF masses, robot B's gravity through a first estimate
         let pairs = pairs_from_readings(&a, &b, &readings)?;
         let first = calibrate(&pairs, &CalibOptions::with_method(Method::Svd))
@@ -257,8 +266,13 @@ fn run_identification(args: &CalibrateArgs, readings_path: &std::path::Path) -> 
         }
     }
     let base = args.options()?;
-    let options =
-        IdentifyOptions { params, sigma_point_m: base.sigma_point_m, prior: args.prior()?, refine: base.refine };
+    let options = IdentifyOptions {
+        params,
+        sigma_point_m: base.sigma_point_m,
+        prior: args.prior()?,
+        known_compliance_rad_per_nm: args.joint_stiffness_nm_per_rad.map(|k| 1.0 / k),
+        refine: base.refine,
+    };
     let id = identify(&clasps, &a.chain, &b.chain, &options)
         .with_context(|| format!("{}: calibration refused", readings_path.display()))?;
     print!("{}", text_report(&id.calibration));
@@ -282,6 +296,7 @@ fn run_identification(args: &CalibrateArgs, readings_path: &std::path::Path) -> 
 
 pub(crate) fn run(args: &CalibrateArgs) -> anyhow::Result<ExitCode> {
     let kinematic = args.identify.is_some()
+        || args.joint_stiffness_nm_per_rad.is_some()
         || args.offset_sigma_deg.is_some()
         || args.link_sigma_mm.is_some()
         || args.compliance_sigma_urad_per_nm.is_some();

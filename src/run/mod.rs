@@ -170,7 +170,8 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
         .map(|c| JointClasp { id: c.id.clone(), q_a: c.q_a.clone(), q_b: c.q_b.clone(), torques: None })
         .collect();
     let g_a = cell.a.sim.world_from_base.rotation.inverse() * scene.physics.gravity;
-    if scene.calibration.identify.compliance {
+    let wind_up = scene.calibration.identify.compliance || scene.calibration.known_compliance_rad_per_nm.is_some();
+    if wind_up {
         // as a user would: the holding torques from the URDF masses, B's gravity through the
         // base-only estimate (A's mounting is known: it is the reference)
         let first = per_method
@@ -190,6 +191,7 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
     let id_options = IdentifyOptions {
         params: scene.calibration.identify,
         prior: scene.calibration.prior,
+        known_compliance_rad_per_nm: scene.calibration.known_compliance_rad_per_nm,
         ..IdentifyOptions::default()
     };
     let identification = identify(&clasps, &cell.a.nominal.chain, &cell.b.nominal.chain, &id_options)
@@ -239,7 +241,7 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
         };
         coordination.push(("base-only", coordination_error(model, true_a, true_b, &truth, &points)));
     }
-    if !scene.calibration.identify.is_empty() {
+    if !scene.calibration.identify.is_empty() || wind_up {
         let x = identification.calibration.base_a_from_base_b;
         error_by_model.push(("identified", TruthError::of(&x, &truth)));
         let ca = cell.a.nominal.chain.corrected(&identification.corrections_a);
@@ -253,7 +255,7 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
         let wind_b = |q: &[f64]| -> Vec<f64> {
             cell.b.gravity_torques(q, &g_b_est).iter().zip(kb).map(|(t, c)| t * c).collect()
         };
-        let compliant = scene.calibration.identify.compliance;
+        let compliant = wind_up;
         let model = CellModel {
             a: &ca,
             b: &cb,

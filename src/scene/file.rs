@@ -277,6 +277,11 @@ pub struct CalibrationFile {
     /// Kinematic prior: 1-sigma of every joint's compliance (urad per N m), about zero.
     #[serde(default)]
     pub joint_compliance_sigma_urad_per_nm: Option<f64>,
+    /// A known (datasheet) gearbox stiffness of every joint (N m/rad): its wind-up under the
+    /// holding torques is taken out of the readings. Not the simulated truth
+    /// (`sensors.joint_stiffness`): what the user believes.
+    #[serde(default)]
+    pub joint_stiffness_nm_per_rad: Option<f64>,
     /// Points of the shared workspace (the clasp box) where the coordination error is measured.
     #[serde(default)]
     pub held_out_points: Option<usize>,

@@ -269,6 +269,8 @@ pub struct CalibrationSpec {
     pub prior: Option<crate::calib::KinematicPrior>,
     /// Held-out points where the coordination error is measured.
     pub held_out_points: usize,
+    /// The compliance the user states for every joint (rad per N m), if any.
+    pub known_compliance_rad_per_nm: Option<f64>,
 }
 
 /// Held-out points by default.
@@ -772,7 +774,11 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
         if held_out_points == 0 {
             return Err(c.err("calibration.held_out_points", "must be at least 1"));
         }
-        CalibrationSpec { identify, prior, held_out_points }
+        let known_compliance_rad_per_nm = cf
+            .joint_stiffness_nm_per_rad
+            .map(|k| c.positive("calibration.joint_stiffness_nm_per_rad", k).map(|k| 1.0 / k))
+            .transpose()?;
+        CalibrationSpec { identify, prior, held_out_points, known_compliance_rad_per_nm }
     };
     if sensors.encoder_noise_counts > 0.0 && sensors.encoder_counts_per_rev == 0.0 {
         return Err(c.err("sensors.encoder_noise_counts", "noise in counts needs encoder_counts_per_rev > 0"));

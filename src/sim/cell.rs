@@ -48,6 +48,8 @@ pub struct Robot {
     pub tcp_body: (String, Isometry3<f64>),
     /// Per-link masses and chains, for gravity compensation.
     gravity_model: GravityModel,
+    /// The true robot's, for the torque its joints carry.
+    true_gravity: GravityModel,
     /// Motor target (physical joint coordinate) and stiffness last applied, per chain joint.
     pub applied: Vec<(f64, f64)>,
     /// The Cartesian float while it is on.
@@ -200,8 +202,10 @@ impl Robot {
         };
         let sim = SimArm::insert(world, &truth, spec.world_from_base, label)?;
         let tcp_body = body_of(&truth.robot, &sim, truth.chain.tip())?;
-        // masses of the nominal model, for the controller's gravity compensation
+        // masses of the nominal model, for the controller's gravity compensation; of the true
+        // one, for what the gearboxes carry (the encoders' wind-up)
         let gravity_model = GravityModel::new(&nominal);
+        let true_gravity = GravityModel::new(&truth);
         let n = spec.home.len();
         let mut fingers = Vec::new();
         for j in &nominal.robot.joints {
@@ -253,6 +257,7 @@ impl Robot {
             fingers,
             tcp_body,
             gravity_model,
+            true_gravity,
             applied: vec![(0.0, 0.0); n],
             grip_force_n: None,
             cartesian: None,
@@ -552,11 +557,18 @@ impl Cell {
     }
 
     /// Encoder readings of a robot's chain joints (rad): physical joint value, plus the zero
-    /// offset, plus the gearbox wind-up `tau / k_joint` of the motor torque, plus Gaussian
-    /// noise in counts, quantised to whole counts.
+    /// offset, plus the gearbox wind-up `tau / k_joint` of the torque the joint carries, plus
+    /// Gaussian noise in counts, quantised to whole counts. The torque is the Cartesian
+    /// float's applied command while B floats (applied exactly, as couples), else the true
+    /// robot's gravity holding torque at rest (a stiff joint motor's spring law would count
+    /// its solver deficit as torque: 22 N m on A's vertical first joint, which carries none;
+    /// Rapier keeps no multibody motor impulses to read instead). The clasp's own load, a few
+    /// tenths of a newton, is left out.
     pub fn read_encoders(&self, which: Which, sensors: &crate::scene::Sensors, rng: &mut ChaCha8Rng) -> Vec<f64> {
         let robot = self.robot(which);
         let q = robot.q_phys(&self.world);
+        let g_base = robot.sim.world_from_base.rotation.inverse() * self.gravity;
+        let holding = robot.true_gravity.holding_torques(&q, &g_base);
         let count = if sensors.encoder_counts_per_rev > 0.0 {
             std::f64::consts::TAU / sensors.encoder_counts_per_rev
         } else {
@@ -567,11 +579,9 @@ impl Cell {
             .map(|(i, qi)| {
                 let mut theta = qi + robot.zero_offsets[i];
                 if sensors.joint_stiffness > 0.0 {
-                    let (target, k) = robot.applied[i];
                     let effort = robot.nominal.chain.joints()[i].effort;
-                    // the motor's torque: its spring, or the Cartesian float's command (at rest
-                    // the damper adds nothing)
-                    let mut tau = if robot.cartesian.is_some() { robot.float_torques[i] } else { k * (target - qi) };
+                    // at rest the damper adds nothing
+                    let mut tau = if robot.cartesian.is_some() { robot.float_torques[i] } else { holding[i] };
                     if effort > 0.0 {
                         tau = tau.clamp(-effort, effort);
                     }
