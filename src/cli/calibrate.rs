@@ -246,7 +246,7 @@ fn run_identification(args: &CalibrateArgs, readings_path: &std::path::Path) -> 
     {
         anyhow::bail!("--joint-stiffness-nm-per-rad must be a positive number, got {k}");
     }
-    if params.compliance || args.joint_stiffness_nm_per_rad.is_some() {
+    if params.compliance || args.joint_stiffness_nm_per_rad.is_some() || args.compliance_sigma_urad_per_nm.is_some() {
         // the holding torques from the URDF masses, robot B's gravity through a first estimate
         let pairs = pairs_from_readings(&a, &b, &readings)?;
         let first = calibrate(&pairs, &CalibOptions::with_method(Method::Svd))

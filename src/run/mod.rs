@@ -171,7 +171,9 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
         .collect();
     let g_a = cell.a.sim.world_from_base.rotation.inverse() * scene.physics.gravity;
     let wind_up = scene.calibration.identify.compliance || scene.calibration.known_compliance_rad_per_nm.is_some();
-    if wind_up {
+    // the holding torques also carry a compliance prior into the uncertainty
+    let compliance_prior = scene.calibration.prior.is_some_and(|p| p.compliance_sigma_rad_per_nm.is_some());
+    if wind_up || compliance_prior {
         // as a user would: the holding torques from the URDF masses, B's gravity through the
         // base-only estimate (A's mounting is known: it is the reference)
         let first = per_method
