@@ -469,13 +469,12 @@ fn a_gripper_without_fingers_is_bad_input_not_a_panic() {
 
 #[test]
 fn identification_in_the_identify_scene_lowers_the_coordination_error() {
-    // scenes/identify.toml: the default cell with 30 clasps, joint offsets and link lengths
-    // identified (the gearbox wind-up taken out with a datasheet stiffness 25% off the
-    // simulated one). On held-out clasp-like poses (never calibrated on) both robots are sent
-    // to the same point through each model; the true TCPs' distance is the coordination
-    // error. Measured at seeds 1-3: identified 0.027 / 0.032 / 0.031 mm, base-only 0.203 /
-    // 0.180 / 0.219 mm. The identified model must stay under 0.15 mm and be at least 3 times
-    // better at every seed.
+    // scenes/identify.toml: the default cell with 30 clasps, joint offsets, link lengths and
+    // joint compliances identified. On held-out clasp-like poses (never calibrated on) both
+    // robots are sent to the same point through each model; the true TCPs' distance is the
+    // coordination error. Measured at seeds 1-3: identified 0.028 / 0.025 / 0.024 mm,
+    // base-only 0.203 / 0.180 / 0.219 mm. The identified model must stay under 0.15 mm and be
+    // at least 3 times better at every seed.
     for seed in 1..=3u64 {
         let s = seed.to_string();
         let scene = load_scene(Path::new("scenes/identify.toml"), &[("seed".to_string(), s)]).unwrap();
