@@ -418,7 +418,8 @@ fn validate_compares_the_physics_with_mechanics() {
     // `handclasp validate` at the default scene's physics (about 4 s). What it finds today:
     // the block obeys Coulomb (onset within 10% of mu m g, hold drift under 1 um/s) and B's
     // Cartesian float deflects as 1/K_t along each gripper axis (10%); the contacts carry
-    // the commanded grip force to 2.3% (5% allowed). Every experiment passes, so exit 0.
+    // the commanded grip force to 0.6% (5% allowed); the block pressed by a multibody finger
+    // starts sliding 4.3% above mu (m g + 2 N) (10% allowed). Every experiment passes, so exit 0.
     let dir = scratch("validate");
     let json = dir.join("validate.json");
     let out = handclasp(&["validate", "scenes/default.toml", "--json", json.to_str().unwrap()]);
@@ -432,9 +433,10 @@ fn validate_compares_the_physics_with_mechanics() {
             .find(|e| e["name"] == name && e["axis"].as_str() == axis)
             .unwrap_or_else(|| panic!("{name} {axis:?} missing: {stdout}"))
     };
-    assert_eq!(experiments.len(), 6, "{stdout}");
+    assert_eq!(experiments.len(), 7, "{stdout}");
     for (name, axis) in [
         ("block-slip-onset", None),
+        ("finger-slip-onset", None),
         ("block-hold-drift", None),
         ("float-compliance", Some("x")),
         ("float-compliance", Some("y")),

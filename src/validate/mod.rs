@@ -3,8 +3,8 @@
 //! the engine and the cell obey the mechanics the testbed's claims rest on.
 //!
 //! Built so far (the clasp experiments of the issue, pull-out, hold drift per clasp axis
-//! and centring, are not yet): `block-slip-onset`, `block-hold-drift`, `grip-force` and
-//! `float-compliance` (per gripper axis). Conventions: SI units inside; reported in the
+//! and centring, are not yet): `block-slip-onset`, `block-hold-drift`, `finger-slip-onset`,
+//! `grip-force` and `float-compliance` (per gripper axis). Conventions: SI units inside; reported in the
 //! unit named per experiment (`N`, `um/s`, `mm`).
 
 use nalgebra::Vector3;
@@ -116,20 +116,22 @@ impl Report {
 /// Runs every built experiment at the scene's physics.
 pub fn validate(scene: &Scene) -> Result<Report, SimError> {
     let mut experiments = block_experiments(scene);
+    experiments.push(finger_slip_onset(scene));
     experiments.push(grip_force(scene)?);
     experiments.extend(float_compliance(scene)?);
     Ok(Report { scene: scene.name.clone(), experiments })
 }
 
-/// `block-slip-onset` and `block-hold-drift`: a 1 kg block (0.1 m cube) on a fixed plate,
-/// friction `mu` = finger friction x probe friction (the clasp's, combined by product as in
-/// the cell), pushed horizontally at its centre of mass. Coulomb: it stays while the push is
-/// below `mu m g` and slides above. The push holds at 0.8 `mu m g` for 5 s (the drift over
-/// its last 4 s must stay below 1 um/s), then ramps to 1.5 `mu m g` over 15 s; the onset is
-/// the push when the block has moved 50 um from where the ramp began. Onset within 10%.
-fn block_experiments(scene: &Scene) -> Vec<Experiment> {
-    let mu = scene.physics.finger_friction * scene.physics.probe_friction;
-    let g = scene.physics.gravity.norm();
+/// A 1 kg block (0.1 m cube) on a fixed plate, friction `mu` with the plate (combined by
+/// product, as in the cell), and the horizontal direction it is pushed along.
+struct BlockRig {
+    world: PhysicsWorld,
+    block: RigidBodyHandle,
+    down: Vector3<f64>,
+    push_dir: Vector3<f64>,
+}
+
+fn block_rig(scene: &Scene, mu: f64) -> BlockRig {
     let mut world = world_for(&scene.physics);
     let plate = world.insert_body(RigidBodyBuilder::fixed());
     world.insert_collider(
@@ -149,44 +151,101 @@ fn block_experiments(scene: &Scene) -> Vec<Experiment> {
     );
     // a horizontal direction (perpendicular to gravity)
     let push_dir = down.cross(&Vector3::y()).try_normalize(1e-9).unwrap_or(Vector3::x());
-    let capacity = mu * 1.0 * g;
-    let dt = scene.physics.dt_s;
+    BlockRig { world, block, down, push_dir }
+}
+
+/// The push protocol: settle 0.5 s, hold at 0.8 `capacity` for 5 s (the drift over its last
+/// 4 s, um/s), then ramp to 1.5 `capacity` over 15 s; the onset is the push when the block has
+/// moved 50 um from where the ramp began. `each_step` applies any other load before a step.
+fn push_protocol(
+    rig: &mut BlockRig,
+    capacity: f64,
+    dt: f64,
+    mut each_step: impl FnMut(&mut PhysicsWorld),
+) -> (f64, f64) {
+    let (block, push_dir) = (rig.block, rig.push_dir);
     let position = |w: &PhysicsWorld| w.bodies.get(block).map(|b| vec_to_na(b.translation())).unwrap_or_default();
-    let push = |w: &mut PhysicsWorld, f: f64| {
+    let mut push = |w: &mut PhysicsWorld, f: f64| {
         if let Some(b) = w.bodies.get_mut(block) {
             b.reset_forces(true);
             b.add_force(vec_to_glam(&(push_dir * f)), true);
         }
+        each_step(w);
         w.step();
     };
-    // settle on the plate, then hold
+    let world = &mut rig.world;
     for _ in 0..(0.5 / dt) as usize {
-        push(&mut world, 0.0);
+        push(world, 0.0);
     }
     let hold_steps = (5.0 / dt) as usize;
     let mut at_1s = Vector3::zeros();
     for k in 0..hold_steps {
-        push(&mut world, 0.8 * capacity);
+        push(world, 0.8 * capacity);
         if k == (1.0 / dt) as usize {
-            at_1s = position(&world);
+            at_1s = position(world);
         }
     }
-    let drift_um_s = (position(&world) - at_1s).dot(&push_dir).abs() / 4.0 * 1e6;
-    let start = position(&world);
+    let drift_um_s = (position(world) - at_1s).dot(&push_dir).abs() / 4.0 * 1e6;
+    let start = position(world);
     let ramp_steps = (15.0 / dt) as usize;
-    let mut onset = f64::NAN;
     for k in 0..ramp_steps {
         let f = capacity * (0.8 + 0.7 * k as f64 / ramp_steps as f64);
-        push(&mut world, f);
-        if (position(&world) - start).dot(&push_dir) > 50e-6 {
-            onset = f;
-            break;
+        push(world, f);
+        if (position(world) - start).dot(&push_dir) > 50e-6 {
+            return (f, drift_um_s);
         }
     }
+    (f64::NAN, drift_um_s)
+}
+
+/// `block-slip-onset` and `block-hold-drift`: the block on the plate, friction `mu` = finger
+/// friction x probe friction (the clasp's), pushed horizontally at its centre of mass.
+/// Coulomb: it stays while the push is below `mu m g` and slides above; onset within 10%,
+/// hold drift below 1 um/s.
+fn block_experiments(scene: &Scene) -> Vec<Experiment> {
+    let mu = scene.physics.finger_friction * scene.physics.probe_friction;
+    let g = scene.physics.gravity.norm();
+    let mut rig = block_rig(scene, mu);
+    let capacity = mu * 1.0 * g;
+    let (onset, drift_um_s) = push_protocol(&mut rig, capacity, scene.physics.dt_s, |_| {});
     vec![
         Experiment::new("block-slip-onset", None, onset, capacity, "N", 0.10, ToleranceKind::Relative),
         Experiment::new("block-hold-drift", None, drift_um_s, 0.0, "um/s", 1.0, ToleranceKind::Absolute),
     ]
+}
+
+/// `finger-slip-onset`: the same block pressed onto the plate by a multibody finger (another
+/// solver path: a fixed root and a 0.05 kg finger on a prismatic joint along gravity), pushed
+/// down with the scene's grip force `N`, applied as a force pair between the finger and its
+/// root (as the gripper's drive). Friction `mu` at both faces, and the finger cannot follow
+/// the block sideways, so Coulomb's onset is `mu (m g + N) + mu N`; 10%.
+fn finger_slip_onset(scene: &Scene) -> Experiment {
+    let mu = scene.physics.finger_friction * scene.physics.probe_friction;
+    let g = scene.physics.gravity.norm();
+    let press = scene.controller.grip_force_n;
+    let mut rig = block_rig(scene, mu);
+    let down = rig.down;
+    let root = rig.world.insert_body(RigidBodyBuilder::fixed().translation(vec_to_glam(&(-down * 0.3))));
+    let (finger, _) = rig.world.insert(
+        RigidBodyBuilder::dynamic().translation(vec_to_glam(&(-down * 0.12))).can_sleep(false),
+        ColliderBuilder::cuboid(0.02, 0.02, 0.02)
+            .mass(0.05)
+            .friction(1.0)
+            .friction_combine_rule(CoefficientCombineRule::Multiply),
+    );
+    let joint = PrismaticJointBuilder::new(vec_to_glam(&down)).local_anchor1(vec_to_glam(&(down * 0.18)));
+    rig.world.multibody_joints.insert(root, finger, joint, true);
+    let force = vec_to_glam(&(down * press));
+    let capacity = mu * (1.0 * g + press) + mu * press;
+    let (onset, _) = push_protocol(&mut rig, capacity, scene.physics.dt_s, |w| {
+        for (body, f) in [(finger, force), (root, -force)] {
+            if let Some(b) = w.bodies.get_mut(body) {
+                b.reset_forces(true);
+                b.add_force(f, true);
+            }
+        }
+    });
+    Experiment::new("finger-slip-onset", None, onset, capacity, "N", 0.10, ToleranceKind::Relative)
 }
 
 /// Records the finger forces along the closing axis at the first clasp's readings.
