@@ -186,8 +186,13 @@ fn disturbances_steady_impulse_on_the_probe_and_a_shifting_probe() {
     let (impulse, watch) = watched(&[("disturbance.force_n", "20.0"), ("disturbance.duration_s", "0.05")]);
     // 6 N on A's probe goes into A's stiff arm (2e5 N m/rad), not into the floating clasp
     let (probe, _) = watched(&[("disturbance.force_n", "6.0"), ("disturbance.on", "\"probe\"")]);
+    // the same 6 N on the gripper ramped up over 1 s once the clasp has settled: where it
+    // ends, the clasp is where the steady load put it (within 10 um: the path differs)
+    let (ramped, _) = watched(&[("disturbance.force_n", "6.0"), ("disturbance.ramp_s", "1.0")]);
     let (f, s) = (mean_misalignment_mm(&free), mean_misalignment_mm(&steady));
     let (i, p) = (mean_misalignment_mm(&impulse), mean_misalignment_mm(&probe));
+    let ramp = mean_misalignment_mm(&ramped);
+    assert!((ramp - s).abs() < 0.01, "ramped {ramp:.3} mm vs steady {s:.3} mm");
     let knocked: Vec<f64> = watch
         .traces
         .iter()
@@ -318,6 +323,11 @@ fn bad_scene_files_name_file_line_and_field() {
             "value",
             good.replace("dt_s = 0.004166666666666667", "dt_s = -1.0"),
             format!(":{}: physics.dt_s: must be a positive", line_of(&good, "dt_s = ")),
+        ),
+        (
+            "knock and ramp",
+            good.replace("duration_s = 0.0", "duration_s = 0.05").replace("ramp_s = 0.0", "ramp_s = 2.0"),
+            format!(":{}: disturbance.ramp_s: a load is a knock", line_of(&good, "ramp_s = 0.0")),
         ),
         (
             "pushed",

@@ -245,6 +245,10 @@ pub struct DisturbanceFile {
     /// > 0: a knock lasting this long (s) once the clasp has settled, then it settles again.
     #[serde(default)]
     pub duration_s: Option<f64>,
+    /// Above 0: instead, once the clasp has settled the load grows from zero to its full size
+    /// over this long (s) and stays (a pull-out ramp), then the clasp settles again.
+    #[serde(default)]
+    pub ramp_s: Option<f64>,
     /// A moves its probe this far (mm) along `direction_world` once the clasp has settled
     /// (a joint move of at least 0.3 s), then it settles again.
     #[serde(default)]

@@ -297,6 +297,8 @@ pub struct Disturbance {
     pub torque_nm: Vector3<f64>,
     /// `None`: steady until the readings; `Some(t)`: an impulse of `t` seconds.
     pub impulse_s: Option<f64>,
+    /// `Some(t)`: once settled, the load grows from zero over `t` seconds and stays.
+    pub ramp_s: Option<f64>,
     /// A's probe moves this far while clasped (m).
     pub a_shift_m: Vector3<f64>,
 }
@@ -740,7 +742,12 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
             let torque = c.non_negative("disturbance.torque_nm", d.torque_nm.unwrap_or(0.0))?;
             let duration = c.non_negative("disturbance.duration_s", d.duration_s.unwrap_or(0.0))?;
             let shift = c.non_negative("disturbance.a_shift_mm", d.a_shift_mm.unwrap_or(0.0))? * 1e-3;
+            let ramp = c.non_negative("disturbance.ramp_s", d.ramp_s.unwrap_or(0.0))?;
+            if ramp > 0.0 && duration > 0.0 {
+                return Err(c.err("disturbance.ramp_s", "a load is a knock (duration_s) or a ramp (ramp_s), not both"));
+            }
             Disturbance {
+                ramp_s: (ramp > 0.0).then_some(ramp),
                 on,
                 force_n: dir * c.non_negative("disturbance.force_n", d.force_n)?,
                 torque_nm: dir * torque,

@@ -404,6 +404,11 @@ impl Cell {
         };
     }
 
+    /// The load acting now (body, world force N, torque N m), if any.
+    pub fn load(&self) -> Option<(Pushed, Vector3<f64>, Vector3<f64>)> {
+        self.load
+    }
+
     /// Sets the load (world force in N at the tool centre, torque in N m) on B's gripper or
     /// A's probe from the next step on, replacing the last; `None` removes it.
     pub fn set_load(&mut self, load: Option<(Pushed, Vector3<f64>, Vector3<f64>)>) {

@@ -416,6 +416,15 @@ struct Load {
     force: Vector3<f64>,
     torque: Vector3<f64>,
     until_s: Option<f64>,
+    /// Growing from zero: (start s, duration s).
+    ramp: Option<(f64, f64)>,
+}
+
+impl Load {
+    /// The share of the full load acting at `t` (s).
+    fn scale(&self, t: f64) -> f64 {
+        self.ramp.map_or(1.0, |(t0, d)| ((t - t0) / d).clamp(0.0, 1.0))
+    }
 }
 
 impl<O: Observer> Runner<'_, O> {
@@ -426,7 +435,8 @@ impl<O: Observer> Runner<'_, O> {
         {
             self.load = None;
         }
-        self.cell.set_load(self.load.map(|l| (l.on, l.force, l.torque)));
+        let t = self.cell.time_s;
+        self.cell.set_load(self.load.map(|l| (l.on, l.force * l.scale(t), l.torque * l.scale(t))));
         self.cell.step().map_err(|m| (FailureKind::Diverged, m))?;
         if let Some(acc) = &mut self.sliding {
             let dt = self.cell.world.integration_parameters.dt as f64;
@@ -641,23 +651,32 @@ impl<O: Observer> Runner<'_, O> {
         self.cell.set_soft_float(scene, true);
         let float_start = self.cell.time_s;
         let d = &scene.disturbance;
-        let load = |until_s| Load { on: d.on, force: d.force_n, torque: d.torque_nm, until_s };
-        // a steady load acts from the start of the float; a knock (impulse) and A's shift come
-        // once the clasp has settled, and the clasp settles again after them
-        if d.loads() && d.impulse_s.is_none() {
-            self.load = Some(load(None));
+        let load = |until_s, ramp| Load { on: d.on, force: d.force_n, torque: d.torque_nm, until_s, ramp };
+        // a steady load acts from the start of the float; a knock (impulse), a ramp and A's
+        // shift come once the clasp has settled, and the clasp settles again after them
+        if d.loads() && d.impulse_s.is_none() && d.ramp_s.is_none() {
+            self.load = Some(load(None, None));
         }
         self.settle(scene)?;
         if d.loads()
             && let Some(t) = d.impulse_s
         {
-            self.load = Some(load(Some(self.cell.time_s + t)));
+            self.load = Some(load(Some(self.cell.time_s + t), None));
+        }
+        if d.loads()
+            && let Some(t) = d.ramp_s
+        {
+            self.load = Some(load(None, Some((self.cell.time_s, t))));
+            let dt = self.cell.world.integration_parameters.dt as f64;
+            for _ in 0..(t / dt).ceil() as usize {
+                self.step()?;
+            }
         }
         if let Some(q) = &plan.q_a_shifted {
             let shift = joint_move(&self.cell.a.command, q, &self.cell.a.nominal.chain, speed);
             self.moves(Some(shift), None, false)?;
         }
-        if d.impulse_s.is_some() || plan.q_a_shifted.is_some() {
+        if d.impulse_s.is_some() || d.ramp_s.is_some() || plan.q_a_shifted.is_some() {
             self.settle(scene)?;
         }
         let settle_s = self.cell.time_s - float_start;

@@ -253,40 +253,45 @@ struct GripProbe {
     measured: Option<f64>,
 }
 
+/// The contact force of each finger on the probe along the gripper's closing axis (y, N): the
+/// normal and friction impulses of the last step over dt, resolved in the clasp frame (each
+/// contact's impulses act on its first collider: the normal one against the manifold normal,
+/// which points from the first collider to the second).
+fn finger_closing_forces(cell: &Cell) -> Vec<f64> {
+    let dt = cell.world.integration_parameters.dt as f64;
+    // `impulse` is summed over the step's substeps; the world-space friction vector is the
+    // last substep's (its warm-start), so it is scaled up by their number (measured: the
+    // normal impulse is 4.00 times its warm-start value at 4 substeps)
+    let substeps = cell.world.integration_parameters.num_solver_iterations as f64;
+    let r = cell.b.tcp_world(&cell.world).rotation;
+    let mut per_finger = Vec::new();
+    for f in &cell.b.fingers {
+        let mut impulse = Vector3::zeros();
+        for p in cell.world.narrow_phase.contact_pairs() {
+            let (c1, c2) = (p.collider1, p.collider2);
+            let ours = (f.colliders.contains(&c1) && cell.probe_colliders.contains(&c2))
+                || (f.colliders.contains(&c2) && cell.probe_colliders.contains(&c1));
+            if !ours {
+                continue;
+            }
+            for m in p.solver_manifolds() {
+                let n = vec_to_na(m.data.normal);
+                for c in &m.points {
+                    impulse += -n * c.data.impulse as f64 + vec_to_na(c.data.warmstart_tangent_world) * substeps;
+                }
+            }
+        }
+        per_finger.push((r.inverse() * impulse).y.abs() / dt);
+    }
+    per_finger
+}
+
 impl Observer for GripProbe {
     fn clasp(&mut self, cell: &Cell, _record: &ClaspRecord) {
         if self.measured.is_some() {
             return;
         }
-        // contact force of each finger on the probe along the gripper's closing axis (y): the
-        // normal and friction impulses of the last step over dt, resolved in the clasp frame
-        // (each contact's impulses act on its first collider: the normal one against the
-        // manifold normal, which points from the first collider to the second)
-        let dt = cell.world.integration_parameters.dt as f64;
-        // `impulse` is summed over the step's substeps; the world-space friction vector is the
-        // last substep's (its warm-start), so it is scaled up by their number (measured: the
-        // normal impulse is 4.00 times its warm-start value at 4 substeps)
-        let substeps = cell.world.integration_parameters.num_solver_iterations as f64;
-        let r = cell.b.tcp_world(&cell.world).rotation;
-        let mut per_finger = Vec::new();
-        for f in &cell.b.fingers {
-            let mut impulse = Vector3::zeros();
-            for p in cell.world.narrow_phase.contact_pairs() {
-                let (c1, c2) = (p.collider1, p.collider2);
-                let ours = (f.colliders.contains(&c1) && cell.probe_colliders.contains(&c2))
-                    || (f.colliders.contains(&c2) && cell.probe_colliders.contains(&c1));
-                if !ours {
-                    continue;
-                }
-                for m in p.solver_manifolds() {
-                    let n = vec_to_na(m.data.normal);
-                    for c in &m.points {
-                        impulse += -n * c.data.impulse as f64 + vec_to_na(c.data.warmstart_tangent_world) * substeps;
-                    }
-                }
-            }
-            per_finger.push((r.inverse() * impulse).y.abs() / dt);
-        }
+        let per_finger = finger_closing_forces(cell);
         if !per_finger.is_empty() {
             self.measured = Some(per_finger.iter().sum::<f64>() / per_finger.len() as f64);
         }
