@@ -75,6 +75,9 @@ fn the_default_scene_recording_has_the_cell_the_clasps_and_the_errors() {
     assert_eq!(find("/report"), Some(1), "the report document");
     assert!(find("/world/contacts").is_some(), "contact points");
     assert!(find("/world/tcp/b/commanded").is_some() && find("/world/tcp/b/actual").is_some());
+    // the close-up view's origin follows B's clasp centre through the whole run
+    let follow = find("/world/clasp_follow").expect("the clasp-follow frame");
+    assert_eq!(follow, forearm, "one pose of the follow frame per logged frame, as the links'");
     assert!(blueprint, "a default blueprint");
 }
 

@@ -34,6 +34,8 @@ pub const LOG: &str = "log";
 pub const MISALIGNMENT: &str = "world/clasps/misalignment";
 /// Per-clasp series on the `clasp` timeline: misalignment, centring and slip (mm).
 pub const CLASP_SERIES: &str = "clasps";
+/// A frame that follows B's clasp centre (its TCP), the origin of the close-up view.
+pub const CLASP_FOLLOW: &str = "world/clasp_follow";
 /// Scale of the misalignment arrows (0.1 mm shows as 10 mm).
 pub const MISALIGNMENT_SCALE: f32 = 100.0;
 /// Decimation rate of the `sim_time` timeline (Hz).
@@ -79,6 +81,8 @@ pub struct Recorder {
     points: std::collections::BTreeMap<String, (Vec<f64>, Vec<[f32; 3]>)>,
     /// Whether the last logged frame had contacts (an empty frame is logged once, to clear).
     had_contacts: bool,
+    /// Simulated time of the first clasp's readings (s), where the viewer opens.
+    first_clasp_s: Option<f64>,
 }
 
 impl Recorder {
@@ -95,6 +99,7 @@ impl Recorder {
             scalars: Default::default(),
             points: Default::default(),
             had_contacts: false,
+            first_clasp_s: None,
         }
     }
 
@@ -252,6 +257,8 @@ impl Recorder {
                 }
             }
         }
+        // the close-up view's origin rides on B's clasp centre
+        poses.push((CLASP_FOLLOW.to_string(), cell.b.tcp_world(&cell.world)));
         poses.sort_by(|a, b| a.0.cmp(&b.0));
         let fingers: Vec<(String, f64)> = cell
             .b
@@ -329,23 +336,69 @@ impl Recorder {
         }
     }
 
+    /// The default layout: the whole cell on the left; on the right a view that follows the clasp
+    /// up close (B's gripper and fingers, A's probe, the contacts with their forces, the
+    /// misalignment arrows), the per-clasp results as a table (with the report text in a tab),
+    /// and the calibration error and finger series. The viewer opens playing the half second
+    /// before the first clasp's readings, looped, so the first thing a reviewer sees is a clasp.
+    fn blueprint(first_clasp_s: Option<f64>) -> rerun::blueprint::Blueprint {
+        use rerun::blueprint::{
+            DataframeView, Horizontal, Spatial3DView, Tabs, TextDocumentView, TextLogView, TimeSeriesView, Vertical,
+        };
+        let close_up = Spatial3DView::new("clasp up close").with_origin(CLASP_FOLLOW).with_contents([
+            "/world/b/gripper_mount/**",
+            "/world/b/finger_1/**",
+            "/world/b/finger_2/**",
+            "/world/a/probe_tcp/**",
+            "/world/a/probe_mount/**",
+            "/world/contacts/**",
+            "/world/clasps/**",
+        ]);
+        let collapsed = rerun::blueprint::components::PanelState::Collapsed;
+        let mut time = rerun::blueprint::TimePanel::new().with_timeline("sim_time").with_state(collapsed);
+        if let Some(t) = first_clasp_s {
+            time = time
+                .with_time_selection(
+                    rerun::time::TimeInt::from_secs((t - 0.5).max(0.0))..=rerun::time::TimeInt::from_secs(t),
+                )
+                .with_loop_mode(rerun::blueprint::components::LoopMode::Selection)
+                .with_play_state(rerun::blueprint::components::PlayState::Playing);
+        }
+        rerun::blueprint::Blueprint::new(
+            Horizontal::new([
+                Spatial3DView::new("cell").with_origin(WORLD).into(),
+                Vertical::new([
+                    close_up.into(),
+                    Tabs::new([
+                        DataframeView::new("clasps").with_origin(CLASP_SERIES).into(),
+                        TextDocumentView::new("report").with_origin(REPORT).into(),
+                        TextLogView::new("log").with_origin(LOG).into(),
+                    ])
+                    .into(),
+                    Horizontal::new([
+                        TimeSeriesView::new("calibration error").with_origin(ERRORS).into(),
+                        TimeSeriesView::new("fingers (mm)").with_origin(FINGERS).into(),
+                    ])
+                    .into(),
+                ])
+                .with_row_shares([0.45, 0.3, 0.25])
+                .into(),
+            ])
+            .with_column_shares([0.55, 0.45]),
+        )
+        .with_blueprint_panel(rerun::blueprint::BlueprintPanel::new().with_state(collapsed))
+        .with_selection_panel(rerun::blueprint::SelectionPanel::new().with_state(collapsed))
+        .with_time_panel(time)
+    }
+
     /// Logs the final report and the default blueprint, and flushes.
     pub fn finish(mut self, report: &str) -> Option<String> {
         self.send_buffered();
+        let first_clasp_s = self.first_clasp_s;
         let report = report.to_string();
         self.try_log(|rec| {
             rec.log_static(REPORT, &rerun::TextDocument::from_markdown(format!("```\n{report}\n```")))?;
-            let blueprint = rerun::blueprint::Blueprint::new(rerun::blueprint::Horizontal::new([
-                rerun::blueprint::Spatial3DView::new("cell").with_origin(WORLD).into(),
-                rerun::blueprint::Vertical::new([
-                    rerun::blueprint::TimeSeriesView::new("calibration error").with_origin(ERRORS).into(),
-                    rerun::blueprint::TimeSeriesView::new("fingers (mm)").with_origin(FINGERS).into(),
-                    rerun::blueprint::TextDocumentView::new("report").with_origin(REPORT).into(),
-                    rerun::blueprint::TextLogView::new("log").with_origin(LOG).into(),
-                ])
-                .into(),
-            ]));
-            blueprint.send(rec, rerun::blueprint::BlueprintActivation::default())?;
+            Self::blueprint(first_clasp_s).send(rec, rerun::blueprint::BlueprintActivation::default())?;
             rec.flush_blocking()?;
             Ok(())
         });
@@ -367,6 +420,7 @@ impl Observer for Recorder {
         // hand the buffered columns to the sink clasp by clasp, so its encoder thread works
         // while the simulation goes on instead of all at the end
         self.send_buffered();
+        self.first_clasp_s.get_or_insert(cell.time_s);
         self.clasps.push(record.clone());
         let k = self.clasps.len() as i64;
         let a = cell.robot(Which::A);
