@@ -144,12 +144,15 @@ fn residuals(pairs: &[ClaspPair], x: &Isometry3<f64>) -> Vec<Vector3<f64>> {
 /// `1.4826 MAD` of the residual components of the clasps with positive weight,
 /// scaled by `sqrt(3n / (3n - 6))` for the six fitted parameters.
 pub fn robust_scale(pairs: &[ClaspPair], res: &[Vector3<f64>]) -> f64 {
-    let mut comps: Vec<f64> = pairs
-        .iter()
-        .zip(res)
-        .filter(|(p, _)| p.weight > 0.0)
-        .flat_map(|(_, r)| r.iter().copied().collect::<Vec<_>>())
-        .collect();
+    let weights: Vec<f64> = pairs.iter().map(|p| p.weight).collect();
+    mad_scale(&weights, res, 6)
+}
+
+/// `1.4826 MAD` of the residual components of the clasps with positive weight, scaled by
+/// `sqrt(m / (m - n_params))` for `m` components and `n_params` fitted parameters.
+fn mad_scale(weights: &[f64], res: &[Vector3<f64>], n_params: usize) -> f64 {
+    let mut comps: Vec<f64> =
+        weights.iter().zip(res).filter(|(w, _)| **w > 0.0).flat_map(|(_, r)| [r.x, r.y, r.z]).collect();
     let m = comps.len();
     if m == 0 {
         return f64::MIN_POSITIVE;
@@ -157,7 +160,7 @@ pub fn robust_scale(pairs: &[ClaspPair], res: &[Vector3<f64>]) -> f64 {
     let med = median(&mut comps);
     let mut dev: Vec<f64> = comps.iter().map(|c| (c - med).abs()).collect();
     let mad = median(&mut dev);
-    let dof = if m > 6 { (m as f64 / (m as f64 - 6.0)).sqrt() } else { 1.0 };
+    let dof = if m > n_params { (m as f64 / (m - n_params) as f64).sqrt() } else { 1.0 };
     // Noise-free data gives a zero MAD: keep the scale positive so normalised residuals stay finite.
     (1.4826 * mad * dof).max(1e-15)
 }
@@ -169,20 +172,27 @@ pub fn robust_scale(pairs: &[ClaspPair], res: &[Vector3<f64>]) -> f64 {
 /// The MAD alone, from a dozen clasps, varies by about 20% and would flag clean clasps
 /// several times too often.
 pub fn scale_and_outliers(pairs: &[ClaspPair], res: &[Vector3<f64>]) -> (f64, Vec<bool>) {
-    let mad = robust_scale(pairs, res);
+    let weights: Vec<f64> = pairs.iter().map(|p| p.weight).collect();
+    weighted_scale_and_outliers(&weights, res, 6)
+}
+
+/// [`scale_and_outliers`] for clasps of weights `weights` (0: left out) and `n_params` fitted
+/// parameters.
+pub(crate) fn weighted_scale_and_outliers(weights: &[f64], res: &[Vector3<f64>], n_params: usize) -> (f64, Vec<bool>) {
+    let mad = mad_scale(weights, res, n_params);
     let candidate: Vec<bool> =
-        pairs.iter().zip(res).map(|(p, r)| p.weight > 0.0 && r.norm() / mad > OUTLIER_THRESHOLD).collect();
+        weights.iter().zip(res).map(|(w, r)| *w > 0.0 && r.norm() / mad > OUTLIER_THRESHOLD).collect();
     let (mut ss, mut n) = (0.0, 0usize);
-    for ((p, r), c) in pairs.iter().zip(res).zip(&candidate) {
-        if p.weight > 0.0 && !c {
-            ss += p.weight * r.norm_squared();
+    for ((w, r), c) in weights.iter().zip(res).zip(&candidate) {
+        if *w > 0.0 && !c {
+            ss += w * r.norm_squared();
             n += 1;
         }
     }
-    let dof = 3 * n as i64 - 6;
+    let dof = 3 * n as i64 - n_params as i64;
     // ss / dof estimates the variance of one residual component (per-axis scale).
     let scale = if dof > 0 { (ss / dof as f64).sqrt().max(1e-15) } else { mad };
-    let flags = pairs.iter().zip(res).map(|(p, r)| p.weight > 0.0 && r.norm() / scale > OUTLIER_THRESHOLD).collect();
+    let flags = weights.iter().zip(res).map(|(w, r)| *w > 0.0 && r.norm() / scale > OUTLIER_THRESHOLD).collect();
     (scale, flags)
 }
 

@@ -260,7 +260,6 @@ fn run_identification(args: &CalibrateArgs, readings_path: &std::path::Path) -> 
             &g,
             &first.base_a_from_base_b.rotation,
         );
-        drop(q);
         for (c, t) in clasps.iter_mut().zip(tau) {
             c.torques = Some(t);
         }

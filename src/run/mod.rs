@@ -213,21 +213,22 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
     // Coordination error on held-out points: base-only (nominal chains) and identified.
     let points = held_out_points(scene);
     let g_b = cell.b.sim.world_from_base.rotation.inverse() * scene.physics.gravity;
-    let hold_a = |q: &[f64]| cell.a.gravity_torques(q, &g_a);
-    let hold_b = |q: &[f64]| cell.b.gravity_torques(q, &g_b);
+    // the truth winds the gearboxes up as the encoder model does (true masses, physical joints)
+    let true_hold_a = |q: &[f64]| cell.a.true_gravity_torques(q, &g_a);
+    let true_hold_b = |q: &[f64]| cell.b.true_gravity_torques(q, &g_b);
     let k_joint = scene.sensors.joint_stiffness;
     let true_a = TrueRobot {
         chain: &cell.a.truth.chain,
         zero_offsets: &cell.a.zero_offsets,
         home: &scene.a.home,
-        holding_torque: &hold_a,
+        holding_torque: &true_hold_a,
         joint_stiffness: k_joint,
     };
     let true_b = TrueRobot {
         chain: &cell.b.truth.chain,
         zero_offsets: &cell.b.zero_offsets,
         home: &scene.b.home,
-        holding_torque: &hold_b,
+        holding_torque: &true_hold_b,
         joint_stiffness: k_joint,
     };
     let mut error_by_model = Vec::new();
@@ -253,17 +254,17 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
         let g_b_est = x.rotation.inverse() * g_a;
         let (ka, kb) =
             (&identification.corrections_a.compliance_rad_per_nm, &identification.corrections_b.compliance_rad_per_nm);
-        let wind_a = |q: &[f64]| -> Vec<f64> { hold_a(q).iter().zip(ka).map(|(t, c)| t * c).collect() };
+        let wind_a =
+            |q: &[f64]| -> Vec<f64> { cell.a.gravity_torques(q, &g_a).iter().zip(ka).map(|(t, c)| t * c).collect() };
         let wind_b = |q: &[f64]| -> Vec<f64> {
             cell.b.gravity_torques(q, &g_b_est).iter().zip(kb).map(|(t, c)| t * c).collect()
         };
-        let compliant = wind_up;
         let model = CellModel {
             a: &ca,
             b: &cb,
             base_a_from_base_b: &x,
-            wind_a: compliant.then_some(&wind_a as WindUp<'_>),
-            wind_b: compliant.then_some(&wind_b as WindUp<'_>),
+            wind_a: wind_up.then_some(&wind_a as WindUp<'_>),
+            wind_b: wind_up.then_some(&wind_b as WindUp<'_>),
         };
         coordination.push(("identified", coordination_error(model, true_a, true_b, &truth, &points)));
     }

@@ -306,6 +306,12 @@ impl Robot {
     pub fn gravity_torques(&self, q: &[f64], gravity_in_base: &Vector3<f64>) -> Vec<f64> {
         self.gravity_model.holding_torques(q, gravity_in_base)
     }
+
+    /// Gravity holding torques of the true robot at physical joint values `q` (N m): what its
+    /// joints carry at rest, which winds their gearboxes up (the encoders' model).
+    pub fn true_gravity_torques(&self, q: &[f64], gravity_in_base: &Vector3<f64>) -> Vec<f64> {
+        self.true_gravity.holding_torques(q, gravity_in_base)
+    }
 }
 
 /// An empty world with a scene's physics settings: the one place they are set, for the cell
@@ -573,7 +579,7 @@ impl Cell {
         let robot = self.robot(which);
         let q = robot.q_phys(&self.world);
         let g_base = robot.sim.world_from_base.rotation.inverse() * self.gravity;
-        let holding = robot.true_gravity.holding_torques(&q, &g_base);
+        let holding = robot.true_gravity_torques(&q, &g_base);
         let count = if sensors.encoder_counts_per_rev > 0.0 {
             std::f64::consts::TAU / sensors.encoder_counts_per_rev
         } else {

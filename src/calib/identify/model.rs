@@ -5,7 +5,7 @@ use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Rotation3, Translation3, Un
 
 use super::super::CalibError;
 use super::super::RefineOptions;
-use super::super::refine::{Loss, OUTLIER_THRESHOLD, median};
+use super::super::refine::{Loss, weighted_scale_and_outliers};
 use super::params::{JointClasp, Param, ParamKind, Side};
 use crate::kinematics::{Chain, JointCorrections};
 
@@ -86,27 +86,11 @@ pub(super) fn linearise(
     (res, jac)
 }
 
+/// The residual scale and outlier flags of the clasps in `kept`, with `n_params` fitted (as
+/// the base-only solver's, [`weighted_scale_and_outliers`]).
 pub(super) fn robust_scale(res: &[Vector3<f64>], kept: &[bool], n_params: usize) -> (f64, Vec<bool>) {
-    let mut comps: Vec<f64> = res.iter().zip(kept).filter(|(_, k)| **k).flat_map(|(r, _)| [r.x, r.y, r.z]).collect();
-    let m = comps.len();
-    if m == 0 {
-        return (f64::MIN_POSITIVE, vec![false; res.len()]);
-    }
-    let med = median(&mut comps);
-    let mut dev: Vec<f64> = comps.iter().map(|c| (c - med).abs()).collect();
-    let mad = (1.4826 * median(&mut dev)).max(1e-15);
-    let cand: Vec<bool> = res.iter().zip(kept).map(|(r, k)| *k && r.norm() / mad > OUTLIER_THRESHOLD).collect();
-    let (mut ss, mut n) = (0.0, 0usize);
-    for ((r, k), c) in res.iter().zip(kept).zip(&cand) {
-        if *k && !c {
-            ss += r.norm_squared();
-            n += 1;
-        }
-    }
-    let dof = 3 * n as i64 - n_params as i64;
-    let scale = if dof > 0 { (ss / dof as f64).sqrt().max(1e-15) } else { mad };
-    let flags = res.iter().zip(kept).map(|(r, k)| *k && r.norm() / scale > OUTLIER_THRESHOLD).collect();
-    (scale, flags)
+    let weights: Vec<f64> = kept.iter().map(|k| if *k { 1.0 } else { 0.0 }).collect();
+    weighted_scale_and_outliers(&weights, res, n_params)
 }
 
 pub(super) fn cost(res: &[Vector3<f64>], use_: &[bool], loss: Loss, scale: f64) -> f64 {
