@@ -50,8 +50,6 @@ pub struct Robot {
     gravity_model: GravityModel,
     /// The true robot's, for the torque its joints carry.
     true_gravity: GravityModel,
-    /// Motor target (physical joint coordinate) and stiffness last applied, per chain joint.
-    pub applied: Vec<(f64, f64)>,
     /// The Cartesian float while it is on.
     cartesian: Option<CartesianFloat>,
     /// Per chain joint: the bodies of its child and parent links and its axis in the child
@@ -258,7 +256,6 @@ impl Robot {
             tcp_body,
             gravity_model,
             true_gravity,
-            applied: vec![(0.0, 0.0); n],
             grip_force_n: None,
             cartesian: None,
             joint_bodies,
@@ -505,7 +502,6 @@ impl Cell {
                 _ => None,
             };
             let mut settings = Vec::new();
-            let mut applied = Vec::new();
             for (i, d) in robot.sim.chain_dofs.iter().enumerate() {
                 let effort = robot.nominal.chain.joints()[i].effort;
                 let axis = d.joint_axis();
@@ -514,14 +510,12 @@ impl Cell {
                         // the torque itself is applied as a couple (`apply_forces`): a target
                         // velocity of tau / c would leave part of it to the solver's iterations
                         settings.push((*d, axis, 0.0, 0.0, 0.0, *c, effort));
-                        applied.push((0.0, 0.0));
                     }
                     None => {
                         let k = self.stiffness * robot.gain_scale[i].0;
                         let c = self.damping * robot.gain_scale[i].1;
                         let target = robot.command[i] - robot.zero_offsets[i] + tau[i] / k;
                         settings.push((*d, axis, target, robot.command_vel[i], k, c, effort));
-                        applied.push((target, k));
                     }
                 }
             }
@@ -562,7 +556,6 @@ impl Cell {
             } else {
                 robot.fingers.iter_mut().for_each(|f| f.applied_target = f.target);
             }
-            robot.applied = applied;
             robot.float_torques = float_torques.unwrap_or_else(|| vec![0.0; robot.command.len()]);
         }
     }
