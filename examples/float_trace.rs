@@ -9,7 +9,8 @@
 use std::path::Path;
 
 use handclasp::scene::load_scene;
-use handclasp::sim::{Cell, ClaspFailure, Observer, plan_all, run_clasps};
+use handclasp::plan::plan_all;
+use handclasp::sim::{Cell, ClaspFailure, Observer, run_clasps};
 
 /// Prints the probe centre in B's clasp frame (mm) at every quarter second of each float.
 #[derive(Default)]
@@ -114,7 +115,7 @@ fn main() -> anyhow::Result<()> {
     }
     let scene = load_scene(Path::new(scene_path), &overrides)?;
     let mut cell = Cell::new(&scene)?;
-    let plans = plan_all(&cell, &scene)?;
+    let plans = plan_all(&cell.a.nominal, &cell.b.nominal, &scene)?;
     let mut trace = Trace::default();
     if let Err(f) = run_clasps(&mut cell, &scene, &plans, &mut trace) {
         anyhow::bail!("clasp {}: {}", f.clasp, f.message);

@@ -105,7 +105,7 @@ pub fn held_out_points(scene: &Scene) -> Vec<Isometry3<f64>> {
             } else {
                 (0.0, 0.0)
             };
-            crate::sim::probe_pose(&p, &b_base, tilt)
+            crate::plan::probe_pose(&p, &b_base, tilt)
         })
         .collect()
 }

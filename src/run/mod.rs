@@ -18,7 +18,8 @@ use crate::calib::{
 use crate::data::{ClaspReading, JointReadings};
 use crate::kinematics::pairs_from_readings;
 use crate::scene::Scene;
-use crate::sim::{Cell, Observer, SimRun, plan_all, run_clasps};
+use crate::plan::plan_all;
+use crate::sim::{Cell, Observer, SimRun, run_clasps};
 
 pub use coordination::{CellModel, CoordinationError, TrueRobot, WindUp, coordination_error, held_out_points};
 pub use outputs::{run_json, run_report, truth_csv, write_outputs};
@@ -84,6 +85,9 @@ pub enum RunError {
     /// The scene cannot be run.
     #[error(transparent)]
     Scene(#[from] crate::scene::SceneError),
+    /// The clasps cannot be planned.
+    #[error(transparent)]
+    Plan(#[from] crate::plan::PlanError),
     /// The cell cannot be built.
     #[error(transparent)]
     Sim(#[from] crate::sim::SimError),
@@ -125,7 +129,7 @@ impl RunError {
     /// The kind of failure.
     pub fn kind(&self) -> RunFailure {
         match self {
-            RunError::Scene(_) | RunError::Sim(_) => RunFailure::BadInput,
+            RunError::Scene(_) | RunError::Plan(_) | RunError::Sim(_) => RunFailure::BadInput,
             RunError::Clasp(f) if f.kind == crate::sim::FailureKind::Diverged => RunFailure::Simulation,
             RunError::Clasp(_) | RunError::Calib { .. } => RunFailure::Outcome,
         }
@@ -136,7 +140,7 @@ impl RunError {
 pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -> Result<RunResult, RunError> {
     let start = Instant::now();
     let mut cell = Cell::new(scene)?;
-    let plans = plan_all(&cell, scene)?;
+    let plans = plan_all(&cell.a.nominal, &cell.b.nominal, scene)?;
     let sim = run_clasps(&mut cell, scene, &plans, observer).map_err(RunError::Clasp)?;
     let readings = JointReadings {
         clasps: sim

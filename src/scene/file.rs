@@ -96,6 +96,18 @@ pub struct ClaspsFile {
     /// Random tilt of the probe axis per clasp (deg), for varied joint configurations.
     #[serde(default)]
     pub probe_tilt_deg: f64,
+    /// How generated clasps are chosen: "random", "d-optimal", "a-optimal", "e-optimal", "o4".
+    #[serde(default)]
+    pub plan: Option<String>,
+    /// Candidates a designed plan draws in the box.
+    #[serde(default)]
+    pub plan_candidates: Option<usize>,
+    /// A clasp's misalignment 1-sigma along B's clasp axes x, y, z (mm), for the design.
+    #[serde(default)]
+    pub clasp_sigma_mm: Option<[f64; 3]>,
+    /// Clearance a designed plan keeps between the robots on every move (mm).
+    #[serde(default)]
+    pub clearance_mm: Option<f64>,
 }
 
 fn default_soft_float() -> String {

@@ -63,6 +63,36 @@ pub enum ClaspTargets {
     },
 }
 
+/// How generated clasps are chosen (`clasps.plan`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ClaspChoice {
+    /// Uniform in the box, redrawn where unreachable.
+    Random,
+    /// Selected from candidates by a design criterion ([`crate::plan`]).
+    Designed(crate::plan::Criterion),
+}
+
+/// A designed plan's settings (`[clasps]`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DesignSpec {
+    /// How clasps are chosen.
+    pub choice: ClaspChoice,
+    /// Candidates drawn.
+    pub candidates: usize,
+    /// Misalignment 1-sigma along B's clasp axes (m).
+    pub clasp_sigma_m: Vector3<f64>,
+    /// Clearance between the robots on every move (m).
+    pub clearance_m: f64,
+}
+
+/// Candidates a designed plan draws by default.
+pub const DEFAULT_PLAN_CANDIDATES: usize = 2000;
+/// A clasp's misalignment 1-sigma along B's clasp axes by default (mm): the default cell's
+/// RMS over 48 clasps at seeds 1 to 4 with kinematic errors off.
+pub const DEFAULT_CLASP_SIGMA_MM: [f64; 3] = [0.016, 0.014, 0.021];
+/// Clearance kept on every move by default (mm).
+pub const DEFAULT_CLEARANCE_MM: f64 = 10.0;
+
 /// Which of B's joints float during the clasp.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SoftFloatJoints {
@@ -240,6 +270,8 @@ pub struct Scene {
     pub clasps: ClaspTargets,
     /// Target limits.
     pub limits: TargetLimits,
+    /// How generated clasps are chosen, and a designed plan's settings.
+    pub design: DesignSpec,
     /// Physics.
     pub physics: Physics,
     /// Controller.
@@ -611,6 +643,28 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
         (Some(_), Some(_)) => return Err(c.err("clasps.count", "give either `targets_m` or `count`, not both")),
         (None, None) => return Err(c.err("clasps", "give `targets_m` or `count` (with box_min_m, box_max_m)")),
     };
+    let choice = match cl.plan.as_deref() {
+        None | Some("random") => ClaspChoice::Random,
+        Some(s) => match s.parse::<crate::plan::Criterion>() {
+            Ok(c) if s.contains('-') || s == "o4" => ClaspChoice::Designed(c),
+            _ => return Err(c.err("clasps.plan", format!("`{s}` is not one of random, d-optimal, a-optimal, e-optimal, o4"))),
+        },
+    };
+    let sigma_mm = cl.clasp_sigma_mm.unwrap_or(DEFAULT_CLASP_SIGMA_MM);
+    c.finite("clasps.clasp_sigma_mm", &sigma_mm)?;
+    if sigma_mm.iter().any(|s| *s < 0.0) || sigma_mm.iter().all(|s| *s == 0.0) {
+        return Err(c.err("clasps.clasp_sigma_mm", "every sigma must be non-negative and one positive"));
+    }
+    let candidates = cl.plan_candidates.unwrap_or(DEFAULT_PLAN_CANDIDATES);
+    if candidates == 0 || candidates > 1_000_000 {
+        return Err(c.err("clasps.plan_candidates", format!("{candidates} is not in 1..=1000000")));
+    }
+    let design = DesignSpec {
+        choice,
+        candidates,
+        clasp_sigma_m: Vector3::from(sigma_mm) * 1e-3,
+        clearance_m: c.non_negative("clasps.clearance_mm", cl.clearance_mm.unwrap_or(DEFAULT_CLEARANCE_MM))? * 1e-3,
+    };
     let limits = TargetLimits {
         limit_margin_rad: c.non_negative("clasps.limit_margin_deg", cl.limit_margin_deg)?.to_radians(),
         min_singular_value: c.non_negative("clasps.min_singular_value", cl.min_singular_value)?,
@@ -803,6 +857,7 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
         aiming,
         clasps,
         limits,
+        design,
         physics,
         controller,
         motion,

@@ -10,10 +10,8 @@ mod script;
 
 pub use arm::{DofRef, SimArm};
 pub use cell::{Cell, Finger, Robot, Which, world_for};
-pub(crate) use script::probe_pose;
 pub use script::{
-    BPlan, ClaspFailure, ClaspPlan, ClaspRecord, ClaspTruth, FailureKind, NoObserver, Observer, SimRun, plan_all,
-    plan_b, plan_clasp, run_clasps, running_estimate,
+    ClaspFailure, ClaspRecord, ClaspTruth, FailureKind, NoObserver, Observer, SimRun, run_clasps, running_estimate,
 };
 
 /// An error of the simulator.

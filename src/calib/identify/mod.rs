@@ -34,7 +34,7 @@ mod identifiability;
 mod model;
 mod params;
 
-use nalgebra::{DMatrix, DVector, Matrix6, Point3};
+use nalgebra::{DMatrix, DVector, Isometry3, Matrix6, Point3};
 
 use super::refine::Loss;
 use super::{CalibError, Calibration, ClaspPair, Method, RefineOptions, Uncertainty, Warning, calibrate};
@@ -376,6 +376,34 @@ pub fn identify(
         prior: options.prior,
         residual_test,
     })
+}
+
+/// For planning clasps: each clasp's residual Jacobian at the nominal models (no
+/// corrections) and the base estimate `x`, 3 rows a clasp; columns the base (rotation, then
+/// translation) and then `params` (a compliance column needs the clasp's torques).
+pub fn clasp_jacobian(clasps: &[JointClasp], a: &Chain, b: &Chain, x: &Isometry3<f64>, params: &[Param]) -> DMatrix<f64> {
+    let s = State { x: *x, ca: JointCorrections::zero(a.dof()), cb: JointCorrections::zero(b.dof()) };
+    linearise(clasps, a, b, &s, params).1
+}
+
+/// Every parameter of `set` the chains have (a link length needs an origin with a length).
+pub fn parameters(a: &Chain, b: &Chain, set: ParamSet) -> Vec<Param> {
+    universe(a, b, set)
+}
+
+/// The parameters of `set` that clasps can determine at all: the structural test of
+/// [`identify`] at generic clasps near `near`, through the base estimate `x`.
+pub fn determinable(near: &[JointClasp], a: &Chain, b: &Chain, x: &Isometry3<f64>, set: ParamSet) -> Vec<Param> {
+    let cands = universe(a, b, set);
+    if cands.is_empty() || near.is_empty() {
+        return Vec::new();
+    }
+    let idx: Vec<usize> = (6..6 + cands.len()).collect();
+    let generic = generic_clasps(near, a, b, x, (6 + cands.len()).div_ceil(3) * 4 + 8);
+    let zero = State { x: *x, ca: JointCorrections::zero(a.dof()), cb: JointCorrections::zero(b.dof()) };
+    let (_, gjac) = linearise(&generic, a, b, &zero, &cands);
+    let (kept, _) = select(&gjac, &idx);
+    kept.iter().map(|&k| cands[k - 6]).collect()
 }
 
 /// The nested-model F test: base only against every identifiable offset and length.

@@ -127,7 +127,7 @@ pub struct KinematicPrior {
 
 impl KinematicPrior {
     /// The prior sigma of a kind; `None` where the prior says nothing (joint compliance).
-    pub(super) fn sigma(&self, kind: ParamKind) -> Option<f64> {
+    pub fn sigma(&self, kind: ParamKind) -> Option<f64> {
         match kind {
             ParamKind::ZeroOffset => Some(self.zero_offset_sigma_rad),
             ParamKind::LinkLength => Some(self.link_length_sigma_m),

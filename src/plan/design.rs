@@ -1,0 +1,311 @@
+//! Optimal clasp design: the predicted covariance of the calibration from a set of clasps,
+//! its scalar criteria, and the selection of N clasps from candidates.
+//!
+//! Model. Clasp i's residual `r_i = p_A - (R p_B + t)` has the Jacobian `J_i` of
+//! [`crate::calib::clasp_jacobian`] (base rotation and translation, then the kinematic
+//! parameters estimated) and `J_u,i` for the parameters not estimated. Its noise has
+//! covariance `S_i = Q_i diag(s^2) Q_i^T + J_A S_q J_A^T + R J_B S_q J_B^T R^T`: the clasp's
+//! misalignment (`s` per axis of B's clasp frame `Q_i`) and the encoder noise through both
+//! arms' positional Jacobians. The estimator is least squares with unit weights (the
+//! `refined` method, whose robust weights are 1 for inliers), so its covariance is the
+//! sandwich
+//!
+//! `C = A^-1 (B + G S_u G^T) A^-1`, `A = sum J_i^T J_i`, `B = sum J_i^T S_i J_i`,
+//! `G = sum J_i^T J_u,i`,
+//!
+//! with `S_u` the prior's variances of the parameters not estimated (the model-error term of
+//! [`crate::calib::identify`]); without a prior `G S_u G^T` is zero and, for isotropic
+//! noise, `C` is the Cramér–Rao bound `(sum J_i^T S_i^-1 J_i)^-1`.
+//!
+//! Units. The criteria compare unlike parameters, so each is measured in its own yardstick:
+//! the base rotation in the scene's rotation tolerance, the translation in its translation
+//! tolerance, a kinematic parameter in its prior sigma. Then
+//! - `d`: minimise `log det C` (the volume of the confidence ellipsoid; unit-free ranking),
+//! - `a`: minimise `trace C` (the mean squared error in tolerances),
+//! - `e`: minimise the largest eigenvalue of `C` (the worst direction),
+//! - `o4`: maximise the noise amplification index `l_min / sqrt(l_max)` of the information
+//!   `M = C^-1` (Nahvi and Hollerbach 1996; `s_min^2 / s_max` of the weighted Jacobian).
+//!
+//! Selection is greedy (the clasp that improves the criterion most, from those already made)
+//! followed by exchange passes (Fedorov: swap a chosen clasp for a candidate while that
+//! improves it), with a ridge of 1e-9 of the mean information so the first picks, too few to
+//! determine the parameters, are ranked.
+
+use nalgebra::{DMatrix, Matrix3, Matrix6};
+
+/// What the selection optimises.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Criterion {
+    /// D-optimal: the smallest confidence-ellipsoid volume.
+    D,
+    /// A-optimal: the smallest mean variance.
+    A,
+    /// E-optimal: the smallest worst-direction variance.
+    E,
+    /// The largest noise amplification index.
+    O4,
+}
+
+impl Criterion {
+    /// Every criterion.
+    pub const ALL: [Criterion; 4] = [Criterion::D, Criterion::A, Criterion::E, Criterion::O4];
+
+    /// The short name (`d`, `a`, `e`, `o4`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Criterion::D => "d",
+            Criterion::A => "a",
+            Criterion::E => "e",
+            Criterion::O4 => "o4",
+        }
+    }
+
+    /// The scene's name (`d-optimal`, ...).
+    pub fn scene_name(self) -> &'static str {
+        match self {
+            Criterion::D => "d-optimal",
+            Criterion::A => "a-optimal",
+            Criterion::E => "e-optimal",
+            Criterion::O4 => "o4",
+        }
+    }
+}
+
+impl std::str::FromStr for Criterion {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Criterion::ALL
+            .into_iter()
+            .find(|c| c.name() == s || c.scene_name() == s)
+            .ok_or_else(|| format!("`{s}` is not a criterion (d, a, e, o4)"))
+    }
+}
+
+impl std::fmt::Display for Criterion {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// One clasp's rows in the design's units.
+#[derive(Debug, Clone)]
+pub struct Rows {
+    /// `J_i` with its columns in yardsticks (3 x P).
+    pub j: DMatrix<f64>,
+    /// `J_u,i` times the prior sigmas (3 x U): the model error then has unit covariance.
+    pub ju: DMatrix<f64>,
+    /// `S_i` (m^2).
+    pub noise: Matrix3<f64>,
+}
+
+/// The running sums of a clasp set.
+#[derive(Debug, Clone)]
+pub struct Sums {
+    a: DMatrix<f64>,
+    b: DMatrix<f64>,
+    g: DMatrix<f64>,
+    n: usize,
+}
+
+impl Sums {
+    /// No clasps, `p` estimated and `u` unestimated parameters.
+    pub fn new(p: usize, u: usize) -> Sums {
+        Sums { a: DMatrix::zeros(p, p), b: DMatrix::zeros(p, p), g: DMatrix::zeros(p, u), n: 0 }
+    }
+
+    /// With one more clasp.
+    pub fn add(&mut self, r: &Rows) {
+        let jt = r.j.transpose();
+        self.a += &jt * &r.j;
+        self.b += &jt * r.noise * &r.j;
+        self.g += &jt * &r.ju;
+        self.n += 1;
+    }
+
+    /// With one clasp less.
+    pub fn remove(&mut self, r: &Rows) {
+        let jt = r.j.transpose();
+        self.a -= &jt * &r.j;
+        self.b -= &jt * r.noise * &r.j;
+        self.g -= &jt * &r.ju;
+        self.n -= 1;
+    }
+
+    /// Number of clasps.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// `(noise part, model-error part)` of the covariance in yardsticks, `ridge` added to `A`;
+    /// `None` when `A` cannot be inverted.
+    pub fn covariance(&self, ridge: f64) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
+        let p = self.a.nrows();
+        let a = &self.a + DMatrix::identity(p, p) * ridge;
+        let inv = a.cholesky()?.inverse();
+        let noise = &inv * &self.b * &inv;
+        let model = if self.g.ncols() > 0 { &inv * (&self.g * self.g.transpose()) * &inv } else { DMatrix::zeros(p, p) };
+        Some((noise, model))
+    }
+
+    /// The criterion's value (lower is better) at `ridge`; `+inf` where undefined.
+    pub fn score(&self, criterion: Criterion, ridge: f64) -> f64 {
+        let Some((noise, model)) = self.covariance(ridge) else { return f64::INFINITY };
+        let c = noise + model;
+        let c = (&c + c.transpose()) * 0.5;
+        match criterion {
+            Criterion::A => c.trace(),
+            Criterion::D => match c.clone().cholesky() {
+                Some(l) => 2.0 * l.l().diagonal().iter().map(|d| d.ln()).sum::<f64>(),
+                None => f64::INFINITY,
+            },
+            Criterion::E => c.symmetric_eigenvalues().max(),
+            Criterion::O4 => {
+                let e = c.symmetric_eigenvalues();
+                let (lmin, lmax) = (e.min(), e.max());
+                if lmin <= 0.0 {
+                    return f64::INFINITY;
+                }
+                // information eigenvalues 1/lmax (smallest) and 1/lmin (largest)
+                -(1.0 / lmax) / (1.0 / lmin).sqrt()
+            }
+        }
+    }
+}
+
+/// The ridge for a candidate pool: 1e-9 of its mean information per parameter.
+pub fn ridge_for(rows: &[Rows]) -> f64 {
+    if rows.is_empty() {
+        return 0.0;
+    }
+    let p = rows[0].j.ncols().max(1);
+    let mean: f64 = rows.iter().map(|r| r.j.norm_squared()).sum::<f64>() / rows.len() as f64;
+    1e-9 * mean / p as f64
+}
+
+/// Chooses `n` of `rows` (indices), starting from the clasps already made (`made`), so that
+/// chosen points keep `min_spread` apart (`apart(i, j)`), greedy and then exchange passes.
+/// Fewer than `n` when the pool runs out.
+pub fn select(
+    rows: &[Rows],
+    made: &Sums,
+    n: usize,
+    criterion: Criterion,
+    apart: &dyn Fn(usize, usize) -> bool,
+) -> Vec<usize> {
+    let ridge = ridge_for(rows);
+    let mut sums = made.clone();
+    let mut chosen: Vec<usize> = Vec::with_capacity(n);
+    let allowed = |k: usize, chosen: &[usize], skip: Option<usize>| {
+        !chosen.contains(&k) && chosen.iter().enumerate().all(|(m, &c)| Some(m) == skip || apart(k, c))
+    };
+    while chosen.len() < n {
+        let mut best: Option<(usize, f64)> = None;
+        for k in 0..rows.len() {
+            if !allowed(k, &chosen, None) {
+                continue;
+            }
+            sums.add(&rows[k]);
+            let s = sums.score(criterion, ridge);
+            sums.remove(&rows[k]);
+            if best.is_none_or(|(_, b)| s < b) {
+                best = Some((k, s));
+            }
+        }
+        let Some((k, _)) = best else { break };
+        sums.add(&rows[k]);
+        chosen.push(k);
+    }
+    // exchange: while some swap improves the criterion (a bounded number of passes)
+    for _pass in 0..8 {
+        let mut improved = false;
+        for m in 0..chosen.len() {
+            let current = sums.score(criterion, ridge);
+            let out = chosen[m];
+            sums.remove(&rows[out]);
+            let mut best: Option<(usize, f64)> = None;
+            for k in 0..rows.len() {
+                if k == out || !allowed(k, &chosen, Some(m)) {
+                    continue;
+                }
+                sums.add(&rows[k]);
+                let s = sums.score(criterion, ridge);
+                sums.remove(&rows[k]);
+                if s < current - 1e-9 * current.abs().max(1e-12) && best.is_none_or(|(_, b)| s < b) {
+                    best = Some((k, s));
+                }
+            }
+            match best {
+                Some((k, _)) => {
+                    sums.add(&rows[k]);
+                    chosen[m] = k;
+                    improved = true;
+                }
+                None => sums.add(&rows[out]),
+            }
+        }
+        if !improved {
+            break;
+        }
+    }
+    chosen
+}
+
+/// The base transform's predicted 1-sigma (real units) from the design covariance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Prediction {
+    /// Noise part of the base block (rotation rad, translation m; rows as the calibration's).
+    pub noise: Matrix6<f64>,
+    /// Model-error part (zero without a prior).
+    pub model_error: Matrix6<f64>,
+}
+
+impl Prediction {
+    /// From the design covariance in yardsticks, `scale` the first six yardsticks.
+    pub fn from_design(noise: &DMatrix<f64>, model: &DMatrix<f64>, scale: &[f64]) -> Prediction {
+        let base = |m: &DMatrix<f64>| Matrix6::from_fn(|i, j| m[(i, j)] * scale[i] * scale[j]);
+        Prediction { noise: base(noise), model_error: base(model) }
+    }
+
+    /// The noise part's 1-sigma: translation (mm, per axis of base A) and rotation (deg, per
+    /// axis), and their root sums of squares.
+    pub fn noise_1sigma(&self) -> Sigma {
+        Sigma::of(&self.noise)
+    }
+
+    /// With the model error.
+    pub fn total_1sigma(&self) -> Sigma {
+        Sigma::of(&(self.noise + self.model_error))
+    }
+}
+
+/// A base transform's 1-sigma.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Sigma {
+    /// Per axis (mm).
+    pub translation_mm: [f64; 3],
+    /// Per axis (deg).
+    pub rotation_deg: [f64; 3],
+    /// Root sum of squares (mm): the expected translation error's RMS.
+    pub translation_rss_mm: f64,
+    /// Root sum of squares (deg).
+    pub rotation_rss_deg: f64,
+}
+
+impl Sigma {
+    fn of(c: &Matrix6<f64>) -> Sigma {
+        let t: [f64; 3] = std::array::from_fn(|i| c[(3 + i, 3 + i)].max(0.0).sqrt() * 1e3);
+        let r: [f64; 3] = std::array::from_fn(|i| c[(i, i)].max(0.0).sqrt().to_degrees());
+        Sigma {
+            translation_mm: t,
+            rotation_deg: r,
+            translation_rss_mm: t.iter().map(|x| x * x).sum::<f64>().sqrt(),
+            rotation_rss_deg: r.iter().map(|x| x * x).sum::<f64>().sqrt(),
+        }
+    }
+}

@@ -1,0 +1,204 @@
+//! The cell's collision geometry on the nominal models: every link's URDF `<collision>`
+//! shapes as parry3d shapes, placed by forward kinematics, and the clearance between the two
+//! robots (arms, tools and probe) at a pair of joint configurations.
+//!
+//! Parry3d works in `f32` (glam); poses are rounded once per query, well below the clearance.
+//! The finger–probe pairs are the clasp itself and are not counted.
+
+use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
+use parry3d::math::{Pose, Rotation, Vector};
+use parry3d::shape::SharedShape;
+use urdf_rs::Geometry;
+
+use super::PlanError;
+use crate::kinematics::{Chain, JointKind, RobotModel, origin_isometry};
+
+/// One collision shape of a link.
+struct Shape {
+    /// Link from shape (the URDF origin, with a cylinder turned Z-up).
+    link_from_shape: Isometry3<f64>,
+    shape: SharedShape,
+    /// A sphere around the shape, in the link frame: (centre, radius), for a quick reject.
+    centre: Point3<f64>,
+    radius: f64,
+}
+
+/// A link with collision shapes and the chain from the robot's base to it.
+struct Link {
+    name: String,
+    /// True for the tool's links (probe or gripper), false for the arm's.
+    tool: bool,
+    /// True for a finger (a link behind one of the tool's prismatic joints).
+    finger: bool,
+    chain: Chain,
+    /// For each joint of `chain`: its index in the robot's main chain, or `None` (a finger).
+    arm_index: Vec<Option<usize>>,
+    shapes: Vec<Shape>,
+}
+
+/// One robot's collision geometry.
+pub struct RobotGeometry {
+    label: String,
+    links: Vec<Link>,
+    dof: usize,
+}
+
+fn glam_pose(x: &Isometry3<f64>) -> Pose {
+    let t = x.translation.vector;
+    let q = x.rotation;
+    Pose::from_parts(
+        Vector::new(t.x as f32, t.y as f32, t.z as f32),
+        Rotation::from_xyzw(q.i as f32, q.j as f32, q.k as f32, q.w as f32).normalize(),
+    )
+}
+
+impl RobotGeometry {
+    /// The collision shapes of `model` (arm and tool) in its base frame. A mesh is refused:
+    /// the planner's checks cover what the testbed simulates (boxes, cylinders, capsules,
+    /// spheres).
+    pub fn new(label: &str, model: &RobotModel) -> Result<RobotGeometry, PlanError> {
+        // the tool: the links the flange carries
+        let is_tool = |link: &str| {
+            model.flange.as_deref().is_some_and(|f| f != link && Chain::new(&model.robot, f, link).is_ok())
+        };
+        let mut links = Vec::new();
+        for l in &model.robot.links {
+            if l.collision.is_empty() {
+                continue;
+            }
+            let bad = |message: String| PlanError::Geometry { robot: label.into(), link: l.name.clone(), message };
+            let chain = Chain::new(&model.robot, model.chain.base(), &l.name).map_err(|e| bad(e.to_string()))?;
+            let arm_index: Vec<Option<usize>> =
+                chain.joints().iter().map(|j| model.chain.joints().iter().position(|a| a.name == j.name)).collect();
+            let finger = chain.joints().iter().zip(&arm_index).any(|(j, i)| i.is_none() && j.kind == JointKind::Prismatic);
+            let mut shapes = Vec::new();
+            for (k, c) in l.collision.iter().enumerate() {
+                let origin = origin_isometry(c.origin.xyz.0, c.origin.rpy.0);
+                let positive = |v: f64, what: &str| {
+                    if v.is_finite() && v > 0.0 {
+                        Ok(v)
+                    } else {
+                        Err(bad(format!("collision {k}: {what} {v} is not a positive length")))
+                    }
+                };
+                let (shape, turn, radius) = match &c.geometry {
+                    Geometry::Box { size } => {
+                        let h = [positive(size[0], "box size")? / 2.0, positive(size[1], "box size")? / 2.0, positive(size[2], "box size")? / 2.0];
+                        let r = (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt();
+                        (SharedShape::cuboid(h[0] as f32, h[1] as f32, h[2] as f32), None, r)
+                    }
+                    Geometry::Cylinder { radius, length } => {
+                        let (r, h) = (positive(*radius, "cylinder radius")?, positive(*length, "cylinder length")? / 2.0);
+                        // parry's cylinder runs along y, the URDF's along z
+                        let turn = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2);
+                        (SharedShape::cylinder(h as f32, r as f32), Some(turn), (r * r + h * h).sqrt())
+                    }
+                    Geometry::Capsule { radius, length } => {
+                        let (r, h) = (positive(*radius, "capsule radius")?, positive(*length, "capsule length")? / 2.0);
+                        (SharedShape::capsule_z(h as f32, r as f32), None, r + h)
+                    }
+                    Geometry::Sphere { radius } => {
+                        let r = positive(*radius, "sphere radius")?;
+                        (SharedShape::ball(r as f32), None, r)
+                    }
+                    Geometry::Mesh { filename, .. } => {
+                        return Err(bad(format!(
+                            "collision {k} is a mesh (`{filename}`): the planner checks boxes, cylinders, capsules and spheres, as the testbed simulates"
+                        )));
+                    }
+                };
+                let link_from_shape = match turn {
+                    Some(t) => origin * Isometry3::from_parts(nalgebra::Translation3::identity(), t),
+                    None => origin,
+                };
+                shapes.push(Shape { link_from_shape, shape, centre: Point3::from(origin.translation.vector), radius });
+            }
+            links.push(Link { name: l.name.clone(), tool: is_tool(&l.name), finger, chain, arm_index, shapes });
+        }
+        Ok(RobotGeometry { label: label.into(), links, dof: model.chain.dof() })
+    }
+
+    /// Every link's pose in the base frame at arm joints `q` (main-chain order) with the
+    /// tool's prismatic joints (fingers) at `finger` (m).
+    fn poses(&self, q: &[f64], finger: f64) -> Vec<Isometry3<f64>> {
+        debug_assert_eq!(q.len(), self.dof);
+        self.links
+            .iter()
+            .map(|l| {
+                let sub: Vec<f64> = l.arm_index.iter().map(|i| i.map_or(finger, |i| q[i])).collect();
+                l.chain.base_from_tip(&sub)
+            })
+            .collect()
+    }
+}
+
+/// The nearest pair of links of A and B at one moment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Clearance {
+    /// Distance between the nearest shapes (m); 0 when they touch or overlap.
+    pub distance_m: f64,
+    /// The link of A.
+    pub link_a: String,
+    /// The link of B.
+    pub link_b: String,
+}
+
+/// Both robots' geometry, B placed through an estimate of `base_a_from_base_b`.
+pub struct CellGeometry {
+    a: RobotGeometry,
+    b: RobotGeometry,
+    a_from_b: Isometry3<f64>,
+    finger_open_m: f64,
+}
+
+impl CellGeometry {
+    /// The cell with B's base at `base_a_from_base_b` and B's fingers at `finger_open_m`.
+    pub fn new(a: RobotGeometry, b: RobotGeometry, base_a_from_base_b: Isometry3<f64>, finger_open_m: f64) -> CellGeometry {
+        CellGeometry { a, b, a_from_b: base_a_from_base_b, finger_open_m }
+    }
+
+    /// The smallest distance between any link of A and any link of B (finger–tool pairs of
+    /// the clasp excepted) at `q_a`, `q_b`, looking no further than `horizon_m`: pairs whose
+    /// bounding spheres are further apart are skipped, and the result is at most `horizon_m`.
+    pub fn clearance(&self, q_a: &[f64], q_b: &[f64], horizon_m: f64) -> Clearance {
+        let pa = self.a.poses(q_a, 0.0);
+        let pb: Vec<Isometry3<f64>> = self.b.poses(q_b, self.finger_open_m).iter().map(|p| self.a_from_b * p).collect();
+        let mut best = Clearance { distance_m: horizon_m, link_a: String::new(), link_b: String::new() };
+        for (la, xa) in self.a.links.iter().zip(&pa) {
+            for (lb, xb) in self.b.links.iter().zip(&pb) {
+                // the clasp: B's fingers on A's tool, A's fingers (if any) on B's tool
+                if (lb.finger && la.tool) || (la.finger && lb.tool) {
+                    continue;
+                }
+                for sa in &la.shapes {
+                    let ca = xa * sa.centre;
+                    for sb in &lb.shapes {
+                        let cb = xb * sb.centre;
+                        let gap = (ca - cb).norm() - sa.radius - sb.radius;
+                        if gap >= best.distance_m {
+                            continue;
+                        }
+                        let d = parry3d::query::distance(
+                            &glam_pose(&(xa * sa.link_from_shape)),
+                            sa.shape.as_ref(),
+                            &glam_pose(&(xb * sb.link_from_shape)),
+                            sb.shape.as_ref(),
+                        )
+                        .map(|d| d.distance as f64)
+                        // every pair of these convex primitives is supported; a failure is a touch
+                        .unwrap_or(0.0);
+                        if d < best.distance_m {
+                            best = Clearance { distance_m: d, link_a: la.name.clone(), link_b: lb.name.clone() };
+                        }
+                    }
+                }
+            }
+        }
+        best
+    }
+
+    /// Robot labels, for messages.
+    pub fn labels(&self) -> (&str, &str) {
+        (&self.a.label, &self.b.label)
+    }
+}

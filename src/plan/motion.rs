@@ -1,0 +1,223 @@
+//! Motion plans on the nominal chains only (no physics): the probe pose at a target, A's
+//! joint target, B's far stand-off, stand-off and straight approach, the joint-space moves
+//! between them and the tour that orders generated clasps. A real cell controller plans the
+//! same way: it knows the nominal models and the nominal guess of `base_a_from_base_b`.
+
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+
+use crate::kinematics::{Chain, IkOptions, solve_ik};
+use crate::scene::Scene;
+
+/// A planned clasp.
+#[derive(Debug, Clone)]
+pub struct ClaspPlan {
+    /// Clasp id.
+    pub id: String,
+    /// Probe-centre target in base A (m).
+    pub target_in_a: Point3<f64>,
+    /// The probe pose A is commanded to (nominal model, base A).
+    pub probe_in_a: Isometry3<f64>,
+    /// A's joint target.
+    pub q_a: Vec<f64>,
+    /// B's stand-off configuration.
+    pub q_b_standoff: Vec<f64>,
+    /// B's far stand-off configuration (three stand-off distances back on the same line).
+    pub q_b_far: Vec<f64>,
+    /// B's approach waypoints (stand-off to clasp).
+    pub approach: Vec<Vec<f64>>,
+    /// A's joint target after it shifts while clasped (the scene's `disturbance.a_shift_mm`).
+    pub q_a_shifted: Option<Vec<f64>>,
+}
+
+/// Smoothstep `3u^2 - 2u^3` on [0, 1] and its derivative.
+pub fn smoothstep(u: f64) -> (f64, f64) {
+    let u = u.clamp(0.0, 1.0);
+    (u * u * (3.0 - 2.0 * u), 6.0 * u * (1.0 - u))
+}
+
+/// The smallest singular value of the chain's positional Jacobian at `q`.
+pub fn min_singular_value(chain: &Chain, q: &[f64]) -> f64 {
+    let j = chain.jacobian(q);
+    let lin = j.rows(0, 3).into_owned();
+    let s = lin.svd(false, false).singular_values;
+    s.iter().copied().fold(f64::INFINITY, f64::min)
+}
+
+/// The probe pose at a target: its axis (z) toward B's nominal base, tilted by `tilt`.
+pub fn probe_pose(target: &Point3<f64>, b_base_in_a: &Vector3<f64>, tilt: (f64, f64)) -> Isometry3<f64> {
+    let mut d = b_base_in_a - target.coords;
+    d.z = 0.0;
+    let d = if d.norm() < 1e-6 { Vector3::x() } else { d.normalize() };
+    let side = Vector3::z().cross(&d).normalize();
+    let z = UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(side), tilt.0)
+        * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), tilt.1)
+        * d;
+    let rot = UnitQuaternion::face_towards(&z, &Vector3::z());
+    Isometry3::from_parts(Translation3::from(target.coords), rot)
+}
+
+/// B's moves toward one probe pose: the far stand-off, the stand-off and the straight
+/// approach, planned through an estimate of `base_a_from_base_b`.
+#[derive(Debug, Clone)]
+pub struct BPlan {
+    /// Far stand-off configuration (three stand-off distances back on the approach line).
+    pub q_far: Vec<f64>,
+    /// Stand-off configuration.
+    pub q_standoff: Vec<f64>,
+    /// Approach waypoints (stand-off to clasp).
+    pub approach: Vec<Vec<f64>>,
+}
+
+/// Plans B's moves toward `probe_in_a` (A's probe pose in base A) as predicted through
+/// `base_a_from_base_b`, seeding the IK at `seed`, keeping `margin` (rad) from the limits.
+pub fn plan_b(
+    chain: &Chain,
+    scene: &Scene,
+    probe_in_a: &Isometry3<f64>,
+    base_a_from_base_b: &Isometry3<f64>,
+    seed: &[f64],
+    margin: f64,
+) -> Result<BPlan, String> {
+    let full = IkOptions { orientation_weight: 0.5, tolerance_m: 1e-9, tolerance_rad: 1e-8, ..Default::default() };
+    // B's gripper faces the probe: z opposite, as predicted through the estimate.
+    let flip = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
+    let grip_in_b = base_a_from_base_b.inverse() * probe_in_a * Isometry3::from_parts(Translation3::identity(), flip);
+    let back = |s: f64| grip_in_b * Translation3::new(0.0, 0.0, -s);
+    // A far stand-off on the same line: B's joint-space moves end there, well clear of A, so
+    // the last stretch to the stand-off is short and stays near the approach line.
+    let far = back(3.0 * scene.motion.standoff_m);
+    let rf = solve_ik(chain, &far, seed, &full);
+    if !rf.converged || !chain.within_limits(&rf.q, margin) {
+        return Err(format!("robot B: no far stand-off pose within limits ({:.2} mm left)", rf.position_error_m * 1e3));
+    }
+    let standoff = back(scene.motion.standoff_m);
+    let rs = solve_ik(chain, &standoff, &rf.q, &full);
+    if !rs.converged || !chain.within_limits(&rs.q, margin) {
+        return Err(format!("robot B: no stand-off pose within limits ({:.2} mm left)", rs.position_error_m * 1e3));
+    }
+    let n = scene.motion.approach_waypoints;
+    let mut approach = Vec::with_capacity(n);
+    let mut q = rs.q.clone();
+    for k in 1..=n {
+        let pose = back(scene.motion.standoff_m * (1.0 - k as f64 / n as f64));
+        let r = solve_ik(chain, &pose, &q, &full);
+        if !r.converged || !chain.within_limits(&r.q, margin * 0.5) {
+            return Err(format!("robot B: approach waypoint {k} of {n} unreachable"));
+        }
+        q = r.q;
+        approach.push(q.clone());
+    }
+    if min_singular_value(chain, &q) < scene.limits.min_singular_value {
+        return Err("robot B: the clasp pose is too close to a singularity".into());
+    }
+    Ok(BPlan { q_far: rf.q, q_standoff: rs.q, approach })
+}
+
+/// Plans one clasp at `target` (probe centre in base A) or says why it cannot be done.
+/// B's part is planned through the nominal guess; a running estimate may replan it.
+pub fn plan_clasp(
+    a_chain: &Chain,
+    b_chain: &Chain,
+    scene: &Scene,
+    id: &str,
+    target: &Point3<f64>,
+    tilt: (f64, f64),
+    seeds: (&[f64], &[f64]),
+) -> Result<ClaspPlan, String> {
+    let nominal = &scene.nominal_base_a_from_base_b;
+    let margin = scene.limits.limit_margin_rad;
+    let probe = probe_pose(target, &nominal.translation.vector, tilt);
+    let full = IkOptions { orientation_weight: 0.5, tolerance_m: 1e-9, tolerance_rad: 1e-8, ..Default::default() };
+    let ra = solve_ik(a_chain, &probe, seeds.0, &full);
+    if !ra.converged {
+        return Err(format!("robot A: IK did not converge ({:.2} mm left)", ra.position_error_m * 1e3));
+    }
+    if !a_chain.within_limits(&ra.q, margin) {
+        return Err("robot A: the pose is within the joint-limit margin".into());
+    }
+    if min_singular_value(a_chain, &ra.q) < scene.limits.min_singular_value {
+        return Err("robot A: the pose is too close to a singularity".into());
+    }
+    let shift = scene.a.world_from_base.rotation.inverse() * scene.disturbance.a_shift_m;
+    let q_a_shifted = if shift.norm() > 0.0 {
+        let shifted = Translation3::from(shift) * probe;
+        let r = solve_ik(a_chain, &shifted, &ra.q, &full);
+        if !r.converged || !a_chain.within_limits(&r.q, margin) {
+            return Err(format!(
+                "robot A: the shifted probe pose is unreachable ({:.2} mm left)",
+                r.position_error_m * 1e3
+            ));
+        }
+        Some(r.q)
+    } else {
+        None
+    };
+    let b = plan_b(b_chain, scene, &probe, nominal, seeds.1, margin)?;
+    Ok(ClaspPlan {
+        id: id.into(),
+        target_in_a: *target,
+        probe_in_a: probe,
+        q_a: ra.q,
+        q_b_far: b.q_far,
+        q_b_standoff: b.q_standoff,
+        approach: b.approach,
+        q_a_shifted,
+    })
+}
+
+/// Orders clasps greedily by the next one that is quickest to reach (the longer of A's move
+/// and B's move between far stand-offs), starting from the one nearest home: a handful of
+/// joint-space moves instead of a random walk through the box.
+pub fn tour(mut left: Vec<ClaspPlan>, a: &Chain, b: &Chain, scene: &Scene) -> Vec<ClaspPlan> {
+    let speed = scene.motion.speed_scale;
+    let cost = |qa: &[f64], qb: &[f64], p: &ClaspPlan| {
+        joint_move(qa, &p.q_a, a, speed).duration.max(joint_move(qb, &p.q_b_far, b, speed).duration)
+    };
+    let mut out: Vec<ClaspPlan> = Vec::with_capacity(left.len());
+    let (mut qa, mut qb) = (scene.a.home.clone(), scene.b.home.clone());
+    while !left.is_empty() {
+        let next =
+            (0..left.len()).min_by(|&i, &j| cost(&qa, &qb, &left[i]).total_cmp(&cost(&qa, &qb, &left[j]))).unwrap_or(0);
+        let p = left.swap_remove(next);
+        qa.clone_from(&p.q_a);
+        qb.clone_from(&p.q_b_far);
+        out.push(p);
+    }
+    out
+}
+
+/// A joint-space move: smoothstep timing from `from` to `to`.
+#[derive(Debug, Clone)]
+pub struct Trajectory {
+    /// Start (rad or m).
+    pub from: Vec<f64>,
+    /// End.
+    pub to: Vec<f64>,
+    /// Duration (s).
+    pub duration: f64,
+}
+
+/// The move from `from` to `to` within the joints' velocity limits scaled by `speed_scale`.
+pub fn joint_move(from: &[f64], to: &[f64], chain: &Chain, speed_scale: f64) -> Trajectory {
+    // smoothstep peaks at 1.5x the mean speed
+    let duration = from
+        .iter()
+        .zip(to)
+        .zip(chain.joints())
+        .map(|((a, b), j)| {
+            let v = if j.velocity > 0.0 { j.velocity } else { 1.0 } * speed_scale;
+            1.5 * (b - a).abs() / v
+        })
+        .fold(0.2, f64::max);
+    Trajectory { from: from.to_vec(), to: to.to_vec(), duration }
+}
+
+impl Trajectory {
+    /// Joint values and velocities at `t` (s).
+    pub fn at(&self, t: f64) -> (Vec<f64>, Vec<f64>) {
+        let (s, ds) = smoothstep(t / self.duration);
+        let q = self.from.iter().zip(&self.to).map(|(a, b)| a + s * (b - a)).collect();
+        let v = self.from.iter().zip(&self.to).map(|(a, b)| ds * (b - a) / self.duration).collect();
+        (q, v)
+    }
+}
