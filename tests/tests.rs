@@ -11,6 +11,7 @@ mod cli_readings;
 mod common;
 mod kinematics_bad_urdf;
 mod kinematics_models;
+mod plan;
 #[cfg(feature = "record")]
 mod recording;
 #[cfg(feature = "sim")]

@@ -3,6 +3,7 @@
 
 mod calibrate;
 mod fk;
+mod plan;
 #[cfg(feature = "sim")]
 mod run;
 #[cfg(feature = "sim")]
@@ -16,6 +17,7 @@ use clap::{Parser, Subcommand};
 
 pub use calibrate::CalibrateArgs;
 pub use fk::FkArgs;
+pub use plan::PlanArgs;
 #[cfg(feature = "sim")]
 pub use run::RunArgs;
 #[cfg(feature = "sim")]
@@ -62,6 +64,8 @@ pub enum Command {
     Calibrate(Box<CalibrateArgs>),
     /// Forward kinematics of one robot (check a URDF against the pendant).
     Fk(FkArgs),
+    /// Plan clasps for accuracy before the robots move (candidates, collisions, design criteria).
+    Plan(Box<PlanArgs>),
     /// Run a scene in the physics testbed and calibrate from its readings.
     #[cfg(feature = "sim")]
     Run(RunArgs),
@@ -78,6 +82,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Calibrate(args) => calibrate::run(&args),
         Command::Fk(args) => fk::run(&args),
+        Command::Plan(args) => plan::run(&args),
         #[cfg(feature = "sim")]
         Command::Run(args) => run::run(&args),
         #[cfg(feature = "sim")]

@@ -13,6 +13,9 @@
 //! `C = A^-1 (B + G S_u G^T) A^-1`, `A = sum J_i^T J_i`, `B = sum J_i^T S_i J_i`,
 //! `G = sum J_i^T J_u,i`,
 //!
+//! plus `A^-1 G_c S_c G_c^T A^-1` for a constant offset of the clasp centre along B's clasp
+//! axes (`S_c`: its variances; `G_c = sum J_i^T J_c,i`, `J_c,i = R Q_B,i`): a systematic
+//! misalignment (or a tool-centre error) that the base cannot absorb, and
 //! with `S_u` the prior's variances of the parameters not estimated (the model-error term of
 //! [`crate::calib::identify`]); without a prior `G S_u G^T` is zero and, for isotropic
 //! noise, `C` is the Cramér–Rao bound `(sum J_i^T S_i^-1 J_i)^-1`.
@@ -28,7 +31,7 @@
 //!
 //! Selection is greedy (the clasp that improves the criterion most, from those already made)
 //! followed by exchange passes (Fedorov: swap a chosen clasp for a candidate while that
-//! improves it), with a ridge of 1e-9 of the mean information so the first picks, too few to
+//! improves it), repeated from a few seeded random starts, with a ridge of 1e-9 of the mean information so the first picks, too few to
 //! determine the parameters, are ranked.
 
 use nalgebra::{DMatrix, Matrix3, Matrix6};
@@ -95,6 +98,9 @@ pub struct Rows {
     pub j: DMatrix<f64>,
     /// `J_u,i` times the prior sigmas (3 x U): the model error then has unit covariance.
     pub ju: DMatrix<f64>,
+    /// The residual's derivative in a constant offset of the clasp centre along B's clasp
+    /// axes, times its sigmas (3 x 3): the clasp's systematic misalignment.
+    pub jc: DMatrix<f64>,
     /// `S_i` (m^2).
     pub noise: Matrix3<f64>,
 }
@@ -105,13 +111,14 @@ pub struct Sums {
     a: DMatrix<f64>,
     b: DMatrix<f64>,
     g: DMatrix<f64>,
+    gc: DMatrix<f64>,
     n: usize,
 }
 
 impl Sums {
     /// No clasps, `p` estimated and `u` unestimated parameters.
     pub fn new(p: usize, u: usize) -> Sums {
-        Sums { a: DMatrix::zeros(p, p), b: DMatrix::zeros(p, p), g: DMatrix::zeros(p, u), n: 0 }
+        Sums { a: DMatrix::zeros(p, p), b: DMatrix::zeros(p, p), g: DMatrix::zeros(p, u), gc: DMatrix::zeros(p, 3), n: 0 }
     }
 
     /// With one more clasp.
@@ -120,6 +127,7 @@ impl Sums {
         self.a += &jt * &r.j;
         self.b += &jt * r.noise * &r.j;
         self.g += &jt * &r.ju;
+        self.gc += &jt * &r.jc;
         self.n += 1;
     }
 
@@ -129,6 +137,7 @@ impl Sums {
         self.a -= &jt * &r.j;
         self.b -= &jt * r.noise * &r.j;
         self.g -= &jt * &r.ju;
+        self.gc -= &jt * &r.jc;
         self.n -= 1;
     }
 
@@ -142,21 +151,23 @@ impl Sums {
         self.n == 0
     }
 
-    /// `(noise part, model-error part)` of the covariance in yardsticks, `ridge` added to `A`;
-    /// `None` when `A` cannot be inverted.
-    pub fn covariance(&self, ridge: f64) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
+    /// The covariance in yardsticks, `ridge` added to `A`, in three parts: the clasps' random
+    /// noise, the clasp's systematic offset, and the prior's kinematic errors; `None` when `A`
+    /// cannot be inverted.
+    pub fn covariance(&self, ridge: f64) -> Option<Parts> {
         let p = self.a.nrows();
         let a = &self.a + DMatrix::identity(p, p) * ridge;
         let inv = a.cholesky()?.inverse();
         let noise = &inv * &self.b * &inv;
+        let offset = &inv * (&self.gc * self.gc.transpose()) * &inv;
         let model = if self.g.ncols() > 0 { &inv * (&self.g * self.g.transpose()) * &inv } else { DMatrix::zeros(p, p) };
-        Some((noise, model))
+        Some(Parts { noise, offset, model })
     }
 
     /// The criterion's value (lower is better) at `ridge`; `+inf` where undefined.
     pub fn score(&self, criterion: Criterion, ridge: f64) -> f64 {
-        let Some((noise, model)) = self.covariance(ridge) else { return f64::INFINITY };
-        let c = noise + model;
+        let Some(parts) = self.covariance(ridge) else { return f64::INFINITY };
+        let c = parts.noise + parts.offset + parts.model;
         let c = (&c + c.transpose()) * 0.5;
         match criterion {
             Criterion::A => c.trace(),
@@ -178,6 +189,17 @@ impl Sums {
     }
 }
 
+/// A design covariance (yardsticks) by source.
+#[derive(Debug, Clone)]
+pub struct Parts {
+    /// The clasps' random misalignment and the encoders.
+    pub noise: DMatrix<f64>,
+    /// The clasp's constant offset.
+    pub offset: DMatrix<f64>,
+    /// The prior's kinematic errors of the parameters not estimated.
+    pub model: DMatrix<f64>,
+}
+
 /// The ridge for a candidate pool: 1e-9 of its mean information per parameter.
 pub fn ridge_for(rows: &[Rows]) -> f64 {
     if rows.is_empty() {
@@ -189,8 +211,9 @@ pub fn ridge_for(rows: &[Rows]) -> f64 {
 }
 
 /// Chooses `n` of `rows` (indices), starting from the clasps already made (`made`), so that
-/// chosen points keep `min_spread` apart (`apart(i, j)`), greedy and then exchange passes.
-/// Fewer than `n` when the pool runs out.
+/// chosen points keep apart (`apart(i, j)`): greedy, then exchange passes; the exchange is
+/// repeated from [`RESTARTS`] seeded random starts too (single swaps can stall in a local
+/// optimum) and the best set is kept. Fewer than `n` when the pool runs out.
 pub fn select(
     rows: &[Rows],
     made: &Sums,
@@ -198,12 +221,14 @@ pub fn select(
     criterion: Criterion,
     apart: &dyn Fn(usize, usize) -> bool,
 ) -> Vec<usize> {
+    use rand::{Rng, SeedableRng};
     let ridge = ridge_for(rows);
-    let mut sums = made.clone();
-    let mut chosen: Vec<usize> = Vec::with_capacity(n);
     let allowed = |k: usize, chosen: &[usize], skip: Option<usize>| {
         !chosen.contains(&k) && chosen.iter().enumerate().all(|(m, &c)| Some(m) == skip || apart(k, c))
     };
+    // greedy
+    let mut sums = made.clone();
+    let mut chosen: Vec<usize> = Vec::with_capacity(n);
     while chosen.len() < n {
         let mut best: Option<(usize, f64)> = None;
         for k in 0..rows.len() {
@@ -221,7 +246,58 @@ pub fn select(
         sums.add(&rows[k]);
         chosen.push(k);
     }
-    // exchange: while some swap improves the criterion (a bounded number of passes)
+    let mut best_set = exchange(rows, made, chosen, criterion, ridge, &allowed);
+    let mut best_score = score_of(rows, made, &best_set, criterion, ridge);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x5e1ec7);
+    for _ in 0..RESTARTS {
+        let mut start: Vec<usize> = Vec::with_capacity(best_set.len());
+        for _try in 0..50 * best_set.len().max(1) {
+            if start.len() == best_set.len() {
+                break;
+            }
+            let k = rng.random_range(0..rows.len());
+            if allowed(k, &start, None) {
+                start.push(k);
+            }
+        }
+        if start.len() < best_set.len() {
+            continue;
+        }
+        let set = exchange(rows, made, start, criterion, ridge, &allowed);
+        let s = score_of(rows, made, &set, criterion, ridge);
+        if s < best_score {
+            best_score = s;
+            best_set = set;
+        }
+    }
+    best_set
+}
+
+/// Random restarts of the exchange beside the greedy start.
+pub const RESTARTS: usize = 12;
+
+fn score_of(rows: &[Rows], made: &Sums, set: &[usize], criterion: Criterion, ridge: f64) -> f64 {
+    let mut s = made.clone();
+    for &k in set {
+        s.add(&rows[k]);
+    }
+    s.score(criterion, ridge)
+}
+
+/// Exchange passes from `chosen`: swap a chosen clasp for the candidate that improves the
+/// criterion most, while one does (at most 8 passes).
+fn exchange(
+    rows: &[Rows],
+    made: &Sums,
+    mut chosen: Vec<usize>,
+    criterion: Criterion,
+    ridge: f64,
+    allowed: &dyn Fn(usize, &[usize], Option<usize>) -> bool,
+) -> Vec<usize> {
+    let mut sums = made.clone();
+    for &k in &chosen {
+        sums.add(&rows[k]);
+    }
     for _pass in 0..8 {
         let mut improved = false;
         for m in 0..chosen.len() {
@@ -261,26 +337,33 @@ pub fn select(
 pub struct Prediction {
     /// Noise part of the base block (rotation rad, translation m; rows as the calibration's).
     pub noise: Matrix6<f64>,
-    /// Model-error part (zero without a prior).
+    /// The clasp's constant offset's part.
+    pub clasp_offset: Matrix6<f64>,
+    /// The prior's kinematic errors' part (zero without a prior).
     pub model_error: Matrix6<f64>,
 }
 
 impl Prediction {
     /// From the design covariance in yardsticks, `scale` the first six yardsticks.
-    pub fn from_design(noise: &DMatrix<f64>, model: &DMatrix<f64>, scale: &[f64]) -> Prediction {
+    pub fn from_design(parts: &Parts, scale: &[f64]) -> Prediction {
         let base = |m: &DMatrix<f64>| Matrix6::from_fn(|i, j| m[(i, j)] * scale[i] * scale[j]);
-        Prediction { noise: base(noise), model_error: base(model) }
+        Prediction { noise: base(&parts.noise), clasp_offset: base(&parts.offset), model_error: base(&parts.model) }
     }
 
-    /// The noise part's 1-sigma: translation (mm, per axis of base A) and rotation (deg, per
-    /// axis), and their root sums of squares.
+    /// The random noise part's 1-sigma: translation (mm, per axis of base A) and rotation
+    /// (deg, per axis), and their root sums of squares (the Cramér–Rao bound).
     pub fn noise_1sigma(&self) -> Sigma {
         Sigma::of(&self.noise)
     }
 
-    /// With the model error.
+    /// The clasps' whole misalignment: random and offset.
+    pub fn clasp_1sigma(&self) -> Sigma {
+        Sigma::of(&(self.noise + self.clasp_offset))
+    }
+
+    /// Everything: with the prior's kinematic errors.
     pub fn total_1sigma(&self) -> Sigma {
-        Sigma::of(&(self.noise + self.model_error))
+        Sigma::of(&(self.noise + self.clasp_offset + self.model_error))
     }
 }
 

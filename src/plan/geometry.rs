@@ -135,13 +135,36 @@ impl RobotGeometry {
 /// The nearest pair of links of A and B at one moment.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Clearance {
-    /// Distance between the nearest shapes (m); 0 when they touch or overlap.
+    /// Distance between the nearest shapes of a pair with an arm link in it (m), at most the
+    /// horizon asked for.
     pub distance_m: f64,
     /// The link of A.
     pub link_a: String,
     /// The link of B.
     pub link_b: String,
+    /// Distance between the two tools (B's palm and A's probe, fingers excepted): they meet by
+    /// design at the clasp, so they are held only to not touching ([`TOOL_CONTACT_M`]).
+    pub tools_m: f64,
 }
+
+impl Clearance {
+    /// Whether this keeps `clearance` between the arms (and never touches) and the tools apart.
+    pub fn keeps(&self, clearance: f64) -> bool {
+        self.distance_m >= clearance && self.distance_m > 0.0 && self.tools_m > TOOL_CONTACT_M
+    }
+
+    fn nearer(&mut self, other: Clearance) {
+        if other.distance_m < self.distance_m {
+            self.distance_m = other.distance_m;
+            self.link_a = other.link_a;
+            self.link_b = other.link_b;
+        }
+        self.tools_m = self.tools_m.min(other.tools_m);
+    }
+}
+
+/// The least distance between the tools counted as apart (m).
+pub const TOOL_CONTACT_M: f64 = 0.001;
 
 /// Both robots' geometry, B placed through an estimate of `base_a_from_base_b`.
 pub struct CellGeometry {
@@ -159,23 +182,25 @@ impl CellGeometry {
 
     /// The smallest distance between any link of A and any link of B (finger–tool pairs of
     /// the clasp excepted) at `q_a`, `q_b`, looking no further than `horizon_m`: pairs whose
-    /// bounding spheres are further apart are skipped, and the result is at most `horizon_m`.
+    /// bounding spheres are further apart are skipped, and the results are at most `horizon_m`.
     pub fn clearance(&self, q_a: &[f64], q_b: &[f64], horizon_m: f64) -> Clearance {
         let pa = self.a.poses(q_a, 0.0);
         let pb: Vec<Isometry3<f64>> = self.b.poses(q_b, self.finger_open_m).iter().map(|p| self.a_from_b * p).collect();
-        let mut best = Clearance { distance_m: horizon_m, link_a: String::new(), link_b: String::new() };
+        let mut best = Clearance { distance_m: horizon_m, link_a: String::new(), link_b: String::new(), tools_m: horizon_m };
         for (la, xa) in self.a.links.iter().zip(&pa) {
             for (lb, xb) in self.b.links.iter().zip(&pb) {
                 // the clasp: B's fingers on A's tool, A's fingers (if any) on B's tool
                 if (lb.finger && la.tool) || (la.finger && lb.tool) {
                     continue;
                 }
+                let tools = la.tool && lb.tool;
                 for sa in &la.shapes {
                     let ca = xa * sa.centre;
                     for sb in &lb.shapes {
                         let cb = xb * sb.centre;
+                        let limit = if tools { best.tools_m } else { best.distance_m };
                         let gap = (ca - cb).norm() - sa.radius - sb.radius;
-                        if gap >= best.distance_m {
+                        if gap >= limit {
                             continue;
                         }
                         let d = parry3d::query::distance(
@@ -185,14 +210,28 @@ impl CellGeometry {
                             sb.shape.as_ref(),
                         )
                         .map(|d| d.distance as f64)
-                        // every pair of these convex primitives is supported; a failure is a touch
+                        // every pair of these convex primitives is supported; a failure counts as a touch
                         .unwrap_or(0.0);
-                        if d < best.distance_m {
-                            best = Clearance { distance_m: d, link_a: la.name.clone(), link_b: lb.name.clone() };
+                        if tools {
+                            best.tools_m = best.tools_m.min(d);
+                        } else if d < best.distance_m {
+                            best.distance_m = d;
+                            best.link_a.clone_from(&la.name);
+                            best.link_b.clone_from(&lb.name);
                         }
                     }
                 }
             }
+        }
+        best
+    }
+
+    /// The least of [`Self::clearance`] over configurations.
+    pub fn least<'q>(&self, configs: impl IntoIterator<Item = (&'q [f64], &'q [f64])>, horizon_m: f64) -> Clearance {
+        let mut best = Clearance { distance_m: horizon_m, link_a: String::new(), link_b: String::new(), tools_m: horizon_m };
+        for (qa, qb) in configs {
+            let c = self.clearance(qa, qb, best.distance_m.max(best.tools_m));
+            best.nearer(c);
         }
         best
     }

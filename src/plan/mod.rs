@@ -146,8 +146,10 @@ pub struct DesignSettings {
     pub identify: ParamSet,
     /// The prior of the parameters not estimated (the model-error term).
     pub prior: Option<KinematicPrior>,
-    /// Misalignment 1-sigma along B's clasp axes (m).
+    /// Misalignment 1-sigma along B's clasp axes (m), random from clasp to clasp.
     pub clasp_sigma_m: Vector3<f64>,
+    /// 1-sigma of a constant offset of the clasp centre along B's clasp axes (m).
+    pub clasp_offset_sigma_m: Vector3<f64>,
     /// Encoder 1-sigma (rad), noise and quantisation.
     pub encoder_sigma_rad: f64,
     /// Clearance kept between the robots on every move (m).
@@ -172,6 +174,7 @@ impl DesignSettings {
             identify: scene.calibration.identify,
             prior: scene.calibration.prior,
             clasp_sigma_m: scene.design.clasp_sigma_m,
+            clasp_offset_sigma_m: scene.design.clasp_offset_sigma_m,
             encoder_sigma_rad: encoder,
             clearance_m: scene.design.clearance_m,
             tolerance: (scene.tolerance_deg.to_radians(), scene.tolerance_mm * 1e-3),
@@ -245,23 +248,15 @@ fn samples(from: &[f64], to: &[f64]) -> usize {
 
 /// The least clearance on B's moves to the clasp and back, A at its clasp pose.
 fn b_path_clearance(geometry: &CellGeometry, plan: &ClaspPlan, horizon: f64) -> Clearance {
-    let mut best = geometry.clearance(&plan.q_a, &plan.q_b_far, horizon);
-    let mut check = |qb: &[f64]| {
-        let c = geometry.clearance(&plan.q_a, qb, best.distance_m);
-        if c.distance_m < best.distance_m {
-            best = c;
-        }
-    };
     let n = samples(&plan.q_b_far, &plan.q_b_standoff);
-    for k in 1..=n {
-        let u = k as f64 / n as f64;
-        let q: Vec<f64> = plan.q_b_far.iter().zip(&plan.q_b_standoff).map(|(a, b)| a + u * (b - a)).collect();
-        check(&q);
-    }
-    for q in &plan.approach {
-        check(q);
-    }
-    best
+    let mut configs: Vec<Vec<f64>> = (0..=n)
+        .map(|k| {
+            let u = k as f64 / n as f64;
+            plan.q_b_far.iter().zip(&plan.q_b_standoff).map(|(a, b)| a + u * (b - a)).collect()
+        })
+        .collect();
+    configs.extend(plan.approach.iter().cloned());
+    geometry.least(configs.iter().map(|qb| (plan.q_a.as_slice(), qb.as_slice())), horizon)
 }
 
 /// The least clearance while A moves to `to` and B moves between far stand-offs as the
@@ -275,32 +270,25 @@ fn transition_clearance(
     horizon: f64,
 ) -> Clearance {
     let speed = scene.motion.speed_scale;
-    let check = |ta: &Trajectory, tb: &Trajectory, best: &mut Clearance| {
+    let sampled = |ta: &Trajectory, tb: &Trajectory| -> Vec<(Vec<f64>, Vec<f64>)> {
         let duration = ta.duration.max(tb.duration);
         let n = samples(&ta.from, &ta.to).max(samples(&tb.from, &tb.to));
-        for k in 0..=n {
-            let t = duration * k as f64 / n as f64;
-            let (qa, _) = ta.at(t.min(ta.duration));
-            let (qb, _) = tb.at(t.min(tb.duration));
-            let c = geometry.clearance(&qa, &qb, best.distance_m);
-            if c.distance_m < best.distance_m {
-                *best = c;
-            }
-        }
+        (0..=n)
+            .map(|k| {
+                let t = duration * k as f64 / n as f64;
+                (ta.at(t.min(ta.duration)).0, tb.at(t.min(tb.duration)).0)
+            })
+            .collect()
     };
-    let mut best = Clearance { distance_m: horizon, link_a: String::new(), link_b: String::new() };
-    if scene.motion.concurrent_moves {
-        let ta = joint_move(from.0, &to.q_a, chains.0, speed);
-        let tb = joint_move(from.1, &to.q_b_far, chains.1, speed);
-        check(&ta, &tb, &mut best);
+    let configs = if scene.motion.concurrent_moves {
+        sampled(&joint_move(from.0, &to.q_a, chains.0, speed), &joint_move(from.1, &to.q_b_far, chains.1, speed))
     } else {
         let home = &scene.b.home;
-        let ta = joint_move(from.0, &to.q_a, chains.0, speed);
-        check(&ta, &joint_move(home, home, chains.1, speed), &mut best);
-        let tb = joint_move(home, &to.q_b_far, chains.1, speed);
-        check(&joint_move(&to.q_a, &to.q_a, chains.0, speed), &tb, &mut best);
-    }
-    best
+        let mut c = sampled(&joint_move(from.0, &to.q_a, chains.0, speed), &joint_move(home, home, chains.1, speed));
+        c.extend(sampled(&joint_move(&to.q_a, &to.q_a, chains.0, speed), &joint_move(home, &to.q_b_far, chains.1, speed)));
+        c
+    };
+    geometry.least(configs.iter().map(|(a, b)| (a.as_slice(), b.as_slice())), horizon)
 }
 
 /// Draws `settings.candidates` clasps in the scene's box and keeps the feasible ones, on every
@@ -333,7 +321,7 @@ pub fn candidates(
             Err(_) => Err(false),
             Ok(plan) => {
                 let c = b_path_clearance(geometry, &plan, horizon);
-                if c.distance_m < settings.clearance_m { Err(true) } else { Ok(Candidate { plan, clearance_m: c.distance_m }) }
+                if c.keeps(settings.clearance_m) { Ok(Candidate { plan, clearance_m: c.distance_m }) } else { Err(true) }
             }
         };
         done.fetch_add(1, Ordering::Relaxed);
@@ -455,10 +443,30 @@ impl DesignModel {
                 let jb = b.jacobian(&c.q_b).rows(0, 3).into_owned();
                 let q = r * b.base_from_tip(&c.q_b).rotation.to_rotation_matrix().into_inner();
                 let noise = q * s2 * q.transpose() + (&ja * ja.transpose()) * sq + r * (&jb * jb.transpose()) * r.transpose() * sq;
-                design::Rows { j, ju, noise }
+                let jc = nalgebra::DMatrix::from_fn(3, 3, |row, col| q[(row, col)] * settings.clasp_offset_sigma_m[col]);
+                design::Rows { j, ju, jc, noise }
             })
             .collect()
     }
+}
+
+/// The predicted covariance of the base transform from clasps at joint values `qs` (a plan's
+/// targets, or readings), by the design's model of the scene: what `plan` prints, for any set.
+pub fn predict(a: &RobotModel, b: &RobotModel, scene: &Scene, qs: &[(Vec<f64>, Vec<f64>)]) -> Option<Prediction> {
+    let settings = DesignSettings::from_scene(scene, Criterion::D, qs.len());
+    let near: Vec<JointClasp> = qs
+        .iter()
+        .take(24)
+        .enumerate()
+        .map(|(i, (qa, qb))| JointClasp { id: format!("{i}"), q_a: qa.clone(), q_b: qb.clone(), torques: None })
+        .collect();
+    let model = DesignModel::new((a, b), scene, &settings, &near);
+    let mut sums = design::Sums::new(6 + model.estimated.len(), model.unestimated.len());
+    for r in model.rows((a, b), &settings, qs) {
+        sums.add(&r);
+    }
+    let parts = sums.covariance(0.0)?;
+    Some(Prediction::from_design(&parts, &model.scale))
 }
 
 /// Designs the clasps: candidates, selection by the criterion from those already `made`
@@ -554,8 +562,8 @@ pub fn design_clasps(
                 let k = left.remove(m);
                 sums.add(&rows[k]);
                 greedy.push(k);
-                if let Some((noise, modl)) = sums.covariance(0.0) {
-                    let s = Prediction::from_design(&noise, &modl, &model.scale).total_1sigma();
+                if let Some(parts) = sums.covariance(0.0) {
+                    let s = Prediction::from_design(&parts, &model.scale).total_1sigma();
                     progression.push((made.len() + greedy.len(), s));
                     if s.translation_rss_mm <= t_mm && s.rotation_rss_deg <= r_deg {
                         target_met = Some(true);
@@ -585,7 +593,7 @@ pub fn design_clasps(
         let (mut qa, mut qb) = (scene.a.home.clone(), scene.b.home.clone());
         for p in &ordered {
             let c = transition_clearance(&geometry, scene, chains, (&qa, &qb), p, settings.clearance_m);
-            if c.distance_m < settings.clearance_m {
+            if !c.keeps(settings.clearance_m) {
                 bad = pool.kept.iter().position(|k| k.plan.id == p.id);
                 break;
             }
@@ -611,7 +619,7 @@ pub fn design_clasps(
         }
         let score = sums.score(settings.criterion, 0.0);
         let prediction = match sums.covariance(0.0) {
-            Some((noise, modl)) => Prediction::from_design(&noise, &modl, &model.scale),
+            Some(parts) => Prediction::from_design(&parts, &model.scale),
             None => {
                 return Err(scene
                     .error("clasps.count", format!("{} clasps do not determine the calibration", sums.len()))

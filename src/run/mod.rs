@@ -77,6 +77,9 @@ pub struct RunResult {
     pub coordination: Vec<(&'static str, CoordinationError)>,
     /// Held-out points drawn.
     pub held_out_points: usize,
+    /// The design model's prediction for the clasps made ([`crate::plan::predict`]): what
+    /// `handclasp plan` would have promised for them.
+    pub predicted: Option<crate::plan::Prediction>,
 }
 
 /// Why a run did not produce a calibration.
@@ -281,6 +284,8 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
         .ok()
         .map(|c| TruthError::of(&c.base_a_from_base_b, &truth));
     let within_tolerance = error.translation_mm <= scene.tolerance_mm && error.rotation_deg <= scene.tolerance_deg;
+    let made: Vec<(Vec<f64>, Vec<f64>)> = sim.records.iter().map(|r| (r.q_a.clone(), r.q_b.clone())).collect();
+    let predicted = crate::plan::predict(&cell.a.nominal, &cell.b.nominal, scene, &made);
     Ok(RunResult {
         sim,
         readings,
@@ -297,5 +302,6 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
         error_by_model,
         coordination,
         held_out_points: points.len(),
+        predicted,
     })
 }

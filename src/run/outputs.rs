@@ -113,6 +113,22 @@ pub fn run_json(scene: &Scene, r: &RunResult) -> Value {
             Value::Object(r.coordination.iter().map(|(m, c)| (m.to_string(), coord(c))).collect()),
         );
         o.insert("held_out_points".into(), json!(r.held_out_points));
+        let plan = match scene.design.choice {
+            crate::scene::ClaspChoice::Random => "random",
+            crate::scene::ClaspChoice::Designed(c) => c.scene_name(),
+        };
+        o.insert("clasp_plan".into(), json!(plan));
+        o.insert(
+            "predicted_1sigma".into(),
+            match &r.predicted {
+                Some(p) => json!({
+                    "noise": p.noise_1sigma(),
+                    "clasp": p.clasp_1sigma(),
+                    "with_kinematic_prior": p.total_1sigma()
+                }),
+                None => Value::Null,
+            },
+        );
         o.insert(
             "identified".into(),
             serde_json::to_value(crate::report::identified_json(&r.identification, &r.chains.0, &r.chains.1))

@@ -105,6 +105,9 @@ pub struct ClaspsFile {
     /// A clasp's misalignment 1-sigma along B's clasp axes x, y, z (mm), for the design.
     #[serde(default)]
     pub clasp_sigma_mm: Option<[f64; 3]>,
+    /// 1-sigma of a constant offset of the clasp centre along B's clasp axes (mm).
+    #[serde(default)]
+    pub clasp_offset_sigma_mm: Option<[f64; 3]>,
     /// Clearance a designed plan keeps between the robots on every move (mm).
     #[serde(default)]
     pub clearance_mm: Option<f64>,

@@ -79,17 +79,22 @@ pub struct DesignSpec {
     pub choice: ClaspChoice,
     /// Candidates drawn.
     pub candidates: usize,
-    /// Misalignment 1-sigma along B's clasp axes (m).
+    /// Misalignment 1-sigma along B's clasp axes (m), random from clasp to clasp.
     pub clasp_sigma_m: Vector3<f64>,
+    /// 1-sigma of a constant offset of the clasp centre along B's clasp axes (m).
+    pub clasp_offset_sigma_m: Vector3<f64>,
     /// Clearance between the robots on every move (m).
     pub clearance_m: f64,
 }
 
 /// Candidates a designed plan draws by default.
 pub const DEFAULT_PLAN_CANDIDATES: usize = 2000;
-/// A clasp's misalignment 1-sigma along B's clasp axes by default (mm): the default cell's
-/// RMS over 48 clasps at seeds 1 to 4 with kinematic errors off.
-pub const DEFAULT_CLASP_SIGMA_MM: [f64; 3] = [0.016, 0.014, 0.021];
+/// A clasp's random misalignment 1-sigma along B's clasp axes by default (mm): the default
+/// cell's spread over 144 clasps (seeds 1 to 4, three plans) with kinematic errors off.
+pub const DEFAULT_CLASP_SIGMA_MM: [f64; 3] = [0.016, 0.006, 0.019];
+/// The 1-sigma of the clasp centre's constant offset by default (mm): the same clasps' mean
+/// misalignment (0.002, -0.012, 0.010 mm), taken as the size of an unknown offset.
+pub const DEFAULT_CLASP_OFFSET_SIGMA_MM: [f64; 3] = [0.002, 0.012, 0.010];
 /// Clearance kept on every move by default (mm).
 pub const DEFAULT_CLEARANCE_MM: f64 = 10.0;
 
@@ -655,6 +660,11 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
     if sigma_mm.iter().any(|s| *s < 0.0) || sigma_mm.iter().all(|s| *s == 0.0) {
         return Err(c.err("clasps.clasp_sigma_mm", "every sigma must be non-negative and one positive"));
     }
+    let offset_mm = cl.clasp_offset_sigma_mm.unwrap_or(DEFAULT_CLASP_OFFSET_SIGMA_MM);
+    c.finite("clasps.clasp_offset_sigma_mm", &offset_mm)?;
+    if offset_mm.iter().any(|s| *s < 0.0) {
+        return Err(c.err("clasps.clasp_offset_sigma_mm", "every sigma must be non-negative"));
+    }
     let candidates = cl.plan_candidates.unwrap_or(DEFAULT_PLAN_CANDIDATES);
     if candidates == 0 || candidates > 1_000_000 {
         return Err(c.err("clasps.plan_candidates", format!("{candidates} is not in 1..=1000000")));
@@ -663,6 +673,7 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
         choice,
         candidates,
         clasp_sigma_m: Vector3::from(sigma_mm) * 1e-3,
+        clasp_offset_sigma_m: Vector3::from(offset_mm) * 1e-3,
         clearance_m: c.non_negative("clasps.clearance_mm", cl.clearance_mm.unwrap_or(DEFAULT_CLEARANCE_MM))? * 1e-3,
     };
     let limits = TargetLimits {

@@ -65,6 +65,7 @@ pub fn run_trial(c: &Campaign, t: &TrialSpec) -> TrialResult {
         error: None,
         within_tolerance: false,
         misalignments_mm: Vec::new(),
+        predicted_translation_mm: None,
     };
     let scene = match load_scene(&c.scene, &trial_overrides(c, t)) {
         Ok(s) => s,
@@ -92,6 +93,9 @@ pub fn run_trial(c: &Campaign, t: &TrialSpec) -> TrialResult {
             let centring: Vec<f64> = r.sim.records.iter().map(|x| x.truth.centring_m * 1e3).collect();
             out.centring_mm = Stat::of(&centring);
             out.clasps = r.sim.plans.len();
+            out.predicted_translation_mm = r
+                .predicted
+                .map(|p| (p.clasp_1sigma().translation_rss_mm, p.total_1sigma().translation_rss_mm));
             out.failed_clasps = r.sim.failures.iter().map(|f| format!("{}: {}", f.clasp, f.kind)).collect();
         }
         Err(e) => out.error = Some(e.to_string()),

@@ -84,6 +84,10 @@ pub struct TrialResult {
     /// Misalignment of each successful clasp (mm), in clasp order.
     #[serde(default)]
     pub misalignments_mm: Vec<f64>,
+    /// The design model's predicted translation 1-sigma for the clasps made (root sum of
+    /// squares, mm): `(the clasps' misalignment, with the prior's kinematic errors)`.
+    #[serde(default)]
+    pub predicted_translation_mm: Option<(f64, f64)>,
 }
 
 /// The campaign folder.

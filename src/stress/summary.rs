@@ -50,6 +50,12 @@ pub struct Row {
     pub slip_mm: f64,
     /// Median of the trials' mean centring (mm): the probe's motion in the clasp frame.
     pub centring_mm: f64,
+    /// Root mean square of the translation error (mm).
+    pub translation_rmse_mm: f64,
+    /// Root mean square over the trials of the design model's predicted translation 1-sigma
+    /// (mm; root sums of squares): the clasps' misalignment, and with the prior's kinematic
+    /// errors (NaN without a prediction).
+    pub predicted_mm: [f64; 2],
 }
 
 /// Solvers in report order.
@@ -74,6 +80,15 @@ pub fn summarize(trials: &[TrialResult]) -> Vec<Row> {
             let tr = sorted(ts.iter().filter_map(|t| t.solvers.get(solver)).map(|e| e.translation_mm).collect());
             let rot = sorted(ts.iter().filter_map(|t| t.solvers.get(solver)).map(|e| e.rotation_deg).collect());
             let three = |v: &[f64]| [percentile(v, 0.5), percentile(v, 0.95), v.last().copied().unwrap_or(f64::NAN)];
+            let rms = |v: &[f64]| if v.is_empty() { f64::NAN } else { (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt() };
+            let with_calibration: Vec<&&TrialResult> = ts.iter().filter(|t| t.solvers.contains_key(solver)).collect();
+            let predicted = |k: usize| -> f64 {
+                let v: Vec<f64> = with_calibration
+                    .iter()
+                    .filter_map(|t| t.predicted_translation_mm.map(|p| if k == 0 { p.0 } else { p.1 }))
+                    .collect();
+                if v.len() == with_calibration.len() { rms(&v) } else { f64::NAN }
+            };
             rows.push(Row {
                 grid_index: g,
                 grid_point: ts[0].grid_point.clone(),
@@ -86,6 +101,8 @@ pub fn summarize(trials: &[TrialResult]) -> Vec<Row> {
                 misalignment_mm: [percentile(&mis, 0.5), percentile(&mis, 0.95)],
                 slip_mm: percentile(&slip, 0.5),
                 centring_mm: percentile(&centring, 0.5),
+                translation_rmse_mm: rms(&tr),
+                predicted_mm: [predicted(0), predicted(1)],
             });
         }
     }
@@ -104,7 +121,7 @@ pub fn summary_csv(rows: &[Row]) -> String {
     for k in &keys {
         let _ = write!(s, ",{k}");
     }
-    s.push_str(",solver,trials,translation_mm_median,translation_mm_p95,translation_mm_max,rotation_deg_median,rotation_deg_p95,rotation_deg_max,clasp_failure_rate,within_tolerance,misalignment_mm_median,misalignment_mm_p95,centring_mm_median,slip_mm_median\n");
+    s.push_str(",solver,trials,translation_mm_median,translation_mm_p95,translation_mm_max,rotation_deg_median,rotation_deg_p95,rotation_deg_max,clasp_failure_rate,within_tolerance,misalignment_mm_median,misalignment_mm_p95,centring_mm_median,slip_mm_median,translation_rmse_mm,predicted_clasp_mm,predicted_mm\n");
     for r in rows {
         let _ = write!(s, "{}", r.grid_index);
         for k in &keys {
@@ -112,7 +129,7 @@ pub fn summary_csv(rows: &[Row]) -> String {
         }
         let _ = writeln!(
             s,
-            ",{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.4},{:.4},{:.6},{:.6},{:.6},{:.6}",
+            ",{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.4},{:.4},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6}",
             r.solver,
             r.trials,
             r.translation_mm[0],
@@ -126,7 +143,10 @@ pub fn summary_csv(rows: &[Row]) -> String {
             r.misalignment_mm[0],
             r.misalignment_mm[1],
             r.centring_mm,
-            r.slip_mm
+            r.slip_mm,
+            r.translation_rmse_mm,
+            r.predicted_mm[0],
+            r.predicted_mm[1]
         );
     }
     s
@@ -140,8 +160,8 @@ pub fn summary_md(rows: &[Row], title: &str) -> String {
     for k in &keys {
         let _ = write!(s, " {k} |");
     }
-    s.push_str(" solver | trials | translation mm (median / p95 / max) | rotation deg (median / p95 / max) | failed clasps | within tolerance | misalignment mm (median / p95) | centring mm | slip mm |\n|");
-    for _ in 0..keys.len() + 9 {
+    s.push_str(" solver | trials | translation mm (median / p95 / max) | rotation deg (median / p95 / max) | failed clasps | within tolerance | misalignment mm (median / p95) | centring mm | slip mm | translation RMSE mm | predicted 1-sigma mm (clasp / with prior) |\n|");
+    for _ in 0..keys.len() + 11 {
         s.push_str("---|");
     }
     s.push('\n');
@@ -152,7 +172,7 @@ pub fn summary_md(rows: &[Row], title: &str) -> String {
         }
         let _ = writeln!(
             s,
-            " {} | {} | {:.3} / {:.3} / {:.3} | {:.4} / {:.4} / {:.4} | {:.1}% | {:.0}% | {:.3} / {:.3} | {:.3} | {:.4} |",
+            " {} | {} | {:.3} / {:.3} / {:.3} | {:.4} / {:.4} / {:.4} | {:.1}% | {:.0}% | {:.3} / {:.3} | {:.3} | {:.4} | {:.3} | {:.3} / {:.3} |",
             r.solver,
             r.trials,
             r.translation_mm[0],
@@ -166,7 +186,10 @@ pub fn summary_md(rows: &[Row], title: &str) -> String {
             r.misalignment_mm[0],
             r.misalignment_mm[1],
             r.centring_mm,
-            r.slip_mm
+            r.slip_mm,
+            r.translation_rmse_mm,
+            r.predicted_mm[0],
+            r.predicted_mm[1]
         );
     }
     s

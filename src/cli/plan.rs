@@ -1,0 +1,286 @@
+//! `handclasp plan`: choose the clasps before the robots move, and predict the accuracy.
+
+use std::io::{IsTerminal as _, Write as _};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context as _;
+use clap::Args;
+use serde::Serialize;
+
+use crate::calib::ParamSet;
+use crate::data::read_readings;
+use crate::kinematics::{ChainSpec, RobotModel};
+use crate::plan::{Criterion, Design, DesignSettings, PoolStats, Sigma, design_clasps};
+use crate::scene::{ClaspChoice, ClaspTargets, load_scene};
+
+/// Plan clasps: candidates both robots reach without collision, the best N by a design
+/// criterion, the predicted 1-sigma, and a CSV of joint targets an operator can teach from.
+#[derive(Debug, Args)]
+#[command(after_help = "Examples:
+  handclasp plan scenes/default.toml --out out/plan.csv
+  handclasp plan scenes/default.toml --criterion a --count 8 --out out/plan.csv --json out/plan.json
+  handclasp plan scenes/default.toml --until 0.05,0.005 --out out/plan.csv
+  handclasp plan scenes/default.toml --after out/default/readings.csv --count 4 --out out/next.csv")]
+pub struct PlanArgs {
+    /// Scene file (robots, box, margins, tolerances, prior).
+    #[arg(default_value = "scenes/default.toml")]
+    pub scene: PathBuf,
+    /// Clasps to plan (default: the scene's `clasps.count`; with --until, the most to add).
+    #[arg(long)]
+    pub count: Option<usize>,
+    /// Criterion: d, a, e or o4 (default: the scene's `clasps.plan` if designed, else d).
+    #[arg(long, value_parser = |s: &str| s.parse::<Criterion>())]
+    pub criterion: Option<Criterion>,
+    /// Candidates to draw (default: the scene's `clasps.plan_candidates`).
+    #[arg(long)]
+    pub candidates: Option<usize>,
+    /// Parameters the calibration will estimate beside the base (joint-offsets, link-lengths,
+    /// joint-compliance, comma-separated, or none; default: the scene's `calibration.identify`).
+    #[arg(long, value_parser = |s: &str| s.parse::<ParamSet>())]
+    pub identify: Option<ParamSet>,
+    /// Add clasps until the predicted 1-sigma (root sums of squares, with the prior's model
+    /// error) is within TRANS_MM and ROT_DEG.
+    #[arg(long, value_name = "TRANS_MM,ROT_DEG")]
+    pub until: Option<String>,
+    /// Clasps already made (readings CSV): plan the next ones given these.
+    #[arg(long, value_name = "READINGS.csv")]
+    pub after: Option<PathBuf>,
+    /// Override the scene's seed (the candidates' draw).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Override a scene value by its dotted key (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// The plan: one row per clasp, both robots' joint targets and the clasp point in base A.
+    #[arg(long, value_name = "PLAN.csv")]
+    pub out: PathBuf,
+    /// The plan and its prediction as JSON.
+    #[arg(long, value_name = "PLAN.json")]
+    pub json: Option<PathBuf>,
+}
+
+#[derive(Serialize)]
+struct PlanJson<'a> {
+    scene: &'a str,
+    criterion: Criterion,
+    estimated: &'a [String],
+    candidates: PoolStats,
+    clasps_made: usize,
+    clasps: Vec<ClaspJson>,
+    predicted_noise_1sigma: Sigma,
+    predicted_clasp_1sigma: Sigma,
+    predicted_1sigma: Sigma,
+    until: Option<UntilJson>,
+}
+
+#[derive(Serialize)]
+struct UntilJson {
+    translation_mm: f64,
+    rotation_deg: f64,
+    met: bool,
+    clasps_needed: Option<usize>,
+    progression: Vec<(usize, Sigma)>,
+}
+
+#[derive(Serialize)]
+struct ClaspJson {
+    clasp: String,
+    point_in_a_m: [f64; 3],
+    q_a: Vec<f64>,
+    q_b: Vec<f64>,
+}
+
+fn parse_until(s: &str) -> anyhow::Result<(f64, f64)> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    let bad = || anyhow::anyhow!("--until {s}: expected TRANS_MM,ROT_DEG (two positive numbers)");
+    if parts.len() != 2 {
+        return Err(bad());
+    }
+    let t: f64 = parts[0].parse().map_err(|_| bad())?;
+    let r: f64 = parts[1].parse().map_err(|_| bad())?;
+    if !(t.is_finite() && t > 0.0 && r.is_finite() && r > 0.0) {
+        return Err(bad());
+    }
+    Ok((t, r))
+}
+
+fn sigma_line(label: &str, s: &Sigma) -> String {
+    format!(
+        "  {label:<20} translation {:.4} mm (x {:.4}, y {:.4}, z {:.4})   rotation {:.5} deg (x {:.5}, y {:.5}, z {:.5})\n",
+        s.translation_rss_mm,
+        s.translation_mm[0],
+        s.translation_mm[1],
+        s.translation_mm[2],
+        s.rotation_rss_deg,
+        s.rotation_deg[0],
+        s.rotation_deg[1],
+        s.rotation_deg[2]
+    )
+}
+
+/// The plan CSV: `clasp, a.<joint>..., b.<joint>..., x_m, y_m, z_m`; B's joints at the clasp
+/// (the end of its approach).
+fn plan_csv(design: &Design, a: &RobotModel, b: &RobotModel) -> String {
+    let mut out = String::from("clasp");
+    for j in a.chain.joints() {
+        out += &format!(",a.{}", j.name);
+    }
+    for j in b.chain.joints() {
+        out += &format!(",b.{}", j.name);
+    }
+    out += ",x_m,y_m,z_m\n";
+    for p in &design.plans {
+        out += &p.id;
+        let qb = p.approach.last().unwrap_or(&p.q_b_standoff);
+        for v in p.q_a.iter().chain(qb) {
+            out += &format!(",{v}");
+        }
+        let t = p.target_in_a;
+        out += &format!(",{},{},{}\n", t.x, t.y, t.z);
+    }
+    out
+}
+
+pub(crate) fn run(args: &PlanArgs) -> anyhow::Result<ExitCode> {
+    let mut overrides = Vec::new();
+    if let Some(seed) = args.seed {
+        overrides.push(("seed".to_string(), seed.to_string()));
+    }
+    for kv in &args.set {
+        let (k, v) = kv.split_once('=').ok_or_else(|| anyhow::anyhow!("--set {kv}: expected KEY=VALUE"))?;
+        overrides.push((k.trim().to_string(), v.trim().to_string()));
+    }
+    let scene = load_scene(&args.scene, &overrides)?;
+    let ClaspTargets::Generated { count: scene_count, .. } = &scene.clasps else {
+        anyhow::bail!("{}: the plan chooses clasps in a box: the scene gives `clasps.targets_m`", args.scene.display());
+    };
+    let until = args.until.as_deref().map(parse_until).transpose()?;
+    let criterion = args.criterion.unwrap_or(match scene.design.choice {
+        ClaspChoice::Designed(c) => c,
+        ClaspChoice::Random => Criterion::D,
+    });
+    let count = args.count.unwrap_or(if until.is_some() { 40 } else { *scene_count });
+    if count == 0 {
+        anyhow::bail!("--count 0: plan at least one clasp");
+    }
+    let mut settings = DesignSettings::from_scene(&scene, criterion, count);
+    if let Some(m) = args.candidates {
+        if m == 0 {
+            anyhow::bail!("--candidates 0: draw at least one");
+        }
+        settings.candidates = m;
+    }
+    if let Some(set) = args.identify {
+        settings.identify = set;
+    }
+    settings.until = until;
+    let load = |spec: &crate::scene::RobotSpec| RobotModel::load(&spec.arm, Some(&spec.tool), &ChainSpec::default());
+    let a = load(&scene.a)?;
+    let b = load(&scene.b)?;
+    let made: Vec<(Vec<f64>, Vec<f64>)> = match &args.after {
+        None => Vec::new(),
+        Some(p) => {
+            let names = |m: &RobotModel| m.chain.joints().iter().map(|j| j.name.clone()).collect::<Vec<_>>();
+            let r = read_readings(p, &names(&a), &names(&b)).with_context(|| format!("--after {}", p.display()))?;
+            r.clasps.into_iter().map(|c| (c.q_a, c.q_b)).collect()
+        }
+    };
+    let terminal = std::io::stderr().is_terminal();
+    let started = std::time::Instant::now();
+    let mut progress = |done: usize, total: usize| {
+        if terminal {
+            let width = 30;
+            let filled = done * width / total.max(1);
+            eprint!("\rcandidates [{}{}] {done}/{total}", "#".repeat(filled), " ".repeat(width - filled));
+            let _ = std::io::stderr().flush();
+        }
+    };
+    let design = design_clasps(&a, &b, &scene, &settings, &made, &mut progress)?;
+    if terminal {
+        eprintln!();
+    }
+    let elapsed = started.elapsed().as_secs_f64();
+
+    let mut text = String::new();
+    let s = &design.pool;
+    text += &format!(
+        "scene: {}   criterion: {}   candidates: {} drawn, {} unreachable with margins, {} too near A on B's moves, {} kept ({:.1} s)\n",
+        scene.name, criterion, s.drawn, s.unreachable, s.collision, s.kept, elapsed
+    );
+    if s.replaced > 0 {
+        text += &format!("{} chosen clasps replaced: A's move to them came within the clearance\n", s.replaced);
+    }
+    text += &format!(
+        "model: base transform{}{}\n",
+        if design.estimated.is_empty() { "" } else { " + " },
+        if design.estimated.is_empty() { String::new() } else { format!("{} kinematic parameters", design.estimated.len()) }
+    );
+    if !made.is_empty() {
+        text += &format!("clasps already made: {} (from {})\n", made.len(), args.after.as_ref().map_or(String::new(), |p| p.display().to_string()));
+    }
+    text += &format!("planned clasps: {}\n", design.plans.len());
+    text += "  clasp      x_m      y_m      z_m\n";
+    for p in &design.plans {
+        let t = p.target_in_a;
+        text += &format!("  {:>5} {:>8.4} {:>8.4} {:>8.4}\n", p.id, t.x, t.y, t.z);
+    }
+    text += &format!("predicted 1-sigma of the base transform with {} clasps:\n", made.len() + design.plans.len());
+    let noise = design.prediction.noise_1sigma();
+    let clasp = design.prediction.clasp_1sigma();
+    let total = design.prediction.total_1sigma();
+    text += &sigma_line("clasp noise (CRB)", &noise);
+    text += &sigma_line("+ clasp offset", &clasp);
+    text += &sigma_line("+ kinematic prior", &total);
+    text += "  (noise: the random misalignment and the encoders; offset: a constant offset of the clasp centre, clasps.clasp_offset_sigma_mm;\n   kinematic prior: the errors the [calibration] prior states of the parameters not estimated)\n";
+    let mut until_json = None;
+    let mut code = ExitCode::SUCCESS;
+    if let Some((t, r)) = until {
+        let met = design.target_met == Some(true);
+        let needed = met.then(|| made.len() + design.plans.len());
+        text += &format!("target {t} mm, {r} deg: ");
+        match needed {
+            Some(n) => text += &format!("met with {n} clasps ({} planned)\n", design.plans.len()),
+            None => {
+                text += &format!("not met with {} clasps (the most --count allows)\n", made.len() + design.plans.len());
+                code = ExitCode::from(super::EXIT_TOLERANCE);
+            }
+        }
+        until_json = Some(UntilJson { translation_mm: t, rotation_deg: r, met, clasps_needed: needed, progression: design.progression.clone() });
+    }
+    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    }
+    std::fs::write(&args.out, plan_csv(&design, &a, &b)).with_context(|| format!("cannot write {}", args.out.display()))?;
+    text += &format!("wrote {}", args.out.display());
+    if let Some(j) = &args.json {
+        let json = PlanJson {
+            scene: &scene.name,
+            criterion,
+            estimated: &design.estimated,
+            candidates: design.pool,
+            clasps_made: made.len(),
+            clasps: design
+                .plans
+                .iter()
+                .map(|p| ClaspJson {
+                    clasp: p.id.clone(),
+                    point_in_a_m: [p.target_in_a.x, p.target_in_a.y, p.target_in_a.z],
+                    q_a: p.q_a.clone(),
+                    q_b: p.approach.last().unwrap_or(&p.q_b_standoff).clone(),
+                })
+                .collect(),
+            predicted_noise_1sigma: noise,
+            predicted_clasp_1sigma: clasp,
+            predicted_1sigma: total,
+            until: until_json,
+        };
+        if let Some(dir) = j.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        }
+        std::fs::write(j, serde_json::to_string_pretty(&json)? + "\n").with_context(|| format!("cannot write {}", j.display()))?;
+        text += &format!(", {}", j.display());
+    }
+    println!("{text}");
+    Ok(code)
+}
