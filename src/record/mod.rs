@@ -16,7 +16,15 @@ use nalgebra::{Isometry3, Point3, Vector3};
 use rerun::RecordingStream;
 
 use crate::calib::{CalibOptions, ClaspPair, Method, calibrate, forms};
+use crate::plan::{ClaspPlan, Prediction};
 use crate::sim::{Cell, ClaspFailure, ClaspRecord, FailureKind, Observer, Which};
+
+/// The planned probe centres.
+pub const PLAN_TARGETS: &str = "world/plan/targets";
+/// The predicted uncertainty ellipsoid of B's base origin.
+pub const PLAN_ELLIPSOID: &str = "world/plan/base_b_1sigma";
+/// How much the predicted ellipsoid is magnified.
+pub const ELLIPSOID_SCALE: f64 = 1000.0;
 
 /// Application id of every recording.
 pub const APP_ID: &str = "handclasp";
@@ -407,6 +415,43 @@ impl Recorder {
 }
 
 impl Observer for Recorder {
+    /// The planned probe centres (static, labelled by clasp) and the predicted 1-sigma
+    /// ellipsoid of B's base origin, at B's nominal base and magnified [`ELLIPSOID_SCALE`]
+    /// times to be seen in a 1 m cell.
+    fn planned(&mut self, cell: &Cell, plans: &[ClaspPlan], nominal: &Isometry3<f64>, prediction: Option<&Prediction>) {
+        let world_from_a = cell.a.sim.world_from_base;
+        let points: Vec<[f32; 3]> = plans.iter().map(|p| v3(&(world_from_a * p.target_in_a).coords)).collect();
+        let labels: Vec<String> = plans.iter().map(|p| p.id.clone()).collect();
+        let centre = world_from_a * Point3::from(nominal.translation.vector);
+        self.try_log(|rec| {
+            rec.log_static(PLAN_TARGETS, &rerun::Points3D::new(points).with_radii([0.006]).with_labels(labels))?;
+            if let Some(p) = prediction {
+                let c = p.noise + p.clasp_offset + p.model_error;
+                let t = world_from_a.rotation.to_rotation_matrix().into_inner()
+                    * c.fixed_view::<3, 3>(3, 3).into_owned()
+                    * world_from_a.rotation.to_rotation_matrix().into_inner().transpose();
+                let e = nalgebra::SymmetricEigen::new(t);
+                let mut axes = e.eigenvectors;
+                if axes.determinant() < 0.0 {
+                    axes.column_mut(2).neg_mut();
+                }
+                let q = nalgebra::UnitQuaternion::from_matrix(&axes);
+                let half: [f32; 3] = std::array::from_fn(|i| (e.eigenvalues[i].max(0.0).sqrt() * ELLIPSOID_SCALE) as f32);
+                let s = p.total_1sigma();
+                rec.log_static(
+                    PLAN_ELLIPSOID,
+                    &rerun::Ellipsoids3D::from_centers_and_half_sizes([v3(&centre.coords)], [half])
+                        .with_quaternions([rerun::Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32])])
+                        .with_labels([format!(
+                            "predicted 1-sigma of B's base, x{ELLIPSOID_SCALE:.0}: {:.3} mm, {:.4} deg",
+                            s.translation_rss_mm, s.rotation_rss_deg
+                        )]),
+                )?;
+            }
+            Ok(())
+        });
+    }
+
     fn step(&mut self, cell: &Cell) {
         if self.every == 0 {
             self.start(cell);
@@ -554,6 +599,10 @@ impl<A: Observer, B: Observer> Observer for Both<'_, A, B> {
     fn retry(&mut self, clasp: &str, kind: FailureKind, message: &str) {
         self.0.retry(clasp, kind, message);
         self.1.retry(clasp, kind, message);
+    }
+    fn planned(&mut self, cell: &Cell, plans: &[ClaspPlan], nominal: &Isometry3<f64>, prediction: Option<&Prediction>) {
+        self.0.planned(cell, plans, nominal, prediction);
+        self.1.planned(cell, plans, nominal, prediction);
     }
 }
 

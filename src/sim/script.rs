@@ -125,6 +125,15 @@ pub trait Observer {
     fn progress(&mut self, _k: usize, _n: usize) {}
     /// A clasp failed and is tried again from its stand-off.
     fn retry(&mut self, _clasp: &str, _kind: FailureKind, _message: &str) {}
+    /// The clasps are planned, with the design model's prediction for them.
+    fn planned(
+        &mut self,
+        _cell: &Cell,
+        _plans: &[ClaspPlan],
+        _nominal_base_a_from_base_b: &Isometry3<f64>,
+        _prediction: Option<&crate::plan::Prediction>,
+    ) {
+    }
 }
 
 /// An observer that observes nothing.
