@@ -502,3 +502,24 @@ fn identification_in_the_identify_scene_lowers_the_coordination_error() {
         assert!(held.contains(&"a.shoulder_pan_joint.zero_offset"), "{held:?}");
     }
 }
+
+#[test]
+fn designed_clasps_run_in_the_cell_and_report_their_prediction() {
+    // d-optimal clasps from 400 candidates, 6 of them, at three seeds: every one is made
+    // (reachable, no collision, settles), the calibration is within tolerance, and the
+    // design model's prediction for the clasps made is reported (the prior's kinematic part
+    // is most of it: the scene states a prior)
+    for seed in ["1", "2", "3"] {
+        let r = run(&[
+            ("clasps.count", "6"),
+            ("clasps.plan", "\"d-optimal\""),
+            ("clasps.plan_candidates", "400"),
+            ("seed", seed),
+        ]);
+        assert!(r.sim.failures.is_empty(), "seed {seed}: {:?}", r.sim.failures);
+        assert!(r.within_tolerance, "seed {seed}: {:.3} mm", r.error.translation_mm);
+        let p = r.predicted.expect("6 clasps determine the base");
+        let (clasp, total) = (p.clasp_1sigma().translation_rss_mm, p.total_1sigma().translation_rss_mm);
+        assert!(clasp > 0.0 && total > 2.0 * clasp, "seed {seed}: clasp {clasp} mm, with the prior {total} mm");
+    }
+}

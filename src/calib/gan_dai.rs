@@ -28,7 +28,8 @@ use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 use super::rotation::{OrthonormalizeRoute, nearest_rotation};
 use super::{CalibError, ClaspPair, Degeneracy};
 
-/// The preliminary, non-orthonormal rotation `R0` of eq. 13 and the difference matrix `B B^T`.
+/// The preliminary, non-orthonormal rotation `R0` of eq. 13 (refused with the reason when `B B^T`
+/// is singular: collinear or coplanar clasps).
 ///
 /// Weights are not used: the paper has none.
 pub fn preliminary_rotation(pairs: &[ClaspPair]) -> Result<Matrix3<f64>, CalibError> {

@@ -20,7 +20,7 @@ use crate::stress::{Campaign, StressTable, Sweep, merge, run_campaign, write_sum
   handclasp stress scenes/default.toml --trials 100 --out out/seeds                (seeds alone)
   handclasp stress merge out/part1 out/part2 out/part3 out/part4 --out out/all")]
 pub struct StressArgs {
-    /// `merge`: join shard outputs.
+    /// `merge`: join shard outputs; `compare`: compare finished campaigns.
     #[command(subcommand)]
     pub merge: Option<StressSub>,
     /// Scene file.
@@ -61,6 +61,16 @@ pub enum StressSub {
         dirs: Vec<PathBuf>,
         /// Merged output folder.
         #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
+    /// Compare finished campaigns: a table of each one's refined error, RMSE, predicted
+    /// 1-sigma and clasp failures, and their error distributions in one plot.
+    Compare {
+        /// Campaign folders (labelled by their names).
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// The plot (PNG).
+        #[arg(long, value_name = "PLOT.png")]
         out: PathBuf,
     },
 }
@@ -115,6 +125,14 @@ pub(crate) fn run(args: &StressArgs) -> anyhow::Result<ExitCode> {
         for p in plots {
             println!("wrote {}", p.display());
         }
+        return Ok(ExitCode::SUCCESS);
+    }
+    if let Some(StressSub::Compare { dirs, out }) = &args.merge {
+        let rows = dirs.iter().map(|d| crate::stress::Comparison::of(d)).collect::<Result<Vec<_>, _>>()?;
+        print!("{}", crate::stress::comparison_md(&rows));
+        let series: Vec<(String, Vec<f64>)> = rows.iter().map(|r| (r.label.clone(), r.errors_mm.clone())).collect();
+        crate::stress::compare_cdf(out, &series).with_context(|| format!("{}: cannot draw", out.display()))?;
+        println!("wrote {}", out.display());
         return Ok(ExitCode::SUCCESS);
     }
     let c = campaign(args)?;

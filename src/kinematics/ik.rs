@@ -13,7 +13,8 @@ use super::Chain;
 /// IK settings.
 #[derive(Debug, Clone, Copy)]
 pub struct IkOptions {
-    /// Initial damping (the probe in DESIGN.md §4 needed 0.05 for the built-in solver).
+    /// Initial damping `lambda` of the damped least-squares steps (0.05 by default); it adapts
+    /// from there as steps succeed or fail.
     pub damping: f64,
     /// Iteration limit.
     pub max_iterations: usize,

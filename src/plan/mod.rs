@@ -49,6 +49,16 @@ pub enum PlanError {
     /// Clasps already made (`plan --after`) that do not fit the models.
     #[error("{0}")]
     Made(String),
+    /// Fewer clasps than the calibration needs.
+    #[error("{planned} planned and {made} made: the calibration needs at least {needed} clasps")]
+    TooFew {
+        /// Asked to plan.
+        planned: usize,
+        /// Already made.
+        made: usize,
+        /// Needed.
+        needed: usize,
+    },
 }
 
 /// Plans every clasp of the scene: explicit targets (an unreachable one is an error naming
@@ -529,6 +539,11 @@ pub fn design_clasps(
     for r in &made_rows {
         made_sums.add(r);
     }
+    // what the calibration will need: 4 clasps for the base, more to identify parameters
+    let min_clasps = 4.max((6 + model.estimated.len() + 1).div_ceil(3));
+    if settings.until.is_none() && made.len() + settings.count < min_clasps {
+        return Err(PlanError::TooFew { planned: settings.count, made: made.len(), needed: min_clasps });
+    }
     let apart = |i: usize, j: usize| (pool.kept[i].plan.target_in_a - pool.kept[j].plan.target_in_a).norm() >= min_spread;
     let mut excluded: Vec<usize> = Vec::new();
     let mut replaced = 0;
@@ -565,7 +580,7 @@ pub fn design_clasps(
                 if let Some(parts) = sums.covariance(0.0) {
                     let s = Prediction::from_design(&parts, &model.scale).total_1sigma();
                     progression.push((made.len() + greedy.len(), s));
-                    if s.translation_rss_mm <= t_mm && s.rotation_rss_deg <= r_deg {
+                    if made.len() + greedy.len() >= min_clasps && s.translation_rss_mm <= t_mm && s.rotation_rss_deg <= r_deg {
                         target_met = Some(true);
                         break;
                     }

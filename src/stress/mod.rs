@@ -3,6 +3,7 @@
 
 mod campaign;
 mod plot;
+
 mod store;
 mod summary;
 
@@ -15,7 +16,7 @@ use std::time::Instant;
 use anyhow::Context as _;
 
 pub use campaign::{Campaign, Sweep, TrialSpec};
-pub use plot::{bands, key_values};
+pub use plot::{bands, compare_cdf, key_values};
 pub use store::{SolverError, Stat, Store, TrialResult, read_trials};
 pub use summary::{Row, SOLVERS, percentile, summarize, summary_csv, summary_md, write_summary};
 
@@ -228,4 +229,70 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> anyhow::Result<Vec<TrialResult>> {
     }
     let (all, _) = read_trials(&out.join("trials.jsonl"))?;
     Ok(all)
+}
+
+/// One campaign's line of `stress compare`: the refined solver's translation error over its
+/// trials, the clasp failures and the design model's predictions.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Comparison {
+    /// The campaign folder's name.
+    pub label: String,
+    /// Trials with a refined calibration, of all trials.
+    pub trials: (usize, usize),
+    /// Refined translation errors (mm), trial order.
+    pub errors_mm: Vec<f64>,
+    /// Failed clasps, of attempted.
+    pub failed: (usize, usize),
+    /// RMS over the trials of the predicted translation 1-sigma (clasp, with the prior), mm.
+    pub predicted_mm: Option<(f64, f64)>,
+}
+
+impl Comparison {
+    /// From a campaign folder.
+    pub fn of(dir: &Path) -> anyhow::Result<Comparison> {
+        let (trials, _) = read_trials(&dir.join("trials.jsonl"))?;
+        if trials.is_empty() {
+            anyhow::bail!("{}: no trials (is it a campaign folder?)", dir.display());
+        }
+        let errors_mm: Vec<f64> = trials.iter().filter_map(|t| t.solvers.get("refined").map(|e| e.translation_mm)).collect();
+        let with: Vec<&TrialResult> = trials.iter().filter(|t| t.solvers.contains_key("refined")).collect();
+        let p: Vec<(f64, f64)> = with.iter().filter_map(|t| t.predicted_translation_mm).collect();
+        let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt();
+        let predicted_mm = (!p.is_empty() && p.len() == with.len())
+            .then(|| (rms(&p.iter().map(|x| x.0).collect::<Vec<_>>()), rms(&p.iter().map(|x| x.1).collect::<Vec<_>>())));
+        Ok(Comparison {
+            label: dir.file_name().map_or_else(|| dir.display().to_string(), |n| n.to_string_lossy().into_owned()),
+            trials: (errors_mm.len(), trials.len()),
+            failed: (trials.iter().map(|t| t.failed_clasps.len()).sum(), trials.iter().map(|t| t.clasps).sum()),
+            errors_mm,
+            predicted_mm,
+        })
+    }
+}
+
+/// The `stress compare` table (Markdown).
+pub fn comparison_md(rows: &[Comparison]) -> String {
+    let mut s = String::from(
+        "| campaign | trials | refined translation mm (median / p95 / max) | RMSE mm | predicted 1-sigma mm (clasp / with prior) | failed clasps |\n|---|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        let mut v = r.errors_mm.clone();
+        v.sort_by(f64::total_cmp);
+        let rmse = (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt();
+        let pred = r.predicted_mm.map_or("-".to_string(), |(c, t)| format!("{c:.3} / {t:.3}"));
+        s += &format!(
+            "| {} | {} of {} | {:.3} / {:.3} / {:.3} | {:.3} | {} | {} of {} |\n",
+            r.label,
+            r.trials.0,
+            r.trials.1,
+            percentile(&v, 0.5),
+            percentile(&v, 0.95),
+            v.last().copied().unwrap_or(f64::NAN),
+            rmse,
+            pred,
+            r.failed.0,
+            r.failed.1
+        );
+    }
+    s
 }

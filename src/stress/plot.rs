@@ -141,3 +141,43 @@ fn draw_cdf(path: &Path, trials: &[TrialResult]) -> Result<(), Box<dyn std::erro
     root.present()?;
     Ok(())
 }
+
+/// The distributions of the refined translation error (mm) of several campaigns, one line
+/// each (`(label, errors)`), for `stress compare`.
+pub fn compare_cdf(path: &Path, series: &[(String, Vec<f64>)]) -> anyhow::Result<()> {
+    draw_compare(path, series).map_err(|e| anyhow::anyhow!("{e}"))
+}
+
+fn draw_compare(path: &Path, series: &[(String, Vec<f64>)]) -> Result<(), Box<dyn std::error::Error>> {
+    register_font();
+    let x1 = series.iter().flat_map(|(_, v)| v.iter().copied()).fold(0.0, f64::max).max(1e-3) * 1.05;
+    let root = BitMapBackend::new(path, (900, 560)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption("Refined translation error by campaign", ("sans-serif", 22))
+        .margin(16)
+        .x_label_area_size(44)
+        .y_label_area_size(64)
+        .build_cartesian_2d(0.0..x1, 0.0..1.0)?;
+    chart.configure_mesh().x_desc("translation error (mm)").y_desc("fraction of trials with at most this error").draw()?;
+    const MORE: [RGBColor; 4] = [RGBColor(255, 127, 14), RGBColor(140, 86, 75), RGBColor(23, 190, 207), RGBColor(127, 127, 127)];
+    for (i, (label, v)) in series.iter().enumerate() {
+        let c = if i < COLORS.len() { COLORS[i] } else { MORE[(i - COLORS.len()) % MORE.len()] };
+        let mut v = v.clone();
+        v.sort_by(f64::total_cmp);
+        let n = v.len().max(1) as f64;
+        let steps = v.iter().enumerate().flat_map(|(k, x)| [(*x, k as f64 / n), (*x, (k + 1) as f64 / n)]);
+        chart
+            .draw_series(LineSeries::new(steps, c.stroke_width(2)))?
+            .label(label.as_str())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
