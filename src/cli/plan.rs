@@ -208,6 +208,10 @@ pub(crate) fn run(args: &PlanArgs) -> anyhow::Result<ExitCode> {
         "scene: {}   criterion: {}   candidates: {} drawn, {} unreachable with margins, {} too near A on B's moves, {} kept ({:.1} s)\n",
         scene.name, criterion, s.drawn, s.unreachable, s.collision, s.kept, elapsed
     );
+    if !s.unreachable_by.is_empty() {
+        let why: Vec<String> = s.unreachable_by.iter().map(|(w, n)| format!("{n} {w}")).collect();
+        text += &format!("unreachable: {}\n", why.join("; "));
+    }
     if s.replaced > 0 {
         text += &format!("{} chosen clasps replaced: A's move to them came within the clearance\n", s.replaced);
     }
@@ -258,7 +262,7 @@ pub(crate) fn run(args: &PlanArgs) -> anyhow::Result<ExitCode> {
             scene: &scene.name,
             criterion,
             estimated: &design.estimated,
-            candidates: design.pool,
+            candidates: design.pool.clone(),
             clasps_made: made.len(),
             clasps: design
                 .plans

@@ -209,6 +209,8 @@ pub struct Pool {
     pub drawn: usize,
     /// Unreachable (IK, joint-limit margin, singularity).
     pub unreachable: usize,
+    /// The unreachable ones by reason, most frequent first.
+    pub unreachable_by: Vec<(String, usize)>,
     /// B's moves came nearer A than the clearance.
     pub collision: usize,
     /// Kept.
@@ -235,12 +237,14 @@ pub struct Design {
 }
 
 /// Counts of the candidate pool.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
 pub struct PoolStats {
     /// Drawn.
     pub drawn: usize,
     /// Unreachable with margins.
     pub unreachable: usize,
+    /// The unreachable ones by reason, most frequent first.
+    pub unreachable_by: Vec<(String, usize)>,
     /// Rejected for B's moves' clearance.
     pub collision: usize,
     /// Kept.
@@ -324,14 +328,16 @@ pub fn candidates(
     let horizon = settings.clearance_m;
     let done = AtomicUsize::new(0);
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).clamp(1, 8);
-    type Outcome = Result<Candidate, bool>;
+    // Err(Some(why)): unreachable; Err(None): too near A
+    type Outcome = Result<Candidate, Option<String>>;
     let judge = |k: usize| -> Outcome {
         let (p, t) = &draws[k];
         let out = match plan_clasp(a, b, scene, &format!("c{}", k + 1), p, *t, (&scene.a.home, &scene.b.home)) {
-            Err(_) => Err(false),
+            // the reason without its figures: "robot B: no far stand-off pose within limits"
+            Err(why) => Err(Some(why.split(" (").next().unwrap_or(&why).to_string())),
             Ok(plan) => {
                 let c = b_path_clearance(geometry, &plan, horizon);
-                if c.keeps(settings.clearance_m) { Ok(Candidate { plan, clearance_m: c.distance_m }) } else { Err(true) }
+                if c.keeps(settings.clearance_m) { Ok(Candidate { plan, clearance_m: c.distance_m }) } else { Err(None) }
             }
         };
         done.fetch_add(1, Ordering::Relaxed);
@@ -362,10 +368,17 @@ pub fn candidates(
     for o in outcomes.into_iter().flatten() {
         match o {
             Ok(c) => pool.kept.push(c),
-            Err(false) => pool.unreachable += 1,
-            Err(true) => pool.collision += 1,
+            Err(Some(why)) => {
+                pool.unreachable += 1;
+                match pool.unreachable_by.iter_mut().find(|(w, _)| *w == why) {
+                    Some((_, n)) => *n += 1,
+                    None => pool.unreachable_by.push((why, 1)),
+                }
+            }
+            Err(None) => pool.collision += 1,
         }
     }
+    pool.unreachable_by.sort_by(|x, y| y.1.cmp(&x.1).then_with(|| x.0.cmp(&y.0)));
     Ok(pool)
 }
 
@@ -651,6 +664,7 @@ pub fn design_clasps(
             pool: PoolStats {
                 drawn: pool.drawn,
                 unreachable: pool.unreachable,
+                unreachable_by: pool.unreachable_by.clone(),
                 collision: pool.collision,
                 kept: pool.kept.len(),
                 replaced,

@@ -231,6 +231,22 @@ pub fn run_report(scene: &Scene, r: &RunResult) -> String {
             e.translation_mm, e.rotation_deg
         );
     }
+    if let Some(p) = &r.predicted {
+        let (c, t) = (p.clasp_1sigma(), p.total_1sigma());
+        let plan = match scene.design.choice {
+            crate::scene::ClaspChoice::Random => "random",
+            crate::scene::ClaspChoice::Designed(c) => c.scene_name(),
+        };
+        let _ = writeln!(
+            s,
+            "  predicted for these {} clasps ({plan}; the plan's design model, 1-sigma rss): {:.4} mm, {:.5} deg from the clasps; {:.4} mm, {:.5} deg with the kinematic prior",
+            r.sim.records.len(),
+            c.translation_rss_mm,
+            c.rotation_rss_deg,
+            t.translation_rss_mm,
+            t.rotation_rss_deg
+        );
+    }
     for (m, c) in &r.coordination {
         let _ = writeln!(
             s,
