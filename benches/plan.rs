@@ -11,8 +11,8 @@ use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use handclasp::kinematics::{ChainSpec, RobotModel};
-use handclasp::plan::{DesignSettings, design_clasps};
 use handclasp::plan::design::Criterion as Design;
+use handclasp::plan::{DesignSettings, design_clasps};
 
 fn bench(c: &mut Criterion) {
     let scene = handclasp::scene::load_scene(Path::new("scenes/default.toml"), &[]).expect("default scene");

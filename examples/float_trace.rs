@@ -8,8 +8,8 @@
 
 use std::path::Path;
 
-use handclasp::scene::load_scene;
 use handclasp::plan::plan_all;
+use handclasp::scene::load_scene;
 use handclasp::sim::{Cell, ClaspFailure, Observer, run_clasps};
 
 /// Prints the probe centre in B's clasp frame (mm) at every quarter second of each float.

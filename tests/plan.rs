@@ -64,7 +64,14 @@ fn plan_at_the_clasp_the_tools_are_as_far_apart_as_the_gripper_is_drawn() {
     for p in &d.plans {
         let c = g.clearance(&p.q_a, p.approach.last().unwrap(), 1.0);
         assert!((c.tools_m - 0.055).abs() < 5e-4, "clasp {}: tools {} m apart", p.id, c.tools_m);
-        assert!(c.distance_m >= s.design.clearance_m, "clasp {}: arms {} m apart ({} / {})", p.id, c.distance_m, c.link_a, c.link_b);
+        assert!(
+            c.distance_m >= s.design.clearance_m,
+            "clasp {}: arms {} m apart ({} / {})",
+            p.id,
+            c.distance_m,
+            c.link_a,
+            c.link_b
+        );
     }
 }
 
@@ -73,7 +80,12 @@ fn plan_overlapping_robots_have_no_clearance() {
     // B's base on A's base, both at home: their base links overlap
     let s = scene(&[]);
     let (a, b) = models(&s);
-    let g = CellGeometry::new(RobotGeometry::new("A", &a).unwrap(), RobotGeometry::new("B", &b).unwrap(), Isometry3::identity(), 0.012);
+    let g = CellGeometry::new(
+        RobotGeometry::new("A", &a).unwrap(),
+        RobotGeometry::new("B", &b).unwrap(),
+        Isometry3::identity(),
+        0.012,
+    );
     let c = g.clearance(&s.a.home, &s.b.home, 1.0);
     assert_eq!(c.distance_m, 0.0, "{c:?}");
     assert!(!c.keeps(0.0));
@@ -142,7 +154,11 @@ fn plan_predicted_bound_matches_monte_carlo() {
     let (t_rms, r_rms) = ((t2 / n as f64).sqrt(), (r2 / n as f64).sqrt());
     let tr = t_rms / sigma.translation_rss_mm;
     let rr = r_rms / sigma.rotation_rss_deg;
-    assert!((tr - 1.0).abs() < 0.12, "translation RMS {t_rms} mm against predicted {} ({tr})", sigma.translation_rss_mm);
+    assert!(
+        (tr - 1.0).abs() < 0.12,
+        "translation RMS {t_rms} mm against predicted {} ({tr})",
+        sigma.translation_rss_mm
+    );
     assert!((rr - 1.0).abs() < 0.12, "rotation RMS {r_rms} deg against predicted {} ({rr})", sigma.rotation_rss_deg);
 }
 
@@ -239,7 +255,11 @@ fn plan_command_writes_a_plan_an_operator_can_teach_from() {
     let text = std::fs::read_to_string(&csv).unwrap();
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines.len(), 7, "{text}");
-    assert!(lines[0].starts_with("clasp,a.shoulder_pan_joint,") && lines[0].ends_with(",b.joint_a6,x_m,y_m,z_m"), "{}", lines[0]);
+    assert!(
+        lines[0].starts_with("clasp,a.shoulder_pan_joint,") && lines[0].ends_with(",b.joint_a6,x_m,y_m,z_m"),
+        "{}",
+        lines[0]
+    );
     let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(doc["clasps"].as_array().unwrap().len(), 6);
     assert!(doc["predicted_1sigma"]["translation_rss_mm"].as_f64().unwrap() > 0.0);
@@ -268,14 +288,37 @@ fn plan_command_writes_a_plan_an_operator_can_teach_from() {
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
     assert!(stdout.contains("clasps already made: 6") && stdout.contains("with 9 clasps"), "{stdout}");
-    let ids: Vec<String> = std::fs::read_to_string(&next).unwrap().lines().skip(1).map(|l| l.split(',').next().unwrap().to_string()).collect();
+    let ids: Vec<String> = std::fs::read_to_string(&next)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap().to_string())
+        .collect();
     assert_eq!(ids, ["7", "8", "9"]);
 
     // a target the prior's model error forbids: not met, exit 1; a loose one: met
-    let out = handclasp(&["plan", "scenes/default.toml", "--candidates", "400", "--until", "0.01,0.001", "--out", next.to_str().unwrap()]);
+    let out = handclasp(&[
+        "plan",
+        "scenes/default.toml",
+        "--candidates",
+        "400",
+        "--until",
+        "0.01,0.001",
+        "--out",
+        next.to_str().unwrap(),
+    ]);
     assert_eq!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stdout));
     assert!(String::from_utf8_lossy(&out.stdout).contains("not met"));
-    let out = handclasp(&["plan", "scenes/default.toml", "--candidates", "400", "--until", "2.0,0.2", "--out", next.to_str().unwrap()]);
+    let out = handclasp(&[
+        "plan",
+        "scenes/default.toml",
+        "--candidates",
+        "400",
+        "--until",
+        "2.0,0.2",
+        "--out",
+        next.to_str().unwrap(),
+    ]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success() && stdout.contains("met with"), "{stdout}");
     let _ = std::fs::remove_dir_all(&dir);

@@ -218,10 +218,18 @@ pub(crate) fn run(args: &PlanArgs) -> anyhow::Result<ExitCode> {
     text += &format!(
         "model: base transform{}{}\n",
         if design.estimated.is_empty() { "" } else { " + " },
-        if design.estimated.is_empty() { String::new() } else { format!("{} kinematic parameters", design.estimated.len()) }
+        if design.estimated.is_empty() {
+            String::new()
+        } else {
+            format!("{} kinematic parameters", design.estimated.len())
+        }
     );
     if !made.is_empty() {
-        text += &format!("clasps already made: {} (from {})\n", made.len(), args.after.as_ref().map_or(String::new(), |p| p.display().to_string()));
+        text += &format!(
+            "clasps already made: {} (from {})\n",
+            made.len(),
+            args.after.as_ref().map_or(String::new(), |p| p.display().to_string())
+        );
     }
     text += &format!("planned clasps: {}\n", design.plans.len());
     text += "  clasp      x_m      y_m      z_m\n";
@@ -250,12 +258,19 @@ pub(crate) fn run(args: &PlanArgs) -> anyhow::Result<ExitCode> {
                 code = ExitCode::from(super::EXIT_TOLERANCE);
             }
         }
-        until_json = Some(UntilJson { translation_mm: t, rotation_deg: r, met, clasps_needed: needed, progression: design.progression.clone() });
+        until_json = Some(UntilJson {
+            translation_mm: t,
+            rotation_deg: r,
+            met,
+            clasps_needed: needed,
+            progression: design.progression.clone(),
+        });
     }
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     }
-    std::fs::write(&args.out, plan_csv(&design, &a, &b)).with_context(|| format!("cannot write {}", args.out.display()))?;
+    std::fs::write(&args.out, plan_csv(&design, &a, &b))
+        .with_context(|| format!("cannot write {}", args.out.display()))?;
     text += &format!("wrote {}", args.out.display());
     if let Some(j) = &args.json {
         let json = PlanJson {
@@ -282,7 +297,8 @@ pub(crate) fn run(args: &PlanArgs) -> anyhow::Result<ExitCode> {
         if let Some(dir) = j.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
         }
-        std::fs::write(j, serde_json::to_string_pretty(&json)? + "\n").with_context(|| format!("cannot write {}", j.display()))?;
+        std::fs::write(j, serde_json::to_string_pretty(&json)? + "\n")
+            .with_context(|| format!("cannot write {}", j.display()))?;
         text += &format!(", {}", j.display());
     }
     println!("{text}");

@@ -118,7 +118,13 @@ pub struct Sums {
 impl Sums {
     /// No clasps, `p` estimated and `u` unestimated parameters.
     pub fn new(p: usize, u: usize) -> Sums {
-        Sums { a: DMatrix::zeros(p, p), b: DMatrix::zeros(p, p), g: DMatrix::zeros(p, u), gc: DMatrix::zeros(p, 3), n: 0 }
+        Sums {
+            a: DMatrix::zeros(p, p),
+            b: DMatrix::zeros(p, p),
+            g: DMatrix::zeros(p, u),
+            gc: DMatrix::zeros(p, 3),
+            n: 0,
+        }
     }
 
     /// With one more clasp.
@@ -160,7 +166,8 @@ impl Sums {
         let inv = a.cholesky()?.inverse();
         let noise = &inv * &self.b * &inv;
         let offset = &inv * (&self.gc * self.gc.transpose()) * &inv;
-        let model = if self.g.ncols() > 0 { &inv * (&self.g * self.g.transpose()) * &inv } else { DMatrix::zeros(p, p) };
+        let model =
+            if self.g.ncols() > 0 { &inv * (&self.g * self.g.transpose()) * &inv } else { DMatrix::zeros(p, p) };
         Some(Parts { noise, offset, model })
     }
 
@@ -231,13 +238,13 @@ pub fn select(
     let mut chosen: Vec<usize> = Vec::with_capacity(n);
     while chosen.len() < n {
         let mut best: Option<(usize, f64)> = None;
-        for k in 0..rows.len() {
+        for (k, row) in rows.iter().enumerate() {
             if !allowed(k, &chosen, None) {
                 continue;
             }
-            sums.add(&rows[k]);
+            sums.add(row);
             let s = sums.score(criterion, ridge);
-            sums.remove(&rows[k]);
+            sums.remove(row);
             if best.is_none_or(|(_, b)| s < b) {
                 best = Some((k, s));
             }
@@ -284,6 +291,9 @@ fn score_of(rows: &[Rows], made: &Sums, set: &[usize], criterion: Criterion, rid
     s.score(criterion, ridge)
 }
 
+/// Whether candidate `k` may join `chosen` (in place of its `skip`-th member).
+type Allowed<'a> = dyn Fn(usize, &[usize], Option<usize>) -> bool + 'a;
+
 /// Exchange passes from `chosen`: swap a chosen clasp for the candidate that improves the
 /// criterion most, while one does (at most 8 passes).
 fn exchange(
@@ -292,7 +302,7 @@ fn exchange(
     mut chosen: Vec<usize>,
     criterion: Criterion,
     ridge: f64,
-    allowed: &dyn Fn(usize, &[usize], Option<usize>) -> bool,
+    allowed: &Allowed,
 ) -> Vec<usize> {
     let mut sums = made.clone();
     for &k in &chosen {
@@ -305,13 +315,13 @@ fn exchange(
             let out = chosen[m];
             sums.remove(&rows[out]);
             let mut best: Option<(usize, f64)> = None;
-            for k in 0..rows.len() {
+            for (k, row) in rows.iter().enumerate() {
                 if k == out || !allowed(k, &chosen, Some(m)) {
                     continue;
                 }
-                sums.add(&rows[k]);
+                sums.add(row);
                 let s = sums.score(criterion, ridge);
-                sums.remove(&rows[k]);
+                sums.remove(row);
                 if s < current - 1e-9 * current.abs().max(1e-12) && best.is_none_or(|(_, b)| s < b) {
                     best = Some((k, s));
                 }

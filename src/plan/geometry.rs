@@ -70,7 +70,8 @@ impl RobotGeometry {
             let chain = Chain::new(&model.robot, model.chain.base(), &l.name).map_err(|e| bad(e.to_string()))?;
             let arm_index: Vec<Option<usize>> =
                 chain.joints().iter().map(|j| model.chain.joints().iter().position(|a| a.name == j.name)).collect();
-            let finger = chain.joints().iter().zip(&arm_index).any(|(j, i)| i.is_none() && j.kind == JointKind::Prismatic);
+            let finger =
+                chain.joints().iter().zip(&arm_index).any(|(j, i)| i.is_none() && j.kind == JointKind::Prismatic);
             let mut shapes = Vec::new();
             for (k, c) in l.collision.iter().enumerate() {
                 let origin = origin_isometry(c.origin.xyz.0, c.origin.rpy.0);
@@ -83,12 +84,17 @@ impl RobotGeometry {
                 };
                 let (shape, turn, radius) = match &c.geometry {
                     Geometry::Box { size } => {
-                        let h = [positive(size[0], "box size")? / 2.0, positive(size[1], "box size")? / 2.0, positive(size[2], "box size")? / 2.0];
+                        let h = [
+                            positive(size[0], "box size")? / 2.0,
+                            positive(size[1], "box size")? / 2.0,
+                            positive(size[2], "box size")? / 2.0,
+                        ];
                         let r = (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt();
                         (SharedShape::cuboid(h[0] as f32, h[1] as f32, h[2] as f32), None, r)
                     }
                     Geometry::Cylinder { radius, length } => {
-                        let (r, h) = (positive(*radius, "cylinder radius")?, positive(*length, "cylinder length")? / 2.0);
+                        let (r, h) =
+                            (positive(*radius, "cylinder radius")?, positive(*length, "cylinder length")? / 2.0);
                         // parry's cylinder runs along y, the URDF's along z
                         let turn = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2);
                         (SharedShape::cylinder(h as f32, r as f32), Some(turn), (r * r + h * h).sqrt())
@@ -176,7 +182,12 @@ pub struct CellGeometry {
 
 impl CellGeometry {
     /// The cell with B's base at `base_a_from_base_b` and B's fingers at `finger_open_m`.
-    pub fn new(a: RobotGeometry, b: RobotGeometry, base_a_from_base_b: Isometry3<f64>, finger_open_m: f64) -> CellGeometry {
+    pub fn new(
+        a: RobotGeometry,
+        b: RobotGeometry,
+        base_a_from_base_b: Isometry3<f64>,
+        finger_open_m: f64,
+    ) -> CellGeometry {
         CellGeometry { a, b, a_from_b: base_a_from_base_b, finger_open_m }
     }
 
@@ -186,7 +197,8 @@ impl CellGeometry {
     pub fn clearance(&self, q_a: &[f64], q_b: &[f64], horizon_m: f64) -> Clearance {
         let pa = self.a.poses(q_a, 0.0);
         let pb: Vec<Isometry3<f64>> = self.b.poses(q_b, self.finger_open_m).iter().map(|p| self.a_from_b * p).collect();
-        let mut best = Clearance { distance_m: horizon_m, link_a: String::new(), link_b: String::new(), tools_m: horizon_m };
+        let mut best =
+            Clearance { distance_m: horizon_m, link_a: String::new(), link_b: String::new(), tools_m: horizon_m };
         for (la, xa) in self.a.links.iter().zip(&pa) {
             for (lb, xb) in self.b.links.iter().zip(&pb) {
                 // the clasp: B's fingers on A's tool, A's fingers (if any) on B's tool
@@ -228,7 +240,8 @@ impl CellGeometry {
 
     /// The least of [`Self::clearance`] over configurations.
     pub fn least<'q>(&self, configs: impl IntoIterator<Item = (&'q [f64], &'q [f64])>, horizon_m: f64) -> Clearance {
-        let mut best = Clearance { distance_m: horizon_m, link_a: String::new(), link_b: String::new(), tools_m: horizon_m };
+        let mut best =
+            Clearance { distance_m: horizon_m, link_a: String::new(), link_b: String::new(), tools_m: horizon_m };
         for (qa, qb) in configs {
             let c = self.clearance(qa, qb, best.distance_m.max(best.tools_m));
             best.nearer(c);

@@ -96,7 +96,10 @@ fn plan_random(a: &Chain, b: &Chain, scene: &Scene) -> Result<Vec<ClaspPlan>, Pl
         ClaspTargets::Explicit(targets) => {
             if let ClaspChoice::Designed(c) = scene.design.choice {
                 return Err(scene
-                    .error("clasps.plan", format!("`{}` chooses among generated clasps: give `count` and a box", c.scene_name()))
+                    .error(
+                        "clasps.plan",
+                        format!("`{}` chooses among generated clasps: give `count` and a box", c.scene_name()),
+                    )
                     .into());
             }
             for (i, (p, _line)) in targets.iter().enumerate() {
@@ -175,7 +178,8 @@ impl DesignSettings {
     /// The scene's settings for `count` clasps by `criterion`.
     pub fn from_scene(scene: &Scene, criterion: Criterion, count: usize) -> DesignSettings {
         let s = &scene.sensors;
-        let count_rad = if s.encoder_counts_per_rev > 0.0 { std::f64::consts::TAU / s.encoder_counts_per_rev } else { 0.0 };
+        let count_rad =
+            if s.encoder_counts_per_rev > 0.0 { std::f64::consts::TAU / s.encoder_counts_per_rev } else { 0.0 };
         let encoder = count_rad * (s.encoder_noise_counts * s.encoder_noise_counts + 1.0 / 12.0).sqrt();
         DesignSettings {
             criterion,
@@ -299,7 +303,10 @@ fn transition_clearance(
     } else {
         let home = &scene.b.home;
         let mut c = sampled(&joint_move(from.0, &to.q_a, chains.0, speed), &joint_move(home, home, chains.1, speed));
-        c.extend(sampled(&joint_move(&to.q_a, &to.q_a, chains.0, speed), &joint_move(home, &to.q_b_far, chains.1, speed)));
+        c.extend(sampled(
+            &joint_move(&to.q_a, &to.q_a, chains.0, speed),
+            &joint_move(home, &to.q_b_far, chains.1, speed),
+        ));
         c
     };
     geometry.least(configs.iter().map(|(a, b)| (a.as_slice(), b.as_slice())), horizon)
@@ -315,7 +322,9 @@ pub fn candidates(
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Pool, PlanError> {
     let ClaspTargets::Generated { min, max, .. } = &scene.clasps else {
-        return Err(scene.error("clasps.count", "a designed plan chooses among generated clasps: give `count` and a box").into());
+        return Err(scene
+            .error("clasps.count", "a designed plan chooses among generated clasps: give `count` and a box")
+            .into());
     };
     let mut rng = ChaCha8Rng::seed_from_u64(scene.seed ^ 0x9_1A5C);
     let draws: Vec<(Point3<f64>, (f64, f64))> = (0..settings.candidates)
@@ -337,7 +346,11 @@ pub fn candidates(
             Err(why) => Err(Some(why.split(" (").next().unwrap_or(&why).to_string())),
             Ok(plan) => {
                 let c = b_path_clearance(geometry, &plan, horizon);
-                if c.keeps(settings.clearance_m) { Ok(Candidate { plan, clearance_m: c.distance_m }) } else { Err(None) }
+                if c.keeps(settings.clearance_m) {
+                    Ok(Candidate { plan, clearance_m: c.distance_m })
+                } else {
+                    Err(None)
+                }
             }
         };
         done.fetch_add(1, Ordering::Relaxed);
@@ -397,12 +410,19 @@ struct DesignModel {
 }
 
 impl DesignModel {
-    fn new(models: (&RobotModel, &RobotModel), scene: &Scene, settings: &DesignSettings, near: &[JointClasp]) -> DesignModel {
+    fn new(
+        models: (&RobotModel, &RobotModel),
+        scene: &Scene,
+        settings: &DesignSettings,
+        near: &[JointClasp],
+    ) -> DesignModel {
         let (a, b) = (&models.0.chain, &models.1.chain);
         let x = scene.nominal_base_a_from_base_b;
-        let estimated = if settings.identify.is_empty() { Vec::new() } else { determinable(near, a, b, &x, settings.identify) };
+        let estimated =
+            if settings.identify.is_empty() { Vec::new() } else { determinable(near, a, b, &x, settings.identify) };
         let prior = settings.prior;
-        let with_torques = settings.identify.compliance || prior.is_some_and(|p| p.compliance_sigma_rad_per_nm.is_some());
+        let with_torques =
+            settings.identify.compliance || prior.is_some_and(|p| p.compliance_sigma_rad_per_nm.is_some());
         let unestimated: Vec<Param> = match prior {
             None => Vec::new(),
             Some(p) => parameters(a, b, ParamSet { zero_offsets: true, link_lengths: true, compliance: with_torques })
@@ -435,11 +455,19 @@ impl DesignModel {
     }
 
     /// The rows of clasps at joint values `(q_a, q_b)`.
-    fn rows(&self, models: (&RobotModel, &RobotModel), settings: &DesignSettings, qs: &[(Vec<f64>, Vec<f64>)]) -> Vec<design::Rows> {
+    fn rows(
+        &self,
+        models: (&RobotModel, &RobotModel),
+        settings: &DesignSettings,
+        qs: &[(Vec<f64>, Vec<f64>)],
+    ) -> Vec<design::Rows> {
         let (a, b) = (&models.0.chain, &models.1.chain);
         let torques = if self.with_torques {
             let q: Vec<(&[f64], &[f64])> = qs.iter().map(|(x, y)| (x.as_slice(), y.as_slice())).collect();
-            clasp_holding_torques(&self.gravity.0, &self.gravity.1, &q, &self.gravity.2, &self.x.rotation).into_iter().map(Some).collect()
+            clasp_holding_torques(&self.gravity.0, &self.gravity.1, &q, &self.gravity.2, &self.x.rotation)
+                .into_iter()
+                .map(Some)
+                .collect()
         } else {
             vec![None; qs.len()]
         };
@@ -461,12 +489,16 @@ impl DesignModel {
             .enumerate()
             .map(|(i, c)| {
                 let j = nalgebra::DMatrix::from_fn(3, p, |row, col| jac[(3 * i + row, col)] * self.scale[col]);
-                let ju = nalgebra::DMatrix::from_fn(3, u, |row, col| jac[(3 * i + row, p + col)] * self.prior_sigma[col]);
+                let ju =
+                    nalgebra::DMatrix::from_fn(3, u, |row, col| jac[(3 * i + row, p + col)] * self.prior_sigma[col]);
                 let ja = a.jacobian(&c.q_a).rows(0, 3).into_owned();
                 let jb = b.jacobian(&c.q_b).rows(0, 3).into_owned();
                 let q = r * b.base_from_tip(&c.q_b).rotation.to_rotation_matrix().into_inner();
-                let noise = q * s2 * q.transpose() + (&ja * ja.transpose()) * sq + r * (&jb * jb.transpose()) * r.transpose() * sq;
-                let jc = nalgebra::DMatrix::from_fn(3, 3, |row, col| q[(row, col)] * settings.clasp_offset_sigma_m[col]);
+                let noise = q * s2 * q.transpose()
+                    + (&ja * ja.transpose()) * sq
+                    + r * (&jb * jb.transpose()) * r.transpose() * sq;
+                let jc =
+                    nalgebra::DMatrix::from_fn(3, 3, |row, col| q[(row, col)] * settings.clasp_offset_sigma_m[col]);
                 design::Rows { j, ju, jc, noise }
             })
             .collect()
@@ -505,7 +537,10 @@ pub fn design_clasps(
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Design, PlanError> {
     for (i, (qa, qb)) in made.iter().enumerate() {
-        a.chain.check_q(qa).and_then(|_| b.chain.check_q(qb)).map_err(|e| PlanError::Made(format!("clasp {}: {e}", i + 1)))?;
+        a.chain
+            .check_q(qa)
+            .and_then(|_| b.chain.check_q(qb))
+            .map_err(|e| PlanError::Made(format!("clasp {}: {e}", i + 1)))?;
     }
     let geometry = CellGeometry::new(
         RobotGeometry::new("A", a)?,
@@ -557,7 +592,8 @@ pub fn design_clasps(
     if settings.until.is_none() && made.len() + settings.count < min_clasps {
         return Err(PlanError::TooFew { planned: settings.count, made: made.len(), needed: min_clasps });
     }
-    let apart = |i: usize, j: usize| (pool.kept[i].plan.target_in_a - pool.kept[j].plan.target_in_a).norm() >= min_spread;
+    let apart =
+        |i: usize, j: usize| (pool.kept[i].plan.target_in_a - pool.kept[j].plan.target_in_a).norm() >= min_spread;
     let mut excluded: Vec<usize> = Vec::new();
     let mut replaced = 0;
     let chains = (&a.chain, &b.chain);
@@ -593,7 +629,10 @@ pub fn design_clasps(
                 if let Some(parts) = sums.covariance(0.0) {
                     let s = Prediction::from_design(&parts, &model.scale).total_1sigma();
                     progression.push((made.len() + greedy.len(), s));
-                    if made.len() + greedy.len() >= min_clasps && s.translation_rss_mm <= t_mm && s.rotation_rss_deg <= r_deg {
+                    if made.len() + greedy.len() >= min_clasps
+                        && s.translation_rss_mm <= t_mm
+                        && s.rotation_rss_deg <= r_deg
+                    {
                         target_met = Some(true);
                         break;
                     }

@@ -436,12 +436,15 @@ impl Observer for Recorder {
                     axes.column_mut(2).neg_mut();
                 }
                 let q = nalgebra::UnitQuaternion::from_matrix(&axes);
-                let half: [f32; 3] = std::array::from_fn(|i| (e.eigenvalues[i].max(0.0).sqrt() * ELLIPSOID_SCALE) as f32);
+                let half: [f32; 3] =
+                    std::array::from_fn(|i| (e.eigenvalues[i].max(0.0).sqrt() * ELLIPSOID_SCALE) as f32);
                 let s = p.total_1sigma();
                 rec.log_static(
                     PLAN_ELLIPSOID,
                     &rerun::Ellipsoids3D::from_centers_and_half_sizes([v3(&centre.coords)], [half])
-                        .with_quaternions([rerun::Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32])])
+                        .with_quaternions([rerun::Quaternion::from_xyzw([
+                            q.i as f32, q.j as f32, q.k as f32, q.w as f32,
+                        ])])
                         .with_labels([format!(
                             "predicted 1-sigma of B's base, x{ELLIPSOID_SCALE:.0}: {:.3} mm, {:.4} deg",
                             s.translation_rss_mm, s.rotation_rss_deg

@@ -17,8 +17,8 @@ use crate::calib::{
 };
 use crate::data::{ClaspReading, JointReadings};
 use crate::kinematics::pairs_from_readings;
-use crate::scene::Scene;
 use crate::plan::plan_all;
+use crate::scene::Scene;
 use crate::sim::{Cell, Observer, SimRun, run_clasps};
 
 pub use coordination::{CellModel, CoordinationError, TrueRobot, WindUp, coordination_error, held_out_points};
@@ -150,7 +150,8 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
         &cell,
         &plans,
         &scene.nominal_base_a_from_base_b,
-        crate::plan::predict(&cell.a.nominal, &cell.b.nominal, scene, &planned).as_ref());
+        crate::plan::predict(&cell.a.nominal, &cell.b.nominal, scene, &planned).as_ref(),
+    );
     let sim = run_clasps(&mut cell, scene, &plans, observer).map_err(RunError::Clasp)?;
     let readings = JointReadings {
         clasps: sim

@@ -652,7 +652,11 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
         None | Some("random") => ClaspChoice::Random,
         Some(s) => match s.parse::<crate::plan::Criterion>() {
             Ok(c) if s.contains('-') || s == "o4" => ClaspChoice::Designed(c),
-            _ => return Err(c.err("clasps.plan", format!("`{s}` is not one of random, d-optimal, a-optimal, e-optimal, o4"))),
+            _ => {
+                return Err(
+                    c.err("clasps.plan", format!("`{s}` is not one of random, d-optimal, a-optimal, e-optimal, o4"))
+                );
+            }
         },
     };
     let sigma_mm = cl.clasp_sigma_mm.unwrap_or(DEFAULT_CLASP_SIGMA_MM);

@@ -97,7 +97,6 @@ pub struct ClaspRecord {
     pub truth: ClaspTruth,
 }
 
-
 /// Everything a scene run produced.
 #[derive(Debug, Clone)]
 pub struct SimRun {
@@ -139,7 +138,6 @@ pub trait Observer {
 /// An observer that observes nothing.
 pub struct NoObserver;
 impl Observer for NoObserver {}
-
 
 struct Runner<'a, O: Observer> {
     cell: &'a mut Cell,

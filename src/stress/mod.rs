@@ -94,9 +94,8 @@ pub fn run_trial(c: &Campaign, t: &TrialSpec) -> TrialResult {
             let centring: Vec<f64> = r.sim.records.iter().map(|x| x.truth.centring_m * 1e3).collect();
             out.centring_mm = Stat::of(&centring);
             out.clasps = r.sim.plans.len();
-            out.predicted_translation_mm = r
-                .predicted
-                .map(|p| (p.clasp_1sigma().translation_rss_mm, p.total_1sigma().translation_rss_mm));
+            out.predicted_translation_mm =
+                r.predicted.map(|p| (p.clasp_1sigma().translation_rss_mm, p.total_1sigma().translation_rss_mm));
             out.failed_clasps = r.sim.failures.iter().map(|f| format!("{}: {}", f.clasp, f.kind)).collect();
         }
         Err(e) => out.error = Some(e.to_string()),
@@ -254,12 +253,14 @@ impl Comparison {
         if trials.is_empty() {
             anyhow::bail!("{}: no trials (is it a campaign folder?)", dir.display());
         }
-        let errors_mm: Vec<f64> = trials.iter().filter_map(|t| t.solvers.get("refined").map(|e| e.translation_mm)).collect();
+        let errors_mm: Vec<f64> =
+            trials.iter().filter_map(|t| t.solvers.get("refined").map(|e| e.translation_mm)).collect();
         let with: Vec<&TrialResult> = trials.iter().filter(|t| t.solvers.contains_key("refined")).collect();
         let p: Vec<(f64, f64)> = with.iter().filter_map(|t| t.predicted_translation_mm).collect();
         let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt();
-        let predicted_mm = (!p.is_empty() && p.len() == with.len())
-            .then(|| (rms(&p.iter().map(|x| x.0).collect::<Vec<_>>()), rms(&p.iter().map(|x| x.1).collect::<Vec<_>>())));
+        let predicted_mm = (!p.is_empty() && p.len() == with.len()).then(|| {
+            (rms(&p.iter().map(|x| x.0).collect::<Vec<_>>()), rms(&p.iter().map(|x| x.1).collect::<Vec<_>>()))
+        });
         Ok(Comparison {
             label: dir.file_name().map_or_else(|| dir.display().to_string(), |n| n.to_string_lossy().into_owned()),
             trials: (errors_mm.len(), trials.len()),

@@ -159,8 +159,13 @@ fn draw_compare(path: &Path, series: &[(String, Vec<f64>)]) -> Result<(), Box<dy
         .x_label_area_size(44)
         .y_label_area_size(64)
         .build_cartesian_2d(0.0..x1, 0.0..1.0)?;
-    chart.configure_mesh().x_desc("translation error (mm)").y_desc("fraction of trials with at most this error").draw()?;
-    const MORE: [RGBColor; 4] = [RGBColor(255, 127, 14), RGBColor(140, 86, 75), RGBColor(23, 190, 207), RGBColor(127, 127, 127)];
+    chart
+        .configure_mesh()
+        .x_desc("translation error (mm)")
+        .y_desc("fraction of trials with at most this error")
+        .draw()?;
+    const MORE: [RGBColor; 4] =
+        [RGBColor(255, 127, 14), RGBColor(140, 86, 75), RGBColor(23, 190, 207), RGBColor(127, 127, 127)];
     for (i, (label, v)) in series.iter().enumerate() {
         let c = if i < COLORS.len() { COLORS[i] } else { MORE[(i - COLORS.len()) % MORE.len()] };
         let mut v = v.clone();

@@ -80,7 +80,9 @@ pub fn summarize(trials: &[TrialResult]) -> Vec<Row> {
             let tr = sorted(ts.iter().filter_map(|t| t.solvers.get(solver)).map(|e| e.translation_mm).collect());
             let rot = sorted(ts.iter().filter_map(|t| t.solvers.get(solver)).map(|e| e.rotation_deg).collect());
             let three = |v: &[f64]| [percentile(v, 0.5), percentile(v, 0.95), v.last().copied().unwrap_or(f64::NAN)];
-            let rms = |v: &[f64]| if v.is_empty() { f64::NAN } else { (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt() };
+            let rms = |v: &[f64]| {
+                if v.is_empty() { f64::NAN } else { (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt() }
+            };
             let with_calibration: Vec<&&TrialResult> = ts.iter().filter(|t| t.solvers.contains_key(solver)).collect();
             let predicted = |k: usize| -> f64 {
                 let v: Vec<f64> = with_calibration

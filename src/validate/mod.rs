@@ -11,9 +11,9 @@ use nalgebra::Vector3;
 use rapier3d::prelude::*;
 use serde::Serialize;
 
+use crate::plan::plan_all;
 use crate::scene::{Pushed, Scene, SoftFloat, SoftFloatJoints};
 use crate::sim::convert::{vec_to_glam, vec_to_na};
-use crate::plan::plan_all;
 use crate::sim::{Cell, ClaspRecord, Observer, SimError, run_clasps, world_for};
 
 /// How a tolerance is meant.
@@ -305,7 +305,8 @@ fn grip_force(scene: &Scene) -> Result<Experiment, SimError> {
     let mut one = scene.clone();
     one.motion.retries = 1;
     let mut cell = Cell::new(&one)?;
-    let plans = plan_all(&cell.a.nominal, &cell.b.nominal, &one).map_err(|e| SimError::Model { robot: "B".into(), message: e.to_string() })?;
+    let plans = plan_all(&cell.a.nominal, &cell.b.nominal, &one)
+        .map_err(|e| SimError::Model { robot: "B".into(), message: e.to_string() })?;
     let mut probe = GripProbe { measured: None };
     let _ = run_clasps(&mut cell, &one, &plans[..1.min(plans.len())], &mut probe);
     let measured = probe.measured.unwrap_or(f64::NAN);
@@ -335,8 +336,8 @@ fn float_compliance(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
     // close to a singularity, where the float settles too slowly to measure)
     let q_b = {
         let cell = Cell::new(scene)?;
-        let plans =
-            plan_all(&cell.a.nominal, &cell.b.nominal, scene).map_err(|e| SimError::Model { robot: "B".into(), message: e.to_string() })?;
+        let plans = plan_all(&cell.a.nominal, &cell.b.nominal, scene)
+            .map_err(|e| SimError::Model { robot: "B".into(), message: e.to_string() })?;
         plans.first().map_or_else(|| scene.b.home.clone(), |p| p.q_b_standoff.clone())
     };
     let deflect = |k: usize, sign: f64| -> Result<(f64, Cell, Vector3<f64>), SimError> {

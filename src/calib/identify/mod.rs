@@ -381,7 +381,13 @@ pub fn identify(
 /// For planning clasps: each clasp's residual Jacobian at the nominal models (no
 /// corrections) and the base estimate `x`, 3 rows a clasp; columns the base (rotation, then
 /// translation) and then `params` (a compliance column needs the clasp's torques).
-pub fn clasp_jacobian(clasps: &[JointClasp], a: &Chain, b: &Chain, x: &Isometry3<f64>, params: &[Param]) -> DMatrix<f64> {
+pub fn clasp_jacobian(
+    clasps: &[JointClasp],
+    a: &Chain,
+    b: &Chain,
+    x: &Isometry3<f64>,
+    params: &[Param],
+) -> DMatrix<f64> {
     let s = State { x: *x, ca: JointCorrections::zero(a.dof()), cb: JointCorrections::zero(b.dof()) };
     linearise(clasps, a, b, &s, params).1
 }
