@@ -12,6 +12,7 @@ mod common;
 mod kinematics_bad_urdf;
 mod kinematics_models;
 mod plan;
+mod scene_files;
 #[cfg(feature = "record")]
 mod recording;
 #[cfg(feature = "sim")]

@@ -515,42 +515,72 @@ pub fn load_scene(path: &Path, overrides: &[(String, String)]) -> Result<Scene, 
         field: "(file)".into(),
         message: format!("cannot read: {e}"),
     })?;
-    if overrides.is_empty() {
-        return parse_scene(&text, path);
-    }
-    let mut doc: toml::Table = toml::from_str(&text).map_err(|e| SceneError {
-        path: path.into(),
-        line: 1,
-        field: "(syntax)".into(),
-        message: e.message().to_string(),
-    })?;
+    // A seed is any u64 (a stress trial's hash among them), more than a TOML integer holds:
+    // it is set on the parsed file, not through the TOML text.
+    let mut seed = None;
+    let mut rest = Vec::with_capacity(overrides.len());
     for (key, value) in overrides {
-        set_dotted(&mut doc, key, value).map_err(|message| SceneError {
-            path: path.into(),
-            line: locate(&text, key),
-            field: key.clone(),
-            message,
-        })?;
+        if key == "seed" {
+            seed = Some(value.trim().parse::<u64>().map_err(|e| SceneError {
+                path: path.into(),
+                line: locate(&text, "seed"),
+                field: "seed".into(),
+                message: format!("`{value}` is not a seed (an integer from 0 to 2^64 - 1): {e}"),
+            })?);
+        } else {
+            rest.push((key.clone(), value.clone()));
+        }
     }
-    let merged = toml::to_string(&doc).map_err(|e| SceneError {
-        path: path.into(),
-        line: 1,
-        field: "(overrides)".into(),
-        message: e.to_string(),
-    })?;
+    let merged = if rest.is_empty() {
+        text.clone()
+    } else {
+        let mut doc: toml::Table = toml::from_str(&text).map_err(|e| SceneError {
+            path: path.into(),
+            line: 1,
+            field: "(syntax)".into(),
+            message: e.message().to_string(),
+        })?;
+        for (key, value) in &rest {
+            set_dotted(&mut doc, key, value).map_err(|message| SceneError {
+                path: path.into(),
+                line: locate(&text, key),
+                field: key.clone(),
+                message,
+            })?;
+        }
+        toml::to_string(&doc).map_err(|e| SceneError {
+            path: path.into(),
+            line: 1,
+            field: "(overrides)".into(),
+            message: e.to_string(),
+        })?
+    };
     // The merged text is re-serialised (keys sorted, comments gone): every error is placed
     // by its dotted field in the text the user wrote, and so are the scene's later errors.
-    match parse_scene(&merged, path) {
+    let relocated = |mut e: SceneError| {
+        if !rest.is_empty() && e.field != "(scene)" {
+            e.line = locate(&text, &e.field);
+        }
+        e
+    };
+    let mut file: SceneFile = toml::from_str(&merged).map_err(|e| {
+        let line = e.span().map_or(1, |s| merged[..s.start.min(merged.len())].matches('\n').count() + 1);
+        relocated(SceneError {
+            path: path.into(),
+            line,
+            field: field_at(&merged, line),
+            message: e.message().trim().to_string(),
+        })
+    })?;
+    if let Some(s) = seed {
+        file.seed = s;
+    }
+    match validate(file, &merged, path) {
         Ok(mut scene) => {
             scene.text = text;
             Ok(scene)
         }
-        Err(mut e) => {
-            if e.field != "(scene)" {
-                e.line = locate(&text, &e.field);
-            }
-            Err(e)
-        }
+        Err(e) => Err(relocated(e)),
     }
 }
 

@@ -1,0 +1,60 @@
+//! Scene files and their overrides: errors name the line the user wrote, with or without
+//! `--set` of other keys, and any u64 seed (a stress trial's) is a valid override.
+
+use std::path::{Path, PathBuf};
+
+use handclasp::scene::load_scene;
+
+/// The default scene with `from` replaced by `to`, written where its robot paths still resolve.
+fn edited(name: &str, from: &str, to: &str) -> PathBuf {
+    let text = std::fs::read_to_string("scenes/default.toml").unwrap();
+    assert!(text.contains(from), "`{from}` is not in the default scene");
+    let robots = std::fs::canonicalize("robots").unwrap();
+    let text = text.replace(from, to).replace("\"../robots/", &format!("\"{}/", robots.display()));
+    let dir = std::env::temp_dir().join(format!("handclasp_scene_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn line_of(path: &Path, needle: &str) -> usize {
+    std::fs::read_to_string(path).unwrap().lines().position(|l| l.starts_with(needle)).unwrap() + 1
+}
+
+fn set(kv: &[(&str, &str)]) -> Vec<(String, String)> {
+    kv.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect()
+}
+
+#[test]
+fn a_bad_value_is_reported_at_its_line_with_or_without_overrides() {
+    for (name, from, to, field) in [
+        ("friction.toml", "finger_friction = 0.5", "finger_friction = -0.5", "physics.finger_friction"),
+        ("grip.toml", "grip_force_n = 8.0", "grip_force_n = -8.0", "controller.grip_force_n"),
+        ("plan.toml", "plan = \"random\"", "plan = \"best\"", "clasps.plan"),
+        ("type.toml", "finger_friction = 0.5", "finger_friction = \"high\"", "physics.finger_friction"),
+    ] {
+        let p = edited(name, from, to);
+        let line = line_of(&p, to);
+        let want = format!("{}:{line}: {field}:", p.display());
+        for overrides in [set(&[]), set(&[("clasps.count", "6")]), set(&[("clasps.count", "6"), ("seed", "7")])] {
+            let e = load_scene(&p, &overrides).unwrap_err().to_string();
+            assert!(e.starts_with(&want), "{overrides:?}: `{e}`, want `{want}`");
+        }
+    }
+}
+
+#[test]
+fn any_u64_seed_overrides_the_scene() {
+    let s = load_scene(Path::new("scenes/default.toml"), &set(&[("seed", "9674411435783283758")])).unwrap();
+    assert_eq!(s.seed, 9_674_411_435_783_283_758);
+    let s = load_scene(Path::new("scenes/default.toml"), &set(&[("seed", "18446744073709551615")])).unwrap();
+    assert_eq!(s.seed, u64::MAX);
+    // the seed draws the nominal guess: two seeds, two guesses; the same seed, the same guess
+    let again = load_scene(Path::new("scenes/default.toml"), &set(&[("seed", "18446744073709551615")])).unwrap();
+    assert_eq!(s.nominal_base_a_from_base_b, again.nominal_base_a_from_base_b);
+    let other = load_scene(Path::new("scenes/default.toml"), &set(&[("seed", "1")])).unwrap();
+    assert_ne!(s.nominal_base_a_from_base_b, other.nominal_base_a_from_base_b);
+    let e = load_scene(Path::new("scenes/default.toml"), &set(&[("seed", "-3")])).unwrap_err().to_string();
+    assert!(e.contains(":5: seed:") && e.contains("not a seed"), "{e}");
+}
