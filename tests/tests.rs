@@ -12,9 +12,11 @@ mod common;
 mod kinematics_bad_urdf;
 mod kinematics_models;
 mod plan;
-mod scene_files;
 #[cfg(feature = "record")]
 mod recording;
+mod scene_files;
+#[cfg(feature = "sim")]
+mod sim_encoders;
 #[cfg(feature = "sim")]
 mod sim_fk_agrees;
 #[cfg(feature = "sim")]
