@@ -49,12 +49,16 @@ fn a_small_campaign_writes_trials_summaries_and_plots() {
         let complete = v["error"].is_null() && v["failed_clasps"].as_array().unwrap().is_empty();
         for m in ["gan-dai", "horn", "svd", "refined"] {
             match v["solvers"][m]["translation_mm"].as_f64() {
-                // a calibration of this cell: the refined one within the scene's tolerance (2 mm,
-                // 0.2 deg; 4-clasp campaigns of 50 seeds reach 1.6 mm), every one under 5 mm
+                // a calibration of this cell: the optimal solvers within the scene's tolerance
+                // (2 mm, 0.2 deg; 4-clasp campaigns of 50 seeds reach 1.6 mm); Gan & Dai's
+                // exact 4-clasp solution amplifies the noise (10 mm here at times: see "How good
+                // is Gan & Dai"), so it is only held to a finite answer
                 Some(t) => {
                     let r = v["solvers"][m]["rotation_deg"].as_f64().unwrap();
-                    let (t_max, r_max) = if m == "refined" { (2.0, 0.2) } else { (5.0, 0.5) };
-                    assert!(t.is_finite() && t < t_max && r.is_finite() && r < r_max, "{m}: {t} mm, {r} deg: {line}");
+                    assert!(t.is_finite() && r.is_finite(), "{m}: {t} mm, {r} deg: {line}");
+                    if m != "gan-dai" {
+                        assert!(t < 2.0 && r < 0.2, "{m}: {t} mm, {r} deg: {line}");
+                    }
                 }
                 None => assert!(!complete, "a complete trial lacks {m}: {line}"),
             }
