@@ -10,6 +10,7 @@ pub mod calib;
 pub mod cli;
 pub mod data;
 pub mod kinematics;
+pub mod output;
 pub mod plan;
 #[cfg(feature = "record")]
 pub mod record;

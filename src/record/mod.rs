@@ -16,6 +16,7 @@ use nalgebra::{Isometry3, Point3, Vector3};
 use rerun::RecordingStream;
 
 use crate::calib::{CalibOptions, ClaspPair, Method, calibrate, forms};
+use crate::output::OutputError;
 use crate::plan::{ClaspPlan, Prediction};
 use crate::sim::{Cell, ClaspFailure, ClaspRecord, FailureKind, Observer, Which};
 
@@ -163,7 +164,7 @@ impl Recorder {
         self.error.as_deref()
     }
 
-    fn try_log(&mut self, f: impl FnOnce(&RecordingStream) -> anyhow::Result<()>) {
+    fn try_log(&mut self, f: impl FnOnce(&RecordingStream) -> Result<(), Box<dyn std::error::Error>>) {
         if let Err(e) = f(&self.rec)
             && self.error.is_none()
         {
@@ -571,12 +572,17 @@ pub enum Sink {
 }
 
 /// Opens a recording stream.
-pub fn open(sink: &Sink) -> anyhow::Result<RecordingStream> {
+pub fn open(sink: &Sink) -> Result<RecordingStream, OutputError> {
     let builder = rerun::RecordingStreamBuilder::new(APP_ID);
-    Ok(match sink {
-        Sink::File(p) => builder.save(p).map_err(|e| anyhow::anyhow!("{}: cannot record: {e}", p.display()))?,
-        Sink::Spawn => builder.spawn().map_err(|e| anyhow::anyhow!("--spawn: cannot start a viewer: {e}"))?,
-    })
+    match sink {
+        Sink::File(p) => builder
+            .save(p)
+            .map_err(|e| OutputError::Recording { path: Some(p.clone()), message: format!("cannot record: {e}") }),
+        Sink::Spawn => builder.spawn().map_err(|e| OutputError::Recording {
+            path: None,
+            message: format!("--spawn: cannot start a viewer: {e}"),
+        }),
+    }
 }
 
 /// Two observers at once (progress and recording).
@@ -614,9 +620,22 @@ impl<A: Observer, B: Observer> Observer for Both<'_, A, B> {
 /// failed clasps; and per swept key (a timeline named after the key, counting its values in
 /// ascending order) the key's value and each solver's median and 5–95% band of the
 /// translation error, as the PNG plots show them.
-pub fn record_campaign(sink: &Sink, trials: &[crate::stress::TrialResult]) -> anyhow::Result<()> {
-    use crate::stress::{bands, key_values};
+pub fn record_campaign(sink: &Sink, trials: &[crate::stress::TrialResult]) -> Result<(), OutputError> {
     let rec = open(sink)?;
+    log_campaign(&rec, trials).map_err(|e| OutputError::Recording {
+        path: match sink {
+            Sink::File(p) => Some(p.clone()),
+            Sink::Spawn => None,
+        },
+        message: e.to_string(),
+    })
+}
+
+fn log_campaign(
+    rec: &RecordingStream,
+    trials: &[crate::stress::TrialResult],
+) -> Result<(), Box<dyn std::error::Error>> {
+    use crate::stress::{bands, key_values};
     let mut sorted: Vec<&crate::stress::TrialResult> = trials.iter().collect();
     sorted.sort_by_key(|t| (t.grid_index, t.trial));
     for (i, t) in sorted.iter().enumerate() {
@@ -634,7 +653,7 @@ pub fn record_campaign(sink: &Sink, trials: &[crate::stress::TrialResult]) -> an
     rec.disable_timeline("trial");
     let keys: Vec<String> = sorted.first().map(|t| t.grid_point.keys().cloned().collect()).unwrap_or_default();
     for key in &keys {
-        let timeline = rerun::TimelineName::try_new(key).map_err(|e| anyhow::anyhow!("timeline {key}: {e}"))?;
+        let timeline = rerun::TimelineName::try_new(key).map_err(|e| format!("timeline {key}: {e}"))?;
         let values = key_values(trials, key);
         for (i, v) in values.iter().enumerate() {
             rec.set_time_sequence(timeline, i as i64);
@@ -652,6 +671,6 @@ pub fn record_campaign(sink: &Sink, trials: &[crate::stress::TrialResult]) -> an
         }
         rec.disable_timeline(timeline);
     }
-    rec.flush_blocking().map_err(|e| anyhow::anyhow!("recording: {e}"))?;
+    rec.flush_blocking()?;
     Ok(())
 }

@@ -9,11 +9,11 @@ pub use json::{CalibrationJson, TransformJson, calibration_json};
 pub use text::{format_transform, text_report};
 
 /// Writes any serialisable document as pretty JSON, creating the parent folder.
-pub fn write_json<T: serde::Serialize>(path: &std::path::Path, doc: &T) -> anyhow::Result<()> {
-    use anyhow::Context as _;
+pub fn write_json<T: serde::Serialize>(path: &std::path::Path, doc: &T) -> Result<(), crate::output::OutputError> {
+    use crate::output::IoContext as _;
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create folder", dir.display()))?;
+        std::fs::create_dir_all(dir).at(dir, "create the folder")?;
     }
-    let text = serde_json::to_string_pretty(doc)?;
-    std::fs::write(path, text + "\n").with_context(|| format!("{}: cannot write", path.display()))
+    let text = crate::output::json_text(path, doc)?;
+    std::fs::write(path, text).at(path, "write")
 }

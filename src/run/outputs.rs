@@ -4,7 +4,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use anyhow::Context as _;
+use crate::output::{IoContext as _, OutputError, json_text};
 use serde_json::{Value, json};
 
 use super::RunResult;
@@ -151,15 +151,16 @@ pub fn run_json(scene: &Scene, r: &RunResult) -> Value {
 }
 
 /// Writes the three files into `dir`.
-pub fn write_outputs(dir: &Path, scene: &Scene, r: &RunResult) -> anyhow::Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create", dir.display()))?;
+pub fn write_outputs(dir: &Path, scene: &Scene, r: &RunResult) -> Result<(), OutputError> {
+    std::fs::create_dir_all(dir).at(dir, "create the folder")?;
     let w = |name: &str, text: String| {
         let p = dir.join(name);
-        std::fs::write(&p, text).with_context(|| format!("{}: cannot write", p.display()))
+        std::fs::write(&p, text).at(&p, "write")
     };
     w("readings.csv", write_readings(&r.readings, &r.joints.0, &r.joints.1))?;
     w("truth.csv", truth_csv(r))?;
-    w("result.json", serde_json::to_string_pretty(&run_json(scene, r))? + "\n")
+    let p = dir.join("result.json");
+    w("result.json", json_text(&p, &run_json(scene, r))?)
 }
 
 /// The short terminal report of a run.

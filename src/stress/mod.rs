@@ -13,7 +13,7 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
-use anyhow::Context as _;
+use crate::output::{IoContext as _, OutputError};
 
 pub use campaign::{Campaign, Sweep, TrialSpec};
 pub use plot::{bands, compare_cdf, key_values};
@@ -47,6 +47,21 @@ pub fn trial_overrides(c: &Campaign, t: &TrialSpec) -> Vec<(String, String)> {
     }
     o.push(("seed".into(), t.seed.to_string()));
     o
+}
+
+/// Why a campaign stopped.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum StressError {
+    /// The scene, with the campaign's overrides, is bad (checked before any trial runs).
+    #[error(transparent)]
+    Scene(#[from] crate::scene::SceneError),
+    /// A campaign file could not be written or read.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    /// Nothing to do.
+    #[error("{0}")]
+    Nothing(&'static str),
 }
 
 /// Runs one trial; a trial that yields no calibration is recorded with its error.
@@ -160,7 +175,7 @@ pub fn run_campaign(
     dir: &Path,
     jobs: usize,
     shard: Option<(usize, usize)>,
-) -> anyhow::Result<Vec<TrialResult>> {
+) -> Result<Vec<TrialResult>, StressError> {
     let all = c.trials(shard);
     // a bad key or value must stop the campaign before it starts, not fail every trial
     if let Some(first) = all.first() {
@@ -171,7 +186,7 @@ pub fn run_campaign(
     let mut progress = Progress::new(all.len(), all.len() - todo.len());
     let next = AtomicUsize::new(0);
     let (tx, rx) = std::sync::mpsc::channel::<TrialResult>();
-    let write_error: Mutex<Option<anyhow::Error>> = Mutex::new(None);
+    let write_error: Mutex<Option<OutputError>> = Mutex::new(None);
     std::thread::scope(|s| {
         for _ in 0..jobs.max(1).min(todo.len().max(1)) {
             let tx = tx.clone();
@@ -199,29 +214,32 @@ pub fn run_campaign(
     });
     progress.finish();
     if let Some(e) = write_error.into_inner().unwrap_or_else(|p| p.into_inner()) {
-        return Err(e);
+        return Err(e.into());
     }
     let (trials, _) = read_trials(&dir.join("trials.jsonl"))?;
     Ok(trials)
 }
 
 /// Joins shard folders into `out`: trials deduplicated, one campaign, summary and plots.
-pub fn merge(dirs: &[PathBuf], out: &Path) -> anyhow::Result<Vec<TrialResult>> {
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Vec<TrialResult>, StressError> {
     let mut campaign: Option<Campaign> = None;
     let mut trials: BTreeMap<(usize, usize), TrialResult> = BTreeMap::new();
     for d in dirs {
         let m = d.join("campaign.json");
-        let text = std::fs::read_to_string(&m).with_context(|| format!("{}: cannot read", m.display()))?;
-        let c: Campaign = serde_json::from_str(&text).with_context(|| format!("{}: not a campaign", m.display()))?;
+        let text = std::fs::read_to_string(&m).at(&m, "read")?;
+        let content = |message: String| OutputError::Content { path: m.clone(), line: None, message };
+        let c: Campaign = serde_json::from_str(&text).map_err(|e| content(format!("not a campaign manifest: {e}")))?;
         match &campaign {
-            Some(first) if first != &c => anyhow::bail!("{}: another campaign than {}", m.display(), dirs[0].display()),
+            Some(first) if first != &c => {
+                return Err(content(format!("another campaign than {}'s", dirs[0].display())).into());
+            }
             _ => campaign = Some(c),
         }
         for t in read_trials(&d.join("trials.jsonl"))?.0 {
             trials.entry((t.grid_index, t.trial)).or_insert(t);
         }
     }
-    let campaign = campaign.context("no folders to merge")?;
+    let campaign = campaign.ok_or(StressError::Nothing("no folders to merge"))?;
     let mut store = Store::open(out, &campaign)?;
     for t in trials.values() {
         store.append(t)?;
@@ -248,10 +266,15 @@ pub struct Comparison {
 
 impl Comparison {
     /// From a campaign folder.
-    pub fn of(dir: &Path) -> anyhow::Result<Comparison> {
-        let (trials, _) = read_trials(&dir.join("trials.jsonl"))?;
+    pub fn of(dir: &Path) -> Result<Comparison, OutputError> {
+        let path = dir.join("trials.jsonl");
+        let (trials, _) = read_trials(&path)?;
         if trials.is_empty() {
-            anyhow::bail!("{}: no trials (is it a campaign folder?)", dir.display());
+            return Err(OutputError::Content {
+                path,
+                line: None,
+                message: "no trials (is it a campaign folder?)".into(),
+            });
         }
         let errors_mm: Vec<f64> =
             trials.iter().filter_map(|t| t.solvers.get("refined").map(|e| e.translation_mm)).collect();

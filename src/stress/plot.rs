@@ -9,6 +9,7 @@ use plotters::style::FontStyle;
 
 use super::store::TrialResult;
 use super::summary::{SOLVERS, percentile};
+use crate::output::OutputError;
 
 static FONT: Once = Once::new();
 
@@ -21,6 +22,10 @@ fn register_font() {
             unreachable!("the shipped font is valid TrueType");
         }
     });
+}
+
+fn plot_error(path: &Path, e: Box<dyn std::error::Error>) -> OutputError {
+    OutputError::Plot { path: path.to_path_buf(), message: e.to_string() }
 }
 
 const COLORS: [RGBColor; 4] =
@@ -52,8 +57,8 @@ pub fn bands(trials: &[TrialResult], key: &str, solver: &str) -> Vec<(f64, f64, 
 }
 
 /// Translation error (mm) against `key`.
-pub fn error_vs_key(path: &Path, trials: &[TrialResult], key: &str) -> anyhow::Result<()> {
-    draw(path, trials, key).map_err(|e| anyhow::anyhow!("{e}"))
+pub fn error_vs_key(path: &Path, trials: &[TrialResult], key: &str) -> Result<(), OutputError> {
+    draw(path, trials, key).map_err(|e| plot_error(path, e))
 }
 
 fn draw(path: &Path, trials: &[TrialResult], key: &str) -> Result<(), Box<dyn std::error::Error>> {
@@ -95,8 +100,8 @@ fn draw(path: &Path, trials: &[TrialResult], key: &str) -> Result<(), Box<dyn st
 
 /// The empirical distribution of the translation error (mm) over all trials, one line per
 /// solver: for a campaign over seeds alone, where there is no key to plot against.
-pub fn error_cdf(path: &Path, trials: &[TrialResult]) -> anyhow::Result<()> {
-    draw_cdf(path, trials).map_err(|e| anyhow::anyhow!("{e}"))
+pub fn error_cdf(path: &Path, trials: &[TrialResult]) -> Result<(), OutputError> {
+    draw_cdf(path, trials).map_err(|e| plot_error(path, e))
 }
 
 fn draw_cdf(path: &Path, trials: &[TrialResult]) -> Result<(), Box<dyn std::error::Error>> {
@@ -144,8 +149,8 @@ fn draw_cdf(path: &Path, trials: &[TrialResult]) -> Result<(), Box<dyn std::erro
 
 /// The distributions of the refined translation error (mm) of several campaigns, one line
 /// each (`(label, errors)`), for `stress compare`.
-pub fn compare_cdf(path: &Path, series: &[(String, Vec<f64>)]) -> anyhow::Result<()> {
-    draw_compare(path, series).map_err(|e| anyhow::anyhow!("{e}"))
+pub fn compare_cdf(path: &Path, series: &[(String, Vec<f64>)]) -> Result<(), OutputError> {
+    draw_compare(path, series).map_err(|e| plot_error(path, e))
 }
 
 fn draw_compare(path: &Path, series: &[(String, Vec<f64>)]) -> Result<(), Box<dyn std::error::Error>> {

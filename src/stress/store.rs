@@ -7,7 +7,7 @@ use std::fs::{File, OpenOptions};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
-use anyhow::Context as _;
+use crate::output::{IoContext as _, OutputError, json_text};
 use serde::{Deserialize, Serialize};
 
 use super::Campaign;
@@ -101,11 +101,11 @@ const MANIFEST: &str = "campaign.json";
 const TRIALS: &str = "trials.jsonl";
 
 /// Reads the complete lines of a trials file; the byte length of the part that parses.
-pub fn read_trials(path: &Path) -> anyhow::Result<(Vec<TrialResult>, u64)> {
+pub fn read_trials(path: &Path) -> Result<(Vec<TrialResult>, u64), OutputError> {
     let text = match std::fs::read_to_string(path) {
         Ok(t) => t,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok((Vec::new(), 0)),
-        Err(e) => return Err(e).with_context(|| format!("{}: cannot read", path.display())),
+        Err(e) => return Err(e).at(path, "read"),
     };
     let mut out = Vec::new();
     let mut good = 0u64;
@@ -119,7 +119,13 @@ pub fn read_trials(path: &Path) -> anyhow::Result<(Vec<TrialResult>, u64)> {
                 let _ = e;
                 break;
             }
-            Err(e) => anyhow::bail!("{}:{}: not a trial record: {e}", path.display(), i + 1),
+            Err(e) => {
+                return Err(OutputError::Content {
+                    path: path.to_path_buf(),
+                    line: Some(i + 1),
+                    message: format!("not a trial record: {e}"),
+                });
+            }
         }
         good += line.len() as u64;
     }
@@ -128,34 +134,29 @@ pub fn read_trials(path: &Path) -> anyhow::Result<(Vec<TrialResult>, u64)> {
 
 impl Store {
     /// Opens (or creates) a campaign folder; refuses one that holds another campaign.
-    pub fn open(dir: &Path, campaign: &Campaign) -> anyhow::Result<Store> {
-        std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create", dir.display()))?;
+    pub fn open(dir: &Path, campaign: &Campaign) -> Result<Store, OutputError> {
+        std::fs::create_dir_all(dir).at(dir, "create the folder")?;
         let manifest = dir.join(MANIFEST);
-        let text = serde_json::to_string_pretty(campaign)? + "\n";
+        let text = json_text(&manifest, campaign)?;
+        let content = |message: String| OutputError::Content { path: manifest.clone(), line: None, message };
         match std::fs::read_to_string(&manifest) {
             Ok(old) => {
                 let old: Campaign =
-                    serde_json::from_str(&old).with_context(|| format!("{}: unreadable", manifest.display()))?;
+                    serde_json::from_str(&old).map_err(|e| content(format!("not a campaign manifest: {e}")))?;
                 if &old != campaign {
-                    anyhow::bail!(
-                        "{}: this folder holds another campaign (scene, sweeps, trials or --set differ); use another --out",
-                        manifest.display()
-                    );
+                    return Err(content(
+                        "this folder holds another campaign (scene, sweeps, trials or --set differ); use another --out"
+                            .into(),
+                    ));
                 }
             }
-            Err(_) => {
-                std::fs::write(&manifest, text).with_context(|| format!("{}: cannot write", manifest.display()))?
-            }
+            Err(_) => std::fs::write(&manifest, text).at(&manifest, "write")?,
         }
         let path = dir.join(TRIALS);
         let (existing, good) = read_trials(&path)?;
-        let file = OpenOptions::new()
-            .create(true)
-            .append(true)
-            .open(&path)
-            .with_context(|| format!("{}: cannot open", path.display()))?;
+        let file = OpenOptions::new().create(true).append(true).open(&path).at(&path, "open")?;
         // cut a partial last line off before appending
-        file.set_len(good).with_context(|| format!("{}: cannot truncate", path.display()))?;
+        file.set_len(good).at(&path, "truncate")?;
         let done = existing.iter().map(|t| (t.grid_index, t.trial)).collect();
         Ok(Store { path, file, done })
     }
@@ -166,13 +167,17 @@ impl Store {
     }
 
     /// Appends one trial as one line, in one write, and syncs it to disk.
-    pub fn append(&mut self, t: &TrialResult) -> anyhow::Result<()> {
+    pub fn append(&mut self, t: &TrialResult) -> Result<(), OutputError> {
         if !self.done.insert((t.grid_index, t.trial)) {
             return Ok(());
         }
-        let line = serde_json::to_string(t)? + "\n";
-        self.file.write_all(line.as_bytes()).with_context(|| format!("{}: cannot append", self.path.display()))?;
-        self.file.flush()?;
-        self.file.sync_data().with_context(|| format!("{}: cannot sync", self.path.display()))
+        let line = serde_json::to_string(t).map_err(|e| OutputError::Content {
+            path: self.path.clone(),
+            line: None,
+            message: e.to_string(),
+        })? + "\n";
+        self.file.write_all(line.as_bytes()).at(&self.path, "append")?;
+        self.file.flush().at(&self.path, "flush")?;
+        self.file.sync_data().at(&self.path, "sync")
     }
 }

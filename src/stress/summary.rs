@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
-use anyhow::Context as _;
+use crate::output::{IoContext as _, OutputError};
 
 use super::store::TrialResult;
 
@@ -198,11 +198,11 @@ pub fn summary_md(rows: &[Row], title: &str) -> String {
 }
 
 /// Writes `summary.csv`, `summary.md` and one plot per swept key into `dir`.
-pub fn write_summary(dir: &Path, trials: &[TrialResult], title: &str) -> anyhow::Result<Vec<std::path::PathBuf>> {
+pub fn write_summary(dir: &Path, trials: &[TrialResult], title: &str) -> Result<Vec<std::path::PathBuf>, OutputError> {
     let rows = summarize(trials);
     let w = |name: &str, text: String| {
         let p = dir.join(name);
-        std::fs::write(&p, text).with_context(|| format!("{}: cannot write", p.display()))
+        std::fs::write(&p, text).at(&p, "write")
     };
     w("summary.csv", summary_csv(&rows))?;
     w("summary.md", summary_md(&rows, title))?;
@@ -211,12 +211,12 @@ pub fn write_summary(dir: &Path, trials: &[TrialResult], title: &str) -> anyhow:
     if keys.is_empty() && !trials.is_empty() {
         // a campaign over seeds alone: the distribution of the error over the trials
         let path = dir.join("error_cdf.png");
-        super::plot::error_cdf(&path, trials).with_context(|| format!("{}: cannot draw", path.display()))?;
+        super::plot::error_cdf(&path, trials)?;
         plots.push(path);
     }
     for key in keys {
         let path = dir.join(format!("error_vs_{}.png", key.replace('.', "_")));
-        super::plot::error_vs_key(&path, trials, &key).with_context(|| format!("{}: cannot draw", path.display()))?;
+        super::plot::error_vs_key(&path, trials, &key)?;
         plots.push(path);
     }
     Ok(plots)
