@@ -58,3 +58,11 @@ fn any_u64_seed_overrides_the_scene() {
     let e = load_scene(Path::new("scenes/default.toml"), &set(&[("seed", "-3")])).unwrap_err().to_string();
     assert!(e.contains(":5: seed:") && e.contains("not a seed"), "{e}");
 }
+
+#[test]
+fn the_stress_table_is_checked_with_the_scene() {
+    let p = edited("stress.toml", "held_out_points = 40\n", "held_out_points = 40\n\n[stress]\ntrails = 3\n");
+    let line = line_of(&p, "trails = 3");
+    let e = load_scene(&p, &[]).unwrap_err().to_string();
+    assert!(e.starts_with(&format!("{}:{line}:", p.display())) && e.contains("trails"), "{e}");
+}

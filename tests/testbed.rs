@@ -333,7 +333,7 @@ fn bad_scene_files_name_file_line_and_field() {
         (
             "pushed",
             good.replace("on = \"gripper\"", "on = \"elbow\""),
-            format!(":{}: disturbance.on: `elbow`", line_of(&good, "on = \"gripper\"")),
+            format!(":{}: disturbance.on: unknown variant `elbow`, expected `gripper` or `probe`", line_of(&good, "on = \"gripper\"")),
         ),
     ];
     for (name, text, needle) in cases {

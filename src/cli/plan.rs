@@ -50,8 +50,8 @@ pub struct PlanArgs {
     #[arg(long)]
     pub seed: Option<u64>,
     /// Override a scene value by its dotted key (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub set: Vec<String>,
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = crate::scene::parse_override)]
+    pub set: Vec<(String, String)>,
     /// The plan: one row per clasp, both robots' joint targets and the clasp point in base A.
     #[arg(long, value_name = "PLAN.csv")]
     pub out: PathBuf,
@@ -147,10 +147,7 @@ pub(crate) fn run(args: &PlanArgs) -> anyhow::Result<ExitCode> {
     if let Some(seed) = args.seed {
         overrides.push(("seed".to_string(), seed.to_string()));
     }
-    for kv in &args.set {
-        let (k, v) = kv.split_once('=').ok_or_else(|| anyhow::anyhow!("--set {kv}: expected KEY=VALUE"))?;
-        overrides.push((k.trim().to_string(), v.trim().to_string()));
-    }
+    overrides.extend(args.set.iter().cloned());
     let scene = load_scene(&args.scene, &overrides)?;
     let ClaspTargets::Generated { count: scene_count, .. } = &scene.clasps else {
         anyhow::bail!("{}: the plan chooses clasps in a box: the scene gives `clasps.targets_m`", args.scene.display());

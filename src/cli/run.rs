@@ -31,8 +31,8 @@ pub struct RunArgs {
     pub seed: Option<u64>,
     /// Override a scene value by its dotted key, e.g. `--set physics.finger_friction=0.2`
     /// (repeatable; the key must exist in the scene).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub set: Vec<String>,
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = crate::scene::parse_override)]
+    pub set: Vec<(String, String)>,
     /// Write a Rerun recording here (open it with the viewer of the same version: `rerun FILE.rrd`).
     #[arg(long, value_name = "FILE.rrd")]
     pub rrd: Option<PathBuf>,
@@ -67,10 +67,7 @@ pub(crate) fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     if let Some(seed) = args.seed {
         overrides.push(("seed".to_string(), seed.to_string()));
     }
-    for kv in &args.set {
-        let (k, v) = kv.split_once('=').ok_or_else(|| anyhow::anyhow!("--set {kv}: expected KEY=VALUE"))?;
-        overrides.push((k.trim().to_string(), v.trim().to_string()));
-    }
+    overrides.extend(args.set.iter().cloned());
     let scene = load_scene(&args.scene, &overrides)?;
     let method = args.method.unwrap_or(scene.method);
     let mut progress = Progress { terminal: std::io::stderr().is_terminal() };

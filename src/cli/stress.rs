@@ -40,8 +40,8 @@ pub struct StressArgs {
     #[arg(long, value_name = "K/M")]
     pub shard: Option<String>,
     /// Fixed override for every trial, KEY=VALUE (repeatable; added to the scene's [stress] set).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub set: Vec<String>,
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = crate::scene::parse_override)]
+    pub set: Vec<(String, String)>,
     /// Output folder: trials.jsonl (appended as trials finish), summary.csv, summary.md, plots.
     #[arg(long, value_name = "DIR", required = true)]
     pub out: Option<PathBuf>,
@@ -75,11 +75,6 @@ pub enum StressSub {
     },
 }
 
-fn key_value(kv: &str) -> anyhow::Result<(String, String)> {
-    let (k, v) = kv.split_once('=').with_context(|| format!("`{kv}`: expected KEY=VALUE"))?;
-    Ok((k.trim().to_string(), v.trim().to_string()))
-}
-
 fn parse_shard(s: &str) -> anyhow::Result<(usize, usize)> {
     let (k, m) = s.split_once('/').with_context(|| format!("--shard {s}: expected K/M"))?;
     let (k, m): (usize, usize) = (k.trim().parse()?, m.trim().parse()?);
@@ -93,10 +88,7 @@ fn parse_shard(s: &str) -> anyhow::Result<(usize, usize)> {
 pub fn campaign(args: &StressArgs) -> anyhow::Result<Campaign> {
     let scene_path = args.scene.clone().context("a scene file is required")?;
     let scene = load_scene(&scene_path, &[])?;
-    let table: StressTable = match &scene.stress {
-        Some(v) => v.clone().try_into().map_err(|e| scene.error("stress", format!("{e}")))?,
-        None => StressTable::default(),
-    };
+    let table: StressTable = scene.stress.clone().unwrap_or_default();
     // no sweep at all is a campaign over seeds alone: one grid point
     let sweeps_text = if args.sweep.is_empty() { table.sweeps.clone() } else { args.sweep.clone() };
     let sweeps = sweeps_text
@@ -110,10 +102,12 @@ pub fn campaign(args: &StressArgs) -> anyhow::Result<Campaign> {
     if trials == 0 {
         anyhow::bail!("--trials must be at least 1");
     }
-    let mut fixed = table.set.iter().map(|s| key_value(s)).collect::<Result<Vec<_>, _>>()?;
-    for s in &args.set {
-        fixed.push(key_value(s)?);
-    }
+    let mut fixed = table
+        .set
+        .iter()
+        .map(|s| crate::scene::parse_override(s).map_err(|e| scene.error("stress.set", e)))
+        .collect::<Result<Vec<_>, _>>()?;
+    fixed.extend(args.set.iter().cloned());
     Ok(Campaign { scene: scene_path, scene_name: scene.name, scene_seed: scene.seed, fixed, sweeps, trials })
 }
 

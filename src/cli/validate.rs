@@ -21,20 +21,15 @@ pub struct ValidateArgs {
     #[arg(default_value = "scenes/default.toml")]
     pub scene: PathBuf,
     /// Override a scene value by its dotted key (repeatable), as for `run`.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub set: Vec<String>,
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = crate::scene::parse_override)]
+    pub set: Vec<(String, String)>,
     /// Also write the results as JSON here.
     #[arg(long, value_name = "OUT.json")]
     pub json: Option<PathBuf>,
 }
 
 pub(crate) fn run(args: &ValidateArgs) -> anyhow::Result<ExitCode> {
-    let mut overrides = Vec::new();
-    for kv in &args.set {
-        let (k, v) = kv.split_once('=').with_context(|| format!("--set {kv}: expected KEY=VALUE"))?;
-        overrides.push((k.trim().to_string(), v.trim().to_string()));
-    }
-    let scene = load_scene(&args.scene, &overrides)?;
+    let scene = load_scene(&args.scene, &args.set)?;
     let report = validate(&scene)?;
     print!("{}", report.table());
     if let Some(path) = &args.json {

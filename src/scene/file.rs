@@ -98,7 +98,7 @@ pub struct ClaspsFile {
     pub probe_tilt_deg: f64,
     /// How generated clasps are chosen: "random", "d-optimal", "a-optimal", "e-optimal", "o4".
     #[serde(default)]
-    pub plan: Option<String>,
+    pub plan: Option<PlanChoice>,
     /// Candidates a designed plan draws in the box.
     #[serde(default)]
     pub plan_candidates: Option<usize>,
@@ -113,8 +113,31 @@ pub struct ClaspsFile {
     pub clearance_mm: Option<f64>,
 }
 
-fn default_soft_float() -> String {
-    "joint".into()
+/// How B floats (`controller.soft_float`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SoftFloatKind {
+    /// B's joint gains scaled down.
+    #[default]
+    Joint,
+    /// A Cartesian spring at the clasp centre.
+    Cartesian,
+}
+
+/// How generated clasps are chosen (`clasps.plan`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PlanChoice {
+    /// Uniform in the box.
+    Random,
+    /// D-optimal.
+    DOptimal,
+    /// A-optimal.
+    AOptimal,
+    /// E-optimal.
+    EOptimal,
+    /// The noise amplification index.
+    O4,
 }
 
 fn default_limit_margin() -> f64 {
@@ -153,8 +176,8 @@ pub struct ControllerFile {
     /// How B floats during the clasp: "joint" (its joint gains scaled by `soft_float_scale`,
     /// on `soft_float_joints`) or "cartesian" (a spring at the clasp centre with the
     /// `float_*` stiffnesses, mapped to joint torques through the Jacobian at every step).
-    #[serde(default = "default_soft_float")]
-    pub soft_float: String,
+    #[serde(default)]
+    pub soft_float: SoftFloatKind,
     /// Cartesian float: translational stiffness along the gripper's x, y, z (N/m).
     #[serde(default)]
     pub float_stiffness_n_per_m: Option<[f64; 3]>,
@@ -166,9 +189,9 @@ pub struct ControllerFile {
     /// Scale of B's damping during the clasp (keep the floating joints near critical damping).
     pub soft_float_damping_scale: f64,
     /// Which of B's joints float: "wrist" (the last three) or "all".
-    pub soft_float_joints: String,
+    pub soft_float_joints: super::SoftFloatJoints,
     /// Feed-forward gravity compensation: "never", "soft-float" (while floating) or "always".
-    pub gravity_compensation: String,
+    pub gravity_compensation: super::GravityCompensation,
     /// Finger spring stiffness (N/m).
     pub finger_stiffness: f64,
     /// Finger damping (N s/m).
@@ -215,7 +238,7 @@ pub struct MotionFile {
     /// Give up settling after this long (s).
     pub settle_timeout_s: f64,
     /// A failed clasp is "skip"ped (and reported) or "fail"s the run.
-    pub on_failure: String,
+    pub on_failure: super::OnFailure,
     /// A clasp that fails (no contact, no settling, a collision) is tried again this many
     /// times from its stand-off before it counts as failed.
     #[serde(default)]
@@ -252,7 +275,7 @@ pub struct DisturbanceFile {
     pub direction_world: [f64; 3],
     /// What is pushed: "gripper" (B's clasp centre, the default) or "probe" (A's probe).
     #[serde(default)]
-    pub on: Option<String>,
+    pub on: Option<super::Pushed>,
     /// Torque (N m) about `direction_world`, on the same body.
     #[serde(default)]
     pub torque_nm: Option<f64>,
@@ -341,5 +364,19 @@ pub struct SceneFile {
     pub calibration: Option<CalibrationFile>,
     /// Stress campaign defaults (read by `handclasp stress`).
     #[serde(default)]
-    pub stress: Option<toml::Value>,
+    pub stress: Option<StressTable>,
+}
+
+/// The `[stress]` table of a scene: its default campaign (read by `handclasp stress`).
+#[derive(Debug, Clone, Default, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StressTable {
+    /// Trials per grid point.
+    pub trials: Option<usize>,
+    /// Sweeps, `KEY=START:STOP:COUNT`.
+    #[serde(default)]
+    pub sweeps: Vec<String>,
+    /// Fixed overrides, `KEY=VALUE`.
+    #[serde(default)]
+    pub set: Vec<String>,
 }

@@ -9,8 +9,8 @@ use nalgebra::{Isometry3, Point3, Unit, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-pub use file::SceneFile;
 use file::{PoseFile, RobotFile};
+pub use file::{SceneFile, StressTable};
 
 use crate::calib::{Method, forms};
 
@@ -99,7 +99,8 @@ pub const DEFAULT_CLASP_OFFSET_SIGMA_MM: [f64; 3] = [0.002, 0.012, 0.010];
 pub const DEFAULT_CLEARANCE_MM: f64 = 10.0;
 
 /// Which of B's joints float during the clasp.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum SoftFloatJoints {
     /// The last three (the wrist).
     Wrist,
@@ -123,7 +124,8 @@ pub enum SoftFloat {
 }
 
 /// When gravity is compensated by feed-forward.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum GravityCompensation {
     /// Never: the arms sag by load over stiffness.
     Never,
@@ -134,7 +136,8 @@ pub enum GravityCompensation {
 }
 
 /// What to do with a failed clasp.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum OnFailure {
     /// Skip it and report it.
     Skip,
@@ -292,7 +295,7 @@ pub struct Scene {
     /// Tolerance: rotation (deg).
     pub tolerance_deg: f64,
     /// The `[stress]` table, if any.
-    pub stress: Option<toml::Value>,
+    pub stress: Option<StressTable>,
     /// Identification, the kinematic prior and the held-out points.
     pub calibration: CalibrationSpec,
 }
@@ -314,7 +317,8 @@ pub struct CalibrationSpec {
 pub const DEFAULT_HELD_OUT_POINTS: usize = 40;
 
 /// Which body a disturbance pushes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Pushed {
     /// B's gripper, at its clasp centre.
     #[default]
@@ -491,11 +495,13 @@ impl Checker<'_> {
     }
 }
 
-fn one_of<T: Copy>(c: &Checker, field: &str, v: &str, options: &[(&str, T)]) -> Result<T, SceneError> {
-    options.iter().find(|(k, _)| *k == v).map(|(_, t)| *t).ok_or_else(|| {
-        let names: Vec<&str> = options.iter().map(|(k, _)| *k).collect();
-        c.err(field, format!("`{v}` is not one of {}", names.join(", ")))
-    })
+/// One `KEY=VALUE` override (`--set`, a `[stress]` table's `set`): the dotted key and the
+/// TOML value, both trimmed.
+pub fn parse_override(kv: &str) -> Result<(String, String), String> {
+    match kv.split_once('=') {
+        Some((k, v)) if !k.trim().is_empty() => Ok((k.trim().to_string(), v.trim().to_string())),
+        _ => Err(format!("`{kv}`: expected KEY=VALUE")),
+    }
 }
 
 /// Parses and validates scene text; `path` locates relative files and labels messages.
@@ -678,16 +684,13 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
         (Some(_), Some(_)) => return Err(c.err("clasps.count", "give either `targets_m` or `count`, not both")),
         (None, None) => return Err(c.err("clasps", "give `targets_m` or `count` (with box_min_m, box_max_m)")),
     };
-    let choice = match cl.plan.as_deref() {
-        None | Some("random") => ClaspChoice::Random,
-        Some(s) => match s.parse::<crate::plan::Criterion>() {
-            Ok(c) if s.contains('-') || s == "o4" => ClaspChoice::Designed(c),
-            _ => {
-                return Err(
-                    c.err("clasps.plan", format!("`{s}` is not one of random, d-optimal, a-optimal, e-optimal, o4"))
-                );
-            }
-        },
+    use crate::plan::Criterion;
+    let choice = match cl.plan {
+        None | Some(file::PlanChoice::Random) => ClaspChoice::Random,
+        Some(file::PlanChoice::DOptimal) => ClaspChoice::Designed(Criterion::D),
+        Some(file::PlanChoice::AOptimal) => ClaspChoice::Designed(Criterion::A),
+        Some(file::PlanChoice::EOptimal) => ClaspChoice::Designed(Criterion::E),
+        Some(file::PlanChoice::O4) => ClaspChoice::Designed(Criterion::O4),
     };
     let sigma_mm = cl.clasp_sigma_mm.unwrap_or(DEFAULT_CLASP_SIGMA_MM);
     c.finite("clasps.clasp_sigma_mm", &sigma_mm)?;
@@ -734,10 +737,9 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
         gravity: Vector3::from(p.gravity_m_s2),
     };
     let k = &f.controller;
-    let soft_float = match one_of(&c, "controller.soft_float", &k.soft_float, &[("joint", false), ("cartesian", true)])?
-    {
-        false => SoftFloat::Joint,
-        true => {
+    let soft_float = match k.soft_float {
+        file::SoftFloatKind::Joint => SoftFloat::Joint,
+        file::SoftFloatKind::Cartesian => {
             let stiffness = |key: &str, v: Option<[f64; 3]>| -> Result<Vector3<f64>, SceneError> {
                 let field = format!("controller.{key}");
                 let v = v.ok_or_else(|| c.err(&field, "required with soft_float = \"cartesian\""))?;
@@ -758,22 +760,8 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
         arm_damping: c.non_negative("controller.arm_damping", k.arm_damping)?,
         soft_float_scale: c.positive("controller.soft_float_scale", k.soft_float_scale)?,
         soft_float_damping_scale: c.positive("controller.soft_float_damping_scale", k.soft_float_damping_scale)?,
-        soft_float_joints: one_of(
-            &c,
-            "controller.soft_float_joints",
-            &k.soft_float_joints,
-            &[("wrist", SoftFloatJoints::Wrist), ("all", SoftFloatJoints::All)],
-        )?,
-        gravity_compensation: one_of(
-            &c,
-            "controller.gravity_compensation",
-            &k.gravity_compensation,
-            &[
-                ("never", GravityCompensation::Never),
-                ("soft-float", GravityCompensation::SoftFloat),
-                ("always", GravityCompensation::Always),
-            ],
-        )?,
+        soft_float_joints: k.soft_float_joints,
+        gravity_compensation: k.gravity_compensation,
         finger_stiffness: c.positive("controller.finger_stiffness", k.finger_stiffness)?,
         finger_damping: c.non_negative("controller.finger_damping", k.finger_damping)?,
         grip_force_n: c.positive("controller.grip_force_n", k.grip_force_n)?,
@@ -799,12 +787,7 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
         settle_threshold: c.positive("motion.settle_threshold", m.settle_threshold)?,
         settle_window_s: c.positive("motion.settle_window_s", m.settle_window_s)?,
         settle_timeout_s: c.positive("motion.settle_timeout_s", m.settle_timeout_s)?,
-        on_failure: one_of(
-            &c,
-            "motion.on_failure",
-            &m.on_failure,
-            &[("skip", OnFailure::Skip), ("fail", OnFailure::Fail)],
-        )?,
+        on_failure: m.on_failure,
         retries: m.retries,
         concurrent_moves: m.concurrent_moves,
     };
@@ -832,12 +815,7 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
                 return Err(c.err("disturbance.direction_world", "must not be the zero vector"));
             }
             let dir = dir.normalize();
-            let on = one_of(
-                &c,
-                "disturbance.on",
-                d.on.as_deref().unwrap_or("gripper"),
-                &[("gripper", Pushed::Gripper), ("probe", Pushed::Probe)],
-            )?;
+            let on = d.on.unwrap_or_default();
             let torque = c.non_negative("disturbance.torque_nm", d.torque_nm.unwrap_or(0.0))?;
             let duration = c.non_negative("disturbance.duration_s", d.duration_s.unwrap_or(0.0))?;
             let shift = c.non_negative("disturbance.a_shift_mm", d.a_shift_mm.unwrap_or(0.0))? * 1e-3;

@@ -25,19 +25,7 @@ use crate::run::run_scene;
 use crate::scene::load_scene;
 use crate::sim::NoObserver;
 
-/// The `[stress]` table of a scene: its default campaign.
-#[derive(Debug, Clone, Default, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct StressTable {
-    /// Trials per grid point.
-    pub trials: Option<usize>,
-    /// Sweeps, `KEY=START:STOP:COUNT`.
-    #[serde(default)]
-    pub sweeps: Vec<String>,
-    /// Fixed overrides, `KEY=VALUE`.
-    #[serde(default)]
-    pub set: Vec<String>,
-}
+pub use crate::scene::StressTable;
 
 /// The overrides of one trial: fixed ones, then the swept values, then its seed.
 pub fn trial_overrides(c: &Campaign, t: &TrialSpec) -> Vec<(String, String)> {
