@@ -10,7 +10,7 @@ use std::path::Path;
 
 use handclasp::plan::plan_all;
 use handclasp::scene::load_scene;
-use handclasp::sim::{Cell, ClaspFailure, Observer, run_clasps};
+use handclasp::sim::{Cell, Event, Observer, run_clasps};
 
 /// Prints the probe centre in B's clasp frame (mm) at every quarter second of each float.
 #[derive(Default)]
@@ -93,11 +93,12 @@ impl Observer for Trace {
             self.printed += 1;
         }
     }
-    fn progress(&mut self, k: usize, _n: usize) {
-        *self = Trace { clasp: k, ..Trace::default() };
-    }
-    fn failed(&mut self, failure: &ClaspFailure) {
-        println!("clasp {:>2}  failed: {}", failure.clasp, failure.message);
+    fn event(&mut self, _cell: &Cell, event: &Event) {
+        match event {
+            Event::Started { k, .. } => *self = Trace { clasp: *k, ..Trace::default() },
+            Event::Failed(failure) => println!("clasp {:>2}  failed: {}", failure.clasp, failure.message),
+            _ => {}
+        }
     }
 }
 

@@ -8,7 +8,7 @@ use handclasp::calib::{Method, cramer_rao};
 use handclasp::data::write_readings;
 use handclasp::run::{RunResult, run_scene};
 use handclasp::scene::load_scene;
-use handclasp::sim::{Cell, ClaspRecord, NoObserver, Observer};
+use handclasp::sim::{Cell, Event, NoObserver, Observer};
 
 use crate::cli_calibrate::{handclasp, scratch};
 
@@ -162,8 +162,10 @@ impl Observer for FloatWatch {
             self.current.push((a - b).norm() * 1e3);
         }
     }
-    fn clasp(&mut self, _cell: &Cell, _record: &ClaspRecord) {
-        self.traces.push(std::mem::take(&mut self.current));
+    fn event(&mut self, _cell: &Cell, event: &Event) {
+        if let Event::Read(_) = event {
+            self.traces.push(std::mem::take(&mut self.current));
+        }
     }
 }
 

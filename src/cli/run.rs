@@ -9,7 +9,7 @@ use clap::Args;
 use crate::calib::Method;
 use crate::run::{run_report, run_scene, write_outputs};
 use crate::scene::load_scene;
-use crate::sim::{ClaspFailure, FailureKind, Observer};
+use crate::sim::{Cell, Event, Observer};
 
 /// Run a scene: simulate the handclasps, calibrate from the readings, compare with the truth.
 #[derive(Debug, Args)]
@@ -47,18 +47,16 @@ struct Progress {
 }
 
 impl Observer for Progress {
-    fn progress(&mut self, k: usize, n: usize) {
-        if self.terminal {
-            eprint!("\rclasp {}/{n} ", k + 1);
-        } else {
-            eprintln!("clasp {}/{n}", k + 1);
+    fn event(&mut self, _cell: &Cell, event: &Event) {
+        match *event {
+            Event::Started { k, n, .. } if self.terminal => eprint!("\rclasp {}/{n} ", k + 1),
+            Event::Started { k, n, .. } => eprintln!("clasp {}/{n}", k + 1),
+            Event::Retry { clasp, kind, message } => {
+                eprintln!("\nclasp {clasp}: {kind}: {message}; trying again from the stand-off");
+            }
+            Event::Failed(f) => eprintln!("\nclasp {} failed ({}): {}", f.clasp, f.kind, f.message),
+            _ => {}
         }
-    }
-    fn retry(&mut self, clasp: &str, kind: FailureKind, message: &str) {
-        eprintln!("\nclasp {clasp}: {kind}: {message}; trying again from the stand-off");
-    }
-    fn failed(&mut self, f: &ClaspFailure) {
-        eprintln!("\nclasp {} failed ({}): {}", f.clasp, f.kind, f.message);
     }
 }
 

@@ -18,7 +18,7 @@ use rerun::RecordingStream;
 use crate::calib::{CalibOptions, ClaspPair, Method, calibrate, forms};
 use crate::output::OutputError;
 use crate::plan::{ClaspPlan, Prediction};
-use crate::sim::{Cell, ClaspFailure, ClaspRecord, FailureKind, Observer, Which};
+use crate::sim::{Cell, ClaspFailure, ClaspRecord, Event, FailureKind, Observer, Which};
 
 /// The planned probe centres.
 pub const PLAN_TARGETS: &str = "world/plan/targets";
@@ -415,7 +415,7 @@ impl Recorder {
     }
 }
 
-impl Observer for Recorder {
+impl Recorder {
     /// The planned probe centres (static, labelled by clasp) and the predicted 1-sigma
     /// ellipsoid of B's base origin, at B's nominal base and magnified [`ELLIPSOID_SCALE`]
     /// times to be seen in a 1 m cell.
@@ -454,15 +454,6 @@ impl Observer for Recorder {
             }
             Ok(())
         });
-    }
-
-    fn step(&mut self, cell: &Cell) {
-        if self.every == 0 {
-            self.start(cell);
-        }
-        if cell.steps.is_multiple_of(self.every) {
-            self.log_cell(cell);
-        }
     }
 
     fn clasp(&mut self, cell: &Cell, record: &ClaspRecord) {
@@ -562,6 +553,28 @@ impl Observer for Recorder {
     }
 }
 
+impl Observer for Recorder {
+    fn step(&mut self, cell: &Cell) {
+        if self.every == 0 {
+            self.start(cell);
+        }
+        if cell.steps.is_multiple_of(self.every) {
+            self.log_cell(cell);
+        }
+    }
+
+    fn event(&mut self, cell: &Cell, event: &Event) {
+        match *event {
+            Event::Planned { plans, nominal, prediction } => self.planned(cell, plans, nominal, prediction),
+            Event::Started { k, n, .. } => self.progress(k, n),
+            Event::Read(record) => self.clasp(cell, record),
+            Event::Retry { clasp, kind, message } => self.retry(clasp, kind, message),
+            Event::Failed(failure) => self.failed(failure),
+            Event::Phase { .. } => {}
+        }
+    }
+}
+
 /// Where a recording goes.
 #[derive(Debug, Clone)]
 pub enum Sink {
@@ -593,25 +606,9 @@ impl<A: Observer, B: Observer> Observer for Both<'_, A, B> {
         self.0.step(cell);
         self.1.step(cell);
     }
-    fn clasp(&mut self, cell: &Cell, record: &ClaspRecord) {
-        self.0.clasp(cell, record);
-        self.1.clasp(cell, record);
-    }
-    fn failed(&mut self, failure: &ClaspFailure) {
-        self.0.failed(failure);
-        self.1.failed(failure);
-    }
-    fn progress(&mut self, k: usize, n: usize) {
-        self.0.progress(k, n);
-        self.1.progress(k, n);
-    }
-    fn retry(&mut self, clasp: &str, kind: FailureKind, message: &str) {
-        self.0.retry(clasp, kind, message);
-        self.1.retry(clasp, kind, message);
-    }
-    fn planned(&mut self, cell: &Cell, plans: &[ClaspPlan], nominal: &Isometry3<f64>, prediction: Option<&Prediction>) {
-        self.0.planned(cell, plans, nominal, prediction);
-        self.1.planned(cell, plans, nominal, prediction);
+    fn event(&mut self, cell: &Cell, event: &Event) {
+        self.0.event(cell, event);
+        self.1.event(cell, event);
     }
 }
 

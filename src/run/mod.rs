@@ -146,11 +146,14 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
     let plans = plan_all(&cell.a.nominal, &cell.b.nominal, scene)?;
     let planned: Vec<(Vec<f64>, Vec<f64>)> =
         plans.iter().map(|p| (p.q_a.clone(), p.approach.last().unwrap_or(&p.q_b_standoff).clone())).collect();
-    observer.planned(
+    let prediction = crate::plan::predict(&cell.a.nominal, &cell.b.nominal, scene, &planned);
+    observer.event(
         &cell,
-        &plans,
-        &scene.nominal_base_a_from_base_b,
-        crate::plan::predict(&cell.a.nominal, &cell.b.nominal, scene, &planned).as_ref(),
+        &crate::sim::Event::Planned {
+            plans: &plans,
+            nominal: &scene.nominal_base_a_from_base_b,
+            prediction: prediction.as_ref(),
+        },
     );
     let sim = run_clasps(&mut cell, scene, &plans, observer).map_err(RunError::Clasp)?;
     let readings = JointReadings {

@@ -8,8 +8,7 @@
 //! nominal model's masses as a real controller would.
 
 use nalgebra::{Isometry3, Vector3};
-use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
+
 use rapier3d::prelude::*;
 
 use super::convert::{pose_to_na, vec_to_glam};
@@ -116,7 +115,7 @@ pub struct Cell {
     stiffness: f64,
     damping: f64,
     /// Gravity in the world.
-    gravity: Vector3<f64>,
+    pub(super) gravity: Vector3<f64>,
     /// Colliders of A's probe and of B's fingers.
     pub probe_colliders: Vec<ColliderHandle>,
     /// Finger colliders.
@@ -262,6 +261,11 @@ impl Robot {
             float_torques: vec![0.0; n],
             forced: false,
         })
+    }
+
+    /// Whether the Cartesian float is on (its torques are then the joints' load).
+    pub fn cartesian_float(&self) -> bool {
+        self.cartesian.is_some()
     }
 
     /// Whether the robot floats now (joint or Cartesian soft float).
@@ -560,46 +564,6 @@ impl Cell {
         }
     }
 
-    /// Encoder readings of a robot's chain joints (rad): physical joint value, plus the zero
-    /// offset, plus the gearbox wind-up `tau / k_joint` of the torque the joint carries, plus
-    /// Gaussian noise in counts, quantised to whole counts. The torque is the Cartesian
-    /// float's applied command while B floats (applied exactly, as couples), else the true
-    /// robot's gravity holding torque at rest (a stiff joint motor's spring law would count
-    /// its solver deficit as torque: 22 N m on A's vertical first joint, which carries none;
-    /// Rapier keeps no multibody motor impulses to read instead). The clasp's own load, a few
-    /// tenths of a newton, is left out.
-    pub fn read_encoders(&self, which: Which, sensors: &crate::scene::Sensors, rng: &mut ChaCha8Rng) -> Vec<f64> {
-        let robot = self.robot(which);
-        let q = robot.q_phys(&self.world);
-        let g_base = robot.sim.world_from_base.rotation.inverse() * self.gravity;
-        let holding = robot.true_gravity_torques(&q, &g_base);
-        let count = if sensors.encoder_counts_per_rev > 0.0 {
-            std::f64::consts::TAU / sensors.encoder_counts_per_rev
-        } else {
-            0.0
-        };
-        q.iter()
-            .enumerate()
-            .map(|(i, qi)| {
-                let mut theta = qi + robot.zero_offsets[i];
-                if sensors.joint_stiffness > 0.0 {
-                    let effort = robot.nominal.chain.joints()[i].effort;
-                    // at rest the damper adds nothing
-                    let mut tau = if robot.cartesian.is_some() { robot.float_torques[i] } else { holding[i] };
-                    if effort > 0.0 {
-                        tau = tau.clamp(-effort, effort);
-                    }
-                    theta += tau / sensors.joint_stiffness;
-                }
-                if count > 0.0 {
-                    theta += sensors.encoder_noise_counts * gaussian(rng) * count;
-                    theta = (theta / count).round() * count;
-                }
-                theta
-            })
-            .collect()
-    }
-
     /// One of the robots.
     pub fn robot(&self, which: Which) -> &Robot {
         match which {
@@ -791,9 +755,4 @@ fn is_tool_link(model: &RobotModel, link: &str) -> bool {
             None => return false,
         }
     }
-}
-
-/// Draws a standard normal sample (the one place the sensor noise comes from).
-pub fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
-    StandardNormal.sample(rng)
 }

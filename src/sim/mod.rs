@@ -6,13 +6,16 @@
 mod arm;
 mod cell;
 pub mod convert;
-mod script;
+mod events;
+mod sensors;
+mod sequence;
+mod truth;
 
 pub use arm::{DofRef, SimArm};
 pub use cell::{Cell, Finger, Robot, Which, world_for};
-pub use script::{
-    ClaspFailure, ClaspRecord, ClaspTruth, FailureKind, NoObserver, Observer, SimRun, run_clasps, running_estimate,
-};
+pub use events::{Event, NoObserver, Observer, Phase};
+pub use sequence::{ClaspFailure, ClaspRecord, FailureKind, SimRun, run_clasps, running_estimate};
+pub use truth::ClaspTruth;
 
 /// An error of the simulator.
 #[derive(Debug, Clone, thiserror::Error)]

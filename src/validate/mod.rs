@@ -14,7 +14,7 @@ use serde::Serialize;
 use crate::plan::plan_all;
 use crate::scene::{Pushed, Scene, SoftFloat, SoftFloatJoints};
 use crate::sim::convert::{vec_to_glam, vec_to_na};
-use crate::sim::{Cell, ClaspRecord, Observer, SimError, run_clasps, world_for};
+use crate::sim::{Cell, Event, Observer, SimError, run_clasps, world_for};
 
 /// How a tolerance is meant.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -288,8 +288,8 @@ fn finger_closing_forces(cell: &Cell) -> Vec<f64> {
 }
 
 impl Observer for GripProbe {
-    fn clasp(&mut self, cell: &Cell, _record: &ClaspRecord) {
-        if self.measured.is_some() {
+    fn event(&mut self, cell: &Cell, event: &Event) {
+        if !matches!(event, Event::Read(_)) || self.measured.is_some() {
             return;
         }
         let per_finger = finger_closing_forces(cell);

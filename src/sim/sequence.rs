@@ -1,19 +1,21 @@
-//! The scripted handclasp, clasp by clasp, and its ground truth.
+//! One clasp as a sequence of phases ([`Phase::SEQUENCE`]: move A, B far, stand-off,
+//! approach, close, float, disturb, resettle, read, release), and the run of every planned
+//! clasp: B re-aimed through the running estimate, a failed clasp recovered and tried again.
 //!
-//! Planning (nominal models only, as a real cell controller): A's probe pose at the target,
-//! pointing toward B's nominal base; B's gripper facing it (`z` opposite) at the pose the
-//! *nominal* `base_a_from_base_b` predicts; a stand-off pose behind it and IK waypoints along
-//! the straight approach. Execution (physics): both arms move in joint space within velocity
-//! limits, B approaches along the line, the fingers close until they touch and then squeeze
-//! with the grip force, B floats, and the script waits until every joint coordinate changes
-//! less than the threshold over the window. Then the encoders are read, B stiffens where it
-//! is (bumpless), opens and retreats.
+//! Execution (physics): both arms move in joint space within velocity limits, B approaches
+//! along the line, the fingers close until they touch and then squeeze with the grip force,
+//! B floats, and the sequence waits until every joint coordinate changes less than the
+//! threshold over the window. Then the encoders are read, B stiffens where it is
+//! (bumpless), opens and retreats. Each phase is announced to the observer
+//! ([`Event::Phase`]).
 
 use nalgebra::{Isometry3, Point3, Translation3, Vector3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use super::cell::{Cell, Which};
+use super::events::{Event, Observer, Phase};
+use super::truth::{ClaspTruth, clasp_frame, grip_force, probe_centre};
 use crate::plan::{ClaspPlan, Trajectory, joint_move, plan_b, smoothstep};
 use crate::scene::{OnFailure, Pushed, Scene};
 
@@ -56,34 +58,6 @@ pub struct ClaspFailure {
     pub message: String,
 }
 
-/// Ground truth of one clasp, from the simulated bodies.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ClaspTruth {
-    /// True probe centre (world, m).
-    pub probe_world: Point3<f64>,
-    /// True clasp centre of B's gripper (world, m).
-    pub clasp_world: Point3<f64>,
-    /// True probe centre in A's true base frame.
-    pub probe_in_base_a: Point3<f64>,
-    /// True clasp centre in B's true base frame.
-    pub clasp_in_base_b: Point3<f64>,
-    /// Clasp centre minus probe centre (world, m).
-    pub misalignment_m: Vector3<f64>,
-    /// The same in B's clasp frame (its TCP: x, y closing, z along the tool), m.
-    pub misalignment_in_clasp_m: Vector3<f64>,
-    /// How far the probe centre moved in the clasp frame (B's TCP) between the fingers'
-    /// first grip and the reading (m): mostly the grooves centring it.
-    pub centring_m: f64,
-    /// How far the contacts slid along the finger surfaces while B floated (m): the
-    /// tangential relative speed at each finger-probe contact integrated over the float,
-    /// averaged over the contacts.
-    pub slip_m: f64,
-    /// Mean finger force at the reading (N): the applied grip force plus the servo's.
-    pub grip_force_n: f64,
-    /// Time from floating to settled (s).
-    pub settle_s: f64,
-}
-
 /// One successful clasp.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ClaspRecord {
@@ -112,33 +86,6 @@ pub struct SimRun {
     pub steps: u64,
 }
 
-/// Observes the run (recordings, progress); every method has a no-op default.
-pub trait Observer {
-    /// After each physics step.
-    fn step(&mut self, _cell: &Cell) {}
-    /// When a clasp's readings are taken.
-    fn clasp(&mut self, _cell: &Cell, _record: &ClaspRecord) {}
-    /// When a clasp fails.
-    fn failed(&mut self, _failure: &ClaspFailure) {}
-    /// Progress: clasp `k` of `n` begins.
-    fn progress(&mut self, _k: usize, _n: usize) {}
-    /// A clasp failed and is tried again from its stand-off.
-    fn retry(&mut self, _clasp: &str, _kind: FailureKind, _message: &str) {}
-    /// The clasps are planned, with the design model's prediction for them.
-    fn planned(
-        &mut self,
-        _cell: &Cell,
-        _plans: &[ClaspPlan],
-        _nominal_base_a_from_base_b: &Isometry3<f64>,
-        _prediction: Option<&crate::plan::Prediction>,
-    ) {
-    }
-}
-
-/// An observer that observes nothing.
-pub struct NoObserver;
-impl Observer for NoObserver {}
-
 struct Runner<'a, O: Observer> {
     cell: &'a mut Cell,
     observer: &'a mut O,
@@ -157,6 +104,18 @@ struct Load {
     until_s: Option<f64>,
     /// Growing from zero: (start s, duration s).
     ramp: Option<(f64, f64)>,
+}
+
+/// What one clasp's phases hand on to the later ones.
+struct ClaspState {
+    /// B's move to its far stand-off, from where it was when the clasp began.
+    b_far: Trajectory,
+    /// The probe centre in the clasp frame at the grip (for the centring).
+    probe_in_clasp_0: Point3<f64>,
+    /// When the float began (s).
+    float_start_s: f64,
+    /// The readings and truth, once read.
+    record: Option<ClaspRecord>,
 }
 
 impl Load {
@@ -269,14 +228,6 @@ impl<O: Observer> Runner<'_, O> {
         Ok(())
     }
 
-    fn probe_center(&self) -> Point3<f64> {
-        Point3::from(self.cell.a.tcp_world(&self.cell.world).translation.vector)
-    }
-
-    fn clasp_frame(&self) -> Isometry3<f64> {
-        self.cell.b.tcp_world(&self.cell.world)
-    }
-
     /// Closes the fingers until each touches the probe, then squeezes: from then on both
     /// fingers are pushed with the grip force and their servos hold them at their mean
     /// position (see [`Robot::grip_force_n`](super::Robot)), so the grip force stays the
@@ -361,6 +312,7 @@ impl<O: Observer> Runner<'_, O> {
         }
     }
 
+    /// One clasp, phase by phase ([`Phase::SEQUENCE`]), each announced to the observer.
     fn clasp(
         &mut self,
         scene: &Scene,
@@ -368,94 +320,137 @@ impl<O: Observer> Runner<'_, O> {
         rng: &mut ChaCha8Rng,
         concurrent: bool,
     ) -> Result<ClaspRecord, (FailureKind, String)> {
-        let speed = scene.motion.speed_scale;
-        let a_move = joint_move(&self.cell.a.command, &plan.q_a, &self.cell.a.nominal.chain, speed);
-        let b_far = joint_move(&self.cell.b.command, &plan.q_b_far, &self.cell.b.nominal.chain, speed);
-        let b_near = joint_move(&plan.q_b_far, &plan.q_b_standoff, &self.cell.b.nominal.chain, speed);
-        if concurrent {
-            // B from the last far stand-off (or home) to this one while A moves
-            self.moves(Some(a_move), Some(b_far), true)?;
-        } else {
-            // A first, then B: B waits at home, away from A's path
-            self.moves(Some(a_move), None, true)?;
-            self.moves(None, Some(b_far), true)?;
+        let mut state = ClaspState {
+            // B's move to its far stand-off starts from where it is now (its last far
+            // stand-off, or home), whether it moves with A or after it
+            b_far: joint_move(
+                &self.cell.b.command,
+                &plan.q_b_far,
+                &self.cell.b.nominal.chain,
+                scene.motion.speed_scale,
+            ),
+            probe_in_clasp_0: Point3::origin(),
+            float_start_s: 0.0,
+            record: None,
+        };
+        for phase in Phase::SEQUENCE {
+            self.observer.event(self.cell, &Event::Phase { clasp: &plan.id, phase });
+            self.phase(phase, scene, plan, rng, concurrent, &mut state)?;
         }
-        self.set_fingers(scene.controller.finger_open_m);
-        self.moves(None, Some(b_near), true)?;
-        self.hold(0.05)?;
-        self.follow(&plan.q_b_standoff.clone(), &plan.approach, scene.motion.approach_s, true)?;
-        self.close(scene)?;
-        let probe_in_clasp_0 = self.clasp_frame().inverse() * self.probe_center();
-        self.sliding = Some(Vec::new());
-        self.cell.set_soft_float(scene, true);
-        let float_start = self.cell.time_s;
+        state.record.ok_or_else(|| (FailureKind::NoContact, "the clasp was never read".into()))
+    }
+
+    /// Runs one phase of a clasp.
+    fn phase(
+        &mut self,
+        phase: Phase,
+        scene: &Scene,
+        plan: &ClaspPlan,
+        rng: &mut ChaCha8Rng,
+        concurrent: bool,
+        state: &mut ClaspState,
+    ) -> Result<(), (FailureKind, String)> {
+        let speed = scene.motion.speed_scale;
         let d = &scene.disturbance;
         let load = |until_s, ramp| Load { on: d.on, force: d.force_n, torque: d.torque_nm, until_s, ramp };
-        // a steady load acts from the start of the float; a knock (impulse), a ramp and A's
-        // shift come once the clasp has settled, and the clasp settles again after them
-        if d.loads() && d.impulse_s.is_none() && d.ramp_s.is_none() {
-            self.load = Some(load(None, None));
-        }
-        self.settle(scene)?;
-        if d.loads()
-            && let Some(t) = d.impulse_s
-        {
-            self.load = Some(load(Some(self.cell.time_s + t), None));
-        }
-        if d.loads()
-            && let Some(t) = d.ramp_s
-        {
-            self.load = Some(load(None, Some((self.cell.time_s, t))));
-            let dt = self.cell.world.integration_parameters.dt as f64;
-            for _ in 0..(t / dt).ceil() as usize {
-                self.step()?;
+        match phase {
+            Phase::MoveA => {
+                let a_move = joint_move(&self.cell.a.command, &plan.q_a, &self.cell.a.nominal.chain, speed);
+                if concurrent {
+                    // B from the last far stand-off (or home) to this one while A moves
+                    self.moves(Some(a_move), Some(state.b_far.clone()), true)?;
+                } else {
+                    // A first, then B: B waits at home, away from A's path
+                    self.moves(Some(a_move), None, true)?;
+                }
             }
+            Phase::BFar => {
+                if !concurrent {
+                    self.moves(None, Some(state.b_far.clone()), true)?;
+                }
+            }
+            Phase::StandOff => {
+                let b_near = joint_move(&plan.q_b_far, &plan.q_b_standoff, &self.cell.b.nominal.chain, speed);
+                self.set_fingers(scene.controller.finger_open_m);
+                self.moves(None, Some(b_near), true)?;
+                self.hold(0.05)?;
+            }
+            Phase::Approach => {
+                self.follow(&plan.q_b_standoff.clone(), &plan.approach, scene.motion.approach_s, true)?;
+            }
+            Phase::Close => {
+                self.close(scene)?;
+                state.probe_in_clasp_0 = clasp_frame(self.cell).inverse() * probe_centre(self.cell);
+            }
+            Phase::Float => {
+                self.sliding = Some(Vec::new());
+                self.cell.set_soft_float(scene, true);
+                state.float_start_s = self.cell.time_s;
+                // a steady load acts from the start of the float; a knock (impulse), a ramp and
+                // A's shift come once the clasp has settled, and the clasp settles again after them
+                if d.loads() && d.impulse_s.is_none() && d.ramp_s.is_none() {
+                    self.load = Some(load(None, None));
+                }
+                self.settle(scene)?;
+            }
+            Phase::Disturb => {
+                if d.loads()
+                    && let Some(t) = d.impulse_s
+                {
+                    self.load = Some(load(Some(self.cell.time_s + t), None));
+                }
+                if d.loads()
+                    && let Some(t) = d.ramp_s
+                {
+                    self.load = Some(load(None, Some((self.cell.time_s, t))));
+                    let dt = self.cell.world.integration_parameters.dt as f64;
+                    for _ in 0..(t / dt).ceil() as usize {
+                        self.step()?;
+                    }
+                }
+                if let Some(q) = &plan.q_a_shifted {
+                    let shift = joint_move(&self.cell.a.command, q, &self.cell.a.nominal.chain, speed);
+                    self.moves(Some(shift), None, false)?;
+                }
+            }
+            Phase::Resettle => {
+                if d.impulse_s.is_some() || d.ramp_s.is_some() || plan.q_a_shifted.is_some() {
+                    self.settle(scene)?;
+                }
+            }
+            Phase::Read => {
+                let settle_s = self.cell.time_s - state.float_start_s;
+                let q_a = self.cell.read_encoders(Which::A, &scene.sensors, rng);
+                let q_b = self.cell.read_encoders(Which::B, &scene.sensors, rng);
+                let probe_world = probe_centre(self.cell);
+                let clasp_world = Point3::from(clasp_frame(self.cell).translation.vector);
+                let probe_in_clasp = clasp_frame(self.cell).inverse() * probe_world;
+                let slid = self.sliding.take().unwrap_or_default();
+                let slip_m = slid.iter().map(|(_, d)| d).sum::<f64>() / slid.len().max(1) as f64;
+                let grip_force_n = grip_force(self.cell);
+                if !self.cell.fingers_touch_probe() {
+                    return Err((FailureKind::NoContact, "the probe left the fingers while settling".into()));
+                }
+                let truth = ClaspTruth {
+                    probe_world,
+                    clasp_world,
+                    probe_in_base_a: self.cell.a.sim.world_from_base.inverse() * probe_world,
+                    clasp_in_base_b: self.cell.b.sim.world_from_base.inverse() * clasp_world,
+                    misalignment_m: clasp_world - probe_world,
+                    misalignment_in_clasp_m: -probe_in_clasp.coords,
+                    centring_m: (probe_in_clasp - state.probe_in_clasp_0).norm(),
+                    slip_m,
+                    grip_force_n,
+                    settle_s,
+                };
+                let record = ClaspRecord { id: plan.id.clone(), q_a, q_b, truth };
+                self.observer.event(self.cell, &Event::Read(&record));
+                state.record = Some(record);
+            }
+            Phase::Release => self.release(scene, plan)?,
+            Phase::Recover => self.recover(scene, plan)?,
         }
-        if let Some(q) = &plan.q_a_shifted {
-            let shift = joint_move(&self.cell.a.command, q, &self.cell.a.nominal.chain, speed);
-            self.moves(Some(shift), None, false)?;
-        }
-        if d.impulse_s.is_some() || d.ramp_s.is_some() || plan.q_a_shifted.is_some() {
-            self.settle(scene)?;
-        }
-        let settle_s = self.cell.time_s - float_start;
-        let q_a = self.cell.read_encoders(Which::A, &scene.sensors, rng);
-        let q_b = self.cell.read_encoders(Which::B, &scene.sensors, rng);
-        let probe_world = self.probe_center();
-        let clasp_world = Point3::from(self.cell.b.tcp_world(&self.cell.world).translation.vector);
-        let probe_in_clasp = self.clasp_frame().inverse() * probe_world;
-        let slid = self.sliding.take().unwrap_or_default();
-        let slip_m = slid.iter().map(|(_, d)| d).sum::<f64>() / slid.len().max(1) as f64;
-        let grip_force_n = self
-            .cell
-            .b
-            .fingers
-            .iter()
-            .map(|f| {
-                let servo = f.sync.0 * (f.applied_target - self.cell.b.sim.coord(&self.cell.world, &f.dof));
-                (servo + self.cell.b.grip_force_n.unwrap_or(0.0)).min(f.max_force)
-            })
-            .sum::<f64>()
-            / self.cell.b.fingers.len().max(1) as f64;
-        if !self.cell.fingers_touch_probe() {
-            return Err((FailureKind::NoContact, "the probe left the fingers while settling".into()));
-        }
-        let truth = ClaspTruth {
-            probe_world,
-            clasp_world,
-            probe_in_base_a: self.cell.a.sim.world_from_base.inverse() * probe_world,
-            clasp_in_base_b: self.cell.b.sim.world_from_base.inverse() * clasp_world,
-            misalignment_m: clasp_world - probe_world,
-            misalignment_in_clasp_m: -probe_in_clasp.coords,
-            centring_m: (probe_in_clasp - probe_in_clasp_0).norm(),
-            slip_m,
-            grip_force_n,
-            settle_s,
-        };
-        let record = ClaspRecord { id: plan.id.clone(), q_a, q_b, truth };
-        self.observer.clasp(self.cell, &record);
-        self.release(scene, plan)?;
-        Ok(record)
+        Ok(())
     }
 
     /// Ends the load and the float: B is commanded where its encoders say it is (bumpless),
@@ -559,7 +554,7 @@ pub fn run_clasps<O: Observer>(
     let mut done = Vec::with_capacity(plans.len());
     let mut runner = Runner { cell, observer, load: None, sliding: None };
     for (k, planned) in plans.iter().enumerate() {
-        runner.observer.progress(k, plans.len());
+        runner.observer.event(runner.cell, &Event::Started { k, n: plans.len(), clasp: &planned.id });
         let mut plan = planned.clone();
         let mut outcome = Ok(());
         if scene.aiming.running_estimate && !records.is_empty() {
@@ -592,7 +587,8 @@ pub fn run_clasps<O: Observer>(
                         break Err((kind, message));
                     }
                     tries += 1;
-                    runner.observer.retry(&plan.id, kind, &message);
+                    runner.observer.event(runner.cell, &Event::Retry { clasp: &plan.id, kind, message: &message });
+                    runner.observer.event(runner.cell, &Event::Phase { clasp: &plan.id, phase: Phase::Recover });
                     outcome = runner.recover(scene, &plan);
                 }
             }
@@ -603,11 +599,12 @@ pub fn run_clasps<O: Observer>(
             Err((kind, message)) => {
                 let message = if tries > 0 { format!("{message} (after {tries} retries)") } else { message };
                 let failure = ClaspFailure { clasp: plan.id.clone(), kind, message };
-                runner.observer.failed(&failure);
+                runner.observer.event(runner.cell, &Event::Failed(&failure));
                 if scene.motion.on_failure == OnFailure::Fail || kind == FailureKind::Diverged {
                     return Err(failure);
                 }
                 failures.push(failure);
+                runner.observer.event(runner.cell, &Event::Phase { clasp: &plan.id, phase: Phase::Recover });
                 runner.recover(scene, &plan).map_err(|(kind, message)| ClaspFailure {
                     clasp: plan.id.clone(),
                     kind,
