@@ -526,3 +526,37 @@ fn designed_clasps_run_in_the_cell_and_report_their_prediction() {
         assert!(clasp > 0.0 && total > 2.0 * clasp, "seed {seed}: clasp {clasp} mm, with the prior {total} mm");
     }
 }
+
+#[test]
+fn every_clasp_goes_through_the_phases_in_order() {
+    // the sequence as its observer sees it: each clasp started, its phases in the order of
+    // Phase::SEQUENCE, read once, and judged by the run after its readings
+    #[derive(Default)]
+    struct Phases {
+        seen: Vec<(String, handclasp::sim::Phase)>,
+        read: Vec<String>,
+        judged: Vec<usize>,
+    }
+    impl Observer for Phases {
+        fn event(&mut self, _cell: &Cell, event: &Event) {
+            match event {
+                Event::Phase { clasp, phase } => self.seen.push((clasp.to_string(), *phase)),
+                Event::Read(r) => self.read.push(r.id.clone()),
+                Event::Judged(j) => self.judged.push(j.clasps),
+                _ => {}
+            }
+        }
+    }
+    let o = vec![("clasps.count".to_string(), "4".to_string()), ("seed".to_string(), "2".to_string())];
+    let scene = load_scene(Path::new("scenes/default.toml"), &o).unwrap();
+    let mut p = Phases::default();
+    let r = run_scene(&scene, Method::Refined, &mut p).unwrap();
+    assert!(r.sim.failures.is_empty(), "{:?}", r.sim.failures);
+    let ids: Vec<String> = r.sim.records.iter().map(|c| c.id.clone()).collect();
+    assert_eq!(p.read, ids);
+    assert_eq!(p.judged, [1, 2, 3, 4]);
+    for id in &ids {
+        let phases: Vec<handclasp::sim::Phase> = p.seen.iter().filter(|(c, _)| c == id).map(|(_, ph)| *ph).collect();
+        assert_eq!(phases, handclasp::sim::Phase::SEQUENCE, "clasp {id}");
+    }
+}

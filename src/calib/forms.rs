@@ -130,3 +130,20 @@ pub fn transform_error(estimate: &Isometry3<f64>, truth: &Isometry3<f64>) -> (f6
     let d = truth.inverse() * estimate;
     (d.rotation.angle(), (estimate.translation.vector - truth.translation.vector).norm())
 }
+
+/// How far an estimate of a transform is from the truth, in the units people read.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TransformError {
+    /// Translation error (mm).
+    pub translation_mm: f64,
+    /// Rotation error (deg).
+    pub rotation_deg: f64,
+}
+
+impl TransformError {
+    /// The error of `estimate` against `truth` ([`transform_error`]).
+    pub fn of(estimate: &Isometry3<f64>, truth: &Isometry3<f64>) -> TransformError {
+        let (rot, trans) = transform_error(estimate, truth);
+        TransformError { translation_mm: trans * 1e3, rotation_deg: rot.to_degrees() }
+    }
+}

@@ -20,6 +20,7 @@ mod svd;
 mod uncertainty;
 
 pub use error::{CalibError, Degeneracy};
+pub use forms::TransformError;
 pub use gan_dai::{gan_dai, preliminary_rotation};
 pub use horn::horn;
 pub use identify::{

@@ -15,10 +15,9 @@ use std::path::Path;
 use nalgebra::{Isometry3, Point3, Vector3};
 use rerun::RecordingStream;
 
-use crate::calib::{CalibOptions, ClaspPair, Method, calibrate, forms};
 use crate::output::OutputError;
 use crate::plan::{ClaspPlan, Prediction};
-use crate::sim::{Cell, ClaspFailure, ClaspRecord, Event, FailureKind, Observer, Which};
+use crate::sim::{Cell, ClaspFailure, ClaspRecord, Event, FailureKind, Judgement, Observer, Which};
 
 /// The planned probe centres.
 pub const PLAN_TARGETS: &str = "world/plan/targets";
@@ -80,7 +79,6 @@ pub struct Recorder {
     /// Log the cell every this many steps (0 until the first step).
     every: u64,
     clasps: Vec<ClaspRecord>,
-    points_nominal: Vec<([f32; 3], [f32; 3])>,
     error: Option<String>,
     /// Log each frame at once (a live viewer) or buffer columns and send them at each clasp
     /// and at the end (a file: one chunk per entity and clasp instead of one per frame).
@@ -101,7 +99,6 @@ impl Recorder {
             rec,
             every: 0,
             clasps: Vec::new(),
-            points_nominal: Vec::new(),
             error: None,
             live,
             poses: Default::default(),
@@ -463,11 +460,6 @@ impl Recorder {
         self.first_clasp_s.get_or_insert(cell.time_s);
         self.clasps.push(record.clone());
         let k = self.clasps.len() as i64;
-        let a = cell.robot(Which::A);
-        let b = cell.robot(Which::B);
-        let pa = a.sim.world_from_base * Point3::from(a.nominal.chain.base_from_tip(&record.q_a).translation.vector);
-        let pb = b.sim.world_from_base * Point3::from(b.nominal.chain.base_from_tip(&record.q_b).translation.vector);
-        self.points_nominal.push((v3(&pa.coords), v3(&pb.coords)));
         let probes: Vec<[f32; 3]> = self.clasps.iter().map(|c| v3(&c.truth.probe_world.coords)).collect();
         let centres: Vec<[f32; 3]> = self.clasps.iter().map(|c| v3(&c.truth.clasp_world.coords)).collect();
         let arrows: Vec<[f32; 3]> =
@@ -477,34 +469,6 @@ impl Recorder {
             .iter()
             .map(|c| format!("{} x{MISALIGNMENT_SCALE}: {:.3} mm", c.id, c.truth.misalignment_m.norm() * 1e3))
             .collect();
-        // the running calibration from the clasps so far, per solver
-        let pairs: Vec<ClaspPair> = self
-            .clasps
-            .iter()
-            .map(|c| {
-                ClaspPair::new(
-                    c.id.clone(),
-                    Point3::from(a.nominal.chain.base_from_tip(&c.q_a).translation.vector),
-                    Point3::from(b.nominal.chain.base_from_tip(&c.q_b).translation.vector),
-                )
-            })
-            .collect();
-        let truth = a.sim.world_from_base.inverse() * b.sim.world_from_base;
-        let estimates: Vec<(Method, Isometry3<f64>, f64, f64)> = if pairs.len() >= 4 {
-            Method::ALL
-                .iter()
-                .filter_map(|m| {
-                    calibrate(&pairs, &CalibOptions::with_method(*m)).ok().map(|c| (*m, c.base_a_from_base_b))
-                })
-                .map(|(m, x)| {
-                    let (rot, trans) = forms::transform_error(&x, &truth);
-                    (m, a.sim.world_from_base * x, trans * 1e3, rot.to_degrees())
-                })
-                .collect()
-        } else {
-            Vec::new()
-        };
-        let nominal = self.points_nominal.clone();
         self.try_log(|rec| {
             rec.set_time_sequence("clasp", k);
             rec.log("world/clasps/probe_true", &rerun::Points3D::new(probes.clone()).with_radii([0.003]))?;
@@ -518,19 +482,30 @@ impl Recorder {
             ] {
                 rec.log(format!("{CLASP_SERIES}/{name}"), &rerun::Scalars::single(mm))?;
             }
+            rec.disable_timeline("clasp");
+            Ok(())
+        });
+    }
+
+    /// The running calibration `run` judged after a clasp: the clasp points through the
+    /// nominal models, and each method's estimate of B's base with its error.
+    fn judged(&mut self, j: &Judgement) {
+        let k = j.clasps as i64;
+        self.try_log(|rec| {
+            rec.set_time_sequence("clasp", k);
             rec.log(
                 "world/clasps/nominal_fk_a",
-                &rerun::Points3D::new(nominal.iter().map(|p| p.0)).with_radii([0.0025]),
+                &rerun::Points3D::new(j.nominal_points_world.iter().map(|p| v3(&p.0.coords))).with_radii([0.0025]),
             )?;
             rec.log(
                 "world/clasps/nominal_fk_b",
-                &rerun::Points3D::new(nominal.iter().map(|p| p.1)).with_radii([0.0025]),
+                &rerun::Points3D::new(j.nominal_points_world.iter().map(|p| v3(&p.1.coords))).with_radii([0.0025]),
             )?;
-            for (m, x, tmm, rdeg) in &estimates {
+            for (m, x, e) in &j.estimates {
                 rec.log(format!("world/estimate/{}", m.name()), &transform(x))?;
                 rec.log(format!("world/estimate/{}/axes", m.name()), &rerun::TransformAxes3D::new(0.15))?;
-                rec.log(format!("{ERRORS}/translation_mm/{}", m.name()), &rerun::Scalars::single(*tmm))?;
-                rec.log(format!("{ERRORS}/rotation_deg/{}", m.name()), &rerun::Scalars::single(*rdeg))?;
+                rec.log(format!("{ERRORS}/translation_mm/{}", m.name()), &rerun::Scalars::single(e.translation_mm))?;
+                rec.log(format!("{ERRORS}/rotation_deg/{}", m.name()), &rerun::Scalars::single(e.rotation_deg))?;
             }
             rec.disable_timeline("clasp");
             Ok(())
@@ -570,6 +545,7 @@ impl Observer for Recorder {
             Event::Read(record) => self.clasp(cell, record),
             Event::Retry { clasp, kind, message } => self.retry(clasp, kind, message),
             Event::Failed(failure) => self.failed(failure),
+            Event::Judged(j) => self.judged(j),
             Event::Phase { .. } => {}
         }
     }

@@ -12,8 +12,7 @@ use std::time::Instant;
 use nalgebra::Isometry3;
 
 use crate::calib::{
-    CalibOptions, Calibration, ClaspPair, Identification, IdentifyOptions, JointClasp, Method, calibrate, forms,
-    identify,
+    CalibOptions, Calibration, ClaspPair, Identification, IdentifyOptions, JointClasp, Method, calibrate, identify,
 };
 use crate::data::{ClaspReading, JointReadings};
 use crate::kinematics::pairs_from_readings;
@@ -25,21 +24,7 @@ pub use coordination::{CellModel, CoordinationError, TrueRobot, WindUp, coordina
 pub use outputs::{run_json, run_report, truth_csv, write_outputs};
 
 /// Errors of one estimate against the truth.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TruthError {
-    /// Translation error (mm).
-    pub translation_mm: f64,
-    /// Rotation error (deg).
-    pub rotation_deg: f64,
-}
-
-impl TruthError {
-    /// The error of `estimate` against `truth`.
-    pub fn of(estimate: &Isometry3<f64>, truth: &Isometry3<f64>) -> TruthError {
-        let (rot, trans) = forms::transform_error(estimate, truth);
-        TruthError { translation_mm: trans * 1e3, rotation_deg: rot.to_degrees() }
-    }
-}
+pub type TruthError = crate::calib::TransformError;
 
 /// One method's calibration and its error against the truth, or why it refused.
 pub type MethodOutcome = Result<(Calibration, TruthError), String>;
@@ -155,7 +140,9 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
             prediction: prediction.as_ref(),
         },
     );
-    let sim = run_clasps(&mut cell, scene, &plans, observer).map_err(RunError::Clasp)?;
+    let truth_now = scene.truth_base_a_from_base_b();
+    let mut judge = Judge { inner: observer, truth: truth_now, clasps: Vec::new() };
+    let sim = run_clasps(&mut cell, scene, &plans, &mut judge).map_err(RunError::Clasp)?;
     let readings = JointReadings {
         clasps: sim
             .records
@@ -315,4 +302,54 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
         held_out_points: points.len(),
         predicted,
     })
+}
+
+/// Passes every step and event on, and after each clasp's readings judges the calibration
+/// from the clasps so far (every method, through the nominal models) against the truth: the
+/// one place the running estimate meets the truth ([`Event::Judged`]).
+struct Judge<'a, O: Observer> {
+    inner: &'a mut O,
+    truth: Isometry3<f64>,
+    clasps: Vec<(String, Vec<f64>, Vec<f64>)>,
+}
+
+impl<O: Observer> Observer for Judge<'_, O> {
+    fn step(&mut self, cell: &Cell) {
+        self.inner.step(cell);
+    }
+
+    fn event(&mut self, cell: &Cell, event: &crate::sim::Event) {
+        self.inner.event(cell, event);
+        let crate::sim::Event::Read(record) = event else { return };
+        self.clasps.push((record.id.clone(), record.q_a.clone(), record.q_b.clone()));
+        let (a, b) = (&cell.a, &cell.b);
+        let fk = |chain: &crate::kinematics::Chain, q: &[f64]| {
+            nalgebra::Point3::from(chain.base_from_tip(q).translation.vector)
+        };
+        let pairs: Vec<ClaspPair> = self
+            .clasps
+            .iter()
+            .map(|(id, qa, qb)| ClaspPair::new(id.clone(), fk(&a.nominal.chain, qa), fk(&b.nominal.chain, qb)))
+            .collect();
+        let estimates = if pairs.len() >= 4 {
+            Method::ALL
+                .iter()
+                .filter_map(|m| {
+                    calibrate(&pairs, &CalibOptions::with_method(*m)).ok().map(|c| (*m, c.base_a_from_base_b))
+                })
+                .map(|(m, x)| (m, a.sim.world_from_base * x, TruthError::of(&x, &self.truth)))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let judgement = crate::sim::Judgement {
+            clasps: pairs.len(),
+            nominal_points_world: pairs
+                .iter()
+                .map(|p| (a.sim.world_from_base * p.p_in_a, b.sim.world_from_base * p.p_in_b))
+                .collect(),
+            estimates,
+        };
+        self.inner.event(cell, &crate::sim::Event::Judged(&judgement));
+    }
 }

@@ -2,10 +2,11 @@
 //! clasp's start and phases, its readings, a retry, a failure). Recordings, progress bars and
 //! diagnostics are observers; the simulation knows nothing of them.
 
-use nalgebra::Isometry3;
+use nalgebra::{Isometry3, Point3};
 
 use super::cell::Cell;
 use super::sequence::{ClaspFailure, ClaspRecord, FailureKind};
+use crate::calib::{Method, TransformError};
 use crate::plan::{ClaspPlan, Prediction};
 
 /// The phases of one clasp, in order (see [`super::sequence`]).
@@ -93,6 +94,21 @@ pub enum Event<'a> {
     },
     /// A clasp failed for good.
     Failed(&'a ClaspFailure),
+    /// After a clasp's readings, the calibration from the clasps so far, judged against the
+    /// truth (sent by `run`, which alone compares the two).
+    Judged(&'a Judgement),
+}
+
+/// The running calibration after a clasp, as `run` judges it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Judgement {
+    /// Clasps so far.
+    pub clasps: usize,
+    /// Each clasp's point through the nominal models, in the world: (A's, B's).
+    pub nominal_points_world: Vec<(Point3<f64>, Point3<f64>)>,
+    /// Each method's estimate (B's base in the world through it) and its error; none before
+    /// four clasps.
+    pub estimates: Vec<(Method, Isometry3<f64>, TransformError)>,
 }
 
 /// Observes a run; both methods have no-op defaults.

@@ -13,7 +13,7 @@ mod truth;
 
 pub use arm::{DofRef, SimArm};
 pub use cell::{Cell, Finger, Robot, Which, world_for};
-pub use events::{Event, NoObserver, Observer, Phase};
+pub use events::{Event, Judgement, NoObserver, Observer, Phase};
 pub use sequence::{ClaspFailure, ClaspRecord, FailureKind, SimRun, run_clasps, running_estimate};
 pub use truth::ClaspTruth;
 
