@@ -10,6 +10,8 @@
 //! importer needs the heavy `importers` feature and a file per robot, while our robots are
 //! built by attaching tools in memory.)
 
+mod paths;
+
 use std::path::Path;
 
 use nalgebra::{Isometry3, Point3, Vector3};
@@ -18,38 +20,7 @@ use rerun::RecordingStream;
 use crate::output::OutputError;
 use crate::plan::{ClaspPlan, Prediction};
 use crate::sim::{Cell, ClaspFailure, ClaspRecord, Event, FailureKind, Judgement, Observer, Which};
-
-/// The planned probe centres.
-pub const PLAN_TARGETS: &str = "world/plan/targets";
-/// The predicted uncertainty ellipsoid of B's base origin.
-pub const PLAN_ELLIPSOID: &str = "world/plan/base_b_1sigma";
-/// How much the predicted ellipsoid is magnified.
-pub const ELLIPSOID_SCALE: f64 = 1000.0;
-
-/// Application id of every recording.
-pub const APP_ID: &str = "handclasp";
-/// Root of the 3D scene.
-pub const WORLD: &str = "world";
-/// Calibration error series (per solver).
-pub const ERRORS: &str = "errors";
-/// Finger position series.
-pub const FINGERS: &str = "plots/fingers";
-/// The final report document.
-pub const REPORT: &str = "report";
-/// Text log of warnings and failed clasps.
-pub const LOG: &str = "log";
-/// Misalignment arrows, one per successful clasp so far.
-pub const MISALIGNMENT: &str = "world/clasps/misalignment";
-/// Per-clasp series on the `clasp` timeline: misalignment, centring and slip (mm).
-pub const CLASP_SERIES: &str = "clasps";
-/// A frame that follows B's clasp centre (its TCP), the origin of the close-up view.
-pub const CLASP_FOLLOW: &str = "world/clasp_follow";
-/// Scale of the misalignment arrows (0.1 mm shows as 10 mm).
-pub const MISALIGNMENT_SCALE: f32 = 100.0;
-/// Decimation rate of the `sim_time` timeline (Hz).
-pub const RATE_HZ: f64 = 60.0;
-/// Root of a stress campaign's recording.
-pub const STRESS: &str = "stress";
+pub use paths::*;
 
 fn v3(p: &Vector3<f64>) -> [f32; 3] {
     [p.x as f32, p.y as f32, p.z as f32]
@@ -65,8 +36,8 @@ fn transform(x: &Isometry3<f64>) -> rerun::Transform3D {
 
 fn robot_path(which: Which) -> &'static str {
     match which {
-        Which::A => "world/a",
-        Which::B => "world/b",
+        Which::A => ROBOT_A,
+        Which::B => ROBOT_B,
     }
 }
 
@@ -148,7 +119,7 @@ impl Recorder {
         self.every = ((1.0 / RATE_HZ) / dt).round().max(1.0) as u64;
         self.try_log(|rec| {
             rec.log_static(WORLD, &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
-            rec.log_static("world/origin", &rerun::TransformAxes3D::new(0.3))?;
+            rec.log_static(ORIGIN, &rerun::TransformAxes3D::new(0.3))?;
             Ok(())
         });
         for which in [Which::A, Which::B] {
@@ -241,11 +212,11 @@ impl Recorder {
         }
         self.try_log(|rec| {
             rec.log_static(
-                format!("world/truth/base_{}", if which == Which::A { "a" } else { "b" }),
+                format!("{TRUTH}/base_{}", if which == Which::A { "a" } else { "b" }),
                 &transform(&truth_base),
             )?;
             rec.log_static(
-                format!("world/truth/base_{}/axes", if which == Which::A { "a" } else { "b" }),
+                format!("{TRUTH}/base_{}/axes", if which == Which::A { "a" } else { "b" }),
                 &rerun::TransformAxes3D::new(0.2),
             )?;
             Ok(())
@@ -281,7 +252,7 @@ impl Recorder {
                 let commanded = r.sim.world_from_base * r.nominal.chain.base_from_tip(&r.command);
                 let actual = r.tcp_world(&cell.world);
                 (
-                    format!("world/tcp/{}", if *w == Which::A { "a" } else { "b" }),
+                    format!("{TCP}/{}", if *w == Which::A { "a" } else { "b" }),
                     v3(&commanded.translation.vector),
                     v3(&actual.translation.vector),
                 )
@@ -316,9 +287,9 @@ impl Recorder {
                 let points: Vec<[f32; 3]> = contacts.iter().map(|(p, _)| v3(p)).collect();
                 // impulse over the step is the force; 1 cm per N
                 let arrows: Vec<[f32; 3]> = contacts.iter().map(|(_, j)| v3(&(j / dt * 0.01))).collect();
-                rec.log("world/contacts", &rerun::Points3D::new(points.clone()).with_radii([0.002]))?;
+                rec.log(CONTACTS, &rerun::Points3D::new(points.clone()).with_radii([0.002]))?;
                 rec.log(
-                    "world/contacts/force",
+                    CONTACT_FORCES,
                     &rerun::Arrows3D::from_vectors(arrows).with_origins(points).with_labels(["force, 1 cm per N"]),
                 )?;
             }
@@ -471,8 +442,8 @@ impl Recorder {
             .collect();
         self.try_log(|rec| {
             rec.set_time_sequence("clasp", k);
-            rec.log("world/clasps/probe_true", &rerun::Points3D::new(probes.clone()).with_radii([0.003]))?;
-            rec.log("world/clasps/clasp_centre_true", &rerun::Points3D::new(centres).with_radii([0.002]))?;
+            rec.log(PROBES_TRUE, &rerun::Points3D::new(probes.clone()).with_radii([0.003]))?;
+            rec.log(CLASP_CENTRES_TRUE, &rerun::Points3D::new(centres).with_radii([0.002]))?;
             rec.log(MISALIGNMENT, &rerun::Arrows3D::from_vectors(arrows).with_origins(probes).with_labels(labels))?;
             let t = &record.truth;
             for (name, mm) in [
@@ -494,16 +465,16 @@ impl Recorder {
         self.try_log(|rec| {
             rec.set_time_sequence("clasp", k);
             rec.log(
-                "world/clasps/nominal_fk_a",
+                NOMINAL_FK_A,
                 &rerun::Points3D::new(j.nominal_points_world.iter().map(|p| v3(&p.0.coords))).with_radii([0.0025]),
             )?;
             rec.log(
-                "world/clasps/nominal_fk_b",
+                NOMINAL_FK_B,
                 &rerun::Points3D::new(j.nominal_points_world.iter().map(|p| v3(&p.1.coords))).with_radii([0.0025]),
             )?;
             for (m, x, e) in &j.estimates {
-                rec.log(format!("world/estimate/{}", m.name()), &transform(x))?;
-                rec.log(format!("world/estimate/{}/axes", m.name()), &rerun::TransformAxes3D::new(0.15))?;
+                rec.log(format!("{ESTIMATE}/{}", m.name()), &transform(x))?;
+                rec.log(format!("{ESTIMATE}/{}/axes", m.name()), &rerun::TransformAxes3D::new(0.15))?;
                 rec.log(format!("{ERRORS}/translation_mm/{}", m.name()), &rerun::Scalars::single(e.translation_mm))?;
                 rec.log(format!("{ERRORS}/rotation_deg/{}", m.name()), &rerun::Scalars::single(e.rotation_deg))?;
             }

@@ -152,11 +152,13 @@ impl SimArm {
 
     /// Current value of a joint coordinate (rad or m, the URDF joint value and sign).
     pub fn coord(&self, world: &PhysicsWorld, d: &DofRef) -> f64 {
+        // invariant: a DofRef is made by `insert` from the multibody it built, which the
+        // world keeps for good
         world
             .multibody_joints
             .get(d.handle)
             .and_then(|(mb, id)| mb.link(id).map(|l| l.joint().coords()[d.axis] as f64))
-            .unwrap_or(f64::NAN)
+            .expect("a joint coordinate of an inserted arm")
     }
 
     /// The chain's joint values, in chain order.

@@ -300,7 +300,8 @@ impl Robot {
     /// True TCP pose in the world (from the simulated bodies).
     pub fn tcp_world(&self, world: &PhysicsWorld) -> Isometry3<f64> {
         let (link, off) = &self.tcp_body;
-        self.sim.link_pose(world, link).unwrap_or_else(Isometry3::identity) * off
+        // invariant: `body_of` found the body at construction, and bodies are never removed
+        self.sim.link_pose(world, link).expect("the TCP's body exists") * off
     }
 
     /// Gravity holding torques of the nominal model at nominal joint values `q` (N m), chain order.
@@ -384,9 +385,8 @@ impl Cell {
 
     /// Sets B's soft-float mode on or off. The Cartesian float holds B's TCP at the pose
     /// its command reaches through the nominal model.
-    pub fn set_soft_float(&mut self, scene: &Scene, on: bool) {
+    pub fn set_soft_float(&mut self, ctl: &crate::scene::Controller, on: bool) {
         let n = self.b.command.len();
-        let ctl = &scene.controller;
         let first = match (ctl.soft_float, ctl.soft_float_joints) {
             (SoftFloat::Cartesian { .. }, _) => n,
             (SoftFloat::Joint, SoftFloatJoints::Wrist) => n.saturating_sub(3),
@@ -404,7 +404,7 @@ impl Cell {
             }),
             _ => None,
         };
-        self.b.gravity_ff = match scene.controller.gravity_compensation {
+        self.b.gravity_ff = match ctl.gravity_compensation {
             GravityCompensation::Always => true,
             GravityCompensation::SoftFloat => on,
             GravityCompensation::Never => false,
@@ -474,7 +474,8 @@ impl Cell {
                 let (link, off) = &robot.tcp_body;
                 let Some(&h) = robot.sim.bodies.get(link) else { continue };
                 // the tool centre moves: the point of application is looked up every step
-                let tcp = robot.sim.link_pose(&self.world, link).unwrap_or_else(Isometry3::identity) * off;
+                // invariant: the TCP's body exists (`body_of` at construction)
+                let tcp = robot.sim.link_pose(&self.world, link).expect("the TCP's body exists") * off;
                 if let Some(b) = self.world.bodies.get_mut(h) {
                     b.add_force_at_point(vec_to_glam(&force), vec_to_glam(&tcp.translation.vector), true);
                     b.add_torque(vec_to_glam(&torque), true);

@@ -384,7 +384,7 @@ impl<O: Observer> Runner<'_, O> {
             }
             Phase::Float => {
                 self.sliding = Some(Vec::new());
-                self.cell.set_soft_float(scene, true);
+                self.cell.set_soft_float(&scene.controller, true);
                 state.float_start_s = self.cell.time_s;
                 // a steady load acts from the start of the float; a knock (impulse), a ramp and
                 // A's shift come once the clasp has settled, and the clasp settles again after them
@@ -460,7 +460,7 @@ impl<O: Observer> Runner<'_, O> {
         self.sliding = None;
         let here = self.cell.b.q_encoder(&self.cell.world);
         self.cell.b.command.clone_from(&here);
-        self.cell.set_soft_float(scene, false);
+        self.cell.set_soft_float(&scene.controller, false);
         here
     }
 

@@ -346,7 +346,7 @@ fn float_compliance(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
         cell.b.sim.set_chain_q(&mut cell.world, &physical);
         cell.b.command.clone_from(&q_b);
         step(&mut cell, (0.5 / dt) as usize)?;
-        cell.set_soft_float(scene, true);
+        cell.set_soft_float(&scene.controller, true);
         let tcp0 = cell.b.tcp_world(&cell.world);
         let dir_world = tcp0.rotation * Vector3::ith(k, 1.0);
         cell.set_load(Some((Pushed::Gripper, dir_world * (sign * force_n), Vector3::zeros())));
