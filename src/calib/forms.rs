@@ -132,7 +132,7 @@ pub fn transform_error(estimate: &Isometry3<f64>, truth: &Isometry3<f64>) -> (f6
 }
 
 /// How far an estimate of a transform is from the truth, in the units people read.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TransformError {
     /// Translation error (mm).
     pub translation_mm: f64,

@@ -7,8 +7,9 @@ use super::refine::{RefineOptions, refine, scale_and_outliers};
 use super::uncertainty::{Uncertainty, cramer_rao, gan_dai_covariance, m_estimator_covariance};
 use super::{CalibError, ClaspPair, Conditioning, Degeneracy, check_spread, gan_dai, horn, svd, validate};
 
-/// A calibration method, selectable by name.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+/// A calibration method, selectable by name (its name in files too).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Method {
     /// Gan & Dai (2011): difference vectors, `R0 = A B^+`, Frobenius-nearest rotation by quaternion.
     GanDai,

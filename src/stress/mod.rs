@@ -82,10 +82,7 @@ pub fn run_trial(c: &Campaign, t: &TrialSpec) -> TrialResult {
         Ok(r) => {
             for (m, res) in &r.per_method {
                 if let Ok((_, e)) = res {
-                    out.solvers.insert(
-                        m.name().into(),
-                        SolverError { translation_mm: e.translation_mm, rotation_deg: e.rotation_deg },
-                    );
+                    out.solvers.insert(*m, *e);
                 }
             }
             let mis: Vec<f64> = r.sim.records.iter().map(|x| x.truth.misalignment_m.norm() * 1e3).collect();
@@ -265,8 +262,8 @@ impl Comparison {
             });
         }
         let errors_mm: Vec<f64> =
-            trials.iter().filter_map(|t| t.solvers.get("refined").map(|e| e.translation_mm)).collect();
-        let with: Vec<&TrialResult> = trials.iter().filter(|t| t.solvers.contains_key("refined")).collect();
+            trials.iter().filter_map(|t| t.solvers.get(&Method::Refined).map(|e| e.translation_mm)).collect();
+        let with: Vec<&TrialResult> = trials.iter().filter(|t| t.solvers.contains_key(&Method::Refined)).collect();
         let p: Vec<(f64, f64)> = with.iter().filter_map(|t| t.predicted_translation_mm).collect();
         let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt();
         let predicted_mm = (!p.is_empty() && p.len() == with.len()).then(|| {

@@ -9,6 +9,7 @@ use plotters::style::FontStyle;
 
 use super::store::TrialResult;
 use super::summary::{SOLVERS, percentile};
+use crate::calib::Method;
 use crate::output::OutputError;
 
 static FONT: Once = Once::new();
@@ -41,14 +42,14 @@ pub fn key_values(trials: &[TrialResult], key: &str) -> Vec<f64> {
 
 /// A solver's translation error (mm) against `key`: (value, p5, median, p95) for every value
 /// with a calibration, trials of grid points that share the value pooled.
-pub fn bands(trials: &[TrialResult], key: &str, solver: &str) -> Vec<(f64, f64, f64, f64)> {
+pub fn bands(trials: &[TrialResult], key: &str, solver: Method) -> Vec<(f64, f64, f64, f64)> {
     key_values(trials, key)
         .iter()
         .filter_map(|x| {
             let mut v: Vec<f64> = trials
                 .iter()
                 .filter(|t| t.grid_point.get(key) == Some(x))
-                .filter_map(|t| t.solvers.get(solver).map(|e| e.translation_mm))
+                .filter_map(|t| t.solvers.get(&solver).map(|e| e.translation_mm))
                 .collect();
             v.sort_by(f64::total_cmp);
             (!v.is_empty()).then(|| (*x, percentile(&v, 0.05), percentile(&v, 0.5), percentile(&v, 0.95)))
@@ -64,7 +65,7 @@ pub fn error_vs_key(path: &Path, trials: &[TrialResult], key: &str) -> Result<()
 fn draw(path: &Path, trials: &[TrialResult], key: &str) -> Result<(), Box<dyn std::error::Error>> {
     register_font();
     let xs = key_values(trials, key);
-    let series: Vec<Vec<(f64, f64, f64, f64)>> = SOLVERS.iter().map(|s| bands(trials, key, s)).collect();
+    let series: Vec<Vec<(f64, f64, f64, f64)>> = SOLVERS.iter().map(|s| bands(trials, key, *s)).collect();
     let (x0, x1) = match (xs.first(), xs.last()) {
         (Some(a), Some(b)) if b > a => (*a, *b),
         (Some(a), _) => (a - 0.5, a + 0.5),
@@ -89,7 +90,7 @@ fn draw(path: &Path, trials: &[TrialResult], key: &str) -> Result<(), Box<dyn st
         }
         chart
             .draw_series(LineSeries::new(pts.iter().map(|p| (p.0, p.2)), c.stroke_width(2)))?
-            .label(*s)
+            .label(s.name())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
         chart.draw_series(pts.iter().map(|p| Circle::new((p.0, p.2), 3, c.filled())))?;
     }
@@ -109,7 +110,7 @@ fn draw_cdf(path: &Path, trials: &[TrialResult]) -> Result<(), Box<dyn std::erro
     let series: Vec<Vec<f64>> = SOLVERS
         .iter()
         .map(|s| {
-            let mut v: Vec<f64> = trials.iter().filter_map(|t| t.solvers.get(*s).map(|e| e.translation_mm)).collect();
+            let mut v: Vec<f64> = trials.iter().filter_map(|t| t.solvers.get(s).map(|e| e.translation_mm)).collect();
             v.sort_by(f64::total_cmp);
             v
         })
@@ -134,7 +135,7 @@ fn draw_cdf(path: &Path, trials: &[TrialResult]) -> Result<(), Box<dyn std::erro
         let steps = v.iter().enumerate().flat_map(|(k, x)| [(*x, k as f64 / n), (*x, (k + 1) as f64 / n)]);
         chart
             .draw_series(LineSeries::new(steps, c.stroke_width(2)))?
-            .label(*s)
+            .label(s.name())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
     }
     chart

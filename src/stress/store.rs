@@ -11,15 +11,10 @@ use crate::output::{IoContext as _, OutputError, json_text};
 use serde::{Deserialize, Serialize};
 
 use super::Campaign;
+use crate::calib::Method;
 
 /// Errors of one solver against the truth.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct SolverError {
-    /// Translation error (mm).
-    pub translation_mm: f64,
-    /// Rotation error (deg).
-    pub rotation_deg: f64,
-}
+pub type SolverError = crate::calib::TransformError;
 
 /// Mean, RMS and max of a per-clasp quantity.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -64,7 +59,7 @@ pub struct TrialResult {
     /// The trial's seed.
     pub seed: u64,
     /// Per solver errors (absent for a solver that refused the readings).
-    pub solvers: BTreeMap<String, SolverError>,
+    pub solvers: BTreeMap<Method, SolverError>,
     /// True misalignment over the successful clasps (mm).
     pub misalignment_mm: Stat,
     /// Slip over the successful clasps (mm): how far the contacts slid during the float.

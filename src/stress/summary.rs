@@ -9,6 +9,7 @@ use std::path::Path;
 use crate::output::{IoContext as _, OutputError};
 
 use super::store::TrialResult;
+use crate::calib::Method;
 
 /// Percentile by linear interpolation between order statistics (`p` in 0..=1).
 pub fn percentile(sorted: &[f64], p: f64) -> f64 {
@@ -59,7 +60,7 @@ pub struct Row {
 }
 
 /// Solvers in report order.
-pub const SOLVERS: [&str; 4] = ["gan-dai", "horn", "svd", "refined"];
+pub const SOLVERS: [Method; 4] = Method::ALL;
 
 /// Summarises trials (any order; duplicates must already be removed).
 pub fn summarize(trials: &[TrialResult]) -> Vec<Row> {
@@ -77,13 +78,13 @@ pub fn summarize(trials: &[TrialResult]) -> Vec<Row> {
         let slip = sorted(ts.iter().filter(|t| t.error.is_none()).map(|t| t.slip_mm.mean).collect());
         let centring = sorted(ts.iter().filter(|t| t.error.is_none()).map(|t| t.centring_mm.mean).collect());
         for solver in SOLVERS {
-            let tr = sorted(ts.iter().filter_map(|t| t.solvers.get(solver)).map(|e| e.translation_mm).collect());
-            let rot = sorted(ts.iter().filter_map(|t| t.solvers.get(solver)).map(|e| e.rotation_deg).collect());
+            let tr = sorted(ts.iter().filter_map(|t| t.solvers.get(&solver)).map(|e| e.translation_mm).collect());
+            let rot = sorted(ts.iter().filter_map(|t| t.solvers.get(&solver)).map(|e| e.rotation_deg).collect());
             let three = |v: &[f64]| [percentile(v, 0.5), percentile(v, 0.95), v.last().copied().unwrap_or(f64::NAN)];
             let rms = |v: &[f64]| {
                 if v.is_empty() { f64::NAN } else { (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt() }
             };
-            let with_calibration: Vec<&&TrialResult> = ts.iter().filter(|t| t.solvers.contains_key(solver)).collect();
+            let with_calibration: Vec<&&TrialResult> = ts.iter().filter(|t| t.solvers.contains_key(&solver)).collect();
             let predicted = |k: usize| -> f64 {
                 let v: Vec<f64> = with_calibration
                     .iter()
@@ -94,7 +95,7 @@ pub fn summarize(trials: &[TrialResult]) -> Vec<Row> {
             rows.push(Row {
                 grid_index: g,
                 grid_point: ts[0].grid_point.clone(),
-                solver: solver.to_string(),
+                solver: solver.name().to_string(),
                 trials: tr.len(),
                 translation_mm: three(&tr),
                 rotation_deg: three(&rot),
