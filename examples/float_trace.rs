@@ -53,14 +53,14 @@ impl Observer for Trace {
                         })
                         .unwrap_or_else(|| "?".into())
                 };
-                for f in &cell.b.fingers {
+                for f in cell.b.fingers() {
                     let x = cell.b.sim.coord(&cell.world, &f.dof);
                     println!(
                         "           finger {} at {:.4} mm, target {:.4} mm, spring force {:.3} N",
                         f.name,
                         x * 1e3,
-                        f.applied_target * 1e3,
-                        f.stiffness * (f.applied_target - x)
+                        f.applied_target() * 1e3,
+                        f.stiffness * (f.applied_target() - x)
                     );
                 }
                 for (at, imp) in cell.grip_contacts() {
@@ -87,7 +87,7 @@ impl Observer for Trace {
             if std::env::var_os("FLOAT_TRACE_JOINTS").is_some() {
                 let q: Vec<String> =
                     cell.b.q_encoder(&cell.world).iter().map(|v| format!("{:9.4}", v.to_degrees())).collect();
-                let t: Vec<String> = cell.b.float_torques.iter().map(|v| format!("{v:8.3}")).collect();
+                let t: Vec<String> = cell.b.float_torques().iter().map(|v| format!("{v:8.3}")).collect();
                 println!("           B joints (deg) {}   float torques (N m) {}", q.join(" "), t.join(" "));
             }
             self.printed += 1;

@@ -239,7 +239,7 @@ impl Recorder {
         poses.sort_by(|a, b| a.0.cmp(&b.0));
         let fingers: Vec<(String, f64)> = cell
             .b
-            .fingers
+            .fingers()
             .iter()
             .map(|f| (format!("{FINGERS}/{}", f.name), cell.b.sim.coord(&cell.world, &f.dof) * 1e3))
             .collect();
@@ -249,7 +249,7 @@ impl Recorder {
             .iter()
             .map(|w| {
                 let r = cell.robot(*w);
-                let commanded = r.sim.world_from_base * r.nominal.chain.base_from_tip(&r.command);
+                let commanded = r.sim.world_from_base * r.nominal.chain.base_from_tip(r.command());
                 let actual = r.tcp_world(&cell.world);
                 (
                     format!("{TCP}/{}", if *w == Which::A { "a" } else { "b" }),

@@ -28,21 +28,21 @@ pub struct Robot {
     /// Encoder zero offsets (rad), 0 when kinematic errors are off.
     pub zero_offsets: Vec<f64>,
     /// Commanded joint values (encoder coordinates) and velocities.
-    pub command: Vec<f64>,
+    pub(super) command: Vec<f64>,
     /// Commanded joint velocities.
-    pub command_vel: Vec<f64>,
+    pub(super) command_vel: Vec<f64>,
     /// Stiffness and damping scale per joint (1 = stiff).
-    pub gain_scale: Vec<(f64, f64)>,
+    pub(super) gain_scale: Vec<(f64, f64)>,
     /// Whether gravity is being compensated now.
-    pub gravity_ff: bool,
+    pub(super) gravity_ff: bool,
     /// Finger joints (B only) and their commands.
-    pub fingers: Vec<Finger>,
+    pub(super) fingers: Vec<Finger>,
     /// While the gripper is closed: the grip force (N). Each finger is pushed along its closing
     /// axis with it, as a force pair between the finger and the palm (a force-controlled
     /// gripper's drive: an applied force is exact, where a stiff servo's force falls short by
     /// a solver deficit that differs between the fingers), and each finger's servo holds it at
     /// the fingers' mean position, so the two stay synchronised as a parallel gripper's.
-    pub grip_force_n: Option<f64>,
+    pub(super) grip_force_n: Option<f64>,
     /// URDF link name of the body carrying the TCP, and the fixed TCP offset from it.
     pub tcp_body: (String, Isometry3<f64>),
     /// Per-link masses and chains, for gravity compensation.
@@ -55,7 +55,7 @@ pub struct Robot {
     /// body's frame, to apply a joint torque as a couple on the two bodies.
     joint_bodies: Vec<(RigidBodyHandle, RigidBodyHandle, Vector3<f64>)>,
     /// Joint torques (N m) last commanded by the Cartesian float, chain order.
-    pub float_torques: Vec<f64>,
+    pub(super) float_torques: Vec<f64>,
     /// Whether user forces were applied to its bodies last step (so they must be reset).
     forced: bool,
 }
@@ -78,11 +78,11 @@ pub struct Finger {
     /// Where it lives.
     pub dof: super::DofRef,
     /// Position target (m) while the gripper is open or closing.
-    pub target: f64,
+    pub(super) target: f64,
     /// The target last applied (m): `target`, or the closed grip's.
-    pub applied_target: f64,
+    pub(super) applied_target: f64,
     /// Target velocity (m/s).
-    pub target_vel: f64,
+    pub(super) target_vel: f64,
     /// Stiffness (N/m).
     pub stiffness: f64,
     /// Damping (N s/m).

@@ -5,6 +5,7 @@
 
 mod arm;
 mod cell;
+mod controller;
 pub mod convert;
 mod events;
 mod sensors;

@@ -164,9 +164,8 @@ impl<O: Observer> Runner<'_, O> {
             for (which, traj) in [(Which::A, &a), (Which::B, &b)] {
                 if let Some(tr) = traj {
                     let (q, v) = tr.at(t);
-                    let r = self.cell.robot_mut(which);
-                    r.command = q;
-                    r.command_vel = if t < tr.duration { v } else { vec![0.0; tr.to.len()] };
+                    let v = if t < tr.duration { v } else { vec![0.0; tr.to.len()] };
+                    self.cell.robot_mut(which).command_joints(q, v);
                 }
             }
             self.step()?;
@@ -178,8 +177,7 @@ impl<O: Observer> Runner<'_, O> {
             }
         }
         for which in [Which::A, Which::B] {
-            let r = self.cell.robot_mut(which);
-            r.command_vel.iter_mut().for_each(|v| *v = 0.0);
+            self.cell.robot_mut(which).stop_joints();
         }
         Ok(())
     }
@@ -205,9 +203,7 @@ impl<O: Observer> Runner<'_, O> {
             let q: Vec<f64> = point(i).iter().zip(point(i + 1)).map(|(a, b)| a + f * (b - a)).collect();
             let v: Vec<f64> = q.iter().zip(&last).map(|(a, b)| (a - b) / dt).collect();
             last.clone_from(&q);
-            let r = self.cell.robot_mut(Which::B);
-            r.command = q;
-            r.command_vel = v;
+            self.cell.robot_mut(Which::B).command_joints(q, v);
             self.step()?;
             if check_collision && self.cell.arm_collision() {
                 return Err((
@@ -216,7 +212,7 @@ impl<O: Observer> Runner<'_, O> {
                 ));
             }
         }
-        self.cell.b.command_vel.iter_mut().for_each(|v| *v = 0.0);
+        self.cell.b.stop_joints();
         Ok(())
     }
 
@@ -236,30 +232,23 @@ impl<O: Observer> Runner<'_, O> {
     fn close(&mut self, scene: &Scene) -> Result<(), (FailureKind, String)> {
         let dt = self.cell.world.integration_parameters.dt as f64;
         let speed = scene.controller.finger_speed_m_s;
-        let nf = self.cell.b.fingers.len();
+        let nf = self.cell.b.fingers().len();
         let mut touched: Vec<Option<f64>> = vec![None; nf];
         let limit = (0.5 / speed / dt) as usize;
         for _ in 0..limit {
             for (i, t) in touched.iter_mut().enumerate() {
-                let f = &self.cell.b.fingers[i];
+                let f = &self.cell.b.fingers()[i];
                 let q = self.cell.b.sim.coord(&self.cell.world, &f.dof);
                 if t.is_none() && self.cell.contact_between(&f.colliders, &self.cell.probe_colliders) {
                     *t = Some(q);
                 }
-                let f = &mut self.cell.b.fingers[i];
                 match t {
-                    Some(q_touch) => {
-                        f.target = *q_touch;
-                        f.target_vel = 0.0;
-                    }
-                    None => {
-                        f.target = q + 0.004;
-                        f.target_vel = speed;
-                    }
+                    Some(q_touch) => self.cell.b.finger_target(i, *q_touch, 0.0),
+                    None => self.cell.b.finger_target(i, q + 0.004, speed),
                 }
             }
             if touched.iter().all(Option::is_some) {
-                self.cell.b.grip_force_n = Some(scene.controller.grip_force_n);
+                self.cell.b.grip(scene.controller.grip_force_n);
                 return Ok(());
             }
             self.step()?;
@@ -324,7 +313,7 @@ impl<O: Observer> Runner<'_, O> {
             // B's move to its far stand-off starts from where it is now (its last far
             // stand-off, or home), whether it moves with A or after it
             b_far: joint_move(
-                &self.cell.b.command,
+                self.cell.b.command(),
                 &plan.q_b_far,
                 &self.cell.b.nominal.chain,
                 scene.motion.speed_scale,
@@ -355,7 +344,7 @@ impl<O: Observer> Runner<'_, O> {
         let load = |until_s, ramp| Load { on: d.on, force: d.force_n, torque: d.torque_nm, until_s, ramp };
         match phase {
             Phase::MoveA => {
-                let a_move = joint_move(&self.cell.a.command, &plan.q_a, &self.cell.a.nominal.chain, speed);
+                let a_move = joint_move(self.cell.a.command(), &plan.q_a, &self.cell.a.nominal.chain, speed);
                 if concurrent {
                     // B from the last far stand-off (or home) to this one while A moves
                     self.moves(Some(a_move), Some(state.b_far.clone()), true)?;
@@ -409,7 +398,7 @@ impl<O: Observer> Runner<'_, O> {
                     }
                 }
                 if let Some(q) = &plan.q_a_shifted {
-                    let shift = joint_move(&self.cell.a.command, q, &self.cell.a.nominal.chain, speed);
+                    let shift = joint_move(self.cell.a.command(), q, &self.cell.a.nominal.chain, speed);
                     self.moves(Some(shift), None, false)?;
                 }
             }
@@ -459,18 +448,14 @@ impl<O: Observer> Runner<'_, O> {
         self.load = None;
         self.sliding = None;
         let here = self.cell.b.q_encoder(&self.cell.world);
-        self.cell.b.command.clone_from(&here);
+        self.cell.b.set_command(&here);
         self.cell.set_soft_float(&scene.controller, false);
         here
     }
 
     /// Opens (or closes) the fingers to `q` (m), ending a grip.
     fn set_fingers(&mut self, q: f64) {
-        self.cell.b.grip_force_n = None;
-        for f in &mut self.cell.b.fingers {
-            f.target = q;
-            f.target_vel = 0.0;
-        }
+        self.cell.b.fingers_to(q);
     }
 
     /// After a failed try: B stiff where it is, fingers open, no load, then back to the
@@ -481,7 +466,7 @@ impl<O: Observer> Runner<'_, O> {
         self.hold(0.15)?;
         let chain = &self.cell.b.nominal.chain;
         let speed = scene.motion.speed_scale;
-        let back = joint_move(&self.cell.b.command, &plan.q_b_standoff, chain, speed);
+        let back = joint_move(self.cell.b.command(), &plan.q_b_standoff, chain, speed);
         let far = joint_move(&plan.q_b_standoff, &plan.q_b_far, chain, speed);
         let home = joint_move(&plan.q_b_far, &scene.b.home, chain, speed);
         for m in [back, far, home] {
@@ -500,7 +485,8 @@ impl<O: Observer> Runner<'_, O> {
         self.follow(&here, &back, scene.motion.approach_s * 0.5, false)?;
         // B backs off to the far stand-off; unless it moves on from there with A's next move,
         // it waits at home, out of A's way, while A moves.
-        let far = joint_move(&self.cell.b.command, &plan.q_b_far, &self.cell.b.nominal.chain, scene.motion.speed_scale);
+        let far =
+            joint_move(self.cell.b.command(), &plan.q_b_far, &self.cell.b.nominal.chain, scene.motion.speed_scale);
         self.moves(None, Some(far), false)?;
         if !scene.motion.concurrent_moves {
             let home = joint_move(&plan.q_b_far, &scene.b.home, &self.cell.b.nominal.chain, scene.motion.speed_scale);

@@ -266,7 +266,7 @@ fn finger_closing_forces(cell: &Cell) -> Vec<f64> {
     let substeps = cell.world.integration_parameters.num_solver_iterations as f64;
     let r = cell.b.tcp_world(&cell.world).rotation;
     let mut per_finger = Vec::new();
-    for f in &cell.b.fingers {
+    for f in cell.b.fingers() {
         let mut impulse = Vector3::zeros();
         for p in cell.world.narrow_phase.contact_pairs() {
             let (c1, c2) = (p.collider1, p.collider2);
@@ -344,7 +344,7 @@ fn float_compliance(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
         let mut cell = Cell::new(scene)?;
         let physical: Vec<f64> = q_b.iter().zip(&cell.b.zero_offsets).map(|(q, o)| q - o).collect();
         cell.b.sim.set_chain_q(&mut cell.world, &physical);
-        cell.b.command.clone_from(&q_b);
+        cell.b.set_command(&q_b);
         step(&mut cell, (0.5 / dt) as usize)?;
         cell.set_soft_float(&scene.controller, true);
         let tcp0 = cell.b.tcp_world(&cell.world);
