@@ -111,7 +111,8 @@ fn roots(robot: &Robot) -> Vec<String> {
     robot.links.iter().filter(|l| !children.contains(l.name.as_str())).map(|l| l.name.clone()).collect()
 }
 
-/// Leaves below `from` reached through joints that satisfy `ok`, with whether a movable joint was crossed.
+/// The leaves below link `from` (through fixed joints only when `fixed_only`), each with whether
+/// a movable joint was crossed on the way.
 fn leaves(robot: &Robot, from: &str, fixed_only: bool) -> Vec<(String, bool)> {
     let mut out = Vec::new();
     let mut stack = vec![(from.to_string(), false)];
