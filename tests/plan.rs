@@ -323,3 +323,36 @@ fn plan_command_writes_a_plan_an_operator_can_teach_from() {
     assert!(out.status.success() && stdout.contains("met with"), "{stdout}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn plan_for_an_identification_estimates_what_its_clasps_determine() {
+    // offsets and lengths beside the base: the design's parameters are those the
+    // identification itself keeps at the planned clasps (none it would hold as dependent);
+    // 20 clasps 3 cm apart in the default cell's box
+    let s = scene(&[("clasps.min_spread_m", "0.03")]);
+    let (a, b) = models(&s);
+    let mut settings = DesignSettings::from_scene(&s, Criterion::D, 20);
+    settings.candidates = 400;
+    settings.identify = handclasp::calib::ParamSet { zero_offsets: true, link_lengths: true, compliance: false };
+    settings.prior = None;
+    let d = design_clasps(&a, &b, &s, &settings, &[], &mut |_, _| {}).unwrap();
+    assert!(d.estimated.len() >= 8, "{:?}", d.estimated);
+    let clasps: Vec<handclasp::calib::JointClasp> = d
+        .plans
+        .iter()
+        .map(|p| handclasp::calib::JointClasp {
+            id: p.id.clone(),
+            q_a: p.q_a.clone(),
+            q_b: p.approach.last().unwrap().clone(),
+            torques: None,
+        })
+        .collect();
+    let options = handclasp::calib::IdentifyOptions { params: settings.identify, ..Default::default() };
+    let id = handclasp::calib::identify(&clasps, &a.chain, &b.chain, &options).unwrap();
+    for name in &d.estimated {
+        assert!(
+            !id.unidentifiable.iter().any(|u| &u.parameter == name),
+            "{name} is planned as estimated but the identification holds it"
+        );
+    }
+}

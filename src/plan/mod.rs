@@ -25,7 +25,9 @@ pub use motion::{
     BPlan, ClaspPlan, Trajectory, joint_move, min_singular_value, plan_b, plan_clasp, probe_pose, smoothstep, tour,
 };
 
-use crate::calib::{JointClasp, KinematicPrior, Param, ParamKind, ParamSet, clasp_jacobian, determinable, parameters};
+use crate::calib::{
+    JointClasp, KinematicPrior, Param, ParamKind, ParamSet, clasp_jacobian, determinable, determinable_at, parameters,
+};
 use crate::kinematics::{Chain, GravityModel, RobotModel, clasp_holding_torques};
 use crate::scene::{ClaspChoice, ClaspTargets, Scene, SceneError};
 
@@ -409,20 +411,51 @@ struct DesignModel {
     x: Isometry3<f64>,
 }
 
+/// Clasps at joint values `qs`, with both robots' holding torques when `gravity` is given.
+fn joint_clasps(
+    qs: &[(Vec<f64>, Vec<f64>)],
+    gravity: Option<&(GravityModel, GravityModel, Vector3<f64>)>,
+    x: &Isometry3<f64>,
+) -> Vec<JointClasp> {
+    let torques: Vec<Option<(Vec<f64>, Vec<f64>)>> = match gravity {
+        Some((ga, gb, g)) => {
+            let q: Vec<(&[f64], &[f64])> = qs.iter().map(|(a, b)| (a.as_slice(), b.as_slice())).collect();
+            clasp_holding_torques(ga, gb, &q, g, &x.rotation).into_iter().map(Some).collect()
+        }
+        None => vec![None; qs.len()],
+    };
+    qs.iter()
+        .zip(torques)
+        .enumerate()
+        .map(|(i, ((qa, qb), t))| JointClasp { id: format!("{i}"), q_a: qa.clone(), q_b: qb.clone(), torques: t })
+        .collect()
+}
+
 impl DesignModel {
+    /// The model for clasps like `pool` (joint values): the parameters of the set that the model
+    /// can determine (the structural test near the pool's first clasps) and that the pool
+    /// itself determines (a parameter no candidate excites would be held by the
+    /// identification, and its prior then enters as model error).
     fn new(
         models: (&RobotModel, &RobotModel),
         scene: &Scene,
         settings: &DesignSettings,
-        near: &[JointClasp],
+        pool: &[(Vec<f64>, Vec<f64>)],
     ) -> DesignModel {
         let (a, b) = (&models.0.chain, &models.1.chain);
         let x = scene.nominal_base_a_from_base_b;
-        let estimated =
-            if settings.identify.is_empty() { Vec::new() } else { determinable(near, a, b, &x, settings.identify) };
         let prior = settings.prior;
         let with_torques =
             settings.identify.compliance || prior.is_some_and(|p| p.compliance_sigma_rad_per_nm.is_some());
+        let g_a = scene.a.world_from_base.rotation.inverse() * scene.physics.gravity;
+        let gravity = (GravityModel::new(models.0), GravityModel::new(models.1), g_a);
+        let estimated = if settings.identify.is_empty() || pool.is_empty() {
+            Vec::new()
+        } else {
+            let clasps = joint_clasps(pool, with_torques.then_some(&gravity), &x);
+            let structural = determinable(&clasps[..clasps.len().min(24)], a, b, &x, settings.identify);
+            determinable_at(&clasps, a, b, &x, &structural)
+        };
         let unestimated: Vec<Param> = match prior {
             None => Vec::new(),
             Some(p) => parameters(a, b, ParamSet { zero_offsets: true, link_lengths: true, compliance: with_torques })
@@ -442,16 +475,7 @@ impl DesignModel {
             };
             scale.push(prior.and_then(|p| p.sigma(q.kind)).filter(|s| *s > 0.0).unwrap_or(typical));
         }
-        let g_a = scene.a.world_from_base.rotation.inverse() * scene.physics.gravity;
-        DesignModel {
-            estimated,
-            unestimated,
-            scale,
-            prior_sigma,
-            with_torques,
-            gravity: (GravityModel::new(models.0), GravityModel::new(models.1), g_a),
-            x,
-        }
+        DesignModel { estimated, unestimated, scale, prior_sigma, with_torques, gravity, x }
     }
 
     /// The rows of clasps at joint values `(q_a, q_b)`.
@@ -462,21 +486,7 @@ impl DesignModel {
         qs: &[(Vec<f64>, Vec<f64>)],
     ) -> Vec<design::Rows> {
         let (a, b) = (&models.0.chain, &models.1.chain);
-        let torques = if self.with_torques {
-            let q: Vec<(&[f64], &[f64])> = qs.iter().map(|(x, y)| (x.as_slice(), y.as_slice())).collect();
-            clasp_holding_torques(&self.gravity.0, &self.gravity.1, &q, &self.gravity.2, &self.x.rotation)
-                .into_iter()
-                .map(Some)
-                .collect()
-        } else {
-            vec![None; qs.len()]
-        };
-        let clasps: Vec<JointClasp> = qs
-            .iter()
-            .zip(torques)
-            .enumerate()
-            .map(|(i, ((qa, qb), t))| JointClasp { id: format!("{i}"), q_a: qa.clone(), q_b: qb.clone(), torques: t })
-            .collect();
+        let clasps = joint_clasps(qs, self.with_torques.then_some(&self.gravity), &self.x);
         let mut params = self.estimated.clone();
         params.extend(self.unestimated.iter().copied());
         let jac = clasp_jacobian(&clasps, a, b, &self.x, &params);
@@ -509,13 +519,7 @@ impl DesignModel {
 /// targets, or readings), by the design's model of the scene: what `plan` prints, for any set.
 pub fn predict(a: &RobotModel, b: &RobotModel, scene: &Scene, qs: &[(Vec<f64>, Vec<f64>)]) -> Option<Prediction> {
     let settings = DesignSettings::from_scene(scene, Criterion::D, qs.len());
-    let near: Vec<JointClasp> = qs
-        .iter()
-        .take(24)
-        .enumerate()
-        .map(|(i, (qa, qb))| JointClasp { id: format!("{i}"), q_a: qa.clone(), q_b: qb.clone(), torques: None })
-        .collect();
-    let model = DesignModel::new((a, b), scene, &settings, &near);
+    let model = DesignModel::new((a, b), scene, &settings, qs);
     let mut sums = design::Sums::new(6 + model.estimated.len(), model.unestimated.len());
     for r in model.rows((a, b), &settings, qs) {
         sums.add(&r);
@@ -573,13 +577,7 @@ pub fn design_clasps(
         .iter()
         .map(|c| (c.plan.q_a.clone(), c.plan.approach.last().cloned().unwrap_or_else(|| c.plan.q_b_standoff.clone())))
         .collect();
-    let near: Vec<JointClasp> = qs
-        .iter()
-        .take(24)
-        .enumerate()
-        .map(|(i, (qa, qb))| JointClasp { id: format!("{i}"), q_a: qa.clone(), q_b: qb.clone(), torques: None })
-        .collect();
-    let model = DesignModel::new((a, b), scene, settings, &near);
+    let model = DesignModel::new((a, b), scene, settings, &qs);
     let rows = model.rows((a, b), settings, &qs);
     let made_rows = model.rows((a, b), settings, made);
     let (p, u) = (6 + model.estimated.len(), model.unestimated.len());

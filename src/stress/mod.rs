@@ -70,6 +70,7 @@ pub fn run_trial(c: &Campaign, t: &TrialSpec) -> TrialResult {
         within_tolerance: false,
         misalignments_mm: Vec::new(),
         predicted_translation_mm: None,
+        coordination_mm: None,
     };
     let scene = match load_scene(&c.scene, &trial_overrides(c, t)) {
         Ok(s) => s,
@@ -94,6 +95,9 @@ pub fn run_trial(c: &Campaign, t: &TrialSpec) -> TrialResult {
             let centring: Vec<f64> = r.sim.records.iter().map(|x| x.truth.centring_m * 1e3).collect();
             out.centring_mm = Stat::of(&centring);
             out.clasps = r.sim.plans.len();
+            let model =
+                if r.error_by_model.iter().any(|(m, _)| *m == "identified") { "identified" } else { "base-only" };
+            out.coordination_mm = r.coordination.iter().find(|(m, _)| *m == model).map(|(_, c)| c.rms_mm);
             out.predicted_translation_mm =
                 r.predicted.map(|p| (p.clasp_1sigma().translation_rss_mm, p.total_1sigma().translation_rss_mm));
             out.failed_clasps = r.sim.failures.iter().map(|f| format!("{}: {}", f.clasp, f.kind)).collect();
@@ -247,6 +251,8 @@ pub struct Comparison {
     pub failed: (usize, usize),
     /// RMS over the trials of the predicted translation 1-sigma (clasp, with the prior), mm.
     pub predicted_mm: Option<(f64, f64)>,
+    /// The coordination errors (rms over the held-out points, mm), trial order.
+    pub coordination_mm: Vec<f64>,
 }
 
 impl Comparison {
@@ -275,6 +281,7 @@ impl Comparison {
             failed: (trials.iter().map(|t| t.failed_clasps.len()).sum(), trials.iter().map(|t| t.clasps).sum()),
             errors_mm,
             predicted_mm,
+            coordination_mm: trials.iter().filter_map(|t| t.coordination_mm).collect(),
         })
     }
 }
@@ -282,15 +289,22 @@ impl Comparison {
 /// The `stress compare` table (Markdown).
 pub fn comparison_md(rows: &[Comparison]) -> String {
     let mut s = String::from(
-        "| campaign | trials | refined translation mm (median / p95 / max) | RMSE mm | predicted 1-sigma mm (clasp / with prior) | failed clasps |\n|---|---|---|---|---|---|\n",
+        "| campaign | trials | refined translation mm (median / p95 / max) | RMSE mm | predicted 1-sigma mm (clasp / with prior) | coordination rms mm (median / p95) | failed clasps |\n|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
         let mut v = r.errors_mm.clone();
         v.sort_by(f64::total_cmp);
         let rmse = (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt();
         let pred = r.predicted_mm.map_or("-".to_string(), |(c, t)| format!("{c:.3} / {t:.3}"));
+        let mut c = r.coordination_mm.clone();
+        c.sort_by(f64::total_cmp);
+        let coord = if c.is_empty() {
+            "-".to_string()
+        } else {
+            format!("{:.3} / {:.3}", percentile(&c, 0.5), percentile(&c, 0.95))
+        };
         s += &format!(
-            "| {} | {} of {} | {:.3} / {:.3} / {:.3} | {:.3} | {} | {} of {} |\n",
+            "| {} | {} of {} | {:.3} / {:.3} / {:.3} | {:.3} | {} | {coord} | {} of {} |\n",
             r.label,
             r.trials.0,
             r.trials.1,

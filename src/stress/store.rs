@@ -83,6 +83,10 @@ pub struct TrialResult {
     /// squares, mm): `(the clasps' misalignment, with the prior's kinematic errors)`.
     #[serde(default)]
     pub predicted_translation_mm: Option<(f64, f64)>,
+    /// The coordination error on the held-out points (rms, mm) of the verdict's model (the
+    /// identified one when the scene identifies, else base only).
+    #[serde(default)]
+    pub coordination_mm: Option<f64>,
 }
 
 /// The campaign folder.

@@ -412,6 +412,27 @@ pub fn determinable(near: &[JointClasp], a: &Chain, b: &Chain, x: &Isometry3<f64
     kept.iter().map(|&k| cands[k - 6]).collect()
 }
 
+/// Of `params`, those that `clasps` themselves determine beside the base (the same pivoted
+/// test as [`identify`]'s at the user's clasps), in their order.
+pub fn determinable_at(
+    clasps: &[JointClasp],
+    a: &Chain,
+    b: &Chain,
+    x: &Isometry3<f64>,
+    params: &[Param],
+) -> Vec<Param> {
+    if params.is_empty() || clasps.is_empty() {
+        return Vec::new();
+    }
+    let zero = State { x: *x, ca: JointCorrections::zero(a.dof()), cb: JointCorrections::zero(b.dof()) };
+    let (_, jac) = linearise(clasps, a, b, &zero, params);
+    let idx: Vec<usize> = (6..6 + params.len()).collect();
+    let (kept, _) = select(&jac, &idx);
+    let mut kept: Vec<usize> = kept;
+    kept.sort_unstable();
+    kept.iter().map(|&k| params[k - 6]).collect()
+}
+
 /// The nested-model F test: base only against every identifiable offset and length.
 fn residual_test(
     clasps: &[JointClasp],
