@@ -45,7 +45,7 @@ fn designed(s: &Scene, a: &RobotModel, b: &RobotModel, count: usize, candidates:
 }
 
 fn clasp_q(d: &handclasp::plan::Design) -> Vec<(Vec<f64>, Vec<f64>)> {
-    d.plans.iter().map(|p| (p.q_a.clone(), p.approach.last().unwrap().clone())).collect()
+    d.plans.iter().map(|p| (p.q_a.clone(), p.q_b_clasp().to_vec())).collect()
 }
 
 #[test]
@@ -62,7 +62,7 @@ fn plan_at_the_clasp_the_tools_are_as_far_apart_as_the_gripper_is_drawn() {
         s.controller.finger_open_m,
     );
     for p in &d.plans {
-        let c = g.clearance(&p.q_a, p.approach.last().unwrap(), 1.0);
+        let c = g.clearance(&p.q_a, p.q_b_clasp(), 1.0);
         assert!((c.tools_m - 0.055).abs() < 5e-4, "clasp {}: tools {} m apart", p.id, c.tools_m);
         assert!(
             c.distance_m >= s.design.clearance_m,
@@ -210,7 +210,7 @@ fn plan_beats_random_clasps_on_its_criterion() {
     settings.candidates = 600;
     let d = design_clasps(&a, &b, &s, &settings, &[], &mut |_, _| {}).unwrap();
     let random = handclasp::plan::plan_all(&a, &b, &s).unwrap();
-    let rq: Vec<_> = random.iter().map(|p| (p.q_a.clone(), p.approach.last().unwrap().clone())).collect();
+    let rq: Vec<_> = random.iter().map(|p| (p.q_a.clone(), p.q_b_clasp().to_vec())).collect();
     let planned = d.prediction.total_1sigma().translation_rss_mm;
     let random = predict(&a, &b, &s, &rq).unwrap().total_1sigma().translation_rss_mm;
     assert!(planned < random, "planned {planned} mm, random {random} mm");
@@ -343,7 +343,7 @@ fn plan_for_an_identification_estimates_what_its_clasps_determine() {
         .map(|p| handclasp::calib::JointClasp {
             id: p.id.clone(),
             q_a: p.q_a.clone(),
-            q_b: p.approach.last().unwrap().clone(),
+            q_b: p.q_b_clasp().to_vec(),
             torques: None,
         })
         .collect();

@@ -546,6 +546,9 @@ fn every_clasp_goes_through_the_phases_in_order() {
                 _ => {}
             }
         }
+        fn wants_judgement(&self) -> bool {
+            true
+        }
     }
     let o = vec![("clasps.count".to_string(), "4".to_string()), ("seed".to_string(), "2".to_string())];
     let scene = load_scene(Path::new("scenes/default.toml"), &o).unwrap();

@@ -132,7 +132,7 @@ fn plan_csv(design: &Design, a: &RobotModel, b: &RobotModel) -> String {
     out += ",x_m,y_m,z_m\n";
     for p in &design.plans {
         out += &p.id;
-        let qb = p.approach.last().unwrap_or(&p.q_b_standoff);
+        let qb = p.q_b_clasp();
         for v in p.q_a.iter().chain(qb) {
             out += &format!(",{v}");
         }
@@ -283,7 +283,7 @@ pub(crate) fn run(args: &PlanArgs) -> anyhow::Result<ExitCode> {
                     clasp: p.id.clone(),
                     point_in_a_m: [p.target_in_a.x, p.target_in_a.y, p.target_in_a.z],
                     q_a: p.q_a.clone(),
-                    q_b: p.approach.last().unwrap_or(&p.q_b_standoff).clone(),
+                    q_b: p.q_b_clasp().to_vec(),
                 })
                 .collect(),
             predicted_noise_1sigma: noise,

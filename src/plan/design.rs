@@ -129,22 +129,22 @@ impl Sums {
 
     /// With one more clasp.
     pub fn add(&mut self, r: &Rows) {
-        let jt = r.j.transpose();
-        self.a += &jt * &r.j;
-        self.b += &jt * r.noise * &r.j;
-        self.g += &jt * &r.ju;
-        self.gc += &jt * &r.jc;
+        self.accumulate(r, 1.0);
         self.n += 1;
     }
 
     /// With one clasp less.
     pub fn remove(&mut self, r: &Rows) {
-        let jt = r.j.transpose();
-        self.a -= &jt * &r.j;
-        self.b -= &jt * r.noise * &r.j;
-        self.g -= &jt * &r.ju;
-        self.gc -= &jt * &r.jc;
+        self.accumulate(r, -1.0);
         self.n -= 1;
+    }
+
+    fn accumulate(&mut self, r: &Rows, sign: f64) {
+        let jt = r.j.transpose() * sign;
+        self.a += &jt * &r.j;
+        self.b += &jt * r.noise * &r.j;
+        self.g += &jt * &r.ju;
+        self.gc += &jt * &r.jc;
     }
 
     /// Number of clasps.

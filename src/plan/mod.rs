@@ -211,15 +211,9 @@ pub struct Candidate {
 /// The candidates of a designed plan.
 #[derive(Debug, Clone, Default)]
 pub struct Pool {
-    /// Drawn.
-    pub drawn: usize,
-    /// Unreachable (IK, joint-limit margin, singularity).
-    pub unreachable: usize,
-    /// The unreachable ones by reason, most frequent first.
-    pub unreachable_by: Vec<(String, usize)>,
-    /// B's moves came nearer A than the clearance.
-    pub collision: usize,
-    /// Kept.
+    /// The counts (`replaced` stays 0 here).
+    pub counts: PoolStats,
+    /// The feasible candidates.
     pub kept: Vec<Candidate>,
 }
 
@@ -243,7 +237,7 @@ pub struct Design {
 }
 
 /// Counts of the candidate pool.
-#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Eq, serde::Serialize)]
 pub struct PoolStats {
     /// Drawn.
     pub drawn: usize,
@@ -379,21 +373,23 @@ pub fn candidates(
         }
     });
     progress(n, n);
-    let mut pool = Pool { drawn: n, ..Pool::default() };
+    let mut pool = Pool { counts: PoolStats { drawn: n, ..PoolStats::default() }, ..Pool::default() };
     for o in outcomes.into_iter().flatten() {
         match o {
             Ok(c) => pool.kept.push(c),
             Err(Some(why)) => {
-                pool.unreachable += 1;
-                match pool.unreachable_by.iter_mut().find(|(w, _)| *w == why) {
+                let c = &mut pool.counts;
+                c.unreachable += 1;
+                match c.unreachable_by.iter_mut().find(|(w, _)| *w == why) {
                     Some((_, n)) => *n += 1,
-                    None => pool.unreachable_by.push((why, 1)),
+                    None => c.unreachable_by.push((why, 1)),
                 }
             }
-            Err(None) => pool.collision += 1,
+            Err(None) => pool.counts.collision += 1,
         }
     }
-    pool.unreachable_by.sort_by(|x, y| y.1.cmp(&x.1).then_with(|| x.0.cmp(&y.0)));
+    pool.counts.kept = pool.kept.len();
+    pool.counts.unreachable_by.sort_by(|x, y| y.1.cmp(&x.1).then_with(|| x.0.cmp(&y.0)));
     Ok(pool)
 }
 
@@ -564,19 +560,16 @@ pub fn design_clasps(
                 "clasps.count",
                 format!(
                     "only {} of {} candidate clasps in the box are feasible ({} unreachable with the margins, {} too near A on B's moves): {needed} needed",
-                    pool.kept.len(),
-                    pool.drawn,
-                    pool.unreachable,
-                    pool.collision
+                    pool.counts.kept,
+                    pool.counts.drawn,
+                    pool.counts.unreachable,
+                    pool.counts.collision
                 ),
             )
             .into());
     }
-    let qs: Vec<(Vec<f64>, Vec<f64>)> = pool
-        .kept
-        .iter()
-        .map(|c| (c.plan.q_a.clone(), c.plan.approach.last().cloned().unwrap_or_else(|| c.plan.q_b_standoff.clone())))
-        .collect();
+    let qs: Vec<(Vec<f64>, Vec<f64>)> =
+        pool.kept.iter().map(|c| (c.plan.q_a.clone(), c.plan.q_b_clasp().to_vec())).collect();
     let model = DesignModel::new((a, b), scene, settings, &qs);
     let rows = model.rows((a, b), settings, &qs);
     let made_rows = model.rows((a, b), settings, made);
@@ -698,14 +691,7 @@ pub fn design_clasps(
             progression,
             score,
             estimated,
-            pool: PoolStats {
-                drawn: pool.drawn,
-                unreachable: pool.unreachable,
-                unreachable_by: pool.unreachable_by.clone(),
-                collision: pool.collision,
-                kept: pool.kept.len(),
-                replaced,
-            },
+            pool: PoolStats { replaced, ..pool.counts.clone() },
             target_met,
         });
     }

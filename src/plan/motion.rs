@@ -29,6 +29,13 @@ pub struct ClaspPlan {
     pub q_a_shifted: Option<Vec<f64>>,
 }
 
+impl ClaspPlan {
+    /// B's joint target at the clasp: the end of its approach.
+    pub fn q_b_clasp(&self) -> &[f64] {
+        self.approach.last().unwrap_or(&self.q_b_standoff)
+    }
+}
+
 /// Smoothstep `3u^2 - 2u^3` on [0, 1] and its derivative.
 pub fn smoothstep(u: f64) -> (f64, f64) {
     let u = u.clamp(0.0, 1.0);

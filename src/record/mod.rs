@@ -520,6 +520,10 @@ impl Observer for Recorder {
             Event::Phase { .. } => {}
         }
     }
+
+    fn wants_judgement(&self) -> bool {
+        true
+    }
 }
 
 /// Where a recording goes.
@@ -556,6 +560,9 @@ impl<A: Observer, B: Observer> Observer for Both<'_, A, B> {
     fn event(&mut self, cell: &Cell, event: &Event) {
         self.0.event(cell, event);
         self.1.event(cell, event);
+    }
+    fn wants_judgement(&self) -> bool {
+        self.0.wants_judgement() || self.1.wants_judgement()
     }
 }
 

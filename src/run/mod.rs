@@ -129,8 +129,7 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
     let start = Instant::now();
     let mut cell = Cell::new(scene)?;
     let plans = plan_all(&cell.a.nominal, &cell.b.nominal, scene)?;
-    let planned: Vec<(Vec<f64>, Vec<f64>)> =
-        plans.iter().map(|p| (p.q_a.clone(), p.approach.last().unwrap_or(&p.q_b_standoff).clone())).collect();
+    let planned: Vec<(Vec<f64>, Vec<f64>)> = plans.iter().map(|p| (p.q_a.clone(), p.q_b_clasp().to_vec())).collect();
     let prediction = crate::plan::predict(&cell.a.nominal, &cell.b.nominal, scene, &planned);
     observer.event(
         &cell,
@@ -304,7 +303,8 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
     })
 }
 
-/// Passes every step and event on, and after each clasp's readings judges the calibration
+/// Passes every step and event on, and after each clasp's readings (for an observer that asks)
+/// judges the calibration
 /// from the clasps so far (every method, through the nominal models) against the truth: the
 /// one place the running estimate meets the truth ([`Event::Judged`]).
 struct Judge<'a, O: Observer> {
@@ -318,9 +318,16 @@ impl<O: Observer> Observer for Judge<'_, O> {
         self.inner.step(cell);
     }
 
+    fn wants_judgement(&self) -> bool {
+        self.inner.wants_judgement()
+    }
+
     fn event(&mut self, cell: &Cell, event: &crate::sim::Event) {
         self.inner.event(cell, event);
         let crate::sim::Event::Read(record) = event else { return };
+        if !self.inner.wants_judgement() {
+            return;
+        }
         self.clasps.push((record.id.clone(), record.q_a.clone(), record.q_b.clone()));
         let (a, b) = (&cell.a, &cell.b);
         let fk = |chain: &crate::kinematics::Chain, q: &[f64]| {

@@ -117,6 +117,11 @@ pub trait Observer {
     fn step(&mut self, _cell: &Cell) {}
     /// When something happens.
     fn event(&mut self, _cell: &Cell, _event: &Event) {}
+    /// Whether it wants [`Event::Judged`]: the running calibration after every clasp costs
+    /// four calibrations a clasp, made only for an observer that asks.
+    fn wants_judgement(&self) -> bool {
+        false
+    }
 }
 
 /// An observer that observes nothing.

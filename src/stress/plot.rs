@@ -102,65 +102,31 @@ fn draw(path: &Path, trials: &[TrialResult], key: &str) -> Result<(), Box<dyn st
 /// The empirical distribution of the translation error (mm) over all trials, one line per
 /// solver: for a campaign over seeds alone, where there is no key to plot against.
 pub fn error_cdf(path: &Path, trials: &[TrialResult]) -> Result<(), OutputError> {
-    draw_cdf(path, trials).map_err(|e| plot_error(path, e))
-}
-
-fn draw_cdf(path: &Path, trials: &[TrialResult]) -> Result<(), Box<dyn std::error::Error>> {
-    register_font();
-    let series: Vec<Vec<f64>> = SOLVERS
+    let series: Vec<(String, Vec<f64>)> = SOLVERS
         .iter()
         .map(|s| {
-            let mut v: Vec<f64> = trials.iter().filter_map(|t| t.solvers.get(s).map(|e| e.translation_mm)).collect();
-            v.sort_by(f64::total_cmp);
-            v
+            let v = trials.iter().filter_map(|t| t.solvers.get(s).map(|e| e.translation_mm)).collect();
+            (s.name().to_string(), v)
         })
         .collect();
-    let x1 = series.iter().filter_map(|v| v.last().copied()).fold(0.0, f64::max).max(1e-3) * 1.05;
-    let root = BitMapBackend::new(path, (900, 560)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(format!("Calibration translation error over {} trials", trials.len()), ("sans-serif", 22))
-        .margin(16)
-        .x_label_area_size(44)
-        .y_label_area_size(64)
-        .build_cartesian_2d(0.0..x1, 0.0..1.0)?;
-    chart
-        .configure_mesh()
-        .x_desc("translation error (mm)")
-        .y_desc("fraction of trials with at most this error")
-        .draw()?;
-    for (i, (s, v)) in SOLVERS.iter().zip(&series).enumerate() {
-        let c = COLORS[i];
-        let n = v.len().max(1) as f64;
-        let steps = v.iter().enumerate().flat_map(|(k, x)| [(*x, k as f64 / n), (*x, (k + 1) as f64 / n)]);
-        chart
-            .draw_series(LineSeries::new(steps, c.stroke_width(2)))?
-            .label(s.name())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
-    }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()?;
-    root.present()?;
-    Ok(())
+    let title = format!("Calibration translation error over {} trials", trials.len());
+    draw_cdfs(path, &title, &series).map_err(|e| plot_error(path, e))
 }
 
 /// The distributions of the refined translation error (mm) of several campaigns, one line
 /// each (`(label, errors)`), for `stress compare`.
 pub fn compare_cdf(path: &Path, series: &[(String, Vec<f64>)]) -> Result<(), OutputError> {
-    draw_compare(path, series).map_err(|e| plot_error(path, e))
+    draw_cdfs(path, "Refined translation error by campaign", series).map_err(|e| plot_error(path, e))
 }
 
-fn draw_compare(path: &Path, series: &[(String, Vec<f64>)]) -> Result<(), Box<dyn std::error::Error>> {
+/// Empirical distributions of translation errors (mm), one labelled line each.
+fn draw_cdfs(path: &Path, title: &str, series: &[(String, Vec<f64>)]) -> Result<(), Box<dyn std::error::Error>> {
     register_font();
     let x1 = series.iter().flat_map(|(_, v)| v.iter().copied()).fold(0.0, f64::max).max(1e-3) * 1.05;
     let root = BitMapBackend::new(path, (900, 560)).into_drawing_area();
     root.fill(&WHITE)?;
     let mut chart = ChartBuilder::on(&root)
-        .caption("Refined translation error by campaign", ("sans-serif", 22))
+        .caption(title, ("sans-serif", 22))
         .margin(16)
         .x_label_area_size(44)
         .y_label_area_size(64)
