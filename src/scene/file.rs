@@ -178,6 +178,10 @@ pub struct ControllerFile {
     /// `float_*` stiffnesses, mapped to joint torques through the Jacobian at every step).
     #[serde(default)]
     pub soft_float: SoftFloatKind,
+    /// How B floats once the grooves have seated the probe (default: as `soft_float`): its
+    /// reference moves to the seated pose and it holds there in this mode until the readings.
+    #[serde(default)]
+    pub seated_float: Option<SoftFloatKind>,
     /// Cartesian float: translational stiffness along the gripper's x, y, z (N/m).
     #[serde(default)]
     pub float_stiffness_n_per_m: Option<[f64; 3]>,
@@ -270,9 +274,19 @@ pub struct SensorsFile {
 #[serde(deny_unknown_fields)]
 pub struct DisturbanceFile {
     /// Force (N), applied at the clasp centre (gripper) or the probe centre (probe).
+    #[serde(default)]
     pub force_n: f64,
+    /// Instead: the force as this fraction of the clasp's capacity along the load's direction
+    /// (`handclasp::gripper`; needs `direction_gripper` along one clasp axis).
+    #[serde(default)]
+    pub capacity_fraction: Option<f64>,
     /// Direction in the world of the force, the torque and A's shift (normalised here).
-    pub direction_world: [f64; 3],
+    #[serde(default)]
+    pub direction_world: Option<[f64; 3]>,
+    /// Instead: the direction in B's clasp frame (x, y closing, z along the tool) at the moment
+    /// the load starts, fixed in the world from then on (not with `a_shift_mm`).
+    #[serde(default)]
+    pub direction_gripper: Option<[f64; 3]>,
     /// What is pushed: "gripper" (B's clasp centre, the default) or "probe" (A's probe).
     #[serde(default)]
     pub on: Option<super::Pushed>,
@@ -287,6 +301,9 @@ pub struct DisturbanceFile {
     /// over this long (s) and stays (a pull-out ramp), then the clasp settles again.
     #[serde(default)]
     pub ramp_s: Option<f64>,
+    /// After a ramp: the full load is held this long (s) before the clasp settles again.
+    #[serde(default)]
+    pub hold_s: Option<f64>,
     /// A moves its probe this far (mm) along `direction_world` once the clasp has settled
     /// (a joint move of at least 0.3 s), then it settles again.
     #[serde(default)]

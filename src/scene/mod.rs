@@ -171,6 +171,8 @@ pub struct Controller {
     pub arm_damping: f64,
     /// How B floats.
     pub soft_float: SoftFloat,
+    /// How B floats once the probe is seated (its reference then moved to the seated pose).
+    pub seated_float: SoftFloat,
     /// Soft-float stiffness scale.
     pub soft_float_scale: f64,
     /// Soft-float damping scale.
@@ -327,11 +329,24 @@ pub enum Pushed {
     Probe,
 }
 
-/// A load while clasped (world frame), to provoke slip.
+/// The frame a disturbance's direction is given in.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LoadFrame {
+    /// The world.
+    #[default]
+    World,
+    /// B's clasp frame at the moment the load starts (then fixed in the world).
+    Gripper,
+}
+
+/// A load while clasped, to provoke slip.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Disturbance {
     /// The body pushed.
     pub on: Pushed,
+    /// The frame of `force_n`, `torque_nm` (A's shift is always in the world).
+    pub frame: LoadFrame,
     /// Force (N) at its centre.
     pub force_n: Vector3<f64>,
     /// Torque (N m).
@@ -340,6 +355,8 @@ pub struct Disturbance {
     pub impulse_s: Option<f64>,
     /// `Some(t)`: once settled, the load grows from zero over `t` seconds and stays.
     pub ramp_s: Option<f64>,
+    /// After a ramp, the full load is held this long (s) before the clasp settles again.
+    pub hold_s: f64,
     /// A's probe moves this far while clasped (m).
     pub a_shift_m: Vector3<f64>,
 }
@@ -737,25 +754,28 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
         gravity: Vector3::from(p.gravity_m_s2),
     };
     let k = &f.controller;
-    let soft_float = match k.soft_float {
-        file::SoftFloatKind::Joint => SoftFloat::Joint,
-        file::SoftFloatKind::Cartesian => {
-            let stiffness = |key: &str, v: Option<[f64; 3]>| -> Result<Vector3<f64>, SceneError> {
-                let field = format!("controller.{key}");
-                let v = v.ok_or_else(|| c.err(&field, "required with soft_float = \"cartesian\""))?;
-                for x in v {
-                    c.non_negative(&field, x)?;
+    let float_of = |kind: file::SoftFloatKind| -> Result<SoftFloat, SceneError> {
+        Ok(match kind {
+            file::SoftFloatKind::Joint => SoftFloat::Joint,
+            file::SoftFloatKind::Cartesian => {
+                let stiffness = |key: &str, v: Option<[f64; 3]>| -> Result<Vector3<f64>, SceneError> {
+                    let field = format!("controller.{key}");
+                    let v = v.ok_or_else(|| c.err(&field, "required with soft_float = \"cartesian\""))?;
+                    for x in v {
+                        c.non_negative(&field, x)?;
+                    }
+                    Ok(Vector3::from(v))
+                };
+                SoftFloat::Cartesian {
+                    translation_n_per_m: stiffness("float_stiffness_n_per_m", k.float_stiffness_n_per_m)?,
+                    rotation_nm_per_rad: stiffness("float_stiffness_nm_per_rad", k.float_stiffness_nm_per_rad)?,
                 }
-                Ok(Vector3::from(v))
-            };
-            SoftFloat::Cartesian {
-                translation_n_per_m: stiffness("float_stiffness_n_per_m", k.float_stiffness_n_per_m)?,
-                rotation_nm_per_rad: stiffness("float_stiffness_nm_per_rad", k.float_stiffness_nm_per_rad)?,
             }
-        }
+        })
     };
     let controller = Controller {
-        soft_float,
+        soft_float: float_of(k.soft_float)?,
+        seated_float: float_of(k.seated_float.unwrap_or(k.soft_float))?,
         arm_stiffness: c.positive("controller.arm_stiffness", k.arm_stiffness)?,
         arm_damping: c.non_negative("controller.arm_damping", k.arm_damping)?,
         soft_float_scale: c.positive("controller.soft_float_scale", k.soft_float_scale)?,
@@ -809,10 +829,22 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
     let disturbance = match &f.disturbance {
         None => Disturbance::default(),
         Some(d) => {
-            c.finite("disturbance.direction_world", &d.direction_world)?;
-            let dir = Vector3::from(d.direction_world);
+            let (field, direction, frame) = match (d.direction_world, d.direction_gripper) {
+                (Some(v), None) => ("disturbance.direction_world", v, LoadFrame::World),
+                (None, Some(v)) => ("disturbance.direction_gripper", v, LoadFrame::Gripper),
+                (Some(_), Some(_)) => {
+                    return Err(
+                        c.err("disturbance.direction_gripper", "give direction_world or direction_gripper, not both")
+                    );
+                }
+                (None, None) => {
+                    return Err(c.err("disturbance.direction_world", "needs direction_world or direction_gripper"));
+                }
+            };
+            c.finite(field, &direction)?;
+            let dir = Vector3::from(direction);
             if dir.norm() < 1e-9 {
-                return Err(c.err("disturbance.direction_world", "must not be the zero vector"));
+                return Err(c.err(field, "must not be the zero vector"));
             }
             let dir = dir.normalize();
             let on = d.on.unwrap_or_default();
@@ -823,10 +855,39 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
             if ramp > 0.0 && duration > 0.0 {
                 return Err(c.err("disturbance.ramp_s", "a load is a knock (duration_s) or a ramp (ramp_s), not both"));
             }
+            let hold_s = c.non_negative("disturbance.hold_s", d.hold_s.unwrap_or(0.0))?;
+            if hold_s > 0.0 && ramp == 0.0 {
+                return Err(c.err("disturbance.hold_s", "holds the load after a ramp: set ramp_s too"));
+            }
+            if shift > 0.0 && frame == LoadFrame::Gripper {
+                return Err(c.err("disturbance.a_shift_mm", "A's shift is planned in the world: use direction_world"));
+            }
+            let force = match d.capacity_fraction {
+                None => c.non_negative("disturbance.force_n", d.force_n)?,
+                Some(fraction) => {
+                    let fraction = c.non_negative("disturbance.capacity_fraction", fraction)?;
+                    if d.force_n != 0.0 {
+                        return Err(
+                            c.err("disturbance.capacity_fraction", "give force_n or capacity_fraction, not both")
+                        );
+                    }
+                    let axis = (0..3).filter(|&i| dir[i].abs() > 1e-9).collect::<Vec<_>>();
+                    if frame != LoadFrame::Gripper || axis.len() != 1 {
+                        return Err(c.err(
+                            "disturbance.capacity_fraction",
+                            "needs direction_gripper along one clasp axis ([1, 0, 0], [0, -1, 0], ...)",
+                        ));
+                    }
+                    let mu = f.physics.finger_friction * f.physics.probe_friction;
+                    fraction * crate::gripper::clasp_capacity_n(f.controller.grip_force_n, mu)[axis[0]]
+                }
+            };
             Disturbance {
                 ramp_s: (ramp > 0.0).then_some(ramp),
+                hold_s,
+                frame,
                 on,
-                force_n: dir * c.non_negative("disturbance.force_n", d.force_n)?,
+                force_n: dir * force,
                 torque_nm: dir * torque,
                 impulse_s: (duration > 0.0).then_some(duration),
                 a_shift_m: dir * shift,

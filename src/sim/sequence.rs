@@ -17,7 +17,7 @@ use super::cell::{Cell, Which};
 use super::events::{Event, Observer, Phase};
 use super::truth::{ClaspTruth, clasp_frame, grip_force, probe_centre};
 use crate::plan::{ClaspPlan, Trajectory, joint_move, plan_b, smoothstep};
-use crate::scene::{OnFailure, Pushed, Scene};
+use crate::scene::{Controller, LoadFrame, OnFailure, Pushed, Scene};
 
 /// Why a clasp failed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -341,7 +341,18 @@ impl<O: Observer> Runner<'_, O> {
     ) -> Result<(), (FailureKind, String)> {
         let speed = scene.motion.speed_scale;
         let d = &scene.disturbance;
-        let load = |until_s, ramp| Load { on: d.on, force: d.force_n, torque: d.torque_nm, until_s, ramp };
+        // a direction in the clasp frame is taken where the clasp is when the load starts
+        let to_world = match d.frame {
+            LoadFrame::World => nalgebra::UnitQuaternion::identity(),
+            LoadFrame::Gripper => clasp_frame(self.cell).rotation,
+        };
+        let load = |until_s, ramp| Load {
+            on: d.on,
+            force: to_world * d.force_n,
+            torque: to_world * d.torque_nm,
+            until_s,
+            ramp,
+        };
         match phase {
             Phase::MoveA => {
                 let a_move = joint_move(self.cell.a.command(), &plan.q_a, &self.cell.a.nominal.chain, speed);
@@ -381,6 +392,15 @@ impl<O: Observer> Runner<'_, O> {
                     self.load = Some(load(None, None));
                 }
                 self.settle(scene)?;
+                // seated: the float's reference moves to where B now is (bumpless: its
+                // command becomes its encoders' reading), so that the float's spring no
+                // longer presses the probe into one side of the grooves; B holds there in its
+                // seated float mode, and the clasp settles again
+                let here = self.cell.b.q_encoder(&self.cell.world);
+                self.cell.b.set_command(&here);
+                let seated = Controller { soft_float: scene.controller.seated_float, ..scene.controller.clone() };
+                self.cell.set_soft_float(&seated, true);
+                self.settle(scene)?;
             }
             Phase::Disturb => {
                 if d.loads()
@@ -393,7 +413,7 @@ impl<O: Observer> Runner<'_, O> {
                 {
                     self.load = Some(load(None, Some((self.cell.time_s, t))));
                     let dt = self.cell.world.integration_parameters.dt as f64;
-                    for _ in 0..(t / dt).ceil() as usize {
+                    for _ in 0..((t + d.hold_s) / dt).ceil() as usize {
                         self.step()?;
                     }
                 }

@@ -56,3 +56,15 @@ pub fn grip_force(cell: &Cell) -> f64 {
         .sum::<f64>()
         / cell.b.fingers.len().max(1) as f64
 }
+
+/// The probe centre in each finger body's frame (m): what moves when the probe slides on
+/// the fingers, unlike the clasp frame, which the fingers move in along their joints.
+pub fn probe_in_fingers(cell: &Cell) -> Vec<Point3<f64>> {
+    let probe = probe_centre(cell);
+    cell.b
+        .fingers
+        .iter()
+        .filter_map(|f| cell.world.bodies.get(f.bodies.0))
+        .map(|b| super::convert::pose_to_na(b.position()).inverse() * probe)
+        .collect()
+}
