@@ -66,3 +66,30 @@ fn the_stress_table_is_checked_with_the_scene() {
     let e = load_scene(&p, &[]).unwrap_err().to_string();
     assert!(e.starts_with(&format!("{}:{line}:", p.display())) && e.contains("trails"), "{e}");
 }
+
+#[test]
+fn a_load_in_the_clasp_frame_is_sized_by_the_clasp_capacity_and_checked() {
+    // 0.5 of the predicted capacity along +z at the default grip (8 N) and friction
+    // (0.5 x 0.3): 0.5 x 12.52 N, in the clasp frame
+    let from = "direction_world = [0.0, 0.0, -1.0]";
+    let p = edited("capacity.toml", from, "direction_gripper = [0.0, 0.0, 1.0]");
+    let s = load_scene(&p, &set(&[("disturbance.force_n", "0.0")])).unwrap();
+    assert_eq!(s.disturbance.frame, handclasp::scene::LoadFrame::Gripper);
+    assert_eq!(s.disturbance.force_n, nalgebra::Vector3::zeros());
+    let text = std::fs::read_to_string(&p).unwrap().replace("force_n = 0.0", "capacity_fraction = 0.5");
+    std::fs::write(&p, text).unwrap();
+    let s = load_scene(&p, &[]).unwrap();
+    let capacity = handclasp::gripper::clasp_capacity_n(8.0, 0.15)[2];
+    assert!((s.disturbance.force_n.z - 0.5 * capacity).abs() < 1e-12, "{:?}", s.disturbance.force_n);
+    // refused: a fraction along no single axis, both directions, a hold without a ramp
+    for (key, value, field) in [
+        ("disturbance.direction_gripper", "[1.0, 0.0, 1.0]", "disturbance.capacity_fraction"),
+        ("disturbance.hold_s", "2.0", "disturbance.hold_s"),
+    ] {
+        let e = load_scene(&p, &set(&[(key, value)])).unwrap_err().to_string();
+        assert!(e.contains(&format!("{field}:")), "{key}: {e}");
+    }
+    let both = edited("both.toml", from, &format!("{from}\ndirection_gripper = [0.0, 0.0, 1.0]"));
+    let e = load_scene(&both, &[]).unwrap_err().to_string();
+    assert!(e.contains("disturbance.direction_gripper:") && e.contains("not both"), "{e}");
+}

@@ -428,11 +428,16 @@ fn too_few_surviving_clasps_exit_1_naming_each_failure() {
 
 #[test]
 fn validate_compares_the_physics_with_mechanics() {
-    // `handclasp validate` at the default scene's physics (about 4 s). What it finds today:
+    // `handclasp validate` at the default scene's physics (about 12 s). What it finds today:
     // the block obeys Coulomb (onset within 10% of mu m g, hold drift under 1 um/s) and B's
     // Cartesian float deflects as 1/K_t along each gripper axis (10%); the contacts carry
-    // the commanded grip force to 0.6% (5% allowed); the block pressed by a multibody finger
-    // starts sliding 4.3% above mu (m g + 2 N) (10% allowed). Every experiment passes, so exit 0.
+    // the commanded grip force to 1% (5% allowed); the block pressed by a multibody finger
+    // starts sliding 4.3% above mu (m g + 2 N) (10% allowed). The clasp: along +-x and -z the
+    // probe slips within 2% of the predicted capacity (12.5 N) and holds still at 80% of it;
+    // a probe started 3 mm off centre comes to rest within 0.04 mm of it, in the time the
+    // float's and the fingers' damping predict (within 20%). Along -y and +z it slips at half
+    // the capacity or less (friction locked in by the seating; README "Validate"), so those
+    // rows fail and so does the command: exit 1.
     let dir = scratch("validate");
     let json = dir.join("validate.json");
     let out = handclasp(&["validate", "scenes/default.toml", "--json", json.to_str().unwrap()]);
@@ -446,7 +451,7 @@ fn validate_compares_the_physics_with_mechanics() {
             .find(|e| e["name"] == name && e["axis"].as_str() == axis)
             .unwrap_or_else(|| panic!("{name} {axis:?} missing: {stdout}"))
     };
-    assert_eq!(experiments.len(), 7, "{stdout}");
+    assert_eq!(experiments.len(), 23, "{stdout}");
     for (name, axis) in [
         ("block-slip-onset", None),
         ("finger-slip-onset", None),
@@ -454,13 +459,29 @@ fn validate_compares_the_physics_with_mechanics() {
         ("float-compliance", Some("x")),
         ("float-compliance", Some("y")),
         ("float-compliance", Some("z")),
+        ("clasp-pull-out", Some("+x")),
+        ("clasp-pull-out", Some("-x")),
+        ("clasp-pull-out", Some("-z")),
+        ("clasp-hold-drift", Some("+x")),
+        ("clasp-hold-drift", Some("-x")),
+        ("clasp-hold-drift", Some("+y")),
+        ("clasp-hold-drift", Some("-z")),
+        ("clasp-centring", Some("x")),
+        ("clasp-centring", Some("z")),
+        ("clasp-centring-time", Some("x")),
+        ("clasp-centring-time", Some("z")),
     ] {
         assert_eq!(find(name, axis)["pass"], true, "{name} {axis:?}: {stdout}");
     }
     let grip = find("grip-force", None);
     assert_eq!(grip["pass"], true, "{stdout}");
     assert_eq!(grip["predicted"].as_f64(), Some(8.0));
-    assert_eq!(out.status.code(), Some(0), "{stdout}");
+    for e in experiments {
+        assert!(e["measured"].as_f64().is_some_and(f64::is_finite), "{e}");
+    }
+    // the exit code says whether every row passed
+    let all = experiments.iter().all(|e| e["pass"] == true);
+    assert_eq!(out.status.code(), Some(if all { 0 } else { 1 }), "{stdout}");
 }
 
 #[test]

@@ -123,6 +123,7 @@ pub fn validate(scene: &Scene) -> Result<Report, SimError> {
     experiments.push(grip_force(scene)?);
     experiments.extend(float_compliance(scene)?);
     experiments.extend(clasp_load_experiments(scene)?);
+    experiments.extend(clasp_centring(scene)?);
     Ok(Report { scene: scene.name.clone(), experiments })
 }
 
@@ -637,4 +638,133 @@ fn hold_drift_um_s(samples: &[LoadSample], from_s: f64, to_s: f64) -> f64 {
         }
         _ => f64::NAN,
     }
+}
+
+/// Where the probe ends up when it starts off centre (see [`clasp_centring`]).
+#[derive(Default)]
+struct CentringTrace {
+    float_start_s: Option<f64>,
+    centred_s: Option<f64>,
+    rest_m: Option<Vector3<f64>>,
+}
+
+impl Observer for CentringTrace {
+    fn step(&mut self, cell: &Cell) {
+        if let (Some(t0), None) = (self.float_start_s, self.centred_s) {
+            let probe = (clasp_frame(cell).inverse() * probe_centre(cell)).coords;
+            if probe.norm() < CENTRED_M {
+                self.centred_s = Some(cell.time_s - t0);
+            }
+        }
+    }
+
+    fn event(&mut self, cell: &Cell, event: &Event) {
+        match event {
+            Event::Phase { phase: Phase::Float, .. } if self.float_start_s.is_none() => {
+                self.float_start_s = Some(cell.time_s);
+            }
+            Event::Read(record) if self.rest_m.is_none() => {
+                self.rest_m = Some(record.truth.misalignment_in_clasp_m);
+            }
+            _ => {}
+        }
+    }
+}
+
+/// Within this distance of the clasp centre the probe counts as centred (m).
+const CENTRED_M: f64 = 0.1e-3;
+
+/// The offset the probe starts at in the open gripper in `clasp-centring` (m).
+const CENTRING_OFFSET_M: f64 = 3e-3;
+
+/// `clasp-centring` (clasp axes x and z, across the two grooves): the scene's first clasp
+/// with B aimed 3 mm off the probe along the axis (no approach error and no kinematic errors,
+/// so that the offset is exactly that), the fingers closed, B floating. Two results per axis:
+///
+/// - where the probe comes to rest (mm from the clasp centre): the groove that crosses the
+///   axis pushes the ball toward its centre with `F (1 - mu) / (1 + mu)` while the ball slides
+///   on one of its walls (the wedge with friction against the motion), against the other
+///   finger's groove friction `sqrt 2 mu F` and the float's spring `k d`. While that force
+///   is positive the ball is pulled all the way in, until both walls touch: it rests at the
+///   centre. Predicted 0, to 0.05 mm (what the contacts' softness and the fingers' weight
+///   leave at a seated clasp: the default cell's misalignment median is 0.029 mm);
+/// - how long the float takes to bring it within 0.1 mm of the centre (s, `clasp-centring-time`):
+///   the net force against the damping of the motion, `d (D + c_f) / F_net`, where
+///   `D = 1 / (e^T J C^-1 J^T e)` is the float's damping along the axis from B's joint
+///   dampers `C` (the Cartesian float: its joint motors are pure dampers), `c_f` the fingers'
+///   servo damping (the centring finger rides its 45 degree wall, so it moves along its joint
+///   as fast as the gripper moves along the axis), and `F_net` the force above with the
+///   spring at its mean `k d / 2`; 25% (the arm's inertia, a time constant of a few
+///   hundredths of a second, is left out). Only for the Cartesian float.
+fn clasp_centring(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
+    let mut out = Vec::new();
+    let mu = scene.physics.finger_friction * scene.physics.probe_friction;
+    let grip = scene.controller.grip_force_n;
+    let drive = grip * (1.0 - mu) / (1.0 + mu) - std::f64::consts::SQRT_2 * mu * grip;
+    for (k, axis) in [(0, "x"), (2, "z")] {
+        let mut one = scene.clone();
+        one.motion.retries = 0;
+        one.sensors.kinematic_errors = false;
+        one.nominal_base_a_from_base_b = one.truth_base_a_from_base_b();
+        one.disturbance = Disturbance::default();
+        let mut cell = Cell::new(&one)?;
+        let model_err = |e: String| SimError::Model { robot: "B".into(), message: e };
+        let plans = plan_all(&cell.a.nominal, &cell.b.nominal, &one).map_err(|e| model_err(e.to_string()))?;
+        let Some(mut plan) = plans.first().cloned() else {
+            return Err(model_err("the scene plans no clasp".into()));
+        };
+        // B aims its clasp centre at the probe less the offset: the probe then sits at +offset
+        // along the axis in the open gripper
+        let flip = nalgebra::UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
+        let clasp_in_a = plan.probe_in_a.rotation * flip;
+        let offset = Vector3::ith(k, CENTRING_OFFSET_M);
+        let mut aim = plan.probe_in_a;
+        aim.translation.vector -= clasp_in_a * offset;
+        let margin = 0.5 * one.limits.limit_margin_rad;
+        let b = crate::plan::plan_b(
+            &cell.b.nominal.chain,
+            &one,
+            &aim,
+            &one.nominal_base_a_from_base_b,
+            &plan.q_b_far,
+            margin,
+        )
+        .map_err(model_err)?;
+        plan.q_b_far = b.q_far;
+        plan.q_b_standoff = b.q_standoff;
+        plan.approach = b.approach;
+        let mut trace = CentringTrace::default();
+        let _ = run_clasps(&mut cell, &one, std::slice::from_ref(&plan), &mut trace);
+        let rest_mm = trace.rest_m.map_or(f64::NAN, |m| m.norm() * 1e3);
+        out.push(Experiment::new("clasp-centring", Some(axis), rest_mm, 0.0, "mm", 0.05, ToleranceKind::Absolute));
+        if let SoftFloat::Cartesian { translation_n_per_m, .. } = scene.controller.soft_float {
+            let spring = translation_n_per_m[k] * CENTRING_OFFSET_M / 2.0;
+            let q = plan.q_b_clasp().to_vec();
+            let chain = &cell.b.nominal.chain;
+            let j = chain.jacobian(&q);
+            let c = scene.controller.arm_damping * scene.controller.soft_float_damping_scale;
+            let e = chain.base_from_tip(&q).rotation * Vector3::ith(k, 1.0);
+            let mobility = (0..q.len())
+                .map(|i| {
+                    let lin: Vector3<f64> = j.fixed_view::<3, 1>(0, i).into_owned();
+                    lin.dot(&e).powi(2) / c
+                })
+                .sum::<f64>();
+            // the centring finger rides its groove's wall at 45 degrees: it moves along its
+            // joint as fast as the gripper moves along the axis, against its servo's damping
+            let damping = 1.0 / mobility + scene.controller.finger_sync_damping;
+            let predicted = CENTRING_OFFSET_M * damping / (drive - spring);
+            let measured = trace.centred_s.unwrap_or(f64::NAN);
+            out.push(Experiment::new(
+                "clasp-centring-time",
+                Some(axis),
+                measured,
+                predicted,
+                "s",
+                0.25,
+                ToleranceKind::Relative,
+            ));
+        }
+    }
+    Ok(out)
 }
