@@ -432,7 +432,8 @@ fn validate_compares_the_physics_with_mechanics() {
     // the block obeys Coulomb (onset within 10% of mu m g, hold drift under 1 um/s) and B's
     // Cartesian float deflects as 1/K_t along each gripper axis (10%); the contacts carry
     // the commanded grip force to 1% (5% allowed); the block pressed by a multibody finger
-    // starts sliding 4.3% above mu (m g + 2 N) (10% allowed). The clasp: along +-x and -z the
+    // starts sliding 4.3% above mu (m g + 2 N) (10% allowed); one V-groove finger on a
+    // carriage opens at 1.1% above Coulomb's wedge F (1 + mu) / (1 - mu). The clasp: along +-x and -z the
     // probe slips within 2% of the predicted capacity (12.5 N) and holds still at 80% of it;
     // a probe started 3 mm off centre comes to rest within 0.04 mm of it, in the time the
     // float's and the fingers' damping predict (within 20%). Along -y and +z it slips at half
@@ -451,10 +452,11 @@ fn validate_compares_the_physics_with_mechanics() {
             .find(|e| e["name"] == name && e["axis"].as_str() == axis)
             .unwrap_or_else(|| panic!("{name} {axis:?} missing: {stdout}"))
     };
-    assert_eq!(experiments.len(), 23, "{stdout}");
+    assert_eq!(experiments.len(), 24, "{stdout}");
     for (name, axis) in [
         ("block-slip-onset", None),
         ("finger-slip-onset", None),
+        ("finger-wedge-onset", None),
         ("block-hold-drift", None),
         ("float-compliance", Some("x")),
         ("float-compliance", Some("y")),

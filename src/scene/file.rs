@@ -155,6 +155,10 @@ pub struct PhysicsFile {
     pub dt_s: f64,
     /// Solver iterations per step.
     pub solver_iterations: usize,
+    /// Gauss-Seidel passes per solver iteration (Rapier's `num_internal_pgs_iterations`,
+    /// default 1).
+    #[serde(default)]
+    pub pgs_iterations: Option<usize>,
     /// Contact softness natural frequency (Hz): higher is stiffer (less penetration).
     pub contact_natural_frequency_hz: f64,
     /// Friction coefficient of the finger pads against the probe.

@@ -152,6 +152,8 @@ pub struct Physics {
     pub dt_s: f64,
     /// Solver iterations.
     pub solver_iterations: usize,
+    /// Gauss-Seidel passes per solver iteration.
+    pub pgs_iterations: usize,
     /// Contact natural frequency (Hz).
     pub contact_natural_frequency_hz: f64,
     /// Finger friction.
@@ -747,6 +749,13 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
     let physics = Physics {
         dt_s: dt,
         solver_iterations: p.solver_iterations,
+        pgs_iterations: match p.pgs_iterations {
+            Some(n) if n == 0 || n > 64 => {
+                return Err(c.err("physics.pgs_iterations", format!("{n} is not in 1..=64")));
+            }
+            Some(n) => n,
+            None => 1,
+        },
         contact_natural_frequency_hz: c
             .positive("physics.contact_natural_frequency_hz", p.contact_natural_frequency_hz)?,
         finger_friction: c.non_negative("physics.finger_friction", p.finger_friction)?,

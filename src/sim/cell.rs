@@ -325,6 +325,7 @@ pub fn world_for(p: &crate::scene::Physics) -> PhysicsWorld {
     world.integration_parameters.contact_softness.natural_frequency = p.contact_natural_frequency_hz as f32;
     // contact distances are read back: no stale recycled contacts
     world.integration_parameters.contact_recycling = false;
+    world.integration_parameters.num_internal_pgs_iterations = p.pgs_iterations;
     world
 }
 

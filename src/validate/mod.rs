@@ -120,6 +120,7 @@ impl Report {
 pub fn validate(scene: &Scene) -> Result<Report, SimError> {
     let mut experiments = block_experiments(scene);
     experiments.push(finger_slip_onset(scene));
+    experiments.push(finger_wedge_onset(scene));
     experiments.push(grip_force(scene)?);
     experiments.extend(float_compliance(scene)?);
     experiments.extend(clasp_load_experiments(scene)?);
@@ -251,6 +252,82 @@ fn finger_slip_onset(scene: &Scene) -> Experiment {
         }
     });
     Experiment::new("finger-slip-onset", None, onset, capacity, "N", 0.10, ToleranceKind::Relative)
+}
+
+/// `finger-wedge-onset`: one of the clasp's V-groove fingers (finger 1's two walls at 45
+/// degrees, as in `robots/gripper.urdf`) on a prismatic joint, pushed onto a fixed 30 mm
+/// ball with the scene's grip force `F` as a force pair with its carriage; the carriage, on
+/// a prismatic joint across the groove (a multibody chain: fixed root, 1 kg carriage, 0.05 kg
+/// finger), is pushed with a ramp to 1.5 times the wedge's capacity over 12 s. The ball can
+/// only leave by sliding up one wall while the finger opens against `F`: Coulomb's wedge
+/// holds until `F (1 + mu) / (1 - mu)`; the onset (the push when the finger has opened by
+/// 50 um) against it; 10%. The clasp's pull-out across a groove adds the other
+/// finger's friction to this.
+fn finger_wedge_onset(scene: &Scene) -> Experiment {
+    let mu = scene.physics.finger_friction * scene.physics.probe_friction;
+    let grip = scene.controller.grip_force_n;
+    let capacity = if mu < 1.0 { grip * (1.0 + mu) / (1.0 - mu) } else { f64::INFINITY };
+    let mut w = world_for(&scene.physics);
+    let ball = w.insert_body(RigidBodyBuilder::fixed());
+    w.insert_collider(
+        ColliderBuilder::ball(0.015)
+            .friction(scene.physics.probe_friction as f32)
+            .friction_combine_rule(CoefficientCombineRule::Multiply),
+        Some(ball),
+    );
+    let root = w.insert_body(RigidBodyBuilder::fixed());
+    let carriage = w.insert_body(
+        RigidBodyBuilder::dynamic()
+            .additional_mass_properties(MassProperties::new(Vec3::ZERO, 1.0, Vec3::splat(1e-3)))
+            .can_sleep(false),
+    );
+    // the finger 1 mm open; its walls touch the centred ball at y = 0
+    let finger = w.insert_body(RigidBodyBuilder::dynamic().translation(Vec3::new(0.0, 0.001, 0.0)).can_sleep(false));
+    // the walls 18 mm from the groove's axis at 45 degrees: 0.018 / sqrt 2 along x and y
+    let offset = (0.018 / std::f64::consts::SQRT_2) as f32;
+    for (x, angle) in [(offset, -std::f32::consts::FRAC_PI_4), (-offset, std::f32::consts::FRAC_PI_4)] {
+        w.insert_collider(
+            ColliderBuilder::cuboid(0.018, 0.003, 0.02)
+                .position(Pose::from_parts(Vec3::new(x, offset, 0.0), Rotation::from_rotation_z(angle)))
+                .mass(0.025)
+                .friction(scene.physics.finger_friction as f32)
+                .friction_combine_rule(CoefficientCombineRule::Multiply),
+            Some(finger),
+        );
+    }
+    w.multibody_joints.insert(root, carriage, PrismaticJointBuilder::new(Vec3::X), true);
+    w.multibody_joints.insert(
+        carriage,
+        finger,
+        PrismaticJointBuilder::new(Vec3::Y).local_anchor2(Vec3::new(0.0, -0.001, 0.0)),
+        true,
+    );
+    let dt = scene.physics.dt_s;
+    let settle = (1.0 / dt) as usize;
+    let ramp = (12.0 / dt) as usize;
+    let mut y0 = 0.0;
+    let mut onset = f64::NAN;
+    for k in 0..settle + ramp {
+        let load = if k < settle { 0.0 } else { 1.5 * capacity * (k - settle) as f64 / ramp as f64 };
+        let press = Vector3::new(0.0, -grip, 0.0);
+        for (b, f) in [(finger, press), (carriage, -press + Vector3::new(load, 0.0, 0.0))] {
+            if let Some(b) = w.bodies.get_mut(b) {
+                b.reset_forces(true);
+                b.add_force(vec_to_glam(&f), true);
+            }
+        }
+        w.step();
+        let y = w.bodies.get(finger).map_or(0.0, |b| b.translation().y as f64);
+        if k == settle {
+            y0 = y;
+        }
+        // the ball rides up a wall: the finger opens
+        if k > settle && y - y0 > SLIP_ONSET_M {
+            onset = load;
+            break;
+        }
+    }
+    Experiment::new("finger-wedge-onset", None, onset, capacity, "N", 0.10, ToleranceKind::Relative)
 }
 
 /// Records the finger forces along the closing axis at the first clasp's readings.
