@@ -11,7 +11,7 @@ use nalgebra::Vector3;
 use rapier3d::prelude::*;
 use serde::Serialize;
 
-use crate::plan::plan_all;
+use crate::plan::{ClaspPlan, plan_all};
 use crate::scene::{Disturbance, LoadFrame, Pushed, Scene, SoftFloat, SoftFloatJoints};
 use crate::sim::convert::{vec_to_glam, vec_to_na};
 use crate::sim::{
@@ -335,37 +335,14 @@ struct GripProbe {
     measured: Option<f64>,
 }
 
-/// The contact force of each finger on the probe along the gripper's closing axis (y, N): the
-/// normal and friction impulses of the last step over dt, resolved in the clasp frame (each
-/// contact's impulses act on its first collider: the normal one against the manifold normal,
-/// which points from the first collider to the second).
+/// The contact force of each finger on the probe along the gripper's closing axis (y, N), from
+/// [`contact_forces`].
 fn finger_closing_forces(cell: &Cell) -> Vec<f64> {
-    let dt = cell.world.integration_parameters.dt as f64;
-    // `impulse` is summed over the step's substeps; the world-space friction vector is the
-    // last substep's (its warm-start), so it is scaled up by their number (measured: the
-    // normal impulse is 4.00 times its warm-start value at 4 substeps)
-    let substeps = cell.world.integration_parameters.num_solver_iterations as f64;
-    let r = cell.b.tcp_world(&cell.world).rotation;
-    let mut per_finger = Vec::new();
-    for f in cell.b.fingers() {
-        let mut impulse = Vector3::zeros();
-        for p in cell.world.narrow_phase.contact_pairs() {
-            let (c1, c2) = (p.collider1, p.collider2);
-            let ours = (f.colliders.contains(&c1) && cell.probe_colliders.contains(&c2))
-                || (f.colliders.contains(&c2) && cell.probe_colliders.contains(&c1));
-            if !ours {
-                continue;
-            }
-            for m in p.solver_manifolds() {
-                let n = vec_to_na(m.data.normal);
-                for c in &m.points {
-                    impulse += -n * c.data.impulse as f64 + vec_to_na(c.data.warmstart_tangent_world) * substeps;
-                }
-            }
-        }
-        per_finger.push((r.inverse() * impulse).y.abs() / dt);
-    }
-    per_finger
+    cell.b
+        .fingers()
+        .iter()
+        .map(|f| contact_forces(cell, &f.colliders).iter().map(|(_, force)| force).sum::<Vector3<f64>>().y.abs())
+        .collect()
 }
 
 impl Observer for GripProbe {
@@ -380,16 +357,24 @@ impl Observer for GripProbe {
     }
 }
 
+/// A scene as one clasp experiment runs it (`edit` applied to a copy), its cell, and its first
+/// planned clasp.
+fn first_clasp(scene: &Scene, edit: impl FnOnce(&mut Scene)) -> Result<(Scene, Cell, ClaspPlan), SimError> {
+    let mut one = scene.clone();
+    edit(&mut one);
+    let cell = Cell::new(&one)?;
+    let model_err = |message: String| SimError::Model { robot: "B".into(), message };
+    let plans = plan_all(&cell.a.nominal, &cell.b.nominal, &one).map_err(|e| model_err(e.to_string()))?;
+    let plan = plans.into_iter().next().ok_or_else(|| model_err("the scene plans no clasp".into()))?;
+    Ok((one, cell, plan))
+}
+
 /// `grip-force`: the scene's gripper closed on the probe at its first clasp; the mean contact
 /// force of a finger along the closing axis against the commanded grip force; 5%.
 fn grip_force(scene: &Scene) -> Result<Experiment, SimError> {
-    let mut one = scene.clone();
-    one.motion.retries = 1;
-    let mut cell = Cell::new(&one)?;
-    let plans = plan_all(&cell.a.nominal, &cell.b.nominal, &one)
-        .map_err(|e| SimError::Model { robot: "B".into(), message: e.to_string() })?;
+    let (one, mut cell, plan) = first_clasp(scene, |s| s.motion.retries = 1)?;
     let mut probe = GripProbe { measured: None };
-    let _ = run_clasps(&mut cell, &one, &plans[..1.min(plans.len())], &mut probe);
+    let _ = run_clasps(&mut cell, &one, std::slice::from_ref(&plan), &mut probe);
     let measured = probe.measured.unwrap_or(f64::NAN);
     Ok(Experiment::new("grip-force", None, measured, scene.controller.grip_force_n, "N", 0.05, ToleranceKind::Relative))
 }
@@ -573,39 +558,47 @@ pub fn clasp_under_load(
     ramp_s: f64,
     hold_s: f64,
 ) -> Result<Vec<LoadSample>, SimError> {
-    let mut one = scene.clone();
-    one.motion.retries = 0;
-    one.disturbance = Disturbance {
-        on: Pushed::Gripper,
-        frame: LoadFrame::Gripper,
-        force_n: direction.normalize() * force_n,
-        torque_nm: Vector3::zeros(),
-        impulse_s: None,
-        ramp_s: Some(ramp_s),
-        hold_s,
-        a_shift_m: Vector3::zeros(),
-    };
-    let mut cell = Cell::new(&one)?;
-    let plans = plan_all(&cell.a.nominal, &cell.b.nominal, &one)
-        .map_err(|e| SimError::Model { robot: "B".into(), message: e.to_string() })?;
+    let (one, mut cell, plan) = first_clasp(scene, |one| {
+        one.motion.retries = 0;
+        one.disturbance = Disturbance {
+            on: Pushed::Gripper,
+            frame: LoadFrame::Gripper,
+            force_n: direction.normalize() * force_n,
+            torque_nm: Vector3::zeros(),
+            impulse_s: None,
+            ramp_s: Some(ramp_s),
+            hold_s,
+            a_shift_m: Vector3::zeros(),
+        };
+    })?;
     let mut trace = LoadTrace::default();
-    let _ = run_clasps(&mut cell, &one, &plans[..1.min(plans.len())], &mut trace);
+    let _ = run_clasps(&mut cell, &one, std::slice::from_ref(&plan), &mut trace);
     Ok(trace.samples)
 }
 
 /// Each touching finger-probe contact point and the force on the probe there (normal and
-/// friction), both in the clasp frame (m, N). Rapier's normal impulse is summed over the
-/// step's substeps; its world-space friction vector is the last substep's, so it is scaled
-/// by their number (measured: the normal impulse is 4.00 times its warm-start value at 4
-/// substeps).
+/// friction), both in the clasp frame (m, N).
 pub fn grip_contact_forces(cell: &Cell) -> Vec<(Vector3<f64>, Vector3<f64>)> {
+    contact_forces(cell, &cell.finger_colliders)
+}
+
+/// The contacts between the probe and the colliders `fingers`: each point and the force on the
+/// probe, in the clasp frame (m, N). Each contact's impulses act on the pair's first collider:
+/// the normal one against the manifold normal (which points from the first collider to the
+/// second), the friction one along the world-space vector Rapier keeps for the warm start. On
+/// these multibody contacts the normal impulse is summed over the step's substeps and the
+/// friction vector is the last substep's, so it is scaled by their number (measured: the
+/// normal impulse is 4.00 times its warm-start value at 4 substeps, and the forces then
+/// balance the load on the gripper to 0.1 N). A rigid-body pair's friction vector is already
+/// the whole step's: this reading is for the clasp's multibody contacts only.
+fn contact_forces(cell: &Cell, fingers: &[ColliderHandle]) -> Vec<(Vector3<f64>, Vector3<f64>)> {
     let dt = cell.world.integration_parameters.dt as f64;
     let substeps = cell.world.integration_parameters.num_solver_iterations as f64;
     let frame = clasp_frame(cell);
     let mut out = Vec::new();
     for p in cell.world.narrow_phase.contact_pairs() {
-        let probe_first = cell.probe_colliders.contains(&p.collider1) && cell.finger_colliders.contains(&p.collider2);
-        let probe_second = cell.probe_colliders.contains(&p.collider2) && cell.finger_colliders.contains(&p.collider1);
+        let probe_first = cell.probe_colliders.contains(&p.collider1) && fingers.contains(&p.collider2);
+        let probe_second = cell.probe_colliders.contains(&p.collider2) && fingers.contains(&p.collider1);
         if !(probe_first || probe_second) {
             continue;
         }
@@ -779,17 +772,13 @@ fn clasp_centring(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
     let grip = scene.controller.grip_force_n;
     let drive = grip * (1.0 - mu) / (1.0 + mu) - std::f64::consts::SQRT_2 * mu * grip;
     for (k, axis) in [(0, "x"), (2, "z")] {
-        let mut one = scene.clone();
-        one.motion.retries = 0;
-        one.sensors.kinematic_errors = false;
-        one.nominal_base_a_from_base_b = one.truth_base_a_from_base_b();
-        one.disturbance = Disturbance::default();
-        let mut cell = Cell::new(&one)?;
-        let model_err = |e: String| SimError::Model { robot: "B".into(), message: e };
-        let plans = plan_all(&cell.a.nominal, &cell.b.nominal, &one).map_err(|e| model_err(e.to_string()))?;
-        let Some(mut plan) = plans.first().cloned() else {
-            return Err(model_err("the scene plans no clasp".into()));
-        };
+        let (one, mut cell, mut plan) = first_clasp(scene, |one| {
+            one.motion.retries = 0;
+            one.sensors.kinematic_errors = false;
+            one.nominal_base_a_from_base_b = one.truth_base_a_from_base_b();
+            one.disturbance = Disturbance::default();
+        })?;
+        let model_err = |message: String| SimError::Model { robot: "B".into(), message };
         // B aims its clasp centre at the probe less the offset: the probe then sits at +offset
         // along the axis in the open gripper
         let flip = nalgebra::UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
