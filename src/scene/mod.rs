@@ -332,8 +332,7 @@ pub enum Pushed {
 }
 
 /// The frame a disturbance's direction is given in.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub enum LoadFrame {
     /// The world.
     #[default]

@@ -400,12 +400,7 @@ fn float_compliance(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
     // difference, so that a static offset of the float (the gravity model's residual) cancels
     // B floats where it works: at the first planned clasp's stand-off (its home pose is
     // close to a singularity, where the float settles too slowly to measure)
-    let q_b = {
-        let cell = Cell::new(scene)?;
-        let plans = plan_all(&cell.a.nominal, &cell.b.nominal, scene)
-            .map_err(|e| SimError::Model { robot: "B".into(), message: e.to_string() })?;
-        plans.first().map_or_else(|| scene.b.home.clone(), |p| p.q_b_standoff.clone())
-    };
+    let q_b = first_clasp(scene, |_| {})?.2.q_b_standoff;
     let deflect = |k: usize, sign: f64| -> Result<(f64, Cell, Vector3<f64>), SimError> {
         let mut cell = Cell::new(scene)?;
         let physical: Vec<f64> = q_b.iter().zip(&cell.b.zero_offsets).map(|(q, o)| q - o).collect();
