@@ -34,6 +34,12 @@ fn a_bad_value_is_reported_at_its_line_with_or_without_overrides() {
         ("plan.toml", "plan = \"random\"", "plan = \"best\"", "clasps.plan"),
         ("type.toml", "finger_friction = 0.5", "finger_friction = \"high\"", "physics.finger_friction"),
         ("pgs.toml", "pgs_iterations = 1", "pgs_iterations = 0", "physics.pgs_iterations"),
+        (
+            "stab.toml",
+            "stabilization_iterations = 0",
+            "stabilization_iterations = 9",
+            "physics.stabilization_iterations",
+        ),
     ] {
         let p = edited(name, from, to);
         let line = line_of(&p, to);

@@ -428,17 +428,19 @@ fn too_few_surviving_clasps_exit_1_naming_each_failure() {
 
 #[test]
 fn validate_compares_the_physics_with_mechanics() {
-    // `handclasp validate` at the default scene's physics (about 12 s). What it finds today:
+    // `handclasp validate` at the default scene's physics (about 11 s). What it finds today:
     // the block obeys Coulomb (onset within 10% of mu m g, hold drift under 1 um/s) and B's
     // Cartesian float deflects as 1/K_t along each gripper axis (10%); the contacts carry
     // the commanded grip force to 1% (5% allowed); the block pressed by a multibody finger
     // starts sliding 4.3% above mu (m g + 2 N) (10% allowed); one V-groove finger on a
-    // carriage opens at 1.1% above Coulomb's wedge F (1 + mu) / (1 - mu). The clasp: along +-x and -z the
-    // probe slips within 2% of the predicted capacity (12.5 N) and holds still at 80% of it;
-    // a probe started 3 mm off centre comes to rest within 0.04 mm of it, in the time the
-    // float's and the fingers' damping predict (within 20%). Along -y and +z it slips at half
-    // the capacity or less (friction locked in by the seating; README "Validate"), so those
-    // rows fail and so does the command: exit 1.
+    // carriage opens at 1.3% above Coulomb's wedge F (1 + mu) / (1 - mu). The clasp: along
+    // +-x, +-z and +y the probe slips within 3% of the predicted capacity (12.5 N; 5% above 2F
+    // along +y); a probe started 3 mm off centre comes to rest within 0.02 mm of it, in the
+    // time the float's and the fingers' damping predict (within 20%). Along -y it slips at
+    // 0.85 of 2F, and at 80% of the capacity the probe creeps at 1.4-5.9 um/s in every sense
+    // (README "Validate"), so those rows fail and so does the command: exit 1. The creep is
+    // bounded here at 10 um/s: friction locked in the wrong sense (Rapier's relaxation-pass
+    // friction, `physics.stabilization_iterations = 1`) slid the probe at 30 um/s at 80%.
     let dir = scratch("validate");
     let json = dir.join("validate.json");
     let out = handclasp(&["validate", "scenes/default.toml", "--json", json.to_str().unwrap()]);
@@ -463,17 +465,19 @@ fn validate_compares_the_physics_with_mechanics() {
         ("float-compliance", Some("z")),
         ("clasp-pull-out", Some("+x")),
         ("clasp-pull-out", Some("-x")),
+        ("clasp-pull-out", Some("+y")),
+        ("clasp-pull-out", Some("+z")),
         ("clasp-pull-out", Some("-z")),
-        ("clasp-hold-drift", Some("+x")),
-        ("clasp-hold-drift", Some("-x")),
-        ("clasp-hold-drift", Some("+y")),
-        ("clasp-hold-drift", Some("-z")),
         ("clasp-centring", Some("x")),
         ("clasp-centring", Some("z")),
         ("clasp-centring-time", Some("x")),
         ("clasp-centring-time", Some("z")),
     ] {
         assert_eq!(find(name, axis)["pass"], true, "{name} {axis:?}: {stdout}");
+    }
+    for axis in ["+x", "-x", "+y", "-y", "+z", "-z"] {
+        let drift = find("clasp-hold-drift", Some(axis))["measured"].as_f64().unwrap();
+        assert!(drift < 10.0, "clasp-hold-drift {axis}: {drift} um/s: {stdout}");
     }
     let grip = find("grip-force", None);
     assert_eq!(grip["pass"], true, "{stdout}");

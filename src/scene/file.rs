@@ -159,6 +159,11 @@ pub struct PhysicsFile {
     /// default 1).
     #[serde(default)]
     pub pgs_iterations: Option<usize>,
+    /// Rapier's unbiased relaxation passes per substep (`num_internal_stabilization_iterations`;
+    /// default 0 here, Rapier's 1). With none, friction is solved in the biased pass, with the
+    /// contacts' tangential anchor; with one or more, only in the relaxation passes.
+    #[serde(default)]
+    pub stabilization_iterations: Option<usize>,
     /// Contact softness natural frequency (Hz): higher is stiffer (less penetration).
     pub contact_natural_frequency_hz: f64,
     /// Friction coefficient of the finger pads against the probe.

@@ -154,6 +154,8 @@ pub struct Physics {
     pub solver_iterations: usize,
     /// Gauss-Seidel passes per solver iteration.
     pub pgs_iterations: usize,
+    /// Unbiased relaxation passes per substep (0: friction is solved in the biased pass).
+    pub stabilization_iterations: usize,
     /// Contact natural frequency (Hz).
     pub contact_natural_frequency_hz: f64,
     /// Finger friction.
@@ -754,6 +756,13 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
             }
             Some(n) => n,
             None => 1,
+        },
+        stabilization_iterations: match p.stabilization_iterations {
+            Some(n) if n > 8 => {
+                return Err(c.err("physics.stabilization_iterations", format!("{n} is not in 0..=8")));
+            }
+            Some(n) => n,
+            None => 0,
         },
         contact_natural_frequency_hz: c
             .positive("physics.contact_natural_frequency_hz", p.contact_natural_frequency_hz)?,

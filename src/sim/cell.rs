@@ -326,6 +326,12 @@ pub fn world_for(p: &crate::scene::Physics) -> PhysicsWorld {
     // contact distances are read back: no stale recycled contacts
     world.integration_parameters.contact_recycling = false;
     world.integration_parameters.num_internal_pgs_iterations = p.pgs_iterations;
+    // Rapier solves friction only in its unbiased relaxation passes when it has any: in the
+    // clasp (four contacts between two multibodies) the friction then stays at its seating
+    // value while a load grows, and two of the six load senses hold a third to a half of
+    // Coulomb's capacity. Without them friction is solved with the contacts' tangential
+    // anchor in the biased pass (README "Validate").
+    world.integration_parameters.num_internal_stabilization_iterations = p.stabilization_iterations;
     world
 }
 
