@@ -47,9 +47,19 @@ fn default_scene_runs_headless_within_tolerance_and_calibrate_reproduces_it() {
     for col in ["clasp", "misalignment_mm", "centring_mm", "slip_mm", "grip_force_n", "settle_s"] {
         assert!(header.contains(&col), "truth.csv lacks {col}");
     }
+    let col = |name: &str| header.iter().position(|c| *c == name).unwrap();
+    let (centring, slip) = (col("centring_mm"), col("slip_mm"));
     for line in truth.lines().skip(1) {
-        let m: f64 = line.split(',').nth(1).unwrap().parse().unwrap();
+        let f: Vec<&str> = line.split(',').collect();
+        let m: f64 = f[1].parse().unwrap();
         assert!((0.001..5.0).contains(&m), "misalignment {m} mm out of range");
+        // the contacts slide over the fingers while the grooves centre the ball: some slip at
+        // every clasp, and no more than the ball's centre moves in the clasp frame plus what
+        // the gripper's turn of about 1 mrad moves a contact on the 15 mm ball (0.02 mm). The
+        // solver's velocities, integrated, gave up to twice the centring (their sliding at
+        // rest is not motion).
+        let (c, s): (f64, f64) = (f[centring].parse().unwrap(), f[slip].parse().unwrap());
+        assert!(s > 0.0 && s <= c + 0.02, "{line}: slip {s} mm against centring {c} mm");
     }
     // the simulated readings go through the real-robot path and reproduce the estimate exactly
     let json = dir.join("again.json");

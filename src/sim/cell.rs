@@ -611,6 +611,19 @@ impl Cell {
 /// A finger-probe contact pair: both colliders' raw handle parts (index, generation).
 pub type ContactKey = (u32, u32, u32, u32);
 
+/// One finger-probe contact: the poses of its two bodies and its point and normal (world).
+#[derive(Debug, Clone, Copy)]
+pub struct ContactFrame {
+    /// The first collider's body.
+    pub body1: Isometry3<f64>,
+    /// The second collider's body.
+    pub body2: Isometry3<f64>,
+    /// The deepest contact point.
+    pub point: nalgebra::Point3<f64>,
+    /// The contact normal.
+    pub normal: Vector3<f64>,
+}
+
 /// Robot A or B.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Which {
@@ -696,10 +709,10 @@ impl Cell {
         })
     }
 
-    /// The sliding speed (m/s) at each touching finger-probe contact now: the relative
-    /// velocity of the two bodies at the deepest contact point, less its normal part, keyed
-    /// by the collider pair (raw handle parts, for a deterministic order).
-    pub fn grip_sliding_speeds(&self) -> Vec<(ContactKey, f64)> {
+    /// Each touching finger-probe contact now, keyed by the collider pair (raw handle parts,
+    /// for a deterministic order): the poses of the two colliders' bodies and the deepest
+    /// contact point and normal (world).
+    pub fn grip_contact_frames(&self) -> Vec<(ContactKey, ContactFrame)> {
         let mut out = Vec::new();
         for p in self.touching_grip_pairs() {
             let (Some(c1), Some(c2)) = (self.world.colliders.get(p.collider1), self.world.colliders.get(p.collider2))
@@ -713,12 +726,19 @@ impl Cell {
                 continue;
             };
             if let Some((m, contact)) = p.find_deepest_contact() {
-                let at = c1.position() * contact.local_p1;
-                let v = super::convert::vec_to_na(b2.velocity_at_point(at) - b1.velocity_at_point(at));
-                let n = super::convert::vec_to_na(m.data.normal);
+                let at =
+                    pose_to_na(c1.position()) * nalgebra::Point3::from(super::convert::vec_to_na(contact.local_p1));
                 let (a1, g1) = p.collider1.into_raw_parts();
                 let (a2, g2) = p.collider2.into_raw_parts();
-                out.push(((a1, g1, a2, g2), (v - n * v.dot(&n)).norm()));
+                out.push((
+                    (a1, g1, a2, g2),
+                    ContactFrame {
+                        body1: pose_to_na(b1.position()),
+                        body2: pose_to_na(b2.position()),
+                        point: at,
+                        normal: super::convert::vec_to_na(m.data.normal),
+                    },
+                ));
             }
         }
         out.sort_by_key(|a| a.0);

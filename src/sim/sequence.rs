@@ -91,8 +91,8 @@ struct Runner<'a, O: Observer> {
     observer: &'a mut O,
     /// The load now acting (body, force, torque) and until when (s of simulated time).
     load: Option<Load>,
-    /// While B floats: the sliding distance integrated at each finger-probe contact (m).
-    sliding: Option<Vec<(super::cell::ContactKey, f64)>>,
+    /// While B floats: how far the finger-probe contacts have slid.
+    sliding: Option<super::truth::SlipMeter>,
 }
 
 /// A load on a body while clasped.
@@ -136,14 +136,8 @@ impl<O: Observer> Runner<'_, O> {
         let t = self.cell.time_s;
         self.cell.set_load(self.load.map(|l| (l.on, l.force * l.scale(t), l.torque * l.scale(t))));
         self.cell.step().map_err(|m| (FailureKind::Diverged, m))?;
-        if let Some(acc) = &mut self.sliding {
-            let dt = self.cell.world.integration_parameters.dt as f64;
-            for (key, speed) in self.cell.grip_sliding_speeds() {
-                match acc.iter_mut().find(|(k, _)| *k == key) {
-                    Some((_, d)) => *d += speed * dt,
-                    None => acc.push((key, speed * dt)),
-                }
-            }
+        if let Some(meter) = &mut self.sliding {
+            meter.step(self.cell);
         }
         self.observer.step(self.cell);
         Ok(())
@@ -383,7 +377,7 @@ impl<O: Observer> Runner<'_, O> {
                 state.probe_in_clasp_0 = clasp_frame(self.cell).inverse() * probe_centre(self.cell);
             }
             Phase::Float => {
-                self.sliding = Some(Vec::new());
+                self.sliding = Some(Default::default());
                 self.cell.set_soft_float(&scene.controller, true);
                 state.float_start_s = self.cell.time_s;
                 // a steady load acts from the start of the float; a knock (impulse), a ramp and
@@ -434,8 +428,7 @@ impl<O: Observer> Runner<'_, O> {
                 let probe_world = probe_centre(self.cell);
                 let clasp_world = Point3::from(clasp_frame(self.cell).translation.vector);
                 let probe_in_clasp = clasp_frame(self.cell).inverse() * probe_world;
-                let slid = self.sliding.take().unwrap_or_default();
-                let slip_m = slid.iter().map(|(_, d)| d).sum::<f64>() / slid.len().max(1) as f64;
+                let slip_m = self.sliding.take().map_or(0.0, |m| m.mean_m());
                 let grip_force_n = grip_force(self.cell);
                 if !self.cell.fingers_touch_probe() {
                     return Err((FailureKind::NoContact, "the probe left the fingers while settling".into()));

@@ -497,7 +497,7 @@ struct LoadTrace {
     probe_0: Vector3<f64>,
     frame_0: nalgebra::UnitQuaternion<f64>,
     fingers_0: Vec<nalgebra::Point3<f64>>,
-    slid_m: f64,
+    slip: crate::sim::SlipMeter,
     samples: Vec<LoadSample>,
 }
 
@@ -515,9 +515,7 @@ impl Observer for LoadTrace {
             self.probe_0 = probe;
             self.fingers_0 = fingers.clone();
         }
-        let speeds = cell.grip_sliding_speeds();
-        let dt = cell.world.integration_parameters.dt as f64;
-        self.slid_m += speeds.iter().map(|(_, v)| v).sum::<f64>() / speeds.len().max(1) as f64 * dt;
+        self.slip.step(cell);
         let on_fingers = fingers.iter().zip(&self.fingers_0).map(|(p, p0)| p - p0).collect();
         self.samples.push(LoadSample {
             t_s: cell.time_s - self.start_s,
@@ -525,7 +523,7 @@ impl Observer for LoadTrace {
             probe_in_clasp_m: probe - self.probe_0,
             clasp_turn_rad: (frame.rotation * self.frame_0.inverse()).scaled_axis(),
             probe_on_fingers_m: on_fingers,
-            slid_m: self.slid_m,
+            slid_m: self.slip.mean_m(),
             contacts: grip_contact_forces(cell),
         });
     }
