@@ -115,8 +115,8 @@ fn median_misalignment_over_seeds(seeds: &[u64], overrides: &[(&str, &str)]) -> 
 fn the_clasp_captures_the_approach_error_and_centres_the_probe() {
     // The V-grooves pull the probe to the clasp centre wherever it first touches inside the
     // capture range, and the running estimate aims the later clasps: the misalignment left is
-    // the clasp's own (about 0.03 mm), not the approach error's. Three seeds x 6 clasps each;
-    // measured 0.031 mm (no error) and 0.029 mm (7 mm / 0.7 deg); 0.1 mm allows for the seed
+    // the clasp's own (about 0.01 mm), not the approach error's. Three seeds x 6 clasps each;
+    // measured 0.012 mm (no error) and 0.012 mm (7 mm / 0.7 deg); 0.1 mm allows for the seed
     // spread of 18-clasp medians.
     let (none, f0) = median_misalignment_over_seeds(
         &[1, 2, 3],
@@ -136,7 +136,7 @@ fn the_clasp_captures_the_approach_error_and_centres_the_probe() {
 fn friction_resists_the_centring_more_as_the_grip_tightens() {
     // The fingers centre the probe against the friction of their own contacts: the friction
     // limit grows with the normal (grip) force, so a tighter grip leaves the probe further
-    // from the clasp centre. Measured over three seeds: 4 N 0.018 mm, 16 N 0.044 mm.
+    // from the clasp centre. Measured over three seeds: 4 N 0.010 mm, 16 N 0.019 mm.
     let (light, _) = median_misalignment_over_seeds(&[1, 2, 3], &[("controller.grip_force_n", "4.0")]);
     let (tight, _) = median_misalignment_over_seeds(&[1, 2, 3], &[("controller.grip_force_n", "16.0")]);
     eprintln!("median misalignment: grip 4 N {light:.3} mm; 16 N {tight:.3} mm");
@@ -220,7 +220,7 @@ fn disturbances_steady_impulse_on_the_probe_and_a_shifting_probe() {
     // F / (2 k_sync) = 6 / 80000 m = 0.075 mm there (the grooves hold the other two axes
     // through the stiff contacts); well below the clasp's capacity nothing slides away
     assert!((s - f).abs() > 0.01 && (s - f).abs() < 0.075, "steady load: {f:.3} -> {s:.3} mm");
-    // back within 10 um of the unloaded misalignment (the steady load's effect is 20 um)
+    // back within 10 um of the unloaded misalignment (the steady load's effect is 43 um)
     assert!((i - f).abs() < 0.01, "after the knock: {i:.3} vs {f:.3} mm");
     assert!(least > 0.05, "every knock moved the probe in the fingers by over 0.05 mm: {knocked:.2?}");
     assert!((p - f).abs() < 0.01, "load on the probe: {p:.3} vs {f:.3} mm");
@@ -524,8 +524,8 @@ fn identification_in_the_identify_scene_lowers_the_coordination_error() {
     // scenes/identify.toml: the default cell with 30 clasps, joint offsets, link lengths and
     // joint compliances identified. On held-out clasp-like poses (never calibrated on) both
     // robots are sent to the same point through each model; the true TCPs' distance is the
-    // coordination error. Measured at seeds 1-3: identified 0.028 / 0.025 / 0.024 mm,
-    // base-only 0.203 / 0.180 / 0.219 mm. The identified model must stay under 0.15 mm and be
+    // coordination error. Measured at seeds 1-3: identified 0.015 / 0.016 / 0.016 mm,
+    // base-only 0.193 / 0.169 / 0.201 mm. The identified model must stay under 0.15 mm and be
     // at least 3 times better at every seed.
     for seed in 1..=3u64 {
         let s = seed.to_string();
