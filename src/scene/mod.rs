@@ -91,10 +91,10 @@ pub struct DesignSpec {
 pub const DEFAULT_PLAN_CANDIDATES: usize = 2000;
 /// A clasp's random misalignment 1-sigma along B's clasp axes by default (mm): the default
 /// cell's spread over 144 clasps (seeds 1 to 4, three plans) with kinematic errors off.
-pub const DEFAULT_CLASP_SIGMA_MM: [f64; 3] = [0.016, 0.006, 0.019];
+pub const DEFAULT_CLASP_SIGMA_MM: [f64; 3] = [0.0042, 0.0014, 0.0011];
 /// The 1-sigma of the clasp centre's constant offset by default (mm): the same clasps' mean
-/// misalignment (0.002, -0.012, 0.010 mm), taken as the size of an unknown offset.
-pub const DEFAULT_CLASP_OFFSET_SIGMA_MM: [f64; 3] = [0.002, 0.012, 0.010];
+/// misalignment (-0.0002, -0.0108, 0.0020 mm), taken as the size of an unknown offset.
+pub const DEFAULT_CLASP_OFFSET_SIGMA_MM: [f64; 3] = [0.0002, 0.0108, 0.0020];
 /// Clearance kept on every move by default (mm).
 pub const DEFAULT_CLEARANCE_MM: f64 = 10.0;
 
