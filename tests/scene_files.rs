@@ -40,6 +40,7 @@ fn a_bad_value_is_reported_at_its_line_with_or_without_overrides() {
             "stabilization_iterations = 9",
             "physics.stabilization_iterations",
         ),
+        ("recycle.toml", "contact_recycle_mm = 0.1", "contact_recycle_mm = 2.0", "physics.contact_recycle_mm"),
     ] {
         let p = edited(name, from, to);
         let line = line_of(&p, to);

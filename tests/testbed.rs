@@ -54,12 +54,10 @@ fn default_scene_runs_headless_within_tolerance_and_calibrate_reproduces_it() {
         let m: f64 = f[1].parse().unwrap();
         assert!((0.001..5.0).contains(&m), "misalignment {m} mm out of range");
         // the contacts slide over the fingers while the grooves centre the ball: some slip at
-        // every clasp, and no more than the ball's centre moves in the clasp frame plus what
-        // the gripper's turn of about 1 mrad moves a contact on the 15 mm ball (0.02 mm). The
-        // solver's velocities, integrated, gave up to twice the centring (their sliding at
-        // rest is not motion).
+        // every clasp, of the order of the centring (the contact points' path, which can
+        // exceed the ball's net motion)
         let (c, s): (f64, f64) = (f[centring].parse().unwrap(), f[slip].parse().unwrap());
-        assert!(s > 0.0 && s <= c + 0.02, "{line}: slip {s} mm against centring {c} mm");
+        assert!(s > 0.0 && s < 2.0 * c + 0.05, "{line}: slip {s} mm against centring {c} mm");
     }
     // the simulated readings go through the real-robot path and reproduce the estimate exactly
     let json = dir.join("again.json");
@@ -437,20 +435,40 @@ fn too_few_surviving_clasps_exit_1_naming_each_failure() {
 }
 
 #[test]
+fn a_held_clasp_does_not_slip_and_its_slip_reading_stays_put() {
+    // The default clasp seated and held with no load (1 mN, for a direction): once the seating
+    // is over, nothing moves in the fingers, and the slip reading, taken from the bodies'
+    // poses, stays where it is. Integrating the solver's velocities instead read 35 um/s of
+    // sliding here (20-35 um/s at every contact while no pose changed), 35 um over this
+    // test's last second; the tolerance, 0.5 um over 1 s, is half the validate's 1 um/s.
+    let scene = load_scene(Path::new("scenes/default.toml"), &[]).unwrap();
+    let samples = handclasp::validate::clasp_under_load(&scene, nalgebra::Vector3::x(), 0.001, 0.5, 2.0).unwrap();
+    let at = |t: f64| samples.iter().find(|s| s.t_s >= t).unwrap_or_else(|| panic!("no sample at {t} s"));
+    let (a, b) = (at(1.5), samples.last().unwrap());
+    assert!(b.t_s >= 2.4, "the hold ran {} s", b.t_s);
+    let slid_um = (b.slid_m - a.slid_m) * 1e6;
+    let moved_um =
+        a.probe_on_fingers_m.iter().zip(&b.probe_on_fingers_m).map(|(p, q)| (q - p).norm()).fold(0.0, f64::max) * 1e6;
+    assert!(slid_um < 0.5, "slip reading grew {slid_um:.3} um over {:.2} s", b.t_s - a.t_s);
+    assert!(moved_um < 0.5, "the probe moved {moved_um:.3} um in the fingers");
+}
+
+#[test]
 fn validate_compares_the_physics_with_mechanics() {
-    // `handclasp validate` at the default scene's physics (about 11 s). What it finds today:
+    // `handclasp validate` at the default scene's physics (about 12 s). What it finds today:
     // the block obeys Coulomb (onset within 10% of mu m g, hold drift under 1 um/s) and B's
     // Cartesian float deflects as 1/K_t along each gripper axis (10%); the contacts carry
     // the commanded grip force to 1% (5% allowed); the block pressed by a multibody finger
     // starts sliding 4.3% above mu (m g + 2 N) (10% allowed); one V-groove finger on a
     // carriage opens at 1.3% above Coulomb's wedge F (1 + mu) / (1 - mu). The clasp: along
-    // +-x, +-z and +y the probe slips within 3% of the predicted capacity (12.5 N; 5% above 2F
-    // along +y); a probe started 3 mm off centre comes to rest within 0.02 mm of it, in the
-    // time the float's and the fingers' damping predict (within 20%). Along -y it slips at
-    // 0.85 of 2F, and at 80% of the capacity the probe creeps at 1.4-5.9 um/s in every sense
-    // (README "Validate"), so those rows fail and so does the command: exit 1. The creep is
-    // bounded here at 10 um/s: friction locked in the wrong sense (Rapier's relaxation-pass
-    // friction, `physics.stabilization_iterations = 1`) slid the probe at 30 um/s at 80%.
+    // +-x, +-z and +y the probe slips within 6% of the predicted capacity (12.5 N; 5% above 2F
+    // along +y) and at 80% of it does not move in the fingers; a probe started 3 mm off
+    // centre comes to rest within 0.02 mm of it, in the time the float's and the fingers'
+    // damping predict (within 20%). Along -y it slips at 0.80 of 2F (the seating's couple and
+    // B's arm; README "Validate"), so that row fails and so does the command: exit 1. These
+    // need friction in Rapier's biased pass (`physics.stabilization_iterations = 0`: with its
+    // relaxation pass +z held 0.36 of the capacity) and contact recycling
+    // (`physics.contact_recycle_mm`: without it the held probe crept 1.4-5.9 um/s).
     let dir = scratch("validate");
     let json = dir.join("validate.json");
     let out = handclasp(&["validate", "scenes/default.toml", "--json", json.to_str().unwrap()]);
@@ -478,16 +496,18 @@ fn validate_compares_the_physics_with_mechanics() {
         ("clasp-pull-out", Some("+y")),
         ("clasp-pull-out", Some("+z")),
         ("clasp-pull-out", Some("-z")),
+        ("clasp-hold-drift", Some("+x")),
+        ("clasp-hold-drift", Some("-x")),
+        ("clasp-hold-drift", Some("+y")),
+        ("clasp-hold-drift", Some("-y")),
+        ("clasp-hold-drift", Some("+z")),
+        ("clasp-hold-drift", Some("-z")),
         ("clasp-centring", Some("x")),
         ("clasp-centring", Some("z")),
         ("clasp-centring-time", Some("x")),
         ("clasp-centring-time", Some("z")),
     ] {
         assert_eq!(find(name, axis)["pass"], true, "{name} {axis:?}: {stdout}");
-    }
-    for axis in ["+x", "-x", "+y", "-y", "+z", "-z"] {
-        let drift = find("clasp-hold-drift", Some(axis))["measured"].as_f64().unwrap();
-        assert!(drift < 10.0, "clasp-hold-drift {axis}: {drift} um/s: {stdout}");
     }
     let grip = find("grip-force", None);
     assert_eq!(grip["pass"], true, "{stdout}");

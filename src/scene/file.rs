@@ -164,6 +164,11 @@ pub struct PhysicsFile {
     /// contacts' tangential anchor; with one or more, only in the relaxation passes.
     #[serde(default)]
     pub stabilization_iterations: Option<usize>,
+    /// Contact recycling distance (mm): a pair whose relative pose moved less than this since
+    /// its last full narrow-phase update keeps its contact points, and the friction its
+    /// tangential anchor; 0 regenerates every pair every step (default 0.1).
+    #[serde(default)]
+    pub contact_recycle_mm: Option<f64>,
     /// Contact softness natural frequency (Hz): higher is stiffer (less penetration).
     pub contact_natural_frequency_hz: f64,
     /// Friction coefficient of the finger pads against the probe.

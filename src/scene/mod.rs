@@ -91,10 +91,10 @@ pub struct DesignSpec {
 pub const DEFAULT_PLAN_CANDIDATES: usize = 2000;
 /// A clasp's random misalignment 1-sigma along B's clasp axes by default (mm): the default
 /// cell's spread over 144 clasps (seeds 1 to 4, three plans) with kinematic errors off.
-pub const DEFAULT_CLASP_SIGMA_MM: [f64; 3] = [0.0042, 0.0014, 0.0011];
+pub const DEFAULT_CLASP_SIGMA_MM: [f64; 3] = [0.0057, 0.0016, 0.0022];
 /// The 1-sigma of the clasp centre's constant offset by default (mm): the same clasps' mean
-/// misalignment (-0.0002, -0.0108, 0.0020 mm), taken as the size of an unknown offset.
-pub const DEFAULT_CLASP_OFFSET_SIGMA_MM: [f64; 3] = [0.0002, 0.0108, 0.0020];
+/// misalignment (-0.0017, -0.0097, 0.0028 mm), taken as the size of an unknown offset.
+pub const DEFAULT_CLASP_OFFSET_SIGMA_MM: [f64; 3] = [0.0017, 0.0097, 0.0028];
 /// Clearance kept on every move by default (mm).
 pub const DEFAULT_CLEARANCE_MM: f64 = 10.0;
 
@@ -156,6 +156,8 @@ pub struct Physics {
     pub pgs_iterations: usize,
     /// Unbiased relaxation passes per substep (0: friction is solved in the biased pass).
     pub stabilization_iterations: usize,
+    /// Contact recycling distance (mm; 0: none).
+    pub contact_recycle_mm: f64,
     /// Contact natural frequency (Hz).
     pub contact_natural_frequency_hz: f64,
     /// Finger friction.
@@ -763,6 +765,13 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
             }
             Some(n) => n,
             None => 0,
+        },
+        contact_recycle_mm: match p.contact_recycle_mm {
+            Some(d) if !(0.0..=1.0).contains(&d) => {
+                return Err(c.err("physics.contact_recycle_mm", format!("{d} is not in 0..=1 mm")));
+            }
+            Some(d) => d,
+            None => 0.1,
         },
         contact_natural_frequency_hz: c
             .positive("physics.contact_natural_frequency_hz", p.contact_natural_frequency_hz)?,

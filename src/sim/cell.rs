@@ -323,8 +323,14 @@ pub fn world_for(p: &crate::scene::Physics) -> PhysicsWorld {
     world.integration_parameters.dt = p.dt_s as f32;
     world.integration_parameters.num_solver_iterations = p.solver_iterations;
     world.integration_parameters.contact_softness.natural_frequency = p.contact_natural_frequency_hz as f32;
-    // contact distances are read back: no stale recycled contacts
-    world.integration_parameters.contact_recycling = false;
+    // A pair whose relative pose moved less than this since its last full narrow-phase update
+    // keeps its contact points, and with them the friction rows' tangential anchor (the
+    // points' drift since then): regenerated every step, the anchor restarts each step and a
+    // held clasp creeps by what one step leaves (README "Validate"). The distances read
+    // back are computed from the points and the poses now (`contact_dist_now`), not the
+    // narrow phase's, which recycling leaves as old as the pair's last full update.
+    world.integration_parameters.contact_recycling = p.contact_recycle_mm > 0.0;
+    world.integration_parameters.normalized_contact_recycle_distance = (p.contact_recycle_mm * 1e-3) as f32;
     world.integration_parameters.num_internal_pgs_iterations = p.pgs_iterations;
     // Rapier solves friction only in its unbiased relaxation passes when it has any: in the
     // clasp (four contacts between two multibodies) the friction then stays at its seating
@@ -683,7 +689,7 @@ impl Cell {
     /// Whether any collider of `first` has an active contact with any of `second`.
     pub fn contact_between(&self, first: &[ColliderHandle], second: &[ColliderHandle]) -> bool {
         self.world.narrow_phase.contact_pairs().any(|p| {
-            touching(p)
+            touching(&self.world.colliders, p)
                 && ((first.contains(&p.collider1) && second.contains(&p.collider2))
                     || (first.contains(&p.collider2) && second.contains(&p.collider1)))
         })
@@ -696,7 +702,7 @@ impl Cell {
                 || (self.colliders_a.contains(&p.collider2) && self.colliders_b.contains(&p.collider1));
             let grip = (self.finger_colliders.contains(&p.collider1) || self.finger_colliders.contains(&p.collider2))
                 && (self.probe_colliders.contains(&p.collider1) || self.probe_colliders.contains(&p.collider2));
-            ab && !grip && touching(p)
+            ab && !grip && touching(&self.world.colliders, p)
         })
     }
 
@@ -705,7 +711,7 @@ impl Cell {
         self.world.narrow_phase.contact_pairs().filter(|p| {
             let f1 = self.finger_colliders.contains(&p.collider1) && self.probe_colliders.contains(&p.collider2);
             let f2 = self.finger_colliders.contains(&p.collider2) && self.probe_colliders.contains(&p.collider1);
-            (f1 || f2) && touching(p)
+            (f1 || f2) && touching(&self.world.colliders, p)
         })
     }
 
@@ -725,7 +731,7 @@ impl Cell {
             ) else {
                 continue;
             };
-            if let Some((m, contact)) = p.find_deepest_contact() {
+            if let Some((m, contact, _)) = deepest_now(&self.world.colliders, p) {
                 let at =
                     pose_to_na(c1.position()) * nalgebra::Point3::from(super::convert::vec_to_na(contact.local_p1));
                 let (a1, g1) = p.collider1.into_raw_parts();
@@ -752,7 +758,7 @@ impl Cell {
             if let Some(c) = self.world.colliders.get(p.collider1) {
                 let pose = pose_to_na(c.position());
                 let imp = super::convert::vec_to_na(p.total_impulse());
-                if let Some((_, contact)) = p.find_deepest_contact() {
+                if let Some((_, contact, _)) = deepest_now(&self.world.colliders, p) {
                     let local = super::convert::vec_to_na(contact.local_p1);
                     out.push(((pose * nalgebra::Point3::from(local)).coords, imp));
                 }
@@ -766,8 +772,38 @@ impl Cell {
 /// include speculative ones centimetres apart, so "has an active contact" is no touch test.
 pub const TOUCH_M: f64 = 2e-4;
 
-fn touching(p: &ContactPair) -> bool {
-    p.find_deepest_contact().is_some_and(|(_, c)| (c.dist as f64) <= TOUCH_M)
+fn touching(colliders: &ColliderSet, p: &ContactPair) -> bool {
+    deepest_now(colliders, p).is_some_and(|(_, _, d)| d <= TOUCH_M)
+}
+
+/// A contact's separation now (m, negative when the shapes overlap): its two points carried
+/// by the colliders' poses now, along the manifold's normal. Equal to the narrow phase's
+/// `dist` when the pair was updated this step; a recycled pair's `dist` is as old as its
+/// last full update.
+pub fn contact_dist_now(colliders: &ColliderSet, p: &ContactPair, m: &ContactManifold, c: &Contact) -> Option<f64> {
+    let (c1, c2) = (colliders.get(p.collider1)?, colliders.get(p.collider2)?);
+    let sub = m.subshape_poses.as_deref();
+    let pose1 = pose_to_na(c1.position()) * sub.and_then(|s| s.pos1).map_or(Isometry3::identity(), |q| pose_to_na(&q));
+    let pose2 = pose_to_na(c2.position()) * sub.and_then(|s| s.pos2).map_or(Isometry3::identity(), |q| pose_to_na(&q));
+    let p1 = pose1 * nalgebra::Point3::from(super::convert::vec_to_na(c.local_p1));
+    let p2 = pose2 * nalgebra::Point3::from(super::convert::vec_to_na(c.local_p2));
+    let n1 = pose1.rotation * super::convert::vec_to_na(m.local_n1);
+    Some((p2 - p1).dot(&n1))
+}
+
+/// The pair's deepest contact now: its manifold, the contact and its separation now (m).
+fn deepest_now<'a>(colliders: &ColliderSet, p: &'a ContactPair) -> Option<(&'a ContactManifold, &'a Contact, f64)> {
+    let mut best: Option<(&ContactManifold, &Contact, f64)> = None;
+    for m in p.manifolds() {
+        for c in &m.points {
+            if let Some(d) = contact_dist_now(colliders, p, m, c)
+                && best.is_none_or(|b| d < b.2)
+            {
+                best = Some((m, c, d));
+            }
+        }
+    }
+    best
 }
 
 fn is_tool_link(model: &RobotModel, link: &str) -> bool {

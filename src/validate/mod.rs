@@ -600,7 +600,8 @@ fn contact_forces(cell: &Cell, fingers: &[ColliderHandle]) -> Vec<(Vector3<f64>,
         for m in p.solver_manifolds() {
             let n = vec_to_na(m.data.normal);
             for c in &m.points {
-                if (c.dist as f64) > crate::sim::TOUCH_M {
+                if crate::sim::contact_dist_now(&cell.world.colliders, p, m, c).is_none_or(|d| d > crate::sim::TOUCH_M)
+                {
                     continue;
                 }
                 // the impulses act on the first collider
