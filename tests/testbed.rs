@@ -134,7 +134,7 @@ fn the_clasp_captures_the_approach_error_and_centres_the_probe() {
 fn friction_resists_the_centring_more_as_the_grip_tightens() {
     // The fingers centre the probe against the friction of their own contacts: the friction
     // limit grows with the normal (grip) force, so a tighter grip leaves the probe further
-    // from the clasp centre. Measured over three seeds: 4 N 0.010 mm, 16 N 0.019 mm.
+    // from the clasp centre. Measured over three seeds: 4 N 0.010 mm, 16 N 0.020 mm.
     let (light, _) = median_misalignment_over_seeds(&[1, 2, 3], &[("controller.grip_force_n", "4.0")]);
     let (tight, _) = median_misalignment_over_seeds(&[1, 2, 3], &[("controller.grip_force_n", "16.0")]);
     eprintln!("median misalignment: grip 4 N {light:.3} mm; 16 N {tight:.3} mm");
@@ -544,8 +544,8 @@ fn identification_in_the_identify_scene_lowers_the_coordination_error() {
     // scenes/identify.toml: the default cell with 30 clasps, joint offsets, link lengths and
     // joint compliances identified. On held-out clasp-like poses (never calibrated on) both
     // robots are sent to the same point through each model; the true TCPs' distance is the
-    // coordination error. Measured at seeds 1-3: identified 0.015 / 0.016 / 0.016 mm,
-    // base-only 0.193 / 0.169 / 0.201 mm. The identified model must stay under 0.15 mm and be
+    // coordination error. Measured at seeds 1-3: identified 0.015 / 0.014 / 0.012 mm,
+    // base-only 0.193 / 0.169 / 0.200 mm. The identified model must stay under 0.15 mm and be
     // at least 3 times better at every seed.
     for seed in 1..=3u64 {
         let s = seed.to_string();
