@@ -706,12 +706,15 @@ impl Cell {
         })
     }
 
-    /// The finger-probe contact pairs that touch now.
-    fn touching_grip_pairs(&self) -> impl Iterator<Item = &ContactPair> {
-        self.world.narrow_phase.contact_pairs().filter(|p| {
+    /// The finger-probe contact pairs that touch now, each with its deepest contact now.
+    fn touching_grip_pairs(&self) -> impl Iterator<Item = (&ContactPair, &ContactManifold, &Contact)> {
+        self.world.narrow_phase.contact_pairs().filter_map(|p| {
             let f1 = self.finger_colliders.contains(&p.collider1) && self.probe_colliders.contains(&p.collider2);
             let f2 = self.finger_colliders.contains(&p.collider2) && self.probe_colliders.contains(&p.collider1);
-            (f1 || f2) && touching(&self.world.colliders, p)
+            if !(f1 || f2) {
+                return None;
+            }
+            deepest_now(&self.world.colliders, p).filter(|(_, _, d)| *d <= TOUCH_M).map(|(m, c, _)| (p, m, c))
         })
     }
 
@@ -720,7 +723,7 @@ impl Cell {
     /// contact point and normal (world).
     pub fn grip_contact_frames(&self) -> Vec<(ContactKey, ContactFrame)> {
         let mut out = Vec::new();
-        for p in self.touching_grip_pairs() {
+        for (p, m, contact) in self.touching_grip_pairs() {
             let (Some(c1), Some(c2)) = (self.world.colliders.get(p.collider1), self.world.colliders.get(p.collider2))
             else {
                 continue;
@@ -731,21 +734,18 @@ impl Cell {
             ) else {
                 continue;
             };
-            if let Some((m, contact, _)) = deepest_now(&self.world.colliders, p) {
-                let at =
-                    pose_to_na(c1.position()) * nalgebra::Point3::from(super::convert::vec_to_na(contact.local_p1));
-                let (a1, g1) = p.collider1.into_raw_parts();
-                let (a2, g2) = p.collider2.into_raw_parts();
-                out.push((
-                    (a1, g1, a2, g2),
-                    ContactFrame {
-                        body1: pose_to_na(b1.position()),
-                        body2: pose_to_na(b2.position()),
-                        point: at,
-                        normal: super::convert::vec_to_na(m.data.normal),
-                    },
-                ));
-            }
+            let at = pose_to_na(c1.position()) * nalgebra::Point3::from(super::convert::vec_to_na(contact.local_p1));
+            let (a1, g1) = p.collider1.into_raw_parts();
+            let (a2, g2) = p.collider2.into_raw_parts();
+            out.push((
+                (a1, g1, a2, g2),
+                ContactFrame {
+                    body1: pose_to_na(b1.position()),
+                    body2: pose_to_na(b2.position()),
+                    point: at,
+                    normal: super::convert::vec_to_na(m.data.normal),
+                },
+            ));
         }
         out.sort_by_key(|a| a.0);
         out
@@ -754,14 +754,12 @@ impl Cell {
     /// Contact points and impulses between fingers and probe (world, m; N s).
     pub fn grip_contacts(&self) -> Vec<(Vector3<f64>, Vector3<f64>)> {
         let mut out = Vec::new();
-        for p in self.touching_grip_pairs() {
+        for (p, _, contact) in self.touching_grip_pairs() {
             if let Some(c) = self.world.colliders.get(p.collider1) {
                 let pose = pose_to_na(c.position());
                 let imp = super::convert::vec_to_na(p.total_impulse());
-                if let Some((_, contact, _)) = deepest_now(&self.world.colliders, p) {
-                    let local = super::convert::vec_to_na(contact.local_p1);
-                    out.push(((pose * nalgebra::Point3::from(local)).coords, imp));
-                }
+                let local = super::convert::vec_to_na(contact.local_p1);
+                out.push(((pose * nalgebra::Point3::from(local)).coords, imp));
             }
         }
         out
