@@ -2,6 +2,8 @@
 //! every 0.5 s the load, the probe in the clasp frame and the contacts' sliding.
 //!
 //! `cargo run --release --example clasp_load -- SCENE.toml X Y Z FORCE_N RAMP_S HOLD_S [KEY=VALUE]...`
+//! (`CLASP_LOAD_EVERY=S` prints every S seconds instead of 0.5; `CLASP_LOAD_CONTACTS=1` adds
+//! each contact's point and force)
 
 use std::path::Path;
 
@@ -46,7 +48,7 @@ fn main() {
                     );
                 }
             }
-            next += 0.5;
+            next += std::env::var("CLASP_LOAD_EVERY").ok().and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.5);
         }
     }
 }

@@ -455,20 +455,23 @@ fn a_held_clasp_does_not_slip_and_its_slip_reading_stays_put() {
 
 #[test]
 fn validate_compares_the_physics_with_mechanics() {
-    // `handclasp validate` at the default scene's physics (about 12 s). What it finds today:
+    // `handclasp validate` at the default scene's physics (about 13 s). What it finds today:
     // the block obeys Coulomb (onset within 10% of mu m g, hold drift under 1 um/s) and B's
     // Cartesian float deflects as 1/K_t along each gripper axis (10%); the contacts carry
     // the commanded grip force to 1% (5% allowed); the block pressed by a multibody finger
     // starts sliding 4.3% above mu (m g + 2 N) (10% allowed); one V-groove finger on a
-    // carriage opens at 1.3% above Coulomb's wedge F (1 + mu) / (1 - mu). The clasp: along
-    // +-x, +-z and +y the probe slips within 6% of the predicted capacity (12.5 N; 5% above 2F
-    // along +y) and at 80% of it does not move in the fingers; a probe started 3 mm off
-    // centre comes to rest within 0.02 mm of it, in the time the float's and the fingers'
-    // damping predict (within 20%). Along -y it slips at 0.80 of 2F (the seating's couple and
-    // B's arm; README "Validate"), so that row fails and so does the command: exit 1. These
-    // need friction in Rapier's biased pass (`physics.stabilization_iterations = 0`: with its
-    // relaxation pass +z held 0.36 of the capacity) and contact recycling
-    // (`physics.contact_recycle_mm`: without it the held probe crept 1.4-5.9 um/s).
+    // carriage opens at 1.3% above Coulomb's wedge F (1 + mu) / (1 - mu). Robot A, pushed at
+    // its TCP, gives way as its joint gains say, J K^-1 J^T, to 4% (10% allowed). The clasp:
+    // along every signed axis the probe slips within 5% of the predicted capacity (12.5 N
+    // across the grooves, 2F = 16 N along the closing axis) and at 80% of it does not move in
+    // the fingers; a probe started 3 mm off centre comes to rest within 0.03 mm of it, in the
+    // time the float's and the fingers' damping predict (within 8%). So every row passes and
+    // the command exits 0. These need friction in Rapier's biased pass
+    // (`physics.stabilization_iterations = 0`: with its relaxation pass +z held 0.36 of the
+    // capacity), contact recycling (`physics.contact_recycle_mm`: without it the held probe
+    // crept 1.4-5.9 um/s) and joint servos that converge (`physics.pgs_iterations = 5` with
+    // `controller.arm_damping = 1500`: at 1 pass and 4000 N m s/rad A gave way 5-13 times its
+    // gains and -y slipped at 0.80 of 2F).
     let dir = scratch("validate");
     let json = dir.join("validate.json");
     let out = handclasp(&["validate", "scenes/default.toml", "--json", json.to_str().unwrap()]);
@@ -482,7 +485,7 @@ fn validate_compares_the_physics_with_mechanics() {
             .find(|e| e["name"] == name && e["axis"].as_str() == axis)
             .unwrap_or_else(|| panic!("{name} {axis:?} missing: {stdout}"))
     };
-    assert_eq!(experiments.len(), 24, "{stdout}");
+    assert_eq!(experiments.len(), 27, "{stdout}");
     for (name, axis) in [
         ("block-slip-onset", None),
         ("finger-slip-onset", None),
@@ -491,9 +494,13 @@ fn validate_compares_the_physics_with_mechanics() {
         ("float-compliance", Some("x")),
         ("float-compliance", Some("y")),
         ("float-compliance", Some("z")),
+        ("arm-stiffness", Some("x")),
+        ("arm-stiffness", Some("y")),
+        ("arm-stiffness", Some("z")),
         ("clasp-pull-out", Some("+x")),
         ("clasp-pull-out", Some("-x")),
         ("clasp-pull-out", Some("+y")),
+        ("clasp-pull-out", Some("-y")),
         ("clasp-pull-out", Some("+z")),
         ("clasp-pull-out", Some("-z")),
         ("clasp-hold-drift", Some("+x")),
@@ -515,9 +522,39 @@ fn validate_compares_the_physics_with_mechanics() {
     for e in experiments {
         assert!(e["measured"].as_f64().is_some_and(f64::is_finite), "{e}");
     }
-    // the exit code says whether every row passed
-    let all = experiments.iter().all(|e| e["pass"] == true);
-    assert_eq!(out.status.code(), Some(if all { 0 } else { 1 }), "{stdout}");
+    // every row passes, and the exit code says so
+    assert!(experiments.iter().all(|e| e["pass"] == true), "{stdout}");
+    assert_eq!(out.status.code(), Some(0), "{stdout}");
+}
+
+#[test]
+fn validate_fails_with_exit_1_where_the_arm_servos_do_not_converge() {
+    // At Rapier's one Gauss-Seidel pass per substep and joint damping of 4000 N m s/rad, the
+    // arms' joint servos do not converge (no warm start for a multibody's motors): robot A,
+    // pushed with 10 N at its TCP, gives way 5-13 times what its gains say. The arm-stiffness
+    // rows fail on that, by far more than their 10%, and the command exits 1.
+    let dir = scratch("validate-soft-arm");
+    let json = dir.join("validate.json");
+    let out = handclasp(&[
+        "validate",
+        "scenes/default.toml",
+        "--set",
+        "physics.pgs_iterations=1",
+        "--set",
+        "controller.arm_damping=4000.0",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{stdout}");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let arm: Vec<&serde_json::Value> =
+        v["experiments"].as_array().unwrap().iter().filter(|e| e["name"] == "arm-stiffness").collect();
+    assert_eq!(arm.len(), 3, "{stdout}");
+    for e in arm {
+        let ratio = e["measured"].as_f64().unwrap() / e["predicted"].as_f64().unwrap();
+        assert!(e["pass"] == false && ratio > 3.0, "{e}: {stdout}");
+    }
 }
 
 #[test]

@@ -155,8 +155,9 @@ pub struct PhysicsFile {
     pub dt_s: f64,
     /// Solver iterations per step.
     pub solver_iterations: usize,
-    /// Gauss-Seidel passes per solver iteration (Rapier's `num_internal_pgs_iterations`,
-    /// default 1).
+    /// Gauss-Seidel passes per solver iteration (Rapier's `num_internal_pgs_iterations`;
+    /// default 5 here, Rapier's 1: at 1 the arms' joint servos do not converge and the stiff arm
+    /// gives way several times more than its gains say).
     #[serde(default)]
     pub pgs_iterations: Option<usize>,
     /// Rapier's unbiased relaxation passes per substep (`num_internal_stabilization_iterations`;

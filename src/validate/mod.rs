@@ -2,10 +2,11 @@
 //! physics settings, each against a closed-form prediction, so that a user can see whether
 //! the engine and the cell obey the mechanics the testbed's claims rest on.
 //!
-//! Built so far (the clasp experiments of the issue, pull-out, hold drift per clasp axis
-//! and centring, are not yet): `block-slip-onset`, `block-hold-drift`, `finger-slip-onset`,
-//! `grip-force` and `float-compliance` (per gripper axis). Conventions: SI units inside; reported in the
-//! unit named per experiment (`N`, `um/s`, `mm`).
+//! The experiments: `block-slip-onset`, `block-hold-drift`, `finger-slip-onset`,
+//! `finger-wedge-onset`, `grip-force`, `float-compliance` (per gripper axis), `arm-stiffness`
+//! (per world axis), `clasp-pull-out` and `clasp-hold-drift` (per signed clasp axis),
+//! `clasp-centring` and `clasp-centring-time` (across each groove). Conventions: SI units
+//! inside; reported in the unit named per experiment (`N`, `um/s`, `mm`, `um`, `s`).
 
 use nalgebra::Vector3;
 use rapier3d::prelude::*;
@@ -123,6 +124,7 @@ pub fn validate(scene: &Scene) -> Result<Report, SimError> {
     experiments.push(finger_wedge_onset(scene));
     experiments.push(grip_force(scene)?);
     experiments.extend(float_compliance(scene)?);
+    experiments.extend(arm_stiffness(scene)?);
     experiments.extend(clasp_load_experiments(scene)?);
     experiments.extend(clasp_centring(scene)?);
     Ok(Report { scene: scene.name.clone(), experiments })
@@ -467,6 +469,66 @@ fn float_compliance(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
     Ok(out)
 }
 
+/// `arm-stiffness` (world x, y, z): robot A alone at its first clasp's pose, holding
+/// position on its stiff joint servos (gain `K` per joint), a force of 10 N at its TCP (the
+/// probe centre), held 2 s. Its static deflection along the force, the mean of those under
+/// `+F` and `-F` from the same start (so that gravity's sag cancels), against
+/// `f^T J K^-1 J^T f` (J the nominal Jacobian; the links themselves are rigid); 10%.
+///
+/// This is what A's compliance is in every clasp: the probe is pushed by the fingers and B's
+/// float, and the calibration's compliance model takes the joints to be springs of gain `K`.
+/// Rapier solves a multibody's joint motors with Gauss-Seidel passes and no warm start, so a
+/// chain of stiff, heavily damped servos converges only over several passes: at one pass per
+/// substep and the damping of 4000 N m s/rad this arm deflected 5 to 13 times the prediction
+/// (README "Validate"), and the clasp's pull-out along -y fell to 0.80 of its capacity.
+fn arm_stiffness(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
+    let force_n = 10.0;
+    let dt = scene.physics.dt_s;
+    let q_a = first_clasp(scene, |_| {})?.2.q_a;
+    let model_err = |message: String| SimError::Model { robot: "A".into(), message };
+    let deflect = |dir: Vector3<f64>| -> Result<f64, SimError> {
+        let mut cell = Cell::new(scene)?;
+        let physical: Vec<f64> = q_a.iter().zip(&cell.a.zero_offsets).map(|(q, o)| q - o).collect();
+        cell.a.sim.set_chain_q(&mut cell.world, &physical);
+        cell.a.set_command(&q_a);
+        for _ in 0..(1.0 / dt).ceil() as usize {
+            cell.step().map_err(model_err)?;
+        }
+        let start = cell.a.tcp_world(&cell.world).translation.vector;
+        cell.set_load(Some((Pushed::Probe, dir * force_n, Vector3::zeros())));
+        for _ in 0..(2.0 / dt).ceil() as usize {
+            cell.step().map_err(model_err)?;
+        }
+        Ok((cell.a.tcp_world(&cell.world).translation.vector - start).dot(&dir))
+    };
+    let cell = Cell::new(scene)?;
+    let j = cell.a.nominal.chain.jacobian(&q_a);
+    let mut out = Vec::new();
+    for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+        let dir = Vector3::ith(k, 1.0);
+        // each deflection is measured along its own force: their mean cancels gravity's sag
+        let moved = 0.5 * (deflect(dir)? + deflect(-dir)?);
+        let f_base = cell.a.sim.world_from_base.rotation.inverse() * dir * force_n;
+        let predicted = (0..j.ncols())
+            .map(|i| {
+                let lin: Vector3<f64> = j.fixed_view::<3, 1>(0, i).into_owned();
+                lin.dot(&f_base).powi(2) / scene.controller.arm_stiffness
+            })
+            .sum::<f64>()
+            / force_n;
+        out.push(Experiment::new(
+            "arm-stiffness",
+            Some(axis),
+            moved * 1e6,
+            predicted * 1e6,
+            "um",
+            0.10,
+            ToleranceKind::Relative,
+        ));
+    }
+    Ok(out)
+}
+
 /// One physics step of a clasp under a load (see [`clasp_under_load`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LoadSample {
@@ -754,8 +816,12 @@ const CENTRING_OFFSET_M: f64 = 3e-3;
 ///   leave at a seated clasp: the default cell's misalignment median is 0.029 mm);
 /// - how long the float takes to bring it within 0.1 mm of the centre (s, `clasp-centring-time`):
 ///   the net force against the damping of the motion, `d (D + c_f) / F_net`, where
-///   `D = 1 / (e^T J C^-1 J^T e)` is the float's damping along the axis from B's joint
-///   dampers `C` (the Cartesian float: its joint motors are pure dampers), `c_f` the fingers'
+///   `D = e^T M^-1 e` is the float's damping along the axis `e` from B's joint dampers `C`
+///   (the Cartesian float: its joint motors are pure dampers), `M = J_t C^-1 J_t^T` the
+///   gripper's translational mobility with no moment on it (it turns freely on the ball),
+///   inverted because the grooves and the closed fingers hold the other two directions: the
+///   gripper moves along `e` alone (`1 / (e^T M e)`, free to move sideways, is 41% lower
+///   along z at the default clasp, and predicted 0.26 s where the probe took 0.37 s); `c_f` the fingers'
 ///   servo damping (the centring finger rides its 45 degree wall, so it moves along its joint
 ///   as fast as the gripper moves along the axis), and `F_net` the force above with the
 ///   spring at its mean `k d / 2`; 25% (the arm's inertia, a time constant of a few
@@ -804,15 +870,16 @@ fn clasp_centring(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
             let j = chain.jacobian(&q);
             let c = scene.controller.arm_damping * scene.controller.soft_float_damping_scale;
             let e = chain.base_from_tip(&q).rotation * Vector3::ith(k, 1.0);
-            let mobility = (0..q.len())
-                .map(|i| {
-                    let lin: Vector3<f64> = j.fixed_view::<3, 1>(0, i).into_owned();
-                    lin.dot(&e).powi(2) / c
-                })
-                .sum::<f64>();
+            // the gripper's translational mobility with no moment on it (it turns freely on
+            // the ball): J_t C^-1 J_t^T
+            let j_t = j.fixed_rows::<3>(0);
+            let mobility = j_t * j_t.transpose() / c;
+            // the gripper moves along the axis only: the grooves and the closed fingers hold
+            // the other two directions, so the float resists with e^T M^-1 e
+            let float = mobility.try_inverse().map_or(f64::NAN, |m| (e.transpose() * m * e)[0]);
             // the centring finger rides its groove's wall at 45 degrees: it moves along its
             // joint as fast as the gripper moves along the axis, against its servo's damping
-            let damping = 1.0 / mobility + scene.controller.finger_sync_damping;
+            let damping = float + scene.controller.finger_sync_damping;
             let predicted = CENTRING_OFFSET_M * damping / (drive - spring);
             let measured = trace.centred_s.unwrap_or(f64::NAN);
             out.push(Experiment::new(
