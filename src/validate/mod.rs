@@ -681,13 +681,23 @@ fn contact_forces(cell: &Cell, fingers: &[ColliderHandle]) -> Vec<(Vector3<f64>,
 const SLIP_ONSET_M: f64 = 50e-6;
 
 /// The load (N) at which the probe starts to slip in a ramp: the first step at which the
-/// probe's displacement in the clasp frame leaves its elastic line by [`SLIP_ONSET_M`]. The
-/// elastic line is fitted (per component, displacement against load) to the steps with a
-/// load between 5% and 25% of `capacity_n`, where the grooves, the contacts' softness and the
-/// synchronising servo deform the clasp in proportion to the load; `NaN` if it never slips.
+/// probe's displacement in the clasp frame leaves its elastic line by [`SLIP_ONSET_M`]; `NaN`
+/// if it never slips. The elastic line is fitted (per component, displacement against load)
+/// to the steps with a load between 25% and 50% of `capacity_n`, where the grooves, the
+/// contacts' softness and the synchronising servo deform the clasp in proportion to the load.
+///
+/// Not lower: across the grooves the clasp's give has a knee. The finger whose groove runs
+/// along the load holds its share by friction, at most `sqrt 2 mu F`, and slides along its
+/// groove beyond it, while the crossing finger's wedge, backed by its drive and the
+/// synchronising servo, takes the rest elastically. So the knee comes at no less than
+/// `sqrt 2 mu F` over the capacity `F (1 + mu) / (1 - mu) + sqrt 2 mu F`: 14% of it at the
+/// default mu = 0.15, 19% at 0.3, 7% at 0.06, independent of the grip. A line fitted across
+/// the knee (5-25%, as this was first) is too shallow above it, and at 16 N grip, where the
+/// give before pull-out is 0.16 mm, it called a slip at 0.83 of the capacity where the probe
+/// pulled out at 1.00 (25.0-25.8 N against 25.04).
 pub fn slip_onset_n(samples: &[LoadSample], capacity_n: f64) -> f64 {
     let fit: Vec<&LoadSample> =
-        samples.iter().filter(|s| s.load_n >= 0.05 * capacity_n && s.load_n <= 0.25 * capacity_n).collect();
+        samples.iter().filter(|s| s.load_n >= 0.25 * capacity_n && s.load_n <= 0.5 * capacity_n).collect();
     if fit.len() < 2 {
         return f64::NAN;
     }
@@ -699,7 +709,7 @@ pub fn slip_onset_n(samples: &[LoadSample], capacity_n: f64) -> f64 {
     let slope = if sll > 0.0 { sld / sll } else { Vector3::zeros() };
     samples
         .iter()
-        .filter(|s| s.load_n > 0.25 * capacity_n)
+        .filter(|s| s.load_n > 0.5 * capacity_n)
         .find(|s| (s.probe_in_clasp_m - (mean_d + slope * (s.load_n - mean_l))).norm() > SLIP_ONSET_M)
         .map_or(f64::NAN, |s| s.load_n)
 }
@@ -894,4 +904,52 @@ fn clasp_centring(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
         }
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::Vector3;
+
+    use super::{LoadSample, slip_onset_n};
+
+    /// A ramp from 0 to 1.5 `capacity` in 2880 steps, the probe displaced along x by `at(load)`.
+    fn ramp(capacity: f64, at: impl Fn(f64) -> f64) -> Vec<LoadSample> {
+        (0..=2880)
+            .map(|k| {
+                let load_n = 1.5 * capacity * k as f64 / 2880.0;
+                LoadSample {
+                    t_s: k as f64 / 240.0,
+                    load_n,
+                    probe_in_clasp_m: Vector3::new(at(load_n), 0.0, 0.0),
+                    clasp_turn_rad: Vector3::zeros(),
+                    probe_on_fingers_m: Vec::new(),
+                    slid_m: 0.0,
+                    contacts: Vec::new(),
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_onset_is_the_pull_out_not_the_knee_of_the_clasps_give() {
+        // the 16 N clasp across its grooves, as measured: 2.5 um/N up to the knee at 14% of
+        // the capacity (25 N), 5.5 um/N above it, two stick-slips of 20 um at 0.70 and 0.82 of
+        // it, then the ball climbs out at the capacity
+        let c = 25.0;
+        let knee = 0.14 * c;
+        let give = |l: f64| {
+            2.5e-6 * l.min(knee)
+                + 5.5e-6 * (l - knee).max(0.0)
+                + 20e-6 * (f64::from(u8::from(l > 0.70 * c)) + f64::from(u8::from(l > 0.82 * c)))
+        };
+        let samples = ramp(c, |l| give(l) + if l > c { 1e-3 * (l - c) } else { 0.0 });
+        let onset = slip_onset_n(&samples, c);
+        assert!((onset / c - 1.0).abs() < 0.01, "onset {onset} N");
+        // the give alone never slips
+        assert!(slip_onset_n(&ramp(c, give), c).is_nan());
+        // a progressive slide from 0.8 of the capacity at 60 um/N is found as it begins
+        let slide = ramp(c, |l| give(l) + 60e-6 * (l - 0.8 * c).max(0.0));
+        let onset = slip_onset_n(&slide, c);
+        assert!(onset > 0.8 * c && onset < 0.8 * c + 1.0, "onset {onset} N");
+    }
 }
