@@ -91,10 +91,10 @@ pub struct DesignSpec {
 pub const DEFAULT_PLAN_CANDIDATES: usize = 2000;
 /// A clasp's random misalignment 1-sigma along B's clasp axes by default (mm): the default
 /// cell's spread over 144 clasps (seeds 1 to 4, three plans) with kinematic errors off.
-pub const DEFAULT_CLASP_SIGMA_MM: [f64; 3] = [0.0057, 0.0016, 0.0022];
+pub const DEFAULT_CLASP_SIGMA_MM: [f64; 3] = [0.0056, 0.0026, 0.0106];
 /// The 1-sigma of the clasp centre's constant offset by default (mm): the same clasps' mean
-/// misalignment (-0.0017, -0.0097, 0.0028 mm), taken as the size of an unknown offset.
-pub const DEFAULT_CLASP_OFFSET_SIGMA_MM: [f64; 3] = [0.0017, 0.0097, 0.0028];
+/// misalignment (-0.00004, -0.0159, -0.0046 mm), taken as the size of an unknown offset.
+pub const DEFAULT_CLASP_OFFSET_SIGMA_MM: [f64; 3] = [0.00004, 0.0159, 0.0046];
 /// Clearance kept on every move by default (mm).
 pub const DEFAULT_CLEARANCE_MM: f64 = 10.0;
 
