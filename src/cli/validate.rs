@@ -10,8 +10,9 @@ use crate::scene::load_scene;
 use crate::validate::validate;
 
 /// Run canonical experiments (a block's slip onset and hold drift, the grip force, B's float
-/// compliance per axis) with the scene's physics, each against its closed-form prediction.
-/// Exit 0 when all pass, 1 when one fails.
+/// compliance and A's stiffness per axis, the clasp's pull-out, hold drift and centring) with
+/// the scene's physics, each against its closed-form prediction. Exit 0 when all pass, 1 when
+/// one fails.
 #[derive(Debug, Args)]
 #[command(after_help = "Examples:
   handclasp validate                                     (the default scene's physics)

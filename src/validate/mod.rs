@@ -823,7 +823,7 @@ const CENTRING_OFFSET_M: f64 = 3e-3;
 ///   finger's groove friction `sqrt 2 mu F` and the float's spring `k d`. While that force
 ///   is positive the ball is pulled all the way in, until both walls touch: it rests at the
 ///   centre. Predicted 0, to 0.05 mm (what the contacts' softness and the fingers' weight
-///   leave at a seated clasp: the default cell's misalignment median is 0.029 mm);
+///   leave at a seated clasp: the default cell's misalignment median is 0.021 mm);
 /// - how long the float takes to bring it within 0.1 mm of the centre (s, `clasp-centring-time`):
 ///   the net force against the damping of the motion, `d (D + c_f) / F_net`, where
 ///   `D = e^T M^-1 e` is the float's damping along the axis `e` from B's joint dampers `C`
