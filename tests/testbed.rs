@@ -558,6 +558,34 @@ fn validate_fails_with_exit_1_where_the_arm_servos_do_not_converge() {
 }
 
 #[test]
+fn a_clasp_that_times_out_while_centring_teaches_the_next_aim() {
+    // The slip scene at finger friction 0.8 (mu 0.24, 4 N grip), unloaded, at a seed whose
+    // rough base guess puts the probe 7 mm off along the tool: the groove's drive barely beats
+    // the friction and the float's spring there, and the first clasp is still centring at the
+    // 3 s timeout. Before any clasp is read there is no running estimate, so every clasp used
+    // to be aimed through the same guess and failed alike: 1 of 8 survived and the run could
+    // not calibrate. Now the retry and the clasps after it aim where the float had moved B (its
+    // encoders through the nominal model): 7 of 8 survive, and the run passes.
+    let dir = scratch("reaim");
+    let out = handclasp(&[
+        "run",
+        "scenes/slip_stress.toml",
+        "--seed",
+        "2066450230860604003",
+        "--set",
+        "disturbance.capacity_fraction=0.0",
+        "--set",
+        "physics.finger_friction=0.8",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{stdout}");
+    assert!(stdout.contains("7 clasps, 1 failed"), "{stdout}");
+    assert!(stdout.contains("clasp 1 FAILED (no settling)"), "{stdout}");
+}
+
+#[test]
 fn a_gripper_without_fingers_is_bad_input_not_a_panic() {
     // B holding the probe instead of a gripper: nothing can clasp. Refused when the cell is
     // built (exit 2, naming the robot and the tool), not a panic on the first finger.

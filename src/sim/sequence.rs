@@ -552,23 +552,39 @@ pub fn run_clasps<O: Observer>(
     let mut failures = Vec::new();
     let mut done = Vec::with_capacity(plans.len());
     let mut runner = Runner { cell, observer, load: None, sliding: None };
+    // Where the floats of clasps that touched but did not settle moved B's TCP (base B, through
+    // the nominal model at the encoders, as the controller sees it), summed: before any clasp
+    // has been read, the aim is corrected by it.
+    let mut floated_b = Vector3::zeros();
+    // The plan met the full margin through the nominal guess; an estimate moves the same
+    // target by millimetres, so half the margin still keeps it clear of the limits.
+    let margin = 0.5 * scene.limits.limit_margin_rad;
+    let replan = |cell: &Cell, plan: &mut ClaspPlan, estimate: &Isometry3<f64>, what: &str| {
+        plan_b(&cell.b.nominal.chain, scene, &plan.probe_in_a, estimate, &plan.q_b_far, margin)
+            .map(|b| {
+                plan.q_b_far = b.q_far;
+                plan.q_b_standoff = b.q_standoff;
+                plan.approach = b.approach;
+            })
+            .map_err(|m| (FailureKind::Unreachable, format!("{what}: {m}")))
+    };
+    // the base estimate shifted so that B aims `shift` (base B) further than it would
+    let shifted = |estimate: Isometry3<f64>, shift: &Vector3<f64>| {
+        Isometry3::from_parts(
+            Translation3::from(estimate.translation.vector - estimate.rotation * shift),
+            estimate.rotation,
+        )
+    };
     for (k, planned) in plans.iter().enumerate() {
         runner.observer.event(runner.cell, &Event::Started { k, n: plans.len(), clasp: &planned.id });
         let mut plan = planned.clone();
         let mut outcome = Ok(());
+        let mut estimate = running_estimate(runner.cell, scene, &records);
         if scene.aiming.running_estimate && !records.is_empty() {
-            let estimate = running_estimate(runner.cell, scene, &records);
-            // The plan met the full margin through the nominal guess; the estimate moves the
-            // same target by millimetres, so half the margin still keeps it clear of the limits.
-            let margin = 0.5 * scene.limits.limit_margin_rad;
-            match plan_b(&runner.cell.b.nominal.chain, scene, &plan.probe_in_a, &estimate, &plan.q_b_far, margin) {
-                Ok(b) => {
-                    plan.q_b_far = b.q_far;
-                    plan.q_b_standoff = b.q_standoff;
-                    plan.approach = b.approach;
-                }
-                Err(m) => outcome = Err((FailureKind::Unreachable, format!("through the running estimate: {m}"))),
-            }
+            outcome = replan(runner.cell, &mut plan, &estimate, "through the running estimate");
+        } else if scene.aiming.running_estimate && floated_b != Vector3::zeros() {
+            estimate = shifted(estimate, &floated_b);
+            outcome = replan(runner.cell, &mut plan, &estimate, "through where earlier floats moved B");
         }
         let mut tries = 0;
         let outcome = loop {
@@ -579,6 +595,18 @@ pub fn run_clasps<O: Observer>(
             match runner.clasp(scene, &plan, &mut rng, scene.motion.concurrent_moves && tries == 0) {
                 Ok(r) => break Ok(r),
                 Err((kind, message)) => {
+                    // a clasp that touched and was still centring when it timed out: its float
+                    // moved B toward the probe, so the next try aims where B has got to
+                    let floated = (kind == FailureKind::NoSettling && scene.aiming.running_estimate).then(|| {
+                        let chain = &runner.cell.b.nominal.chain;
+                        let now = chain.base_from_tip(&runner.cell.b.q_encoder(&runner.cell.world));
+                        now.translation.vector - chain.base_from_tip(plan.q_b_clasp()).translation.vector
+                    });
+                    if let Some(d) = floated
+                        && records.is_empty()
+                    {
+                        floated_b += d;
+                    }
                     if kind == FailureKind::Diverged
                         || scene.motion.on_failure == OnFailure::Fail
                         || tries >= scene.motion.retries
@@ -589,6 +617,10 @@ pub fn run_clasps<O: Observer>(
                     runner.observer.event(runner.cell, &Event::Retry { clasp: &plan.id, kind, message: &message });
                     runner.observer.event(runner.cell, &Event::Phase { clasp: &plan.id, phase: Phase::Recover });
                     outcome = runner.recover(scene, &plan);
+                    if let (Ok(()), Some(d)) = (&outcome, floated) {
+                        estimate = shifted(estimate, &d);
+                        outcome = replan(runner.cell, &mut plan, &estimate, "through where the float moved B");
+                    }
                 }
             }
         };
