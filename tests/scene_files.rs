@@ -34,6 +34,7 @@ fn a_bad_value_is_reported_at_its_line_with_or_without_overrides() {
         ("plan.toml", "plan = \"random\"", "plan = \"best\"", "clasps.plan"),
         ("type.toml", "finger_friction = 0.5", "finger_friction = \"high\"", "physics.finger_friction"),
         ("pgs.toml", "pgs_iterations = 5", "pgs_iterations = 0", "physics.pgs_iterations"),
+        ("seat.toml", "seated_stroke_m = 0.025", "seated_stroke_m = -0.025", "controller.seated_stroke_m"),
         (
             "stab.toml",
             "stabilization_iterations = 0",

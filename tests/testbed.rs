@@ -586,6 +586,39 @@ fn a_clasp_that_times_out_while_centring_teaches_the_next_aim() {
 }
 
 #[test]
+fn a_clasp_stopped_up_a_grooves_wall_is_not_read() {
+    // The slip scene at finger friction 1.0 (mu 0.3, 4 N grip), unloaded, at a seed whose
+    // first clasp meets the probe 8.3 mm off along the tool: the groove's drive no longer beats
+    // the friction and the float's spring, and the ball stops 6 mm up a wall, at rest. It used
+    // to be read as a clasp (6.7 mm misaligned), the running estimate learned it, and the 7
+    // clasps after it met the probe 6-7.5 mm off and none settled: 1 of 8 survived. The fingers
+    // show it (3 mm short of their seated stroke), so it is not read: it is tried again, the
+    // later clasps aim where its float moved B, and 7 of 8 survive, none of them read off its
+    // seat (misalignment under 0.1 mm at every clasp read).
+    let dir = scratch("not-seated");
+    let out = handclasp(&[
+        "run",
+        "scenes/slip_stress.toml",
+        "--seed",
+        "4403985962195772100",
+        "--set",
+        "disturbance.capacity_fraction=0.0",
+        "--set",
+        "physics.finger_friction=1.0",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stdout}{stderr}");
+    assert!(stdout.contains("7 clasps, 1 failed"), "{stdout}");
+    assert!(stderr.contains("clasp 1: not seated: the fingers stand"), "{stderr}");
+    let truth = std::fs::read_to_string(dir.join("truth.csv")).unwrap();
+    let worst = truth.lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse::<f64>().unwrap()).fold(0.0, f64::max);
+    assert!(worst < 0.1, "a clasp was read {worst} mm off its seat");
+}
+
+#[test]
 fn a_gripper_without_fingers_is_bad_input_not_a_panic() {
     // B holding the probe instead of a gripper: nothing can clasp. Refused when the cell is
     // built (exit 2, naming the robot and the tool), not a panic on the first finger.

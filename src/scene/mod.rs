@@ -201,6 +201,8 @@ pub struct Controller {
     pub finger_open_m: f64,
     /// Finger closing speed (m/s).
     pub finger_speed_m_s: f64,
+    /// Finger position at which the grooves touch a centred probe (m).
+    pub seated_stroke_m: f64,
 }
 
 /// Motion settings.
@@ -819,6 +821,7 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
             .non_negative("controller.finger_sync_damping", k.finger_sync_damping.unwrap_or(2.5 * k.finger_damping))?,
         finger_open_m: c.non_negative("controller.finger_open_m", k.finger_open_m)?,
         finger_speed_m_s: c.positive("controller.finger_speed_m_s", k.finger_speed_m_s)?,
+        seated_stroke_m: c.positive("controller.seated_stroke_m", k.seated_stroke_m)?,
     };
     let m = &f.motion;
     let motion = Motion {

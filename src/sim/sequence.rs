@@ -19,6 +19,11 @@ use super::truth::{ClaspTruth, clasp_frame, grip_force, probe_centre};
 use crate::plan::{ClaspPlan, Trajectory, joint_move, plan_b, smoothstep};
 use crate::scene::{Controller, LoadFrame, OnFailure, Pushed, Scene};
 
+/// How far short of their seated stroke the fingers may stand at a settled clasp (m): the
+/// default cell's seated clasps stand 0.03-0.05 mm beyond it (the contacts' softness), and a
+/// ball 0.5 mm up a groove's wall would hold them 0.25 mm short.
+const SEAT_TOLERANCE_M: f64 = 0.25e-3;
+
 /// Why a clasp failed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
@@ -31,6 +36,9 @@ pub enum FailureKind {
     NoContact,
     /// The joints did not settle in time.
     NoSettling,
+    /// The clasp settled with the probe off its seat: the fingers' strokes differ (the ball
+    /// stopped on a groove's wall, where friction holds it against the groove's drive).
+    NotSeated,
     /// NaN or runaway velocities.
     Diverged,
 }
@@ -42,6 +50,7 @@ impl std::fmt::Display for FailureKind {
             FailureKind::Collision => "collision",
             FailureKind::NoContact => "no contact",
             FailureKind::NoSettling => "no settling",
+            FailureKind::NotSeated => "not seated",
             FailureKind::Diverged => "diverged",
         })
     }
@@ -433,6 +442,26 @@ impl<O: Observer> Runner<'_, O> {
                 if !self.cell.fingers_touch_probe() {
                     return Err((FailureKind::NoContact, "the probe left the fingers while settling".into()));
                 }
+                // what the controller sees of the seat: the fingers close symmetrically (the
+                // synchronising servo holds them at their mean), and on a centred ball they
+                // stand at the gripper's seated stroke; a ball stopped up a groove's wall by d
+                // holds its finger open by d (45 degree walls), and the pair shares it: both
+                // stand d / 2 short of the seat
+                let fingers = self.cell.b.fingers();
+                let mean_stroke = fingers.iter().map(|f| self.cell.b.sim.coord(&self.cell.world, &f.dof)).sum::<f64>()
+                    / fingers.len().max(1) as f64;
+                let short_m = scene.controller.seated_stroke_m - mean_stroke;
+                if short_m > SEAT_TOLERANCE_M {
+                    return Err((
+                        FailureKind::NotSeated,
+                        format!(
+                            "the fingers stand {:.2} mm short of their seat: the probe rests about {:.1} mm up a \
+                             groove's wall, held there by friction",
+                            short_m * 1e3,
+                            2.0 * short_m * 1e3
+                        ),
+                    ));
+                }
                 let truth = ClaspTruth {
                     probe_world,
                     clasp_world,
@@ -597,7 +626,8 @@ pub fn run_clasps<O: Observer>(
                 Err((kind, message)) => {
                     // a clasp that touched and was still centring when it timed out: its float
                     // moved B toward the probe, so the next try aims where B has got to
-                    let floated = (kind == FailureKind::NoSettling && scene.aiming.running_estimate).then(|| {
+                    let centring = matches!(kind, FailureKind::NoSettling | FailureKind::NotSeated);
+                    let floated = (centring && scene.aiming.running_estimate).then(|| {
                         let chain = &runner.cell.b.nominal.chain;
                         let now = chain.base_from_tip(&runner.cell.b.q_encoder(&runner.cell.world));
                         now.translation.vector - chain.base_from_tip(plan.q_b_clasp()).translation.vector
