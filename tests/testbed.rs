@@ -587,7 +587,8 @@ fn a_clasp_that_times_out_while_centring_teaches_the_next_aim() {
 
 #[test]
 fn a_clasp_stopped_up_a_grooves_wall_is_not_read() {
-    // The slip scene at finger friction 1.0 (mu 0.3, 4 N grip), unloaded, at a seed whose
+    // The slip scene at finger friction 1.0 (mu 0.3, 4 N grip), unloaded and rejecting unseated
+    // clasps as every other scene does (its campaign reads them on purpose), at a seed whose
     // first clasp meets the probe 8.3 mm off along the tool: the groove's drive no longer beats
     // the friction and the float's spring, and the ball stops 6 mm up a wall, at rest. It used
     // to be read as a clasp (6.7 mm misaligned), the running estimate learned it, and the 7
@@ -605,6 +606,8 @@ fn a_clasp_stopped_up_a_grooves_wall_is_not_read() {
         "disturbance.capacity_fraction=0.0",
         "--set",
         "physics.finger_friction=1.0",
+        "--set",
+        "motion.reject_unseated=true",
         "--out",
         dir.to_str().unwrap(),
     ]);

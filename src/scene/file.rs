@@ -275,6 +275,15 @@ pub struct MotionFile {
     /// next target (both collision-checked), instead of going home and waiting for A.
     #[serde(default)]
     pub concurrent_moves: bool,
+    /// A settled clasp whose fingers stand short of `controller.seated_stroke_m` (the ball
+    /// stopped up a groove's wall, or slipped under a load) fails "not seated" instead of being
+    /// read. Off only to study what unseated clasps do to the calibration.
+    #[serde(default = "default_reject_unseated")]
+    pub reject_unseated: bool,
+}
+
+fn default_reject_unseated() -> bool {
+    true
 }
 
 /// Sensor model.

@@ -228,6 +228,8 @@ pub struct Motion {
     pub retries: usize,
     /// B goes from far stand-off to far stand-off while A moves (else home, after A).
     pub concurrent_moves: bool,
+    /// A settled clasp whose fingers stand short of their seat fails instead of being read.
+    pub reject_unseated: bool,
 }
 
 /// How B aims at A's probe.
@@ -839,6 +841,7 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
         on_failure: m.on_failure,
         retries: m.retries,
         concurrent_moves: m.concurrent_moves,
+        reject_unseated: m.reject_unseated,
     };
     if f.approach.full_estimate_after < 3 {
         return Err(c.err(
