@@ -36,8 +36,9 @@ pub enum FailureKind {
     NoContact,
     /// The joints did not settle in time.
     NoSettling,
-    /// The clasp settled with the probe off its seat: the fingers' strokes differ (the ball
-    /// stopped on a groove's wall, where friction holds it against the groove's drive).
+    /// The clasp settled with the probe off its seat: the fingers stand short of their seated
+    /// stroke (the ball stopped up a groove's wall, where friction holds it against the
+    /// groove's drive, or slipped under a load).
     NotSeated,
     /// NaN or runaway velocities.
     Diverged,

@@ -445,15 +445,9 @@ fn float_compliance(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
                     SoftFloatJoints::All => 0,
                 };
                 let base_dir = cell.b.sim.world_from_base.rotation.inverse() * dir_world;
-                (0..n)
-                    .map(|i| {
-                        let k_i = scene.controller.arm_stiffness
-                            * if i >= first { scene.controller.soft_float_scale } else { 1.0 };
-                        let lin: Vector3<f64> = j.fixed_view::<3, 1>(0, i).into_owned();
-                        lin.dot(&base_dir).powi(2) / k_i
-                    })
-                    .sum::<f64>()
-                    * force_n
+                compliance_along(&j, &base_dir, |i| {
+                    scene.controller.arm_stiffness * if i >= first { scene.controller.soft_float_scale } else { 1.0 }
+                }) * force_n
             }
         };
         out.push(Experiment::new(
@@ -467,6 +461,18 @@ fn float_compliance(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
         ));
     }
     Ok(out)
+}
+
+/// A serial arm's translational compliance at its tip along the unit direction `dir` (m/N):
+/// `dir^T J_t K^-1 J_t^T dir` for joint gains `gain(i)` (N m/rad), with `J` the geometric
+/// Jacobian and `dir` in its base frame.
+fn compliance_along(j: &nalgebra::Matrix6xX<f64>, dir: &Vector3<f64>, gain: impl Fn(usize) -> f64) -> f64 {
+    (0..j.ncols())
+        .map(|i| {
+            let lin: Vector3<f64> = j.fixed_view::<3, 1>(0, i).into_owned();
+            lin.dot(dir).powi(2) / gain(i)
+        })
+        .sum()
 }
 
 /// `arm-stiffness` (world x, y, z): robot A alone at its first clasp's pose, holding
@@ -508,14 +514,8 @@ fn arm_stiffness(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
         let dir = Vector3::ith(k, 1.0);
         // each deflection is measured along its own force: their mean cancels gravity's sag
         let moved = 0.5 * (deflect(dir)? + deflect(-dir)?);
-        let f_base = cell.a.sim.world_from_base.rotation.inverse() * dir * force_n;
-        let predicted = (0..j.ncols())
-            .map(|i| {
-                let lin: Vector3<f64> = j.fixed_view::<3, 1>(0, i).into_owned();
-                lin.dot(&f_base).powi(2) / scene.controller.arm_stiffness
-            })
-            .sum::<f64>()
-            / force_n;
+        let base_dir = cell.a.sim.world_from_base.rotation.inverse() * dir;
+        let predicted = compliance_along(&j, &base_dir, |_| scene.controller.arm_stiffness) * force_n;
         out.push(Experiment::new(
             "arm-stiffness",
             Some(axis),
