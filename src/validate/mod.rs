@@ -384,8 +384,11 @@ fn grip_force(scene: &Scene) -> Result<Experiment, SimError> {
 /// `float-compliance` (per gripper axis): B floating at its first clasp's stand-off, free of
 /// any contact, a 0.5 N force at its clasp centre along one of the gripper's axes. The static
 /// deflection along the force against the float's compliance: for the Cartesian float
-/// `1 / K_t` on that axis; for the joint float `f^T J K^-1 J^T f` (J the nominal Jacobian,
-/// K the floating joint gains, the stiff joints' as they are). 10%. Each load acts until the
+/// `1 / K_t` on that axis; for the joint float `f^T J (K + H)^-1 J^T f` (J the nominal
+/// Jacobian, K the floating joint gains, the stiff joints' as they are, H the gravity
+/// stiffness: the joint float's gravity feed-forward is taken at the commanded pose, so its
+/// soft joints feel the holding torque change as they deflect; left out, the prediction along
+/// y at the default clasp was 1.53 mm where B gave 1.77). 10%. Each load acts until the
 /// deflection rests (the float's slowest time constant is seconds: its joint damping is
 /// heavy along directions that need large wrist motion).
 fn float_compliance(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
@@ -445,9 +448,11 @@ fn float_compliance(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
                     SoftFloatJoints::All => 0,
                 };
                 let base_dir = cell.b.sim.world_from_base.rotation.inverse() * dir_world;
-                compliance_along(&j, &base_dir, |i| {
+                let gains = |i: usize| {
                     scene.controller.arm_stiffness * if i >= first { scene.controller.soft_float_scale } else { 1.0 }
-                }) * force_n
+                };
+                let gravity = gravity_stiffness(&cell.b, &q, &scene.physics.gravity);
+                compliance_along(&j, &base_dir, gains, &gravity) * force_n
             }
         };
         out.push(Experiment::new(
@@ -464,22 +469,52 @@ fn float_compliance(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
 }
 
 /// A serial arm's translational compliance at its tip along the unit direction `dir` (m/N):
-/// `dir^T J_t K^-1 J_t^T dir` for joint gains `gain(i)` (N m/rad), with `J` the geometric
-/// Jacobian and `dir` in its base frame.
-fn compliance_along(j: &nalgebra::Matrix6xX<f64>, dir: &Vector3<f64>, gain: impl Fn(usize) -> f64) -> f64 {
-    (0..j.ncols())
-        .map(|i| {
-            let lin: Vector3<f64> = j.fixed_view::<3, 1>(0, i).into_owned();
-            lin.dot(dir).powi(2) / gain(i)
-        })
-        .sum()
+/// `dir^T J_t (K + H)^-1 J_t^T dir` for joint gains `gain(i)` (N m/rad, the diagonal `K`) and
+/// the gravity stiffness `H` ([`gravity_stiffness`]), with `J` the geometric Jacobian and
+/// `dir` in its base frame; `NaN` where `K + H` is singular (the arm would fall).
+fn compliance_along(
+    j: &nalgebra::Matrix6xX<f64>,
+    dir: &Vector3<f64>,
+    gain: impl Fn(usize) -> f64,
+    gravity: &nalgebra::DMatrix<f64>,
+) -> f64 {
+    let n = j.ncols();
+    let stiffness = nalgebra::DMatrix::from_fn(n, n, |r, c| if r == c { gain(r) } else { 0.0 }) + gravity;
+    let lever: nalgebra::DVector<f64> = j.fixed_rows::<3>(0).transpose() * dir;
+    stiffness.lu().solve(&lever).map_or(f64::NAN, |dq| lever.dot(&dq))
+}
+
+/// The gravity stiffness of `robot`'s nominal model at joint values `q` (N m/rad): `H = d tau /
+/// dq` of the torques that hold it against gravity (central differences, 1e-6 rad). A servo
+/// whose gravity feed-forward is fixed (the joint float's and the stiff servos' is taken at
+/// the commanded pose, or absent) carries the change of the holding torque with its own
+/// deflection, so the joints act as `K + H`: where gravity pulls the arm further as it
+/// deflects, `H` softens it. Its potential energy's Hessian, so symmetric.
+fn gravity_stiffness(robot: &crate::sim::Robot, q: &[f64], gravity_world: &Vector3<f64>) -> nalgebra::DMatrix<f64> {
+    let g = robot.sim.world_from_base.rotation.inverse() * gravity_world;
+    let h = 1e-6;
+    let n = q.len();
+    let mut out = nalgebra::DMatrix::zeros(n, n);
+    for c in 0..n {
+        let at = |d: f64| {
+            let mut qd = q.to_vec();
+            qd[c] += d;
+            robot.gravity_torques(&qd, &g)
+        };
+        let (plus, minus) = (at(h), at(-h));
+        for r in 0..n {
+            out[(r, c)] = (plus[r] - minus[r]) / (2.0 * h);
+        }
+    }
+    (&out + out.transpose()) / 2.0
 }
 
 /// `arm-stiffness` (world x, y, z): robot A alone at its first clasp's pose, holding
 /// position on its stiff joint servos (gain `K` per joint), a force of 10 N at its TCP (the
 /// probe centre), held 2 s. Its static deflection along the force, the mean of those under
 /// `+F` and `-F` from the same start (so that gravity's sag cancels), against
-/// `f^T J K^-1 J^T f` (J the nominal Jacobian; the links themselves are rigid); 10%.
+/// `f^T J (K + H)^-1 J^T f` (J the nominal Jacobian, H the gravity stiffness, 0.1% of K here;
+/// the links themselves are rigid); 10%.
 ///
 /// This is what A's compliance is in every clasp: the probe is pushed by the fingers and B's
 /// float, and the calibration's compliance model takes the joints to be springs of gain `K`.
@@ -509,13 +544,14 @@ fn arm_stiffness(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
     };
     let cell = Cell::new(scene)?;
     let j = cell.a.nominal.chain.jacobian(&q_a);
+    let gravity = gravity_stiffness(&cell.a, &q_a, &scene.physics.gravity);
     let mut out = Vec::new();
     for (k, axis) in ["x", "y", "z"].iter().enumerate() {
         let dir = Vector3::ith(k, 1.0);
         // each deflection is measured along its own force: their mean cancels gravity's sag
         let moved = 0.5 * (deflect(dir)? + deflect(-dir)?);
         let base_dir = cell.a.sim.world_from_base.rotation.inverse() * dir;
-        let predicted = compliance_along(&j, &base_dir, |_| scene.controller.arm_stiffness) * force_n;
+        let predicted = compliance_along(&j, &base_dir, |_| scene.controller.arm_stiffness, &gravity) * force_n;
         out.push(Experiment::new(
             "arm-stiffness",
             Some(axis),
@@ -911,6 +947,21 @@ mod tests {
     use nalgebra::Vector3;
 
     use super::{LoadSample, slip_onset_n};
+
+    #[test]
+    fn the_joint_float_gives_way_as_its_gains_and_gravity_say() {
+        // B on its joint float (gains 0.001 of the arm's): the deflection under 0.5 N against
+        // J (K + H)^-1 J^T; without the gravity stiffness H the prediction along y was 15%
+        // short (1.53 mm against 1.77), so the 10% tolerance separates the two
+        let overrides = [("controller.soft_float".to_string(), "\"joint\"".to_string())];
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/default.toml");
+        let scene = crate::scene::load_scene(&path, &overrides).unwrap();
+        let rows = super::float_compliance(&scene).unwrap();
+        assert_eq!(rows.len(), 3);
+        for r in &rows {
+            assert!(r.pass, "{:?}: {} mm against {} mm", r.axis, r.measured, r.predicted);
+        }
+    }
 
     /// A ramp from 0 to 1.5 `capacity` in 2880 steps, the probe displaced along x by `at(load)`.
     fn ramp(capacity: f64, at: impl Fn(f64) -> f64) -> Vec<LoadSample> {
