@@ -8,7 +8,7 @@
 //! `clasp-centring` and `clasp-centring-time` (across each groove). Conventions: SI units
 //! inside; reported in the unit named per experiment (`N`, `um/s`, `mm`, `um`, `s`).
 
-use nalgebra::Vector3;
+use nalgebra::{Point3, Vector3};
 use rapier3d::prelude::*;
 use serde::Serialize;
 
@@ -818,6 +818,8 @@ struct CentringTrace {
     float_start_s: Option<f64>,
     centred_s: Option<f64>,
     rest_m: Option<Vector3<f64>>,
+    /// B's arm mass matrix when the float began.
+    arm_mass: Option<nalgebra::DMatrix<f64>>,
 }
 
 impl Observer for CentringTrace {
@@ -834,6 +836,7 @@ impl Observer for CentringTrace {
         match event {
             Event::Phase { phase: Phase::Float, .. } if self.float_start_s.is_none() => {
                 self.float_start_s = Some(cell.time_s);
+                self.arm_mass = arm_mass_matrix(cell);
             }
             Event::Read(record) if self.rest_m.is_none() => {
                 self.rest_m = Some(record.truth.misalignment_in_clasp_m);
@@ -841,6 +844,163 @@ impl Observer for CentringTrace {
             _ => {}
         }
     }
+}
+
+/// B's joint-space mass matrix over its arm joints (kg m^2, chain order): its URDF links'
+/// masses and inertias (the fingers' riding on the last link) as Rapier assembled them for the
+/// last step; `None` before the first step.
+fn arm_mass_matrix(cell: &Cell) -> Option<nalgebra::DMatrix<f64>> {
+    let dofs = &cell.b.sim.chain_dofs;
+    let (mb, _) = cell.world.multibody_joints.get(dofs.first()?.handle)?;
+    let n = mb.ndofs();
+    let lu = mb.inv_augmented_mass();
+    if lu.l().nrows() != n {
+        return None;
+    }
+    // Rapier keeps the LU factors of the mass matrix (plus its 0.1 N m s/rad default joint
+    // damping times the step, and no armature here): invert them back
+    let inverse = lu.solve(&nalgebra::DMatrix::<Real>::identity(n, n))?;
+    let full = inverse.cast::<f64>().try_inverse()?;
+    Some(nalgebra::DMatrix::from_fn(dofs.len(), dofs.len(), |r, c| full[(dofs[r].dof, dofs[c].dof)]))
+}
+
+/// The side (the sign of y in the clasp frame) of the finger whose groove crosses clasp axis
+/// `k`: finger 1's for x, finger 2's for z ([`crate::gripper`]), from where its colliders are.
+fn wedge_finger_side(cell: &Cell, k: usize) -> f64 {
+    let frame = clasp_frame(cell);
+    let Some(finger) = cell.b.fingers().get(usize::from(k == 2)) else { return f64::NAN };
+    let y: f64 = cell
+        .finger_colliders
+        .iter()
+        .filter_map(|h| cell.world.colliders.get(*h))
+        .filter(|c| c.parent() == Some(finger.bodies.0))
+        .map(|c| (frame.inverse() * Point3::from(crate::sim::convert::pose_to_na(c.position()).translation.vector)).y)
+        .sum();
+    y.signum()
+}
+
+/// What the centring model ([`centring_time_s`]) takes of the gripper and of B's float.
+struct CentringRig<'a> {
+    /// B's arm mass matrix (kg m^2) and nominal Jacobian at the clasp, and its joint dampers'
+    /// gain (N m s/rad, the same on every joint: the Cartesian float's).
+    mass: &'a nalgebra::DMatrix<f64>,
+    jacobian: &'a nalgebra::Matrix6xX<f64>,
+    damper: f64,
+    /// The clasp frame's rotation in B's base frame.
+    clasp_in_base: nalgebra::UnitQuaternion<f64>,
+    /// The clasp axis across the wedge finger's groove (0 = x, 2 = z), and that finger's side
+    /// (the sign of y in the clasp frame).
+    axis: usize,
+    side: f64,
+    /// The float's translational stiffness along the clasp axes (N/m).
+    float_k: Vector3<f64>,
+    /// The grip force (N), the finger-probe friction, and the synchronising servo's
+    /// stiffness (N/m), damping (N s/m) and force cap (N).
+    grip: f64,
+    mu: f64,
+    sync_k: f64,
+    sync_c: f64,
+    sync_max: f64,
+}
+
+/// The centring model's step (s): a hundredth of the synchronising servo's time constant.
+const CENTRING_MODEL_STEP_S: f64 = 2e-5;
+
+/// How long (s) the probe, `offset` (m) off the centre along the rig's axis when the fingers
+/// have closed on it, takes to come within [`CENTRED_M`] of it ([`clasp_centring`] derives
+/// the model); `NaN` if not within 30 s.
+fn centring_time_s(rig: &CentringRig, offset: f64) -> f64 {
+    let path = centring_path(rig, offset);
+    match path.last() {
+        Some(&(t, a, y)) if a.hypot(y) < CENTRED_M => t,
+        _ => f64::NAN,
+    }
+}
+
+/// The model's path of the ball in the clasp frame (time s, along the axis m, across it m,
+/// with y mirrored so that the wedge finger is at +y), every 0.25 ms, until the ball is
+/// within [`CENTRED_M`] of the centre or for 30 s.
+fn centring_path(rig: &CentringRig, offset: f64) -> Vec<(f64, f64, f64)> {
+    let mut path = Vec::new();
+    let n = rig.mass.nrows();
+    let j_t = rig.jacobian.fixed_rows::<3>(0).into_owned();
+    let r = rig.clasp_in_base;
+    let along = r * Vector3::ith(rig.axis, 1.0);
+    let across = r * Vector3::y();
+    let held = r * Vector3::ith(2 - rig.axis, 1.0);
+    let h = CENTRING_MODEL_STEP_S;
+    // B's arm, its clasp centre held along `held` (a Lagrange multiplier), its damping
+    // implicit: [M + h C, a^T; a, 0]
+    let mut kkt = nalgebra::DMatrix::<f64>::zeros(n + 1, n + 1);
+    kkt.view_mut((0, 0), (n, n)).copy_from(&(rig.mass + nalgebra::DMatrix::<f64>::identity(n, n) * (h * rig.damper)));
+    let row = held.transpose() * &j_t;
+    for c in 0..n {
+        kkt[(n, c)] = row[c];
+        kkt[(c, n)] = row[c];
+    }
+    let Some(kkt) = kkt.lu().try_inverse() else { return path };
+    let mu = rig.mu;
+    // the sign of a sliding speed, smoothed over 0.1 mm/s
+    let sense = |v: f64| (v / 1e-4).tanh();
+    // the ball in the clasp frame (y mirrored so that the wedge finger is at +y), and each
+    // finger's closure beyond its seat: where the ball stops it, and where it is
+    let (mut ball_a, mut ball_y) = (offset, 0.0_f64);
+    let stop_wedge = |a: f64, y: f64| -y - a.abs();
+    let stop_groove = |y: f64| y;
+    let (mut wedge, mut groove) = (stop_wedge(ball_a, ball_y), stop_groove(ball_y));
+    let mut qd = nalgebra::DVector::<f64>::zeros(n);
+    let mut t = 0.0;
+    while t < 30.0 {
+        let v = &j_t * &qd;
+        let (v_a, v_y) = (v.dot(&along), rig.side * v.dot(&across));
+        let mean = 0.5 * (wedge + groove);
+        let servo =
+            |at: f64, rate: f64| (rig.sync_k * (mean - at) - rig.sync_c * rate).clamp(-rig.sync_max, rig.sync_max);
+        // a finger on the ball moves with it and pushes with what its drive has left; off
+        // it, it closes on its drive against its damping until it touches
+        let wedge_rate = v_y + ball_a.signum() * v_a;
+        let groove_rate = -v_y;
+        let p_wedge = if wedge >= stop_wedge(ball_a, ball_y) - 1e-12 {
+            (rig.grip + servo(wedge, wedge_rate)).max(0.0)
+        } else {
+            0.0
+        };
+        let p_groove =
+            if groove >= stop_groove(ball_y) - 1e-12 { (rig.grip + servo(groove, groove_rate)).max(0.0) } else { 0.0 };
+        // the wedge's push along the axis (friction against the ball's descent on its wall),
+        // the groove finger's friction against the gripper's motion along it, and the
+        // fingers' pushes across
+        let descent = sense(v_a * ball_a.signum());
+        let push_a = ball_a.signum() * p_wedge * (1.0 - mu * descent) / (1.0 + mu * descent)
+            - std::f64::consts::SQRT_2 * mu * p_groove * sense(v_a);
+        let push_y = p_wedge - p_groove;
+        let spring_a = rig.float_k[rig.axis] * (offset - ball_a);
+        let spring_y = rig.float_k[1] * -ball_y;
+        let force = along * (push_a - spring_a) + across * (rig.side * (push_y - spring_y));
+        let mut rhs = nalgebra::DVector::<f64>::zeros(n + 1);
+        rhs.rows_mut(0, n).copy_from(&(rig.mass * &qd + j_t.transpose() * force * h));
+        qd = (&kkt * rhs).rows(0, n).into_owned();
+        let v = &j_t * &qd;
+        ball_a -= h * v.dot(&along);
+        ball_y -= h * rig.side * v.dot(&across);
+        let free = |at: f64| (rig.grip + (rig.sync_k * (mean - at)).clamp(-rig.sync_max, rig.sync_max)) / rig.sync_c;
+        wedge = if p_wedge > 0.0 {
+            stop_wedge(ball_a, ball_y)
+        } else {
+            (wedge + h * free(wedge)).min(stop_wedge(ball_a, ball_y))
+        };
+        groove =
+            if p_groove > 0.0 { stop_groove(ball_y) } else { (groove + h * free(groove)).min(stop_groove(ball_y)) };
+        t += h;
+        let centred = ball_a.hypot(ball_y) < CENTRED_M;
+        if centred || ((t / h).round() as u64).is_multiple_of(12) {
+            path.push((t, ball_a, ball_y));
+        }
+        if centred {
+            break;
+        }
+    }
+    path
 }
 
 /// Within this distance of the clasp centre the probe counts as centred (m).
@@ -860,23 +1020,30 @@ const CENTRING_OFFSET_M: f64 = 3e-3;
 ///   is positive the ball is pulled all the way in, until both walls touch: it rests at the
 ///   centre. Predicted 0, to 0.05 mm (what the contacts' softness and the fingers' weight
 ///   leave at a seated clasp: the default cell's misalignment median is 0.021 mm);
-/// - how long the float takes to bring it within 0.1 mm of the centre (s, `clasp-centring-time`):
-///   the net force against the damping of the motion, `d (D + c_f) / F_net`, where
-///   `D = e^T M^-1 e` is the float's damping along the axis `e` from B's joint dampers `C`
-///   (the Cartesian float: its joint motors are pure dampers), `M = J_t C^-1 J_t^T` the
-///   gripper's translational mobility with no moment on it (it turns freely on the ball),
-///   inverted because the grooves and the closed fingers hold the other two directions: the
-///   gripper moves along `e` alone (`1 / (e^T M e)`, free to move sideways, is 41% lower
-///   along z at the default clasp, and predicted 0.26 s where the probe took 0.37 s); `c_f` the fingers'
-///   servo damping (the centring finger rides its 45 degree wall, so it moves along its joint
-///   as fast as the gripper moves along the axis), and `F_net` the force above with the
-///   spring at its mean `k d / 2`; 25% (the arm's inertia, a time constant of a few
-///   hundredths of a second, is left out). Only for the Cartesian float.
+/// - how long the float takes to bring it within 0.1 mm of the centre (s, `clasp-centring-time`),
+///   against a model of the gripper on B's arm ([`centring_time_s`]), integrated from the
+///   moment both fingers touch and the grip is applied (0.02 ms steps):
+///   - B's arm is its joint-space mass matrix `M` (from the URDF's inertias) and the Cartesian
+///     float's joint dampers `C`; its clasp centre is held across the crossing groove (the
+///     other finger's groove walls) and free to turn (the ball exerts no moment on it);
+///   - the fingers are massless and synchronised: each pushes with the grip `F` plus the
+///     servo `k_s (mean - q_i) - c_s q_i'` (capped at the finger's effort), and where the
+///     ball stops it, it pushes the ball with that; off the ball it closes at its drive over
+///     `c_s`. The wedge finger touches higher up its wall, so at first the servo drives it
+///     hard and the gripper moves across until the fingers stand level: this is the first
+///     fifth to third of the motion;
+///   - on the gripper: the wedge finger's push `P_w` along the axis as `P_w (1 - mu) / (1 +
+///     mu)` (sliding down its wall), the groove finger's friction `sqrt 2 mu P_g` against the
+///     motion, `P_w - P_g` across, and the float's springs.
+///
+///   A quasi-static model (no mass, the fingers level from the start) predicted 0.066 s along
+///   x where the probe took 0.117, and 0.42 along z against 0.37: along x B's arm has the
+///   least damping, and its time constant `M / C` there (about 0.05 s) is half the motion's.
+///   25%. Only for the Cartesian float.
 fn clasp_centring(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
     let mut out = Vec::new();
     let mu = scene.physics.finger_friction * scene.physics.probe_friction;
     let grip = scene.controller.grip_force_n;
-    let drive = grip * (1.0 - mu) / (1.0 + mu) - std::f64::consts::SQRT_2 * mu * grip;
     for (k, axis) in [(0, "x"), (2, "z")] {
         let (one, mut cell, mut plan) = first_clasp(scene, |one| {
             one.motion.retries = 0;
@@ -910,23 +1077,26 @@ fn clasp_centring(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
         let rest_mm = trace.rest_m.map_or(f64::NAN, |m| m.norm() * 1e3);
         out.push(Experiment::new("clasp-centring", Some(axis), rest_mm, 0.0, "mm", 0.05, ToleranceKind::Absolute));
         if let SoftFloat::Cartesian { translation_n_per_m, .. } = scene.controller.soft_float {
-            let spring = translation_n_per_m[k] * CENTRING_OFFSET_M / 2.0;
             let q = plan.q_b_clasp().to_vec();
             let chain = &cell.b.nominal.chain;
-            let j = chain.jacobian(&q);
-            let c = scene.controller.arm_damping * scene.controller.soft_float_damping_scale;
-            let e = chain.base_from_tip(&q).rotation * Vector3::ith(k, 1.0);
-            // the gripper's translational mobility with no moment on it (it turns freely on
-            // the ball): J_t C^-1 J_t^T
-            let j_t = j.fixed_rows::<3>(0);
-            let mobility = j_t * j_t.transpose() / c;
-            // the gripper moves along the axis only: the grooves and the closed fingers hold
-            // the other two directions, so the float resists with e^T M^-1 e
-            let float = mobility.try_inverse().map_or(f64::NAN, |m| (e.transpose() * m * e)[0]);
-            // the centring finger rides its groove's wall at 45 degrees: it moves along its
-            // joint as fast as the gripper moves along the axis, against its servo's damping
-            let damping = float + scene.controller.finger_sync_damping;
-            let predicted = CENTRING_OFFSET_M * damping / (drive - spring);
+            let jacobian = chain.jacobian(&q);
+            let predicted = trace.arm_mass.as_ref().map_or(f64::NAN, |mass| {
+                let rig = CentringRig {
+                    mass,
+                    jacobian: &jacobian,
+                    damper: scene.controller.arm_damping * scene.controller.soft_float_damping_scale,
+                    clasp_in_base: chain.base_from_tip(&q).rotation,
+                    axis: k,
+                    side: wedge_finger_side(&cell, k),
+                    float_k: translation_n_per_m,
+                    grip,
+                    mu,
+                    sync_k: scene.controller.finger_sync_stiffness,
+                    sync_c: scene.controller.finger_sync_damping,
+                    sync_max: cell.b.fingers().first().map_or(f64::NAN, |f| f.max_force),
+                };
+                centring_time_s(&rig, CENTRING_OFFSET_M)
+            });
             let measured = trace.centred_s.unwrap_or(f64::NAN);
             out.push(Experiment::new(
                 "clasp-centring-time",
@@ -947,6 +1117,50 @@ mod tests {
     use nalgebra::Vector3;
 
     use super::{LoadSample, slip_onset_n};
+
+    #[test]
+    fn the_centring_model_moves_at_the_quasi_static_speed_once_the_fingers_are_level() {
+        // a Cartesian arm (three prismatic joints along the clasp axes) of negligible mass,
+        // dampers c. Once the fingers stand level the gripper moves at v along the axis and
+        // v/2 across, each finger closing at v/2, so each pushes with P = F - c_s v/2 less or
+        // more half the across force c v/2; along the axis P_w a - P_g b = c v with
+        // a = (1 - mu) / (1 + mu), b = sqrt 2 mu, so F g = (c (1 + (a + b)/4) + c_s g / 2) v,
+        // g = a - b; timed from 2 to 1 mm off the centre, after the fingers have levelled
+        let mut jacobian = nalgebra::Matrix6xX::<f64>::zeros(3);
+        jacobian.fixed_view_mut::<3, 3>(0, 0).copy_from(&nalgebra::Matrix3::identity());
+        let mass = nalgebra::DMatrix::<f64>::identity(3, 3) * 0.01;
+        let (grip, mu, c, c_s) = (8.0, 0.15, 200.0, 10.0);
+        let rig = super::CentringRig {
+            mass: &mass,
+            jacobian: &jacobian,
+            damper: c,
+            clasp_in_base: nalgebra::UnitQuaternion::identity(),
+            axis: 0,
+            side: 1.0,
+            float_k: Vector3::zeros(),
+            grip,
+            mu,
+            sync_k: 40000.0,
+            sync_c: c_s,
+            sync_max: 40.0,
+        };
+        let (a, b) = ((1.0 - mu) / (1.0 + mu), std::f64::consts::SQRT_2 * mu);
+        let g = a - b;
+        let speed = grip * g / (c * (1.0 + (a + b) / 4.0) + c_s * g / 2.0);
+        let path = super::centring_path(&rig, 3e-3);
+        let at = |a: f64| path.iter().find(|p| p.1 <= a).copied().unwrap();
+        let ((t2, a2, y2), (t1, a1, y1)) = (at(2e-3), at(1e-3));
+        assert!(((t1 - t2) * speed / 1e-3 - 1.0).abs() < 0.01, "{} s for 1 mm at {speed} m/s", t1 - t2);
+        // the fingers stand level but for the servo's give to the across force: the ball is
+        // half as far across as along, and (c v / 2) / (2 k_s) further
+        let give = c * speed / 2.0 / (2.0 * 40000.0);
+        for (y, a) in [(y2, a2), (y1, a1)] {
+            assert!((y + a / 2.0 + give).abs() < 2e-6, "{y} m across at {a} m along");
+        }
+        // the whole motion: the levelling first, faster than the steady speed
+        let total = super::centring_time_s(&rig, 3e-3);
+        assert!(total > 0.0 && total < (3e-3 - super::CENTRED_M) / speed, "{total} s");
+    }
 
     #[test]
     fn the_joint_float_gives_way_as_its_gains_and_gravity_say() {
