@@ -221,20 +221,22 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
     let true_hold_a = |q: &[f64]| cell.a.true_gravity_torques(q, &g_a);
     let true_hold_b = |q: &[f64]| cell.b.true_gravity_torques(q, &g_b);
     let k_joint = scene.sensors.joint_stiffness;
-    let true_a = TrueRobot {
-        chain: &cell.a.truth.chain,
-        zero_offsets: &cell.a.zero_offsets,
-        home: &scene.a.home,
-        holding_torque: &true_hold_a,
-        joint_stiffness: k_joint,
-    };
-    let true_b = TrueRobot {
-        chain: &cell.b.truth.chain,
-        zero_offsets: &cell.b.zero_offsets,
-        home: &scene.b.home,
-        holding_torque: &true_hold_b,
-        joint_stiffness: k_joint,
-    };
+    fn true_robot<'a>(
+        robot: &'a crate::sim::Robot,
+        home: &'a [f64],
+        holding_torque: &'a dyn Fn(&[f64]) -> Vec<f64>,
+        joint_stiffness: f64,
+    ) -> TrueRobot<'a> {
+        TrueRobot {
+            chain: &robot.truth.chain,
+            zero_offsets: &robot.zero_offsets,
+            home,
+            holding_torque,
+            joint_stiffness,
+        }
+    }
+    let true_a = true_robot(&cell.a, &scene.a.home, &true_hold_a, k_joint);
+    let true_b = true_robot(&cell.b, &scene.b.home, &true_hold_b, k_joint);
     let mut error_by_model = Vec::new();
     let mut coordination = Vec::new();
     if let Some((_, Ok((c, e)))) = per_method.iter().find(|(m, _)| *m == Method::Refined) {

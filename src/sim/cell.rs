@@ -778,7 +778,12 @@ fn touching(colliders: &ColliderSet, p: &ContactPair) -> bool {
 /// by the colliders' poses now, along the manifold's normal. Equal to the narrow phase's
 /// `dist` when the pair was updated this step; a recycled pair's `dist` is as old as its
 /// last full update.
-pub fn contact_dist_now(colliders: &ColliderSet, p: &ContactPair, m: &ContactManifold, c: &Contact) -> Option<f64> {
+pub(crate) fn contact_dist_now(
+    colliders: &ColliderSet,
+    p: &ContactPair,
+    m: &ContactManifold,
+    c: &Contact,
+) -> Option<f64> {
     let (c1, c2) = (colliders.get(p.collider1)?, colliders.get(p.collider2)?);
     let sub = m.subshape_poses.as_deref();
     let pose1 = pose_to_na(c1.position()) * sub.and_then(|s| s.pos1).map_or(Isometry3::identity(), |q| pose_to_na(&q));

@@ -13,7 +13,8 @@ mod sequence;
 mod truth;
 
 pub use arm::{DofRef, SimArm};
-pub use cell::{Cell, ContactFrame, Finger, Robot, TOUCH_M, Which, contact_dist_now, world_for};
+pub(crate) use cell::contact_dist_now;
+pub use cell::{Cell, ContactFrame, Finger, Robot, TOUCH_M, Which, world_for};
 pub use events::{Event, Judgement, NoObserver, Observer, Phase};
 pub use sequence::{ClaspFailure, ClaspRecord, FailureKind, SimRun, run_clasps, running_estimate};
 pub use truth::{ClaspTruth, SlipMeter, clasp_frame, probe_centre, probe_in_fingers};
