@@ -7,6 +7,11 @@
 //! (per world axis), `clasp-pull-out` and `clasp-hold-drift` (per signed clasp axis),
 //! `clasp-centring` and `clasp-centring-time` (across each groove). Conventions: SI units
 //! inside; reported in the unit named per experiment (`N`, `um/s`, `mm`, `um`, `s`).
+//!
+//! [`cross_slip`] is not a row: it shows where Rapier's friction departs from Coulomb's (a
+//! sliding multibody contact's friction does not point against its slip).
+
+pub mod cross_slip;
 
 use nalgebra::{Point3, Vector3};
 use rapier3d::prelude::*;
