@@ -558,6 +558,48 @@ fn validate_fails_with_exit_1_where_the_arm_servos_do_not_converge() {
 }
 
 #[test]
+fn with_coulombs_friction_projection_validate_passes_at_finger_friction_1() {
+    // At finger friction 1.0 Rapier's own friction projection fails three rows: the centring
+    // times (the probe centres 27-30% faster than the groove's drive allows, its friction
+    // turned partly across the slip) and the +y pull-out (a 50 um slip at 0.82 of 2F, where
+    // the finger lets go of the friction the centring locked in across the slip). With both
+    // friction rows stepped by one step size (vendor/rapier3d/PATCH.md) every row passes, with
+    // the same tolerances. A subprocess: the switch is process-wide.
+    let dir = scratch("validate-coulomb");
+    let json = dir.join("validate.json");
+    let args = |projection: &str| {
+        vec![
+            "validate".to_string(),
+            "scenes/default.toml".into(),
+            "--set".into(),
+            "physics.finger_friction=1.0".into(),
+            "--set".into(),
+            format!("physics.friction_projection=\"{projection}\""),
+            "--json".into(),
+            json.to_str().unwrap().into(),
+        ]
+    };
+    let run = |projection: &str| {
+        let a = args(projection);
+        let out = handclasp(&a.iter().map(String::as_str).collect::<Vec<_>>());
+        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        let failing: Vec<String> = v["experiments"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|e| e["pass"] == false)
+            .map(|e| format!("{} {}", e["name"].as_str().unwrap(), e["axis"].as_str().unwrap_or("-")))
+            .collect();
+        (out.status.code(), failing, String::from_utf8_lossy(&out.stdout).into_owned())
+    };
+    let (code, failing, stdout) = run("coulomb");
+    assert_eq!((code, failing.len()), (Some(0), 0), "{failing:?}\n{stdout}");
+    let (code, failing, stdout) = run("rapier");
+    assert_eq!(code, Some(1), "{stdout}");
+    assert_eq!(failing, ["clasp-pull-out +y", "clasp-centring-time x", "clasp-centring-time z"], "{stdout}");
+}
+
+#[test]
 fn a_clasp_that_times_out_while_centring_teaches_the_next_aim() {
     // The slip scene at finger friction 0.8 (mu 0.24, 4 N grip), unloaded, at a seed whose
     // rough base guess puts the probe 7 mm off along the tool: the groove's drive barely beats

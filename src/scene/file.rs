@@ -165,6 +165,12 @@ pub struct PhysicsFile {
     /// contacts' tangential anchor; with one or more, only in the relaxation passes.
     #[serde(default)]
     pub stabilization_iterations: Option<usize>,
+    /// How a multibody contact's friction is projected onto its disc: `"rapier"` (default,
+    /// Rapier's own solver) or `"coulomb"` (one step size for both tangent rows, so that a
+    /// sliding contact's friction points against its slip; `vendor/rapier3d/PATCH.md`).
+    /// Process-wide while a world steps.
+    #[serde(default)]
+    pub friction_projection: Option<super::FrictionProjection>,
     /// Contact recycling distance (mm): a pair whose relative pose moved less than this since
     /// its last full narrow-phase update keeps its contact points, and the friction its
     /// tangential anchor; 0 regenerates every pair every step (default 0.1).

@@ -135,6 +135,21 @@ pub enum GravityCompensation {
     Always,
 }
 
+/// How a multibody contact's friction is projected onto its friction disc
+/// (`physics.friction_projection`; `vendor/rapier3d/PATCH.md`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FrictionProjection {
+    /// Rapier's: each tangent row stepped by its own effective mass, so a sliding contact's
+    /// friction points against its slip weighted by those masses (up to 54 degrees off the
+    /// slip on a 9-to-1 multibody: `examples/cross_slip.rs`).
+    #[default]
+    Rapier,
+    /// One step size for both rows: the friction converges against the slip (Coulomb's
+    /// maximum dissipation).
+    Coulomb,
+}
+
 /// What to do with a failed clasp.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -156,6 +171,8 @@ pub struct Physics {
     pub pgs_iterations: usize,
     /// Unbiased relaxation passes per substep (0: friction is solved in the biased pass).
     pub stabilization_iterations: usize,
+    /// How multibody contacts project their friction (process-wide: see [`FrictionProjection`]).
+    pub friction_projection: FrictionProjection,
     /// Contact recycling distance (mm; 0: none).
     pub contact_recycle_mm: f64,
     /// Contact natural frequency (Hz).
@@ -770,6 +787,7 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
             Some(n) => n,
             None => 0,
         },
+        friction_projection: p.friction_projection.unwrap_or_default(),
         contact_recycle_mm: match p.contact_recycle_mm {
             Some(d) if !(0.0..=1.0).contains(&d) => {
                 return Err(c.err("physics.contact_recycle_mm", format!("{d} is not in 0..=1 mm")));

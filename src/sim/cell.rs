@@ -338,6 +338,14 @@ pub fn world_for(p: &crate::scene::Physics) -> PhysicsWorld {
     // Coulomb's capacity. Without them friction is solved with the contacts' tangential
     // anchor in the biased pass (README "Validate").
     world.integration_parameters.num_internal_stabilization_iterations = p.stabilization_iterations;
+    // Rapier steps a multibody contact's two friction rows each by its own effective mass,
+    // and a sliding contact's friction then points against the slip weighted by those masses,
+    // not against the slip (`examples/cross_slip.rs`); the patched solver can step both by one
+    // (`vendor/rapier3d/PATCH.md`). A process-wide switch: the last world made sets it.
+    rapier3d::COULOMB_FRICTION_PROJECTION.store(
+        p.friction_projection == crate::scene::FrictionProjection::Coulomb,
+        std::sync::atomic::Ordering::Relaxed,
+    );
     world
 }
 

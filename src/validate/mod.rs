@@ -1118,8 +1118,12 @@ fn clasp_centring(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use nalgebra::Vector3;
+
+    /// The tests of this binary that step a world hold this: the friction projection is a
+    /// process-wide switch, and one of them sets it.
+    pub(crate) static WORLDS: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
     use super::{LoadSample, slip_onset_n};
 
@@ -1169,6 +1173,7 @@ mod tests {
 
     #[test]
     fn the_joint_float_gives_way_as_its_gains_and_gravity_say() {
+        let _one_at_a_time = WORLDS.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
         // B on its joint float (gains 0.001 of the arm's): the deflection under 0.5 N against
         // J (K + H)^-1 J^T; without the gravity stiffness H the prediction along y was 15%
         // short (1.53 mm against 1.77), so the 10% tolerance separates the two
