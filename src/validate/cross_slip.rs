@@ -178,18 +178,16 @@ mod tests {
 
     #[test]
     fn with_one_step_size_the_friction_points_against_the_slip_on_every_rig() {
-        // the patched projection (vendor/rapier3d/PATCH.md): every rig slides along the push,
-        // its friction its full mu N against the slip
+        // the patched projection (vendor/rapier3d/PATCH.md, the default): every rig slides
+        // along the push, its friction its full mu N against the slip
         let _one_at_a_time = crate::validate::tests::WORLDS.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/default.toml");
         let overrides = [("physics.friction_projection".to_string(), "\"coulomb\"".to_string())];
         let scene = crate::scene::load_scene(&path, &overrides).unwrap();
         let mu = scene.physics.finger_friction * scene.physics.probe_friction;
         let weight = mu * scene.physics.gravity.norm();
-        let slides: Vec<_> = Rig::ALL.iter().map(|&rig| (rig, cross_slip(&scene.physics, mu, rig))).collect();
-        // back to Rapier's own for the other tests of this binary
-        let _ = crate::sim::world_for(&crate::scene::load_scene(&path, &[]).unwrap().physics);
-        for (rig, s) in slides {
+        for rig in Rig::ALL {
+            let s = cross_slip(&scene.physics, mu, rig);
             assert!((s.friction_n / weight - 1.0).abs() < 0.01, "{rig:?}: {} N", s.friction_n);
             assert!((s.slip_deg - s.push_deg).abs() < 0.5, "{rig:?} slid at {} deg", s.slip_deg);
             let off = angle_between(s.friction_deg, s.coulomb_deg);
@@ -200,13 +198,14 @@ mod tests {
     #[test]
     fn rapiers_sliding_friction_points_against_the_mass_weighted_slip_not_the_slip() {
         let _one_at_a_time = crate::validate::tests::WORLDS.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-        // at the default scene's physics and friction: the free block slides as Coulomb says;
-        // on the multibodies the friction is its full mu N but turned off the slip, exactly
-        // as the projection weighted by the effective masses says. This pins the engine's
+        // Rapier's own projection, at the default scene's physics and friction: the free block
+        // slides as Coulomb says; on the multibodies the friction is its full mu N but turned
+        // off the slip, exactly as the projection weighted by the effective masses says. This pins the engine's
         // behaviour: if a Rapier upgrade makes it Coulomb's, this fails, and the README's
         // account of the clasp at high friction must be looked at again.
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/default.toml");
-        let scene = crate::scene::load_scene(&path, &[]).unwrap();
+        let overrides = [("physics.friction_projection".to_string(), "\"rapier\"".to_string())];
+        let scene = crate::scene::load_scene(&path, &overrides).unwrap();
         let mu = scene.physics.finger_friction * scene.physics.probe_friction;
         let weight = mu * scene.physics.gravity.norm();
         for rig in Rig::ALL {
