@@ -563,8 +563,8 @@ fn with_coulombs_friction_projection_validate_passes_at_finger_friction_1() {
     // times (the probe centres 27-30% faster than the groove's drive allows, its friction
     // turned partly across the slip) and the +y pull-out (a 50 um slip at 0.82 of 2F, where
     // the finger lets go of the friction the centring locked in across the slip). With both
-    // friction rows stepped by one step size (vendor/rapier3d/PATCH.md) every row passes, with
-    // the same tolerances. A subprocess: the switch is process-wide.
+    // friction rows of a sliding contact stepped by one step size (vendor/rapier3d/PATCH.md)
+    // every row passes, with the same tolerances. A subprocess: the switch is process-wide.
     let dir = scratch("validate-coulomb");
     let json = dir.join("validate.json");
     let args = |projection: &str| {

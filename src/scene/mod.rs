@@ -145,8 +145,8 @@ pub enum FrictionProjection {
     /// slip on a 9-to-1 multibody: `examples/cross_slip.rs`).
     #[default]
     Rapier,
-    /// One step size for both rows: the friction converges against the slip (Coulomb's
-    /// maximum dissipation).
+    /// One step size for both rows while the contact slides: the friction converges
+    /// against the slip (Coulomb's maximum dissipation).
     Coulomb,
 }
 
