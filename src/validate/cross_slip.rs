@@ -174,21 +174,32 @@ pub fn cross_slip(physics: &Physics, mu: f64, rig: Rig) -> CrossSlip {
 
 #[cfg(test)]
 mod tests {
-    use super::{Rig, angle_between, cross_slip};
+    use super::{CrossSlip, Rig, angle_between, cross_slip};
 
-    #[test]
-    fn with_one_step_size_the_friction_points_against_the_slip_on_every_rig() {
-        // the patched projection (vendor/rapier3d/PATCH.md, the default): every rig slides
-        // along the push, its friction its full mu N against the slip
-        let _one_at_a_time = crate::validate::tests::WORLDS.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+    /// Each rig slid at the default scene's physics and friction with `projection`, and the
+    /// friction's size over mu m g.
+    fn slides(projection: &str) -> Vec<(Rig, CrossSlip, f64)> {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/default.toml");
-        let overrides = [("physics.friction_projection".to_string(), "\"coulomb\"".to_string())];
+        let overrides = [("physics.friction_projection".to_string(), format!("\"{projection}\""))];
         let scene = crate::scene::load_scene(&path, &overrides).unwrap();
         let mu = scene.physics.finger_friction * scene.physics.probe_friction;
         let weight = mu * scene.physics.gravity.norm();
-        for rig in Rig::ALL {
-            let s = cross_slip(&scene.physics, mu, rig);
-            assert!((s.friction_n / weight - 1.0).abs() < 0.01, "{rig:?}: {} N", s.friction_n);
+        Rig::ALL
+            .iter()
+            .map(|&rig| {
+                let s = cross_slip(&scene.physics, mu, rig);
+                (rig, s, s.friction_n / weight)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn with_one_step_size_the_friction_points_against_the_slip_on_every_rig() {
+        // the patched projection (vendor/rapier3d/PATCH.md): every rig slides along the push,
+        // its friction its full mu N against the slip
+        let _one_at_a_time = crate::validate::tests::WORLDS.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        for (rig, s, size) in slides("coulomb") {
+            assert!((size - 1.0).abs() < 0.01, "{rig:?}: {size} mu N");
             assert!((s.slip_deg - s.push_deg).abs() < 0.5, "{rig:?} slid at {} deg", s.slip_deg);
             let off = angle_between(s.friction_deg, s.coulomb_deg);
             assert!(off.abs() < 0.5, "{rig:?}: {off} deg off Coulomb");
@@ -197,22 +208,16 @@ mod tests {
 
     #[test]
     fn rapiers_sliding_friction_points_against_the_mass_weighted_slip_not_the_slip() {
+        // Rapier's own projection: the free block slides as Coulomb says; on the multibodies
+        // the friction is its full mu N but turned off the slip, exactly as the projection
+        // weighted by the effective masses says. This pins the engine's behaviour: if a
+        // Rapier upgrade makes it Coulomb's, this fails, and the README's account of the clasp
+        // at high friction must be looked at again.
         let _one_at_a_time = crate::validate::tests::WORLDS.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-        // Rapier's own projection, at the default scene's physics and friction: the free block
-        // slides as Coulomb says; on the multibodies the friction is its full mu N but turned
-        // off the slip, exactly as the projection weighted by the effective masses says. This pins the engine's
-        // behaviour: if a Rapier upgrade makes it Coulomb's, this fails, and the README's
-        // account of the clasp at high friction must be looked at again.
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/default.toml");
-        let overrides = [("physics.friction_projection".to_string(), "\"rapier\"".to_string())];
-        let scene = crate::scene::load_scene(&path, &overrides).unwrap();
-        let mu = scene.physics.finger_friction * scene.physics.probe_friction;
-        let weight = mu * scene.physics.gravity.norm();
-        for rig in Rig::ALL {
-            let s = cross_slip(&scene.physics, mu, rig);
+        for (rig, s, size) in slides("rapier") {
             let off_coulomb = angle_between(s.friction_deg, s.coulomb_deg);
             let off_weighted = angle_between(s.friction_deg, s.weighted_deg);
-            assert!((s.friction_n / weight - 1.0).abs() < 0.01, "{rig:?}: {} N", s.friction_n);
+            assert!((size - 1.0).abs() < 0.01, "{rig:?}: {size} mu N");
             assert!(off_weighted.abs() < 0.5, "{rig:?}: {off_weighted} deg off the weighted projection");
             if rig == Rig::Rigid {
                 assert!((s.slip_deg - s.push_deg).abs() < 0.5, "the rigid block slid at {} deg", s.slip_deg);
