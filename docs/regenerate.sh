@@ -5,8 +5,8 @@
 # the physics (a scene's [physics] or [controller] defaults): run this, then bring the README's
 # blocks and figures in line with out/readme/. It does not edit the README.
 #
-#   bash docs/regenerate.sh            # everything (about 25 minutes on 2 cores)
-#   bash docs/regenerate.sh quick      # the single runs only, no campaigns (about 2 minutes)
+#   bash docs/regenerate.sh            # everything (16 campaigns of about 30-45 s each on 2 cores)
+#   bash docs/regenerate.sh quick      # the single runs only, no campaigns (about 1 minute)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$HOME/.cache/handclasp/target}" CARGO_INCREMENTAL=0
