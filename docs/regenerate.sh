@@ -44,7 +44,10 @@ keep plan_next "$H" plan scenes/default.toml --after out/default/readings.csv --
 keep seeds_1_3 bash -c "for s in 1 2 3; do $H run scenes/default.toml --seed \$s --out out/seed\$s | grep -E 'clasps,|refined  translation'; done"
 [ "${1:-}" = quick ] && exit 0
 
-# the campaigns: the 100 seeds, the planning campaigns, the slip campaigns
+# the campaigns: the 100 seeds, the planning campaigns, the slip campaigns. A campaign
+# resumes from the trials already in its directory, so each starts from an empty one (else
+# trials from another binary or another default would be mixed in)
+rm -rf out/seeds out/plan_campaign out/slip_stress out/slip_capacity
 keep seeds "$H" stress scenes/default.toml --trials 100 --out out/seeds
 NOISE=(--set sensors.kinematic_errors=false --set sensors.joint_stiffness=0 --set calibration.joint_offset_sigma_deg=0
   --set calibration.link_length_sigma_mm=0 --set calibration.joint_compliance_sigma_urad_per_nm=0)
@@ -64,7 +67,8 @@ keep compare_identify "$H" stress compare $C/identify-random $C/identify-d-optim
 keep slip_stress "$H" stress scenes/slip_stress.toml --out out/slip_stress
 keep slip_plus_z "$H" stress scenes/slip_stress.toml --out out/slip_capacity/plus_z
 keep slip_plus_x "$H" stress scenes/slip_stress.toml --set 'disturbance.direction_gripper=[1.0,0.0,0.0]' --out out/slip_capacity/plus_x
-keep slip_no_load "$H" stress scenes/slip_stress.toml --sweep physics.finger_friction=0.05:1.0:5 --set disturbance.capacity_fraction=0.0 --trials 6 --out out/slip_capacity/no_load
+keep slip_no_load "$H" stress scenes/slip_stress.toml --sweep physics.finger_friction=0.05:1.0:5 --set disturbance.capacity_fraction=0.0 \
+  --set motion.reject_unseated=true --trials 6 --out out/slip_capacity/no_load
 cp out/seeds/error_cdf.png docs/default_seeds_cdf.png
 cp out/slip_capacity/plus_x/error_vs_disturbance_capacity_fraction.png docs/slip_capacity_plus_x.png
 cp out/slip_capacity/plus_z/error_vs_disturbance_capacity_fraction.png docs/slip_capacity_plus_z.png
