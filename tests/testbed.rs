@@ -461,12 +461,12 @@ fn validate_compares_the_physics_with_mechanics() {
     // the commanded grip force to 1% (5% allowed); the block pressed by a multibody finger
     // starts sliding 4.3% above mu (m g + 2 N) (10% allowed); one V-groove finger on a
     // carriage opens at 1.3% above Coulomb's wedge F (1 + mu) / (1 - mu). Robot A, pushed at
-    // its TCP, gives way as its joint gains say, J K^-1 J^T, to 4% (10% allowed). The clasp:
-    // along every signed axis the probe slips within 5% of the predicted capacity (12.5 N
-    // across the grooves, 2F = 16 N along the closing axis) and at 80% of it does not move in
-    // the fingers; a probe started 3 mm off centre comes to rest within 0.03 mm of it, in the
-    // time the float's and the fingers' damping predict (within 8%). So every row passes and
-    // the command exits 0. These need friction in Rapier's biased pass
+    // its TCP, gives way as its joint gains say, J (K + H)^-1 J^T, to 4% (10% allowed). The
+    // clasp: along every signed axis the probe slips within 5% of the predicted capacity
+    // (12.5 N across the grooves, 2F = 16 N along the closing axis) and at 80% of it does not
+    // move in the fingers; a probe started 3 mm off centre comes to rest within 0.03 mm of it,
+    // in the time the centring model (B's arm and the synchronised fingers) predicts (within
+    // 5%). So every row passes and the command exits 0. These need friction in Rapier's biased pass
     // (`physics.stabilization_iterations = 0`: with its relaxation pass +z held 0.36 of the
     // capacity), contact recycling (`physics.contact_recycle_mm`: without it the held probe
     // crept 1.4-5.9 um/s) and joint servos that converge (`physics.pgs_iterations = 5` with
@@ -567,21 +567,19 @@ fn with_coulombs_friction_projection_validate_passes_at_finger_friction_1() {
     // every row passes, with the same tolerances. A subprocess: the switch is process-wide.
     let dir = scratch("validate-coulomb");
     let json = dir.join("validate.json");
-    let args = |projection: &str| {
-        vec![
-            "validate".to_string(),
-            "scenes/default.toml".into(),
-            "--set".into(),
-            "physics.finger_friction=1.0".into(),
-            "--set".into(),
-            format!("physics.friction_projection=\"{projection}\""),
-            "--json".into(),
-            json.to_str().unwrap().into(),
-        ]
-    };
     let run = |projection: &str| {
-        let a = args(projection);
-        let out = handclasp(&a.iter().map(String::as_str).collect::<Vec<_>>());
+        let set = format!("physics.friction_projection=\"{projection}\"");
+        let json_arg = json.to_str().unwrap();
+        let out = handclasp(&[
+            "validate",
+            "scenes/default.toml",
+            "--set",
+            "physics.finger_friction=1.0",
+            "--set",
+            &set,
+            "--json",
+            json_arg,
+        ]);
         let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
         let failing: Vec<String> = v["experiments"]
             .as_array()

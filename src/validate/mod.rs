@@ -1121,11 +1121,11 @@ fn clasp_centring(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
 pub(crate) mod tests {
     use nalgebra::Vector3;
 
+    use super::{LoadSample, slip_onset_n};
+
     /// The tests of this binary that step a world hold this: the friction projection is a
     /// process-wide switch, and one of them sets it.
     pub(crate) static WORLDS: std::sync::Mutex<()> = std::sync::Mutex::new(());
-
-    use super::{LoadSample, slip_onset_n};
 
     #[test]
     fn the_centring_model_moves_at_the_quasi_static_speed_once_the_fingers_are_level() {
