@@ -44,7 +44,7 @@ fn a_bad_value_is_reported_at_its_line_with_or_without_overrides() {
         ("recycle.toml", "contact_recycle_mm = 0.1", "contact_recycle_mm = 2.0", "physics.contact_recycle_mm"),
         (
             "projection.toml",
-            "friction_projection = \"rapier\"",
+            "friction_projection = \"coulomb\"",
             "friction_projection = \"newton\"",
             "physics.friction_projection",
         ),

@@ -558,28 +558,30 @@ fn validate_fails_with_exit_1_where_the_arm_servos_do_not_converge() {
 }
 
 #[test]
-fn with_coulombs_friction_projection_validate_passes_at_finger_friction_1() {
+fn at_finger_friction_1_validate_passes_with_the_default_projection_and_fails_with_rapiers() {
     // At finger friction 1.0 Rapier's own friction projection fails three rows: the centring
     // times (the probe centres 27-30% faster than the groove's drive allows, its friction
     // turned partly across the slip) and the +y pull-out (a 50 um slip at 0.82 of 2F, where
     // the finger lets go of the friction the centring locked in across the slip). With both
-    // friction rows of a sliding contact stepped by one step size (vendor/rapier3d/PATCH.md)
-    // every row passes, with the same tolerances. A subprocess: the switch is process-wide.
+    // friction rows of a sliding contact stepped by one step size (vendor/rapier3d/PATCH.md;
+    // the default, "coulomb") every row passes, with the same tolerances. Subprocesses: the
+    // switch is process-wide.
     let dir = scratch("validate-coulomb");
     let json = dir.join("validate.json");
-    let run = |projection: &str| {
-        let set = format!("physics.friction_projection=\"{projection}\"");
-        let json_arg = json.to_str().unwrap();
-        let out = handclasp(&[
-            "validate",
-            "scenes/default.toml",
-            "--set",
-            "physics.finger_friction=1.0",
-            "--set",
-            &set,
-            "--json",
-            json_arg,
-        ]);
+    let run = |projection: Option<&str>| {
+        let mut args = vec![
+            "validate".to_string(),
+            "scenes/default.toml".to_string(),
+            "--set".to_string(),
+            "physics.finger_friction=1.0".to_string(),
+            "--json".to_string(),
+            json.to_str().unwrap().to_string(),
+        ];
+        if let Some(p) = projection {
+            args.extend(["--set".to_string(), format!("physics.friction_projection=\"{p}\"")]);
+        }
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let out = handclasp(&args);
         let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
         let failing: Vec<String> = v["experiments"]
             .as_array()
@@ -590,9 +592,9 @@ fn with_coulombs_friction_projection_validate_passes_at_finger_friction_1() {
             .collect();
         (out.status.code(), failing, String::from_utf8_lossy(&out.stdout).into_owned())
     };
-    let (code, failing, stdout) = run("coulomb");
+    let (code, failing, stdout) = run(None);
     assert_eq!((code, failing.len()), (Some(0), 0), "{failing:?}\n{stdout}");
-    let (code, failing, stdout) = run("rapier");
+    let (code, failing, stdout) = run(Some("rapier"));
     assert_eq!(code, Some(1), "{stdout}");
     assert_eq!(failing, ["clasp-pull-out +y", "clasp-centring-time x", "clasp-centring-time z"], "{stdout}");
 }
@@ -634,8 +636,11 @@ fn a_clasp_stopped_up_a_grooves_wall_is_not_read() {
     // to be read as a clasp (6.7 mm misaligned), the running estimate learned it, and the 7
     // clasps after it met the probe 6-7.5 mm off and none settled: 1 of 8 survived. The fingers
     // show it (3 mm short of their seated stroke), so it is not read: it is tried again, the
-    // later clasps aim where its float moved B, and 7 of 8 survive, none of them read off its
-    // seat (misalignment under 0.1 mm at every clasp read).
+    // later clasps aim where its float moved B, and 6 of 8 survive, none of them read off its
+    // seat (misalignment under 0.1 mm at every clasp read). The retry of clasp 1 and clasp 2
+    // are still centring at the 3 s timeout (B's TCP moving 25-28 um per 0.1 s): the full
+    // friction of the Coulomb projection (the default) slows the centring at mu 1.0 and 4 N;
+    // with `physics.friction_projection = "rapier"` 7 of 8 survive.
     let dir = scratch("not-seated");
     let out = handclasp(&[
         "run",
@@ -654,7 +659,7 @@ fn a_clasp_stopped_up_a_grooves_wall_is_not_read() {
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(0), "{stdout}{stderr}");
-    assert!(stdout.contains("7 clasps, 1 failed"), "{stdout}");
+    assert!(stdout.contains("6 clasps, 2 failed"), "{stdout}");
     assert!(stderr.contains("clasp 1: not seated: the fingers stand"), "{stderr}");
     let truth = std::fs::read_to_string(dir.join("truth.csv")).unwrap();
     let worst = truth.lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse::<f64>().unwrap()).fold(0.0, f64::max);

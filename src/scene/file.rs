@@ -165,10 +165,10 @@ pub struct PhysicsFile {
     /// contacts' tangential anchor; with one or more, only in the relaxation passes.
     #[serde(default)]
     pub stabilization_iterations: Option<usize>,
-    /// How a multibody contact's friction is projected onto its disc: `"rapier"` (default,
-    /// Rapier's own solver) or `"coulomb"` (a sliding contact's two tangent rows stepped by
-    /// one step size, so that its friction points against its slip;
-    /// `vendor/rapier3d/PATCH.md`). Process-wide while a world steps.
+    /// How a multibody contact's friction is projected onto its disc: `"coulomb"` (default:
+    /// a sliding contact's two tangent rows stepped by one step size, so that its friction
+    /// points against its slip; `vendor/rapier3d/PATCH.md`) or `"rapier"` (Rapier's own
+    /// solver). Process-wide while a world steps.
     #[serde(default)]
     pub friction_projection: Option<super::FrictionProjection>,
     /// Contact recycling distance (mm): a pair whose relative pose moved less than this since

@@ -143,10 +143,10 @@ pub enum FrictionProjection {
     /// Rapier's: each tangent row stepped by its own effective mass, so a sliding contact's
     /// friction points against its slip weighted by those masses (up to 54 degrees off the
     /// slip on a 9-to-1 multibody: `examples/cross_slip.rs`).
-    #[default]
     Rapier,
     /// One step size for both rows while the contact slides: the friction converges
-    /// against the slip (Coulomb's maximum dissipation).
+    /// against the slip (Coulomb's maximum dissipation). The default.
+    #[default]
     Coulomb,
 }
 
