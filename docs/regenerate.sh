@@ -35,7 +35,7 @@ for s in physics.finger_friction=0.2 physics.finger_friction=1.0 controller.grip
 done
 keep two_finger "$X/two_finger" 2 1
 keep cross_slip "$X/cross_slip"
-keep cross_slip_coulomb "$X/cross_slip" 'physics.friction_projection="coulomb"'
+keep cross_slip_rapier "$X/cross_slip" 'physics.friction_projection="rapier"'
 keep clasp_load "$X/clasp_load" scenes/default.toml 0 0 1 24 12 0
 keep identify_run "$H" run scenes/identify.toml --out out/identify
 keep plan "$H" plan scenes/default.toml --out out/plan.csv --json out/plan.json
