@@ -1014,6 +1014,10 @@ const CENTRED_M: f64 = 0.1e-3;
 /// The offset the probe starts at in the open gripper in `clasp-centring` (m).
 const CENTRING_OFFSET_M: f64 = 3e-3;
 
+/// The settling time `clasp-centring` allows at least (s): a probe that centres slowly is
+/// timed, not cut off at the scene's settling time (3 s in every scene).
+const CENTRING_TIMEOUT_S: f64 = 12.0;
+
 /// `clasp-centring` (clasp axes x and z, across the two grooves): the scene's first clasp
 /// with B aimed 3 mm off the probe along the axis (no approach error and no kinematic errors,
 /// so that the offset is exactly that), the fingers closed, B floating. Two results per axis:
@@ -1052,6 +1056,10 @@ fn clasp_centring(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
     for (k, axis) in [(0, "x"), (2, "z")] {
         let (one, mut cell, mut plan) = first_clasp(scene, |one| {
             one.motion.retries = 0;
+            // the slowest centring in the box of settings (finger friction 1.0 with a 4 N
+            // grip: 4.4 s by the model along z, 4.9 s measured) must end inside the settling
+            // time, or it is cut off and not timed
+            one.motion.settle_timeout_s = one.motion.settle_timeout_s.max(CENTRING_TIMEOUT_S);
             one.sensors.kinematic_errors = false;
             one.nominal_base_a_from_base_b = one.truth_base_a_from_base_b();
             one.disturbance = Disturbance::default();
@@ -1185,6 +1193,24 @@ pub(crate) mod tests {
         for r in &rows {
             assert!(r.pass, "{:?}: {} mm against {} mm", r.axis, r.measured, r.predicted);
         }
+    }
+
+    #[test]
+    fn a_slow_centring_is_timed_not_cut_off_at_the_settling_time() {
+        let _one_at_a_time = WORLDS.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        // finger friction 1.0 (mu 0.3) with a 4 N grip: the model takes 4.4 s to centre the
+        // probe along z from 3 mm, past the scene's 3 s settling time, where the row read NaN
+        let overrides = [
+            ("physics.finger_friction".to_string(), "1.0".to_string()),
+            ("controller.grip_force_n".to_string(), "4.0".to_string()),
+        ];
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/default.toml");
+        let scene = crate::scene::load_scene(&path, &overrides).unwrap();
+        assert!(scene.motion.settle_timeout_s < 4.4);
+        let rows = super::clasp_centring(&scene).unwrap();
+        let time_z = rows.iter().find(|r| r.name == "clasp-centring-time" && r.axis.as_deref() == Some("z")).unwrap();
+        assert!(time_z.predicted > 4.0 && time_z.pass, "{} s against {} s", time_z.measured, time_z.predicted);
+        assert!(rows.iter().all(|r| r.measured.is_finite()), "{rows:?}");
     }
 
     /// A ramp from 0 to 1.5 `capacity` in 2880 steps, the probe displaced along x by `at(load)`.
