@@ -561,11 +561,10 @@ fn validate_fails_with_exit_1_where_the_arm_servos_do_not_converge() {
 fn at_finger_friction_1_validate_passes_with_the_default_projection_and_fails_with_rapiers() {
     // At finger friction 1.0 Rapier's own friction projection fails three rows: the centring
     // times (the probe centres 27-30% faster than the groove's drive allows, its friction
-    // turned partly across the slip) and the +y pull-out (a 50 um slip at 0.82 of 2F, where
-    // the finger lets go of the friction the centring locked in across the slip). With both
-    // friction rows of a sliding contact stepped by one step size (vendor/rapier3d/PATCH.md;
-    // the default, "coulomb") every row passes, with the same tolerances. Subprocesses: the
-    // switch is process-wide.
+    // turned partly across the slip) and the +x pull-out (16.27 N against 18.25, 0.89). With
+    // both friction rows of a sliding contact stepped by one step size
+    // (vendor/rapier3d/PATCH.md; the default, "coulomb") every row passes, with the same
+    // tolerances (+x 0.99). Subprocesses: the switch is process-wide.
     let dir = scratch("validate-coulomb");
     let json = dir.join("validate.json");
     let run = |projection: Option<&str>| {
@@ -596,7 +595,36 @@ fn at_finger_friction_1_validate_passes_with_the_default_projection_and_fails_wi
     assert_eq!((code, failing.len()), (Some(0), 0), "{failing:?}\n{stdout}");
     let (code, failing, stdout) = run(Some("rapier"));
     assert_eq!(code, Some(1), "{stdout}");
-    assert_eq!(failing, ["clasp-pull-out +y", "clasp-centring-time x", "clasp-centring-time z"], "{stdout}");
+    assert_eq!(failing, ["clasp-pull-out +x", "clasp-centring-time x", "clasp-centring-time z"], "{stdout}");
+}
+
+#[test]
+fn at_finger_friction_1_and_a_4_n_grip_validate_passes_from_a_seat_without_locked_in_friction() {
+    // mu 0.3 with a 4 N grip, where the groove's drive barely beats the friction. Seated through
+    // the scene's rough base guess (about 8 mm of centring) the ball rested 0.22 mm off centre on
+    // one wall of the crossing groove with the other finger's friction at its limit, and a +z
+    // load released it at 0.59 of the capacity (+z 5.41 N, -z 6.96 N against 9.13). The load
+    // rows now seat from an exact aim, as the capacity assumes (no friction in use); the
+    // centring rows time a 4.9 s centring (the model: 4.4 s) instead of stopping at the
+    // scene's 3 s settling time.
+    let dir = scratch("validate-corner");
+    let json = dir.join("validate.json");
+    let out = handclasp(&[
+        "validate",
+        "scenes/default.toml",
+        "--set",
+        "physics.finger_friction=1.0",
+        "--set",
+        "controller.grip_force_n=4.0",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{stdout}");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let rows = v["experiments"].as_array().unwrap();
+    assert_eq!(rows.len(), 27, "{stdout}");
+    assert!(rows.iter().all(|e| e["pass"] == true && e["measured"].as_f64().is_some_and(f64::is_finite)), "{stdout}");
 }
 
 #[test]

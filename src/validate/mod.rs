@@ -647,6 +647,15 @@ impl Observer for LoadTrace {
 /// `direction` (clasp frame: x, y closing, z along the tool; fixed in the world once it
 /// starts) growing from zero to `force_n` over `ramp_s` and held for `hold_s`; every step of
 /// that, while B floats. The scene's own disturbance is replaced.
+///
+/// B aims at the probe exactly (no approach or kinematic error), as in `clasp-centring`, so
+/// the clasp seats from the closing alone, as the capacity ([`crate::gripper`]) assumes: with
+/// no friction already in use at the contacts. Through the scene's rough base guess the first
+/// clasp centres over about 8 mm, and where the drive barely beats the friction (mu 0.18-0.3
+/// with a 4-6 N grip) the seat keeps it at its limit: at finger friction 1.0 and 4 N, the ball
+/// rested 0.22 mm off centre on one wall of the crossing groove, the other finger's friction
+/// along x saturated (1.73 N of mu N = 1.73), and a +z load released it (0.17 mm) at 0.59 of
+/// the capacity; seated from the exact aim it pulled out at 0.99. README "Validate".
 pub fn clasp_under_load(
     scene: &Scene,
     direction: Vector3<f64>,
@@ -656,6 +665,8 @@ pub fn clasp_under_load(
 ) -> Result<Vec<LoadSample>, SimError> {
     let (one, mut cell, plan) = first_clasp(scene, |one| {
         one.motion.retries = 0;
+        one.sensors.kinematic_errors = false;
+        one.nominal_base_a_from_base_b = one.truth_base_a_from_base_b();
         one.disturbance = Disturbance {
             on: Pushed::Gripper,
             frame: LoadFrame::Gripper,
@@ -764,7 +775,8 @@ fn predicted_capacity(scene: &Scene) -> [f64; 3] {
 /// `clasp-pull-out` and `clasp-hold-drift`, for each sense of each clasp axis (`+x`, `-x`,
 /// ... `-z`).
 ///
-/// Pull-out: the scene's first clasp, seated with B floating, then a force on B's gripper at
+/// Pull-out: the scene's first clasp, seated with B floating from an exact aim
+/// ([`clasp_under_load`]), then a force on B's gripper at
 /// its clasp centre along the signed axis, growing from zero to 1.5 times the predicted
 /// capacity ([`crate::gripper`]) over 12 s; the onset ([`slip_onset_n`]) against the
 /// prediction; 10%.
