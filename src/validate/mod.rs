@@ -105,7 +105,11 @@ impl Report {
         for e in &self.experiments {
             let tol = match e.tolerance_kind {
                 ToleranceKind::Relative => format!("{:.0}% rel", e.tolerance * 100.0),
-                ToleranceKind::Absolute => format!("{} abs", e.tolerance),
+                ToleranceKind::Absolute => {
+                    // three decimals at most: 1, 0.05, 0.072
+                    let t = format!("{:.3}", e.tolerance);
+                    format!("{} abs", t.trim_end_matches('0').trim_end_matches('.'))
+                }
             };
             s.push_str(&format!(
                 "  {:<19} {:<5} {:>10.4} {:>12.4}   {:<6} {:<14} {}\n",
@@ -1026,6 +1030,36 @@ const CENTRED_M: f64 = 0.1e-3;
 /// The offset the probe starts at in the open gripper in `clasp-centring` (m).
 const CENTRING_OFFSET_M: f64 = 3e-3;
 
+/// How far from the clasp centre a centred probe may rest at least (mm): what the contacts'
+/// softness and the fingers' weight leave at a seated clasp (the default cell's misalignment
+/// median is 0.021 mm).
+const CENTRED_REST_MM: f64 = 0.05;
+
+/// The edge of the band around the clasp centre in which the probe can come to rest held by
+/// friction (mm), across either groove. Both walls of the crossing groove touch the ball
+/// there, and at an offset `e` their normal forces differ by `2 k e sin 45`, pushing it back
+/// with `k e`, `k` a contact's stiffness: Rapier's soft contact is a spring of `m (2 pi f)^2`
+/// at its natural frequency `f`, `m` the contact's effective mass, twice a finger's mass for
+/// a 45 degree wall on a finger that slides along the closing axis. Friction can hold
+/// against that up to the other finger's groove, `sqrt 2 mu F` along it, and the crossing
+/// walls' own, `mu (N_1 + N_2) cos 45 = mu F`, so (taking the sum as `2 sqrt 2 mu F`, the
+/// upper bound) `e <= 2 sqrt 2 mu F / (2 m_f (2 pi f)^2)`. Add the fingers' weight on the
+/// synchroniser, `m_f g / k_sync`. Over 21 settings of finger friction 0.2-1.0 and grip
+/// 4-16 N the probe rested at 0.013 mm plus 0.0095 mm per N of `mu F` (this bound: 0.012
+/// plus 0.0124), past the 0.05 mm at `mu F` = 3.6 N and more (0.055 and 0.060 at 4.8 N,
+/// where this gives 0.072).
+fn rest_dead_band_mm(scene: &Scene, cell: &Cell) -> f64 {
+    let mu = scene.physics.finger_friction * scene.physics.probe_friction;
+    let grip = scene.controller.grip_force_n;
+    let Some(finger) = cell.b.fingers().first() else { return f64::NAN };
+    let Some(body) = cell.world.bodies.get(finger.bodies.0) else { return f64::NAN };
+    let m_f = f64::from(body.mass());
+    let omega = 2.0 * std::f64::consts::PI * scene.physics.contact_natural_frequency_hz;
+    let weight = m_f * scene.physics.gravity.norm() / scene.controller.finger_sync_stiffness;
+    let friction = 2.0 * std::f64::consts::SQRT_2 * mu * grip / (2.0 * m_f * omega * omega);
+    (weight + friction) * 1e3
+}
+
 /// The settling time `clasp-centring` allows at least (s): a probe that centres slowly is
 /// timed, not cut off at the scene's settling time (3 s in every scene).
 const CENTRING_TIMEOUT_S: f64 = 12.0;
@@ -1040,7 +1074,8 @@ const CENTRING_TIMEOUT_S: f64 = 12.0;
 ///   finger's groove friction `sqrt 2 mu F` and the float's spring `k d`. While that force
 ///   is positive the ball is pulled all the way in, until both walls touch: it rests at the
 ///   centre. Predicted 0, to 0.05 mm (what the contacts' softness and the fingers' weight
-///   leave at a seated clasp: the default cell's misalignment median is 0.021 mm);
+///   leave at a seated clasp: the default cell's misalignment median is 0.021 mm) or, where
+///   it is wider, to the friction's dead band ([`rest_dead_band_mm`]);
 /// - how long the float takes to bring it within 0.1 mm of the centre (s, `clasp-centring-time`),
 ///   against a model of the gripper on B's arm ([`centring_time_s`]), integrated from the
 ///   moment both fingers touch and the grip is applied (0.02 ms steps):
@@ -1100,7 +1135,16 @@ fn clasp_centring(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
         let mut trace = CentringTrace::default();
         let _ = run_clasps(&mut cell, &one, std::slice::from_ref(&plan), &mut trace);
         let rest_mm = trace.rest_m.map_or(f64::NAN, |m| m.norm() * 1e3);
-        out.push(Experiment::new("clasp-centring", Some(axis), rest_mm, 0.0, "mm", 0.05, ToleranceKind::Absolute));
+        let tolerance_mm = CENTRED_REST_MM.max(rest_dead_band_mm(scene, &cell));
+        out.push(Experiment::new(
+            "clasp-centring",
+            Some(axis),
+            rest_mm,
+            0.0,
+            "mm",
+            tolerance_mm,
+            ToleranceKind::Absolute,
+        ));
         if let SoftFloat::Cartesian { translation_n_per_m, .. } = scene.controller.soft_float {
             let q = plan.q_b_clasp().to_vec();
             let chain = &cell.b.nominal.chain;
