@@ -599,12 +599,12 @@ fn at_finger_friction_1_validate_passes_with_the_default_projection_and_fails_wi
 }
 
 #[test]
-fn at_finger_friction_1_and_a_4_n_grip_validate_passes_from_a_seat_without_locked_in_friction() {
+fn at_finger_friction_1_and_a_4_n_grip_validate_passes_seated_from_an_exact_aim() {
     // mu 0.3 with a 4 N grip, where the groove's drive barely beats the friction. Seated through
     // the scene's rough base guess (about 8 mm of centring) the ball rested 0.22 mm off centre on
     // one wall of the crossing groove with the other finger's friction at its limit, and a +z
     // load released it at 0.59 of the capacity (+z 5.41 N, -z 6.96 N against 9.13). The load
-    // rows now seat from an exact aim, as the capacity assumes (no friction in use); the
+    // rows now seat from an exact aim (the friction the closing leaves, not a long centring's); the
     // centring rows time a 4.9 s centring (the model: 4.4 s) instead of stopping at the
     // scene's 3 s settling time.
     let dir = scratch("validate-corner");

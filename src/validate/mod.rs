@@ -653,13 +653,15 @@ impl Observer for LoadTrace {
 /// that, while B floats. The scene's own disturbance is replaced.
 ///
 /// B aims at the probe exactly (no approach or kinematic error), as in `clasp-centring`, so
-/// the clasp seats from the closing alone, as the capacity ([`crate::gripper`]) assumes: with
-/// no friction already in use at the contacts. Through the scene's rough base guess the first
-/// clasp centres over about 8 mm, and where the drive barely beats the friction (mu 0.18-0.3
-/// with a 4-6 N grip) the seat keeps it at its limit: at finger friction 1.0 and 4 N, the ball
-/// rested 0.22 mm off centre on one wall of the crossing groove, the other finger's friction
-/// along x saturated (1.73 N of mu N = 1.73), and a +z load released it (0.17 mm) at 0.59 of
-/// the capacity; seated from the exact aim it pulled out at 0.99. README "Validate".
+/// the clasp seats from the closing alone. The contacts of a seated clasp carry friction at
+/// its limit, three or all four of them (the closing slides them all), and the capacity
+/// ([`crate::gripper`]) holds for that seat. Through the scene's rough base guess the first clasp centres over about
+/// 8 mm first, which sets the friction against the centring's direction, and where the drive
+/// barely beats the friction (mu 0.18-0.3 with a 4-6 N grip) it stops the ball short: at
+/// finger friction 1.0 and 4 N the ball rested 0.22 mm off centre on one wall of the crossing
+/// groove, the other finger's friction along x at its limit (1.73 N of mu N = 1.73), and a +z
+/// load released it (0.17 mm) at 0.59 of the capacity; seated from the exact aim it pulls
+/// out at 1.04. README "Validate".
 pub fn clasp_under_load(
     scene: &Scene,
     direction: Vector3<f64>,
