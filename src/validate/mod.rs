@@ -655,8 +655,9 @@ impl Observer for LoadTrace {
 /// B aims at the probe exactly (no approach or kinematic error), as in `clasp-centring`, so
 /// the clasp seats from the closing alone. The contacts of a seated clasp carry friction at
 /// its limit, three or all four of them (the closing slides them all), and the capacity
-/// ([`crate::gripper`]) holds for that seat. Through the scene's rough base guess the first clasp centres over about
-/// 8 mm first, which sets the friction against the centring's direction, and where the drive
+/// ([`crate::gripper`]) holds for that seat. Through the scene's rough base guess the first
+/// clasp centres over about 8 mm first, which sets the friction against the centring's
+/// direction, and where the drive
 /// barely beats the friction (mu 0.18-0.3 with a 4-6 N grip) it stops the ball short: at
 /// finger friction 1.0 and 4 N the ball rested 0.22 mm off centre on one wall of the crossing
 /// groove, the other finger's friction along x at its limit (1.73 N of mu N = 1.73), and a +z
@@ -1042,11 +1043,12 @@ const CENTRED_REST_MM: f64 = 0.05;
 /// there, and at an offset `e` their normal forces differ by `2 k e sin 45`, pushing it back
 /// with `k e`, `k` a contact's stiffness: Rapier's soft contact is a spring of `m (2 pi f)^2`
 /// at its natural frequency `f`, `m` the contact's effective mass, twice a finger's mass for
-/// a 45 degree wall on a finger that slides along the closing axis. Friction can hold
-/// against that up to the other finger's groove, `sqrt 2 mu F` along it, and the crossing
-/// walls' own, `mu (N_1 + N_2) cos 45 = mu F`, so (taking the sum as `2 sqrt 2 mu F`, the
-/// upper bound) `e <= 2 sqrt 2 mu F / (2 m_f (2 pi f)^2)`. Add the fingers' weight on the
-/// synchroniser, `m_f g / k_sync`. Over 21 settings of finger friction 0.2-1.0 and grip
+/// a 45 degree wall on a finger that slides along the closing axis. Friction holds against
+/// that with at most all of the four contacts' friction, `mu` times their normal forces,
+/// about `sqrt 2 F` per finger's two walls: `2 sqrt 2 mu F` (an upper bound: along the axis
+/// only the other finger's groove, `sqrt 2 mu F`, and the crossing walls' x component, `mu
+/// F`, act, 2.41 against 2.83 `mu F`). So `e <= 2 sqrt 2 mu F / (2 m_f (2 pi f)^2)`. Add the
+/// fingers' weight on the synchroniser, `m_f g / k_sync`. Over 21 settings of finger friction 0.2-1.0 and grip
 /// 4-16 N the probe rested at 0.013 mm plus 0.0095 mm per N of `mu F` (this bound: 0.012
 /// plus 0.0124), past the 0.05 mm at `mu F` = 3.6 N and more (0.055 and 0.060 at 4.8 N,
 /// where this gives 0.072).
