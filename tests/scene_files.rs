@@ -33,7 +33,7 @@ fn a_bad_value_is_reported_at_its_line_with_or_without_overrides() {
         ("grip.toml", "grip_force_n = 8.0", "grip_force_n = -8.0", "controller.grip_force_n"),
         ("plan.toml", "plan = \"random\"", "plan = \"best\"", "clasps.plan"),
         ("type.toml", "finger_friction = 0.5", "finger_friction = \"high\"", "physics.finger_friction"),
-        ("pgs.toml", "pgs_iterations = 5", "pgs_iterations = 0", "physics.pgs_iterations"),
+        ("pgs.toml", "pgs_iterations = 8", "pgs_iterations = 0", "physics.pgs_iterations"),
         ("seat.toml", "seated_stroke_m = 0.025", "seated_stroke_m = -0.025", "controller.seated_stroke_m"),
         (
             "stab.toml",

@@ -559,12 +559,11 @@ fn validate_fails_with_exit_1_where_the_arm_servos_do_not_converge() {
 
 #[test]
 fn at_finger_friction_1_validate_passes_with_the_default_projection_and_fails_with_rapiers() {
-    // At finger friction 1.0 Rapier's own friction projection fails three rows: the centring
-    // times (the probe centres 27-30% faster than the groove's drive allows, its friction
-    // turned partly across the slip) and the +x pull-out (16.27 N against 18.25, 0.89). With
-    // both friction rows of a sliding contact stepped by one step size
+    // At finger friction 1.0 Rapier's own friction projection fails the centring times: the
+    // probe centres 27-32% faster than the groove's drive allows, its friction turned partly
+    // across the slip. With both friction rows of a sliding contact stepped by one step size
     // (vendor/rapier3d/PATCH.md; the default, "coulomb") every row passes, with the same
-    // tolerances (+x 0.99). Subprocesses: the switch is process-wide.
+    // tolerances. Subprocesses: the switch is process-wide.
     let dir = scratch("validate-coulomb");
     let json = dir.join("validate.json");
     let run = |projection: Option<&str>| {
@@ -595,7 +594,7 @@ fn at_finger_friction_1_validate_passes_with_the_default_projection_and_fails_wi
     assert_eq!((code, failing.len()), (Some(0), 0), "{failing:?}\n{stdout}");
     let (code, failing, stdout) = run(Some("rapier"));
     assert_eq!(code, Some(1), "{stdout}");
-    assert_eq!(failing, ["clasp-pull-out +x", "clasp-centring-time x", "clasp-centring-time z"], "{stdout}");
+    assert_eq!(failing, ["clasp-centring-time x", "clasp-centring-time z"], "{stdout}");
 }
 
 #[test]

@@ -156,8 +156,9 @@ pub struct PhysicsFile {
     /// Solver iterations per step.
     pub solver_iterations: usize,
     /// Gauss-Seidel passes per solver iteration (Rapier's `num_internal_pgs_iterations`;
-    /// default 5 here, Rapier's 1: at 1 the arms' joint servos do not converge and the stiff arm
-    /// gives way several times more than its gains say).
+    /// default 8 here, Rapier's 1: at 1 the arms' joint servos do not converge and the stiff arm
+    /// gives way several times more than its gains say; at 5 a 16 N clasp at finger friction
+    /// 1.0 gives way early).
     #[serde(default)]
     pub pgs_iterations: Option<usize>,
     /// Rapier's unbiased relaxation passes per substep (`num_internal_stabilization_iterations`;

@@ -778,7 +778,7 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
                 return Err(c.err("physics.pgs_iterations", format!("{n} is not in 1..=64")));
             }
             Some(n) => n,
-            None => 5,
+            None => 8,
         },
         stabilization_iterations: match p.stabilization_iterations {
             Some(n) if n > 8 => {
