@@ -461,17 +461,17 @@ fn validate_compares_the_physics_with_mechanics() {
     // the commanded grip force to 1% (5% allowed); the block pressed by a multibody finger
     // starts sliding 4.3% above mu (m g + 2 N) (10% allowed); one V-groove finger on a
     // carriage opens at 1.3% above Coulomb's wedge F (1 + mu) / (1 - mu). Robot A, pushed at
-    // its TCP, gives way as its joint gains say, J (K + H)^-1 J^T, to 4% (10% allowed). The
+    // its TCP, gives way as its joint gains say, J (K + H)^-1 J^T, to 6% (10% allowed). The
     // clasp: along every signed axis the probe slips within 5% of the predicted capacity
     // (12.5 N across the grooves, 2F = 16 N along the closing axis) and at 80% of it does not
     // move in the fingers; a probe started 3 mm off centre comes to rest within 0.03 mm of it,
     // in the time the centring model (B's arm and the synchronised fingers) predicts (within
-    // 5%). So every row passes and the command exits 0. These need friction in Rapier's biased pass
+    // 8%). So every row passes and the command exits 0. These need friction in Rapier's biased pass
     // (`physics.stabilization_iterations = 0`: with its relaxation pass +z held 0.36 of the
     // capacity), contact recycling (`physics.contact_recycle_mm`: without it the held probe
-    // crept 1.4-5.9 um/s) and joint servos that converge (`physics.pgs_iterations = 5` with
-    // `controller.arm_damping = 1500`: at 1 pass and 4000 N m s/rad A gave way 5-13 times its
-    // gains and -y slipped at 0.80 of 2F).
+    // crept 1.4-5.9 um/s) and joint servos that converge (`physics.pgs_iterations`, 5 or more,
+    // 8 now, with `controller.arm_damping = 1500`: at 1 pass and 4000 N m s/rad A gave way
+    // 5-13 times its gains and -y slipped at 0.80 of 2F).
     let dir = scratch("validate");
     let json = dir.join("validate.json");
     let out = handclasp(&["validate", "scenes/default.toml", "--json", json.to_str().unwrap()]);

@@ -662,7 +662,7 @@ impl Observer for LoadTrace {
 /// finger friction 1.0 and 4 N the ball rested 0.22 mm off centre on one wall of the crossing
 /// groove, the other finger's friction along x at its limit (1.73 N of mu N = 1.73), and a +z
 /// load released it (0.17 mm) at 0.59 of the capacity; seated from the exact aim it pulls
-/// out at 1.04. README "Validate".
+/// out at 1.03. README "Validate".
 pub fn clasp_under_load(
     scene: &Scene,
     direction: Vector3<f64>,
