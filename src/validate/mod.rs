@@ -1048,10 +1048,10 @@ const CENTRED_REST_MM: f64 = 0.05;
 /// about `sqrt 2 F` per finger's two walls: `2 sqrt 2 mu F` (an upper bound: along the axis
 /// only the other finger's groove, `sqrt 2 mu F`, and the crossing walls' x component, `mu
 /// F`, act, 2.41 against 2.83 `mu F`). So `e <= 2 sqrt 2 mu F / (2 m_f (2 pi f)^2)`. Add the
-/// fingers' weight on the synchroniser, `m_f g / k_sync`. Over 21 settings of finger friction 0.2-1.0 and grip
-/// 4-16 N the probe rested at 0.013 mm plus 0.0095 mm per N of `mu F` (this bound: 0.012
-/// plus 0.0124), past the 0.05 mm at `mu F` = 3.6 N and more (0.055 and 0.060 at 4.8 N,
-/// where this gives 0.072).
+/// fingers' weight on the synchroniser, `m_f g / k_sync`. Over 21 settings of finger
+/// friction 0.2-1.0 and grip 4-16 N the probe rested at about 0.013 mm plus 0.0096 mm per N
+/// of `mu F` (this bound: 0.012 plus 0.0124), past the 0.05 mm from `mu F` = 3.8 N (0.051 mm
+/// at 3.84 N and 0.060 at 4.8 N, where this gives 0.060 and 0.072).
 fn rest_dead_band_mm(scene: &Scene, cell: &Cell) -> f64 {
     let mu = scene.physics.finger_friction * scene.physics.probe_friction;
     let grip = scene.controller.grip_force_n;
