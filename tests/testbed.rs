@@ -602,7 +602,8 @@ fn at_finger_friction_1_and_a_4_n_grip_validate_passes_seated_from_an_exact_aim(
     // mu 0.3 with a 4 N grip, where the groove's drive barely beats the friction. Seated through
     // the scene's rough base guess (about 8 mm of centring) the ball rested 0.22 mm off centre on
     // one wall of the crossing groove with the other finger's friction at its limit, and a +z
-    // load released it at 0.59 of the capacity (+z 5.41 N, -z 6.96 N against 9.13). The load
+    // load released it at 0.59 of the capacity (+z 5.41 N, -z 6.96 N against 9.13, at 5
+    // Gauss-Seidel passes). The load
     // rows now seat from an exact aim (the friction the closing leaves, not a long centring's); the
     // centring rows time a 4.9 s centring (the model: 4.4 s) instead of stopping at the
     // scene's 3 s settling time.
@@ -624,6 +625,47 @@ fn at_finger_friction_1_and_a_4_n_grip_validate_passes_seated_from_an_exact_aim(
     let rows = v["experiments"].as_array().unwrap();
     assert_eq!(rows.len(), 27, "{stdout}");
     assert!(rows.iter().all(|e| e["pass"] == true && e["measured"].as_f64().is_some_and(f64::is_finite)), "{stdout}");
+}
+
+#[test]
+fn at_finger_friction_1_and_a_16_n_grip_the_clasp_needs_8_gauss_seidel_passes() {
+    // mu 0.3 with a 16 N grip, the hardest clasp of the box. At 5 passes its contact rows did
+    // not converge: along x it gave way from 0.7 of its capacity and left its elastic line at
+    // 0.82 (+x) and 0.85 (-x) before it slid off at about 0.95. At 8 (the default) +x and -x
+    // pull out at 1.00 and 0.98 and every row passes. Subprocesses, one validate each.
+    let dir = scratch("validate-16n");
+    let json = dir.join("validate.json");
+    let failing = |pgs: Option<&str>| {
+        let mut args = vec![
+            "validate".to_string(),
+            "scenes/default.toml".to_string(),
+            "--set".to_string(),
+            "physics.finger_friction=1.0".to_string(),
+            "--set".to_string(),
+            "controller.grip_force_n=16.0".to_string(),
+            "--json".to_string(),
+            json.to_str().unwrap().to_string(),
+        ];
+        if let Some(n) = pgs {
+            args.extend(["--set".to_string(), format!("physics.pgs_iterations={n}")]);
+        }
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let out = handclasp(&args);
+        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        let rows: Vec<String> = v["experiments"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|e| e["pass"] == false)
+            .map(|e| format!("{} {}", e["name"].as_str().unwrap(), e["axis"].as_str().unwrap_or("-")))
+            .collect();
+        (out.status.code(), rows, String::from_utf8_lossy(&out.stdout).into_owned())
+    };
+    let (code, rows, stdout) = failing(None);
+    assert_eq!((code, rows.len()), (Some(0), 0), "{rows:?}\n{stdout}");
+    let (code, rows, stdout) = failing(Some("5"));
+    assert_eq!(code, Some(1), "{stdout}");
+    assert_eq!(rows, ["clasp-pull-out +x", "clasp-pull-out -x"], "{stdout}");
 }
 
 #[test]
