@@ -691,7 +691,8 @@ fn a_clasp_that_times_out_while_centring_teaches_the_next_aim() {
         dir.to_str().unwrap(),
     ]);
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert_eq!(out.status.code(), Some(0), "{stdout}");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stdout}{stderr}");
     assert!(stdout.contains("7 clasps, 1 failed"), "{stdout}");
     assert!(stdout.contains("clasp 1 FAILED (no settling)"), "{stdout}");
 }
