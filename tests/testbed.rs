@@ -557,44 +557,41 @@ fn validate_fails_with_exit_1_where_the_arm_servos_do_not_converge() {
     }
 }
 
+/// `handclasp validate` on the default scene with these `--set` values, in a subprocess (the
+/// friction projection is process-wide): its exit code, the rows of its JSON and its stdout.
+fn validate_with(name: &str, sets: &[&str]) -> (Option<i32>, Vec<serde_json::Value>, String) {
+    let json = scratch(name).join("validate.json");
+    let mut args = vec!["validate", "scenes/default.toml", "--json", json.to_str().unwrap()];
+    for set in sets {
+        args.extend(["--set", set]);
+    }
+    let out = handclasp(&args);
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let rows = v["experiments"].as_array().unwrap().clone();
+    (out.status.code(), rows, String::from_utf8_lossy(&out.stdout).into_owned())
+}
+
+/// The failing rows of a validate JSON, as `name axis`.
+fn failing(rows: &[serde_json::Value]) -> Vec<String> {
+    rows.iter()
+        .filter(|e| e["pass"] == false)
+        .map(|e| format!("{} {}", e["name"].as_str().unwrap(), e["axis"].as_str().unwrap_or("-")))
+        .collect()
+}
+
 #[test]
 fn at_finger_friction_1_validate_passes_with_the_default_projection_and_fails_with_rapiers() {
     // At finger friction 1.0 Rapier's own friction projection fails the centring times: the
     // probe centres 27-32% faster than the groove's drive allows, its friction turned partly
     // across the slip. With both friction rows of a sliding contact stepped by one step size
     // (vendor/rapier3d/PATCH.md; the default, "coulomb") every row passes, with the same
-    // tolerances. Subprocesses: the switch is process-wide.
-    let dir = scratch("validate-coulomb");
-    let json = dir.join("validate.json");
-    let run = |projection: Option<&str>| {
-        let mut args = vec![
-            "validate".to_string(),
-            "scenes/default.toml".to_string(),
-            "--set".to_string(),
-            "physics.finger_friction=1.0".to_string(),
-            "--json".to_string(),
-            json.to_str().unwrap().to_string(),
-        ];
-        if let Some(p) = projection {
-            args.extend(["--set".to_string(), format!("physics.friction_projection=\"{p}\"")]);
-        }
-        let args: Vec<&str> = args.iter().map(String::as_str).collect();
-        let out = handclasp(&args);
-        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-        let failing: Vec<String> = v["experiments"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .filter(|e| e["pass"] == false)
-            .map(|e| format!("{} {}", e["name"].as_str().unwrap(), e["axis"].as_str().unwrap_or("-")))
-            .collect();
-        (out.status.code(), failing, String::from_utf8_lossy(&out.stdout).into_owned())
-    };
-    let (code, failing, stdout) = run(None);
-    assert_eq!((code, failing.len()), (Some(0), 0), "{failing:?}\n{stdout}");
-    let (code, failing, stdout) = run(Some("rapier"));
+    // tolerances.
+    let (code, rows, stdout) = validate_with("validate-coulomb", &["physics.finger_friction=1.0"]);
+    assert_eq!((code, failing(&rows).len()), (Some(0), 0), "{stdout}");
+    let rapier = ["physics.finger_friction=1.0", "physics.friction_projection=\"rapier\""];
+    let (code, rows, stdout) = validate_with("validate-rapier", &rapier);
     assert_eq!(code, Some(1), "{stdout}");
-    assert_eq!(failing, ["clasp-centring-time x", "clasp-centring-time z"], "{stdout}");
+    assert_eq!(failing(&rows), ["clasp-centring-time x", "clasp-centring-time z"], "{stdout}");
 }
 
 #[test]
@@ -603,26 +600,12 @@ fn at_finger_friction_1_and_a_4_n_grip_validate_passes_seated_from_an_exact_aim(
     // the scene's rough base guess (about 8 mm of centring) the ball rested 0.22 mm off centre on
     // one wall of the crossing groove with the other finger's friction at its limit, and a +z
     // load released it at 0.59 of the capacity (+z 5.41 N, -z 6.96 N against 9.13, at 5
-    // Gauss-Seidel passes). The load
-    // rows now seat from an exact aim (the friction the closing leaves, not a long centring's); the
-    // centring rows time a 4.9 s centring (the model: 4.4 s) instead of stopping at the
-    // scene's 3 s settling time.
-    let dir = scratch("validate-corner");
-    let json = dir.join("validate.json");
-    let out = handclasp(&[
-        "validate",
-        "scenes/default.toml",
-        "--set",
-        "physics.finger_friction=1.0",
-        "--set",
-        "controller.grip_force_n=4.0",
-        "--json",
-        json.to_str().unwrap(),
-    ]);
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert_eq!(out.status.code(), Some(0), "{stdout}");
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-    let rows = v["experiments"].as_array().unwrap();
+    // Gauss-Seidel passes). The load rows now seat from an exact aim (the friction the closing
+    // leaves, not a long centring's); the centring rows time a 4.9 s centring (the model:
+    // 4.4 s) instead of stopping at the scene's 3 s settling time.
+    let (code, rows, stdout) =
+        validate_with("validate-corner", &["physics.finger_friction=1.0", "controller.grip_force_n=4.0"]);
+    assert_eq!(code, Some(0), "{stdout}");
     assert_eq!(rows.len(), 27, "{stdout}");
     assert!(rows.iter().all(|e| e["pass"] == true && e["measured"].as_f64().is_some_and(f64::is_finite)), "{stdout}");
 }
@@ -632,40 +615,13 @@ fn at_finger_friction_1_and_a_16_n_grip_the_clasp_needs_8_gauss_seidel_passes() 
     // mu 0.3 with a 16 N grip, the hardest clasp of the box. At 5 passes its contact rows did
     // not converge: along x it gave way from 0.7 of its capacity and left its elastic line at
     // 0.82 (+x) and 0.85 (-x) before it slid off at about 0.95. At 8 (the default) +x and -x
-    // pull out at 1.00 and 0.98 and every row passes. Subprocesses, one validate each.
-    let dir = scratch("validate-16n");
-    let json = dir.join("validate.json");
-    let failing = |pgs: Option<&str>| {
-        let mut args = vec![
-            "validate".to_string(),
-            "scenes/default.toml".to_string(),
-            "--set".to_string(),
-            "physics.finger_friction=1.0".to_string(),
-            "--set".to_string(),
-            "controller.grip_force_n=16.0".to_string(),
-            "--json".to_string(),
-            json.to_str().unwrap().to_string(),
-        ];
-        if let Some(n) = pgs {
-            args.extend(["--set".to_string(), format!("physics.pgs_iterations={n}")]);
-        }
-        let args: Vec<&str> = args.iter().map(String::as_str).collect();
-        let out = handclasp(&args);
-        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-        let rows: Vec<String> = v["experiments"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .filter(|e| e["pass"] == false)
-            .map(|e| format!("{} {}", e["name"].as_str().unwrap(), e["axis"].as_str().unwrap_or("-")))
-            .collect();
-        (out.status.code(), rows, String::from_utf8_lossy(&out.stdout).into_owned())
-    };
-    let (code, rows, stdout) = failing(None);
-    assert_eq!((code, rows.len()), (Some(0), 0), "{rows:?}\n{stdout}");
-    let (code, rows, stdout) = failing(Some("5"));
+    // pull out at 1.00 and 0.98 and every row passes.
+    let hard = ["physics.finger_friction=1.0", "controller.grip_force_n=16.0"];
+    let (code, rows, stdout) = validate_with("validate-16n", &hard);
+    assert_eq!((code, failing(&rows).len()), (Some(0), 0), "{stdout}");
+    let (code, rows, stdout) = validate_with("validate-16n-5", &[hard[0], hard[1], "physics.pgs_iterations=5"]);
     assert_eq!(code, Some(1), "{stdout}");
-    assert_eq!(rows, ["clasp-pull-out +x", "clasp-pull-out -x"], "{stdout}");
+    assert_eq!(failing(&rows), ["clasp-pull-out +x", "clasp-pull-out -x"], "{stdout}");
 }
 
 #[test]
