@@ -8,14 +8,11 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use handclasp::stress::{Campaign, Sweep, run_campaign};
 
 fn bench(c: &mut Criterion) {
-    let campaign = Campaign {
-        scene: "scenes/default.toml".into(),
-        scene_name: "default".into(),
-        scene_seed: 2011,
-        fixed: vec![],
-        sweeps: vec![Sweep::parse("controller.grip_force_n=8:8:1").expect("sweep")],
-        trials: 4,
-    };
+    let scene = std::path::Path::new("scenes/default.toml");
+    let s = handclasp::scene::load_scene(scene, &[]).expect("scene");
+    let files = s.files();
+    let sweeps = vec![Sweep::parse("controller.grip_force_n=8:8:1").expect("sweep")];
+    let campaign = Campaign::define(scene, s.name, s.seed, &files, vec![], sweeps, 4).expect("campaign");
     let mut g = c.benchmark_group("stress");
     g.sample_size(10);
     g.throughput(Throughput::Elements(4));

@@ -21,8 +21,9 @@ fn too_few_clasps() {
         Err(CalibError::TooFewClasps { method: "gan-dai", needed: 4, got: 3 }) => {}
         other => panic!("{other:?}"),
     }
+    // three points determine a transform exactly, with nothing left to check it: four for all
     for m in [Method::Horn, Method::Svd, Method::Refined] {
-        assert!(matches!(solve(&pairs[..2], m), Err(CalibError::TooFewClasps { needed: 3, got: 2, .. })), "{m}");
+        assert!(matches!(solve(&pairs, m), Err(CalibError::TooFewClasps { needed: 4, got: 3, .. })), "{m}");
     }
 }
 
@@ -80,7 +81,7 @@ fn a_spread_below_the_noise_is_refused_as_undetermined() {
     for m in [Method::Horn, Method::Svd, Method::Refined] {
         match solve(&pairs, m) {
             Err(CalibError::Undetermined { kind: Degeneracy::Collinear, spread_m, noise_m, .. }) => {
-                assert!(spread_m <= noise_m, "{m}: {spread_m} vs {noise_m}");
+                assert!(spread_m <= handclasp::calib::SPREAD_OVER_NOISE * noise_m, "{m}: {spread_m} vs {noise_m}");
             }
             other => panic!("{m}: {other:?}"),
         }

@@ -218,3 +218,82 @@ fn a_campaign_over_seeds_alone_runs_and_its_stored_seed_replays() {
     let again = r["errors_by_method"]["refined"]["translation_mm"].as_f64().unwrap();
     assert_eq!(stored.to_bits(), again.to_bits(), "stored {stored} mm, replayed {again} mm");
 }
+
+#[test]
+fn a_campaign_knows_what_it_holds() {
+    let dir = scratch("stress-identity");
+    let robots = std::fs::canonicalize("robots").unwrap();
+    let text = std::fs::read_to_string("scenes/default.toml")
+        .unwrap()
+        .replace("\"../robots/", &format!("\"{}/", robots.display()));
+    let scene = dir.join("s.toml");
+    std::fs::write(&scene, &text).unwrap();
+    let out = dir.join("c");
+    let run = |scene: &Path, extra: &[&str]| {
+        let mut args = vec!["stress", scene.to_str().unwrap(), "--trials", "2", "--set", "clasps.count=4"];
+        args.extend_from_slice(&["--out", out.to_str().unwrap(), "--jobs", "2"]);
+        args.extend_from_slice(extra);
+        handclasp(&args)
+    };
+    let o = run(&scene, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let first = lines(&out);
+    assert_eq!(first.len(), 2);
+    assert!(first.iter().all(|l| l.contains("\"fingerprint\":\"")), "{first:?}");
+    // the same scene spelled another way is the same campaign: it resumes, runs nothing again
+    let spelled = dir.join(".").join("s.toml");
+    let o = run(&spelled, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(lines(&out), first);
+    // an edited scene is another campaign, and the refusal names what differs
+    std::fs::write(&scene, text.replace("grip_force_n = 8.0", "grip_force_n = 7.0")).unwrap();
+    let o = run(&scene, &[]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("another campaign") && e.contains("the scene file's contents"), "{e}");
+    std::fs::write(&scene, &text).unwrap();
+    // without its campaign.json the trials still say whose they are
+    std::fs::remove_file(out.join("campaign.json")).unwrap();
+    let o = run(&scene, &["--set", "controller.grip_force_n=4.0"]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("2 of its 2 trials are of another campaign"), "{e}");
+    assert_eq!(lines(&out), first);
+    // a second writer is refused while the first holds the folder
+    let o = run(&scene, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let c = handclasp::stress::read_manifest(&out).unwrap();
+    let held = handclasp::stress::Store::open(&out, &c).unwrap();
+    let o = run(&scene, &[]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("another handclasp process"), "{e}");
+    drop(held);
+    // one shard of two, merged alone or compared, is marked partial
+    let shard = dir.join("shard1");
+    let mut args = vec!["stress", scene.to_str().unwrap(), "--trials", "2", "--set", "clasps.count=4"];
+    args.extend_from_slice(&["--shard", "1/2", "--out", shard.to_str().unwrap()]);
+    let o = handclasp(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let merged = dir.join("merged");
+    let o = handclasp(&["stress", "merge", shard.to_str().unwrap(), "--out", merged.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("PARTIAL: 1 of 2 trials"),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    assert!(std::fs::read_to_string(merged.join("summary.md")).unwrap().contains("PARTIAL: 1 of 2 trials"));
+    let plot = dir.join("cmp.png");
+    let o = handclasp(&[
+        "stress",
+        "compare",
+        shard.to_str().unwrap(),
+        out.to_str().unwrap(),
+        "--out",
+        plot.to_str().unwrap(),
+    ]);
+    let table = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(table.contains("PARTIAL: 1 of 2 planned"), "{table}");
+}

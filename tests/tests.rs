@@ -11,6 +11,8 @@ mod cli_readings;
 mod common;
 mod kinematics_bad_urdf;
 mod kinematics_models;
+#[cfg(feature = "sim")]
+mod nothing_silent;
 mod plan;
 #[cfg(feature = "record")]
 mod recording;

@@ -73,12 +73,15 @@ pub enum CalibError {
         /// The relevant singular value over the largest.
         relative: f64,
     },
-    /// The clasp points span a direction the method needs by less than the point noise: the
-    /// rotation about the remaining axis (or out of the plane) is not determined.
+    /// The clasp points span a direction the method needs by less than
+    /// [`SPREAD_OVER_NOISE`](super::SPREAD_OVER_NOISE) times the point noise: the rotation about
+    /// the remaining axis (or out of the plane) is not determined.
     #[error(
         "the clasp points are all but {kind}: their spread across the {what} is {spread_m:.3e} m, \
-         not above the point noise {noise_m:.3e} m, so method `{method}` cannot determine the rotation \
-         (centred spread singular values {singular_values_m:?} m)"
+         not clearly above the point noise {noise_m:.3e} m (at least {} times the noise is needed), \
+         so method `{method}` cannot determine the rotation (centred spread singular values \
+         {singular_values_m:?} m): spread the clasps over all three directions of the workspace",
+        super::SPREAD_OVER_NOISE
     )]
     Undetermined {
         /// Kind of (near) degeneracy.
@@ -93,6 +96,44 @@ pub enum CalibError {
         noise_m: f64,
         /// RMS extents of the centred point set along its principal axes (m), largest first.
         singular_values_m: [f64; 3],
+    },
+    /// A coordinate is farther from its base than any robot reaches: not a clasp point in metres.
+    #[error(
+        "clasp `{clasp}`: {field} = {value} m is more than {bound_m} m from the base, beyond any robot's \
+         reach (the points are in metres: are they in millimetres?)"
+    )]
+    OutOfReach {
+        /// Clasp id.
+        clasp: String,
+        /// Which value (`a_x_m`, ...).
+        field: &'static str,
+        /// The value found (m).
+        value: f64,
+        /// The bound (m).
+        bound_m: f64,
+    },
+    /// The fit leaves residuals no clasp can produce: the input is not what it claims to be
+    /// (readings in degrees, the wrong URDF or tool, mislabelled joints, the two points of a
+    /// row from different clasps).
+    #[error(
+        "method `{method}` leaves an rms residual of {:.3} mm over the {kept} clasps it kept (worst: clasp \
+         `{worst_clasp}`, {:.3} mm), beyond the {:.1} mm that any clasp of two robots within their \
+         accuracy can leave: these are not clasp points of one transform",
+        rms_m * 1e3, worst_m * 1e3, bound_m * 1e3
+    )]
+    Implausible {
+        /// Method name.
+        method: &'static str,
+        /// RMS residual norm over the clasps kept (m).
+        rms_m: f64,
+        /// Clasps kept (weight above zero, not outliers).
+        kept: usize,
+        /// The clasp with the largest residual.
+        worst_clasp: String,
+        /// Its residual norm (m).
+        worst_m: f64,
+        /// The plausibility bound (m).
+        bound_m: f64,
     },
     /// A clasp's joint readings do not fit the robots' chains (count, NaN).
     #[error("clasp `{clasp}`: {message}")]

@@ -28,7 +28,10 @@ pub use identify::{
     ParamSet, RESIDUAL_TEST_P, ResidualTest, Side, Unidentifiable, clasp_jacobian, determinable, determinable_at,
     f_distribution_tail, identify, param_name, parameters,
 };
-pub use problem::{COINCIDENT_M, ClaspPair, Conditioning, DEGENERATE_RELATIVE, NEAR_DEGENERATE_CONDITION};
+pub use problem::{
+    COINCIDENT_M, ClaspPair, Conditioning, DEGENERATE_RELATIVE, MAX_REACH_M, MAX_RMS_RESIDUAL_M,
+    NEAR_DEGENERATE_CONDITION, SPREAD_OVER_NOISE,
+};
 pub(crate) use problem::{check_spread, validate};
 pub use refine::{
     CAUCHY_DEFAULT, HUBER_DEFAULT, Loss, OUTLIER_THRESHOLD, RefineOptions, Refined, refine, robust_scale,

@@ -31,6 +31,18 @@ pub const DEGENERATE_RELATIVE: f64 = 1e-9;
 pub const COINCIDENT_M: f64 = 1e-9;
 /// Condition number above which a set is reported as near-degenerate.
 pub const NEAR_DEGENERATE_CONDITION: f64 = 100.0;
+/// How many times the point noise a set must spread across every direction the method needs.
+/// A set of points on a line measured with noise `sigma` spreads about `sigma` across it from
+/// the noise alone (up to 4 `sigma` over the estimate from few clasps): ten times leaves the
+/// rotation about that direction at most `sqrt 2 / (10 sqrt N)` rad 1-sigma.
+pub const SPREAD_OVER_NOISE: f64 = 10.0;
+/// How far (m) from its base a clasp point may lie: beyond any robot's reach, gantries too.
+pub const MAX_REACH_M: f64 = 100.0;
+/// The default plausibility bound on the rms residual (m) of the clasps a fit keeps. Two
+/// industrial robots' absolute errors (a few mm each, uncalibrated) leave residuals of a few
+/// mm at worst; readings in degrees, a wrong URDF or mislabelled joints leave tens to
+/// hundreds.
+pub const MAX_RMS_RESIDUAL_M: f64 = 10e-3;
 
 /// How well the clasp points span space.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -80,6 +92,14 @@ pub(crate) fn validate(pairs: &[ClaspPair]) -> Result<(), CalibError> {
                         clasp: p.id.clone(),
                         field: FIELDS[side][axis],
                         value: *value,
+                    });
+                }
+                if value.abs() > MAX_REACH_M {
+                    return Err(CalibError::OutOfReach {
+                        clasp: p.id.clone(),
+                        field: FIELDS[side][axis],
+                        value: *value,
+                        bound_m: MAX_REACH_M,
                     });
                 }
             }

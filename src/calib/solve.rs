@@ -2,7 +2,7 @@
 
 use nalgebra::{Isometry3, Matrix3, Vector3};
 
-use super::problem::NEAR_DEGENERATE_CONDITION;
+use super::problem::{MAX_RMS_RESIDUAL_M, NEAR_DEGENERATE_CONDITION, SPREAD_OVER_NOISE};
 use super::refine::{RefineOptions, refine, scale_and_outliers};
 use super::uncertainty::{Uncertainty, cramer_rao, gan_dai_covariance, m_estimator_covariance};
 use super::{CalibError, ClaspPair, Conditioning, Degeneracy, check_spread, gan_dai, horn, svd, validate};
@@ -35,12 +35,11 @@ impl Method {
         }
     }
 
-    /// Clasps needed at least.
+    /// Clasps needed at least: four for every method. Three non-collinear points determine a
+    /// transform exactly, with nothing left over to check it or to estimate the noise; Gan &
+    /// Dai's eq. 13 needs four non-coplanar points in any case.
     pub fn min_clasps(self) -> usize {
-        match self {
-            Method::GanDai => 4,
-            _ => 3,
-        }
+        4
     }
 }
 
@@ -69,11 +68,20 @@ pub struct CalibOptions {
     pub sigma_point_m: Option<f64>,
     /// Loss and limits of the `refined` method.
     pub refine: RefineOptions,
+    /// The plausibility bound (m) on the rms residual of the clasps the fit keeps
+    /// ([`MAX_RMS_RESIDUAL_M`] by default): beyond it the fit is refused as
+    /// [`CalibError::Implausible`].
+    pub max_rms_residual_m: f64,
 }
 
 impl Default for CalibOptions {
     fn default() -> Self {
-        CalibOptions { method: Method::Refined, sigma_point_m: None, refine: RefineOptions::default() }
+        CalibOptions {
+            method: Method::Refined,
+            sigma_point_m: None,
+            refine: RefineOptions::default(),
+            max_rms_residual_m: MAX_RMS_RESIDUAL_M,
+        }
     }
 }
 
@@ -179,6 +187,74 @@ impl Calibration {
     }
 }
 
+/// The checks of [`calibrate`] on the plain least-squares (SVD) fit: plausible residuals, and
+/// a spread above the noise they show in every direction `method` needs.
+pub(crate) fn svd_checks(
+    pairs: &[ClaspPair],
+    method: Method,
+    conditioning: (&Conditioning, &Conditioning),
+    options: &CalibOptions,
+) -> Result<(), CalibError> {
+    let x = svd(pairs)?;
+    let res: Vec<Vector3<f64>> = pairs.iter().map(|p| p.p_in_a.coords - x.transform_point(&p.p_in_b).coords).collect();
+    let (_, flags) = scale_and_outliers(pairs, &res);
+    let outliers: Vec<usize> = (0..pairs.len()).filter(|&i| flags[i]).collect();
+    plausible(method, pairs.iter().map(|p| (p.id.as_str(), p.weight)), &res, &outliers, options.max_rms_residual_m)?;
+    let kept: Vec<usize> = (0..pairs.len()).filter(|i| pairs[*i].weight > 0.0 && !outliers.contains(i)).collect();
+    let dof = (3 * kept.len() as i64 - 6).max(1) as f64;
+    let ss: f64 = kept.iter().map(|&i| pairs[i].weight * res[i].norm_squared()).sum();
+    let sigma = options.sigma_point_m.unwrap_or((ss / dof).sqrt() / std::f64::consts::SQRT_2);
+    let need_volume = method == Method::GanDai;
+    for c in [conditioning.0, conditioning.1] {
+        let (spread_m, kind, what) = if need_volume {
+            (c.singular_values_m[2], Degeneracy::Coplanar, "plane")
+        } else {
+            (c.singular_values_m[1], Degeneracy::Collinear, "line")
+        };
+        if spread_m <= SPREAD_OVER_NOISE * sigma {
+            return Err(CalibError::Undetermined {
+                kind,
+                what,
+                method: method.name(),
+                spread_m,
+                noise_m: sigma,
+                singular_values_m: c.singular_values_m,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Refuses a fit whose rms residual over the clasps it kept (weight above zero, not an
+/// outlier) exceeds `bound_m`: no clasp leaves residuals of centimetres.
+pub(crate) fn plausible<'a>(
+    method: Method,
+    clasps: impl Iterator<Item = (&'a str, f64)>,
+    residuals_m: &[Vector3<f64>],
+    outliers: &[usize],
+    bound_m: f64,
+) -> Result<(), CalibError> {
+    let clasps: Vec<(&str, f64)> = clasps.collect();
+    let kept: Vec<usize> = (0..clasps.len()).filter(|i| clasps[*i].1 > 0.0 && !outliers.contains(i)).collect();
+    if kept.is_empty() {
+        return Ok(());
+    }
+    let rms_m = (kept.iter().map(|&i| residuals_m[i].norm_squared()).sum::<f64>() / kept.len() as f64).sqrt();
+    if rms_m <= bound_m {
+        return Ok(());
+    }
+    let worst = kept.iter().copied().max_by(|&i, &j| residuals_m[i].norm().total_cmp(&residuals_m[j].norm()));
+    let worst = worst.unwrap_or(kept[0]);
+    Err(CalibError::Implausible {
+        method: method.name(),
+        rms_m,
+        kept: kept.len(),
+        worst_clasp: clasps[worst].0.to_string(),
+        worst_m: residuals_m[worst].norm(),
+        bound_m,
+    })
+}
+
 /// The bare estimate of one method, without diagnostics (what the benchmarks time).
 pub fn estimate(pairs: &[ClaspPair], options: &CalibOptions) -> Result<Isometry3<f64>, CalibError> {
     match options.method {
@@ -247,25 +323,53 @@ pub fn calibrate(pairs: &[ClaspPair], options: &CalibOptions) -> Result<Calibrat
         Method::Horn => closed(horn(pairs)?),
         Method::Svd => closed(svd(pairs)?),
         Method::Refined => {
-            let r = refine(pairs, svd(pairs)?, &options.refine)?;
+            let r = match refine(pairs, svd(pairs)?, &options.refine) {
+                Ok(r) => r,
+                // an iteration that wanders is what a set without a determined rotation does:
+                // say that, where the least-squares fit shows it
+                Err(e @ CalibError::NotConverged { .. }) => {
+                    svd_checks(pairs, method, (&conditioning, &conditioning_b), options)?;
+                    return Err(e);
+                }
+                Err(e) => return Err(e),
+            };
             (r.base_a_from_base_b, r.robust_weights, r.residual_hessians, r.iterations, r.scale_m, r.outliers)
         }
     };
     let residuals_m = residuals_of(&x);
     let normalized_residuals: Vec<f64> = residuals_m.iter().map(|r| r.norm() / scale).collect();
-
     // The noise is a property of the data, not of the estimator: estimate it from the
     // least-squares residuals of the clasps kept (a suboptimal estimator's larger residuals
-    // would inflate it), user-weighted, with 6 parameters fitted.
+    // would inflate it), user-weighted, with 6 parameters fitted. The same residuals judge
+    // whether the data are clasp points at all: no clasp leaves centimetres (a poor estimate
+    // on a near-degenerate set is refused below as undetermined, not as implausible data).
+    // (Gan & Dai's residuals are not least squares: its clasps are judged by the SVD fit's own
+    // residuals and outlier flags)
+    let (ls_res, ls_outliers) = match method {
+        Method::Refined | Method::Svd | Method::Horn => (residuals_m.clone(), outliers.clone()),
+        Method::GanDai => {
+            let res = residuals_of(&svd(pairs)?);
+            let (_, flags) = scale_and_outliers(pairs, &res);
+            (res, (0..pairs.len()).filter(|&i| flags[i]).collect())
+        }
+    };
+    plausible(
+        method,
+        pairs.iter().map(|p| (p.id.as_str(), p.weight)),
+        &ls_res,
+        &ls_outliers,
+        options.max_rms_residual_m,
+    )?;
     let (sigma_point_m, sigma_estimated) = match options.sigma_point_m {
         Some(s) => (s, false),
         None => {
-            let ls_res = match method {
-                Method::Refined | Method::Svd | Method::Horn => residuals_m.clone(),
-                Method::GanDai => residuals_of(&svd(pairs)?),
-            };
-            let kept: Vec<usize> =
-                (0..pairs.len()).filter(|i| pairs[*i].weight > 0.0 && !outliers.contains(i)).collect();
+            let mut kept: Vec<usize> =
+                (0..pairs.len()).filter(|i| pairs[*i].weight > 0.0 && !ls_outliers.contains(i)).collect();
+            if kept.is_empty() {
+                // every clasp flagged (residuals of rounding only, on exact data): judge the
+                // noise by all of them rather than by none
+                kept = (0..pairs.len()).filter(|i| pairs[*i].weight > 0.0).collect();
+            }
             let dof = 3 * kept.len() as i64 - 6;
             if dof <= 0 {
                 warnings.push(Warning::NoRedundancy);
@@ -274,15 +378,15 @@ pub fn calibrate(pairs: &[ClaspPair], options: &CalibOptions) -> Result<Calibrat
             ((ss / dof.max(1) as f64).sqrt() / std::f64::consts::SQRT_2, true)
         }
     };
-    // A direction spread by less than the noise is not determined, whatever the algebra
-    // returns: refuse it rather than report a rotation (and an uncertainty) it cannot have.
+    // A direction spread by not clearly more than the noise is not determined, whatever the
+    // algebra returns: refuse it rather than report a rotation (and an uncertainty) it cannot have.
     for c in [&conditioning, &conditioning_b] {
         let (spread_m, kind, what) = if need_volume {
             (c.singular_values_m[2], Degeneracy::Coplanar, "plane")
         } else {
             (c.singular_values_m[1], Degeneracy::Collinear, "line")
         };
-        if spread_m <= sigma_point_m {
+        if spread_m <= SPREAD_OVER_NOISE * sigma_point_m {
             return Err(CalibError::Undetermined {
                 kind,
                 what,

@@ -7,12 +7,13 @@ use anyhow::Context as _;
 use clap::{Args, ValueEnum};
 
 use crate::calib::{
-    CAUCHY_DEFAULT, CalibOptions, ClaspPair, HUBER_DEFAULT, IdentifyOptions, JointClasp, KinematicPrior, Loss, Method,
-    ParamSet, RefineOptions, calibrate, identify,
+    CAUCHY_DEFAULT, CalibError, CalibOptions, ClaspPair, HUBER_DEFAULT, IdentifyOptions, JointClasp, KinematicPrior,
+    Loss, Method, ParamSet, RefineOptions, calibrate, identify,
 };
-use crate::data::read_readings;
+use crate::data::{JointReadings, read_readings};
 use crate::kinematics::{
-    ChainSpec, GravityModel, JointCorrections, RobotModel, clasp_holding_torques, corrected_urdf, pairs_from_readings,
+    ChainSpec, GravityModel, JointCorrections, JointKind, RobotModel, clasp_holding_torques, corrected_urdf,
+    pairs_from_readings,
 };
 use crate::report::{calibration_json, identification_text, identified_json, text_report};
 
@@ -25,6 +26,15 @@ pub enum LossArg {
     Cauchy,
     /// Plain least squares.
     Squared,
+}
+
+/// Units of the joint readings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum UnitsArg {
+    /// Radians for revolute joints, metres for prismatic ones (the default; URDF units).
+    Rad,
+    /// Degrees for revolute joints, millimetres for prismatic ones (as a pendant shows them).
+    Deg,
 }
 
 /// Calibrate base_a_from_base_b from clasp point pairs or from both robots' joint readings.
@@ -73,6 +83,13 @@ pub struct CalibrateArgs {
     /// Robot B's tip link (default: the tool's TCP, else the arm's one moving leaf).
     #[arg(long, value_name = "LINK")]
     pub tip_b: Option<String>,
+    /// Units of the joint readings: rad (rad and m, the default) or deg (deg and mm, as a pendant shows them).
+    #[arg(long, value_enum, default_value_t = UnitsArg::Rad)]
+    pub units: UnitsArg,
+    /// The plausibility bound on the rms residual of the clasps the fit keeps (mm): a fit beyond
+    /// it is refused (exit 2) with a diagnosis, since no clasp of two robots leaves such residuals.
+    #[arg(long, value_name = "MM", default_value_t = crate::calib::MAX_RMS_RESIDUAL_M * 1e3)]
+    pub max_rms_mm: f64,
     /// Solver: gan-dai (the paper), horn, svd, or refined (robust Levenberg–Marquardt, default).
     #[arg(long, default_value = "refined", value_parser = parse_method)]
     pub method: Method,
@@ -178,7 +195,15 @@ impl CalibrateArgs {
             LossArg::Cauchy => Loss::Cauchy(CAUCHY_DEFAULT),
             LossArg::Squared => Loss::Squared,
         };
-        Ok(CalibOptions { method: self.method, sigma_point_m, refine: RefineOptions { loss, ..Default::default() } })
+        if !(self.max_rms_mm.is_finite() && self.max_rms_mm > 0.0) {
+            anyhow::bail!("--max-rms-mm must be a positive number of millimetres, got {}", self.max_rms_mm);
+        }
+        Ok(CalibOptions {
+            method: self.method,
+            sigma_point_m,
+            refine: RefineOptions { loss, ..Default::default() },
+            max_rms_residual_m: self.max_rms_mm * 1e-3,
+        })
     }
 }
 
@@ -208,6 +233,31 @@ pub(crate) fn load_pair(args: &CalibrateArgs) -> anyhow::Result<(RobotModel, Rob
     ))
 }
 
+/// Converts readings of `model`'s joints from `units` to radians and metres.
+fn to_si(q: &mut [f64], model: &RobotModel, units: UnitsArg) {
+    if units == UnitsArg::Deg {
+        for (v, j) in q.iter_mut().zip(model.chain.joints()) {
+            *v = if j.kind == JointKind::Prismatic { *v * 1e-3 } else { v.to_radians() };
+        }
+    }
+}
+
+/// Reads the readings file for both robots, in radians and metres.
+fn load_readings(
+    path: &std::path::Path,
+    a: &RobotModel,
+    b: &RobotModel,
+    units: UnitsArg,
+) -> anyhow::Result<JointReadings> {
+    let names = |m: &RobotModel| m.chain.joints().iter().map(|j| j.name.clone()).collect::<Vec<_>>();
+    let mut readings = read_readings(path, &names(a), &names(b))?;
+    for c in &mut readings.clasps {
+        to_si(&mut c.q_a, a, units);
+        to_si(&mut c.q_b, b, units);
+    }
+    Ok(readings)
+}
+
 /// Clasp pairs from the flags: the point file, or the readings through both robots' FK.
 pub(crate) fn input_pairs(args: &CalibrateArgs) -> anyhow::Result<Vec<ClaspPair>> {
     if let Some(points) = &args.points {
@@ -215,9 +265,73 @@ pub(crate) fn input_pairs(args: &CalibrateArgs) -> anyhow::Result<Vec<ClaspPair>
     }
     let readings_path = args.readings.as_ref().context("give --points or --readings")?;
     let (a, b) = load_pair(args)?;
-    let names = |m: &RobotModel| m.chain.joints().iter().map(|j| j.name.clone()).collect::<Vec<_>>();
-    let readings = read_readings(readings_path, &names(&a), &names(&b))?;
+    let readings = load_readings(readings_path, &a, &b, args.units)?;
     Ok(pairs_from_readings(&a, &b, &readings)?)
+}
+
+/// Why a fit left implausible residuals: the readings tried as the usual mistakes make them
+/// (the other unit, each robot's joints in reverse order), each fitted by SVD.
+fn diagnosis(args: &CalibrateArgs, options: &CalibOptions) -> String {
+    let fallback = if args.points.is_some() {
+        "diagnosis: check that the points are in metres, each in its own robot's base frame, and that \
+         each row's two points are of one clasp"
+            .to_string()
+    } else {
+        "diagnosis: neither the other unit nor a reversed joint order explains it: check each robot's URDF, \
+         tool, base and tip links against its controller (`handclasp fk` at one clasp's joints against the \
+         pendant), and that each row's readings are of one clasp"
+            .to_string()
+    };
+    let (Some(path), Ok((a, b))) = (&args.readings, load_pair(args)) else { return fallback };
+    let Ok(raw) = load_readings(path, &a, &b, UnitsArg::Rad) else { return fallback };
+    let fit = |r: &JointReadings| -> Option<f64> {
+        let pairs = pairs_from_readings(&a, &b, r).ok()?;
+        let o = CalibOptions { method: Method::Svd, ..*options };
+        calibrate(&pairs, &o).ok().map(|c| c.rms_residual_m() * 1e3)
+    };
+    let (other, flag) = match args.units {
+        UnitsArg::Rad => (UnitsArg::Deg, "--units deg"),
+        UnitsArg::Deg => (UnitsArg::Rad, "--units rad"),
+    };
+    let mut as_other = raw.clone();
+    for c in &mut as_other.clasps {
+        to_si(&mut c.q_a, &a, other);
+        to_si(&mut c.q_b, &b, other);
+    }
+    if let Some(rms) = fit(&as_other) {
+        return format!(
+            "diagnosis: the readings are in {}: read so, they fit with an rms residual of {rms:.3} mm; give {flag}",
+            if other == UnitsArg::Deg { "degrees" } else { "radians" }
+        );
+    }
+    let mut given = raw;
+    for c in &mut given.clasps {
+        to_si(&mut c.q_a, &a, args.units);
+        to_si(&mut c.q_b, &b, args.units);
+    }
+    for (who, model) in [("A", &a), ("B", &b)] {
+        let mut reversed = given.clone();
+        for c in &mut reversed.clasps {
+            if who == "A" { c.q_a.reverse() } else { c.q_b.reverse() }
+        }
+        if let Some(rms) = fit(&reversed) {
+            return format!(
+                "diagnosis: robot {who}'s joint columns look reversed: with its joints in the opposite order ({}) \
+                 the readings fit with an rms residual of {rms:.3} mm; check the CSV's column names",
+                model.chain.joints().iter().rev().map(|j| j.name.as_str()).collect::<Vec<_>>().join(", ")
+            );
+        }
+    }
+    fallback
+}
+
+/// The error of a refused calibration, with a diagnosis where the residuals are implausible.
+fn refused(e: CalibError, source: &str, args: &CalibrateArgs, options: &CalibOptions) -> anyhow::Error {
+    if matches!(e, CalibError::Implausible { .. }) {
+        let d = diagnosis(args, options);
+        return anyhow::Error::new(e).context(format!("{source}: calibration refused ({d})"));
+    }
+    anyhow::Error::new(e).context(format!("{source}: calibration refused"))
 }
 
 /// Writes `model`'s arm URDF with `corrections` in its joint origins.
@@ -225,16 +339,15 @@ fn write_corrected(path: &std::path::Path, model: &RobotModel, corrections: &Joi
     let arm = crate::kinematics::read_urdf(&model.arm_path)?;
     let robot = corrected_urdf(&arm, &model.chain, corrections);
     let text = urdf_rs::write_to_string(&robot).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-    std::fs::write(path, text).with_context(|| format!("{}: cannot write", path.display()))?;
-    println!("wrote {} (the arm of {} with the identified joint origins)", path.display(), model.arm_path.display());
+    crate::output::write_atomic(path, text)?;
+    outln!("wrote {} (the arm of {} with the identified joint origins)", path.display(), model.arm_path.display());
     Ok(())
 }
 
 /// `calibrate --readings` with the refined method: identification (base only unless --identify).
 fn run_identification(args: &CalibrateArgs, readings_path: &std::path::Path) -> anyhow::Result<ExitCode> {
     let (a, b) = load_pair(args)?;
-    let names = |m: &RobotModel| m.chain.joints().iter().map(|j| j.name.clone()).collect::<Vec<_>>();
-    let readings = read_readings(readings_path, &names(&a), &names(&b))?;
+    let readings = load_readings(readings_path, &a, &b, args.units)?;
     let mut clasps: Vec<JointClasp> = readings
         .clasps
         .iter()
@@ -249,8 +362,10 @@ fn run_identification(args: &CalibrateArgs, readings_path: &std::path::Path) -> 
     if params.compliance || args.joint_stiffness_nm_per_rad.is_some() || args.compliance_sigma_urad_per_nm.is_some() {
         // the holding torques from the URDF masses, robot B's gravity through a first estimate
         let pairs = pairs_from_readings(&a, &b, &readings)?;
-        let first = calibrate(&pairs, &CalibOptions::with_method(Method::Svd))
-            .with_context(|| format!("{}: calibration refused", readings_path.display()))?;
+        // a start only: the identification below applies the plausibility bound
+        let start = CalibOptions { max_rms_residual_m: f64::INFINITY, ..CalibOptions::with_method(Method::Svd) };
+        let first =
+            calibrate(&pairs, &start).with_context(|| format!("{}: calibration refused", readings_path.display()))?;
         let q: Vec<(&[f64], &[f64])> = clasps.iter().map(|c| (c.q_a.as_slice(), c.q_b.as_slice())).collect();
         let g = nalgebra::Vector3::from(args.gravity_a.0);
         let tau = clasp_holding_torques(
@@ -271,11 +386,12 @@ fn run_identification(args: &CalibrateArgs, readings_path: &std::path::Path) -> 
         prior: args.prior()?,
         known_compliance_rad_per_nm: args.joint_stiffness_nm_per_rad.map(|k| 1.0 / k),
         refine: base.refine,
+        max_rms_residual_m: base.max_rms_residual_m,
     };
     let id = identify(&clasps, &a.chain, &b.chain, &options)
-        .with_context(|| format!("{}: calibration refused", readings_path.display()))?;
-    print!("{}", text_report(&id.calibration));
-    print!("{}", identification_text(&id, &a.chain, &b.chain));
+        .map_err(|e| refused(e, &readings_path.display().to_string(), args, &base))?;
+    out!("{}", text_report(&id.calibration));
+    out!("{}", identification_text(&id, &a.chain, &b.chain));
     if let Some(path) = &args.write_urdf_a {
         write_corrected(path, &a, &id.corrections_a)?;
     }
@@ -288,7 +404,7 @@ fn run_identification(args: &CalibrateArgs, readings_path: &std::path::Path) -> 
             o.insert("identified".into(), serde_json::to_value(identified_json(&id, &a.chain, &b.chain))?);
         }
         crate::report::write_json(path, &doc)?;
-        println!("wrote {}", path.display());
+        outln!("wrote {}", path.display());
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -312,11 +428,11 @@ pub(crate) fn run(args: &CalibrateArgs) -> anyhow::Result<ExitCode> {
     let options = args.options()?;
     let pairs = input_pairs(args)?;
     let source = args.points.as_ref().or(args.readings.as_ref()).map(|p| p.display().to_string()).unwrap_or_default();
-    let cal = calibrate(&pairs, &options).with_context(|| format!("{source}: calibration refused"))?;
-    print!("{}", text_report(&cal));
+    let cal = calibrate(&pairs, &options).map_err(|e| refused(e, &source, args, &options))?;
+    out!("{}", text_report(&cal));
     if let Some(path) = &args.json {
         crate::report::write_json(path, &calibration_json(&cal))?;
-        println!("wrote {}", path.display());
+        outln!("wrote {}", path.display());
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -78,13 +78,13 @@ pub(crate) fn run(args: &FkArgs) -> anyhow::Result<ExitCode> {
     }
     chain.check_q(&q)?;
     let x = chain.base_from_tip(&q);
-    println!("{} -> {} ({} joints)", chain.base(), chain.tip(), chain.dof());
+    outln!("{} -> {} ({} joints)", chain.base(), chain.tip(), chain.dof());
     for (j, v) in chain.joints().iter().zip(&q) {
         let inside = if *v < j.lower || *v > j.upper { "  OUTSIDE LIMITS" } else { "" };
-        println!("  {:<22} {:>12.6}{inside}", j.name, v);
+        outln!("  {:<22} {:>12.6}{inside}", j.name, v);
     }
-    println!("base_from_tip:");
-    print!("{}", format_transform(&x, chain.base(), chain.tip(), "  "));
+    outln!("base_from_tip:");
+    out!("{}", format_transform(&x, chain.base(), chain.tip(), "  "));
     if let Some(path) = &args.json {
         let doc = FkJson {
             base_from_tip: TransformJson::from(&x),
@@ -94,7 +94,7 @@ pub(crate) fn run(args: &FkArgs) -> anyhow::Result<ExitCode> {
             tip: chain.tip().to_string(),
         };
         crate::report::write_json(path, &doc)?;
-        println!("wrote {}", path.display());
+        outln!("wrote {}", path.display());
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -1,6 +1,18 @@
 //! The command line: flags are parsed and validated here into ready-to-run configurations;
 //! the work itself lives in the library stages.
 
+/// `print!` that returns an error instead of panicking when stdout cannot be written (a full
+/// disk behind `> file`, `> /dev/full`).
+macro_rules! out {
+    ($($t:tt)*) => { $crate::cli::write_stdout(format_args!($($t)*))? };
+}
+
+/// `println!` that returns an error instead of panicking when stdout cannot be written.
+macro_rules! outln {
+    () => { $crate::cli::write_stdout(format_args!("\n"))? };
+    ($($t:tt)*) => {{ $crate::cli::write_stdout(format_args!($($t)*))?; $crate::cli::write_stdout(format_args!("\n"))? }};
+}
+
 mod calibrate;
 mod fk;
 mod plan;
@@ -43,8 +55,12 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
             crate::run::RunFailure::Simulation => EXIT_SIM_FAILED,
         };
     }
-    #[cfg(not(feature = "sim"))]
-    let _ = e; // without the testbed every error is bad input
+    #[cfg(feature = "sim")]
+    if let Some(crate::sim::SimError::Diverged { .. }) =
+        e.chain().find_map(|c| c.downcast_ref::<crate::sim::SimError>())
+    {
+        return EXIT_SIM_FAILED;
+    }
     EXIT_BAD_INPUT
 }
 
@@ -77,8 +93,27 @@ pub enum Command {
     Validate(ValidateArgs),
 }
 
+/// Why stdout could not be written.
+#[derive(Debug, thiserror::Error)]
+#[error("stdout: cannot write the output")]
+pub struct StdoutError(#[source] std::io::Error);
+
+/// Writes to stdout, an error (not a panic) when it cannot be written.
+pub fn write_stdout(args: std::fmt::Arguments<'_>) -> Result<(), StdoutError> {
+    use std::io::Write as _;
+    std::io::stdout().lock().write_fmt(args).map_err(StdoutError)
+}
+
 /// Runs a parsed command line. Errors are bad input (exit code 2); a missed tolerance is `Ok(1)`.
+/// Stdout is flushed before the command counts as done: a full disk is an error (exit 2).
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
+    let code = run_command(cli)?;
+    use std::io::Write as _;
+    std::io::stdout().flush().map_err(StdoutError)?;
+    Ok(code)
+}
+
+fn run_command(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Calibrate(args) => calibrate::run(&args),
         Command::Fk(args) => fk::run(&args),

@@ -161,10 +161,20 @@ pub(crate) fn run(args: &PlanArgs) -> anyhow::Result<ExitCode> {
     if count == 0 {
         anyhow::bail!("--count 0: plan at least one clasp");
     }
+    if count > crate::scene::MAX_CLASPS {
+        anyhow::bail!("--count {count}: at most {} clasps (a real cell makes tens)", crate::scene::MAX_CLASPS);
+    }
     let mut settings = DesignSettings::from_scene(&scene, criterion, count);
     if let Some(m) = args.candidates {
         if m == 0 {
             anyhow::bail!("--candidates 0: draw at least one");
+        }
+        if m > crate::scene::MAX_PLAN_CANDIDATES {
+            anyhow::bail!(
+                "--candidates {m}: at most {} (each candidate is an IK solve and collision checks; the designs \
+                 converge from a few thousand)",
+                crate::scene::MAX_PLAN_CANDIDATES
+            );
         }
         settings.candidates = m;
     }
@@ -185,12 +195,17 @@ pub(crate) fn run(args: &PlanArgs) -> anyhow::Result<ExitCode> {
     };
     let terminal = std::io::stderr().is_terminal();
     let started = std::time::Instant::now();
+    // a bar on a terminal; otherwise a line every 5 s and at the end (a log shows the stage)
+    let mut last_line = std::time::Instant::now();
     let mut progress = |done: usize, total: usize| {
         if terminal {
             let width = 30;
             let filled = done * width / total.max(1);
             eprint!("\rcandidates [{}{}] {done}/{total}", "#".repeat(filled), " ".repeat(width - filled));
             let _ = std::io::stderr().flush();
+        } else if done == total || last_line.elapsed().as_secs_f64() >= 5.0 {
+            eprintln!("candidates {done}/{total}");
+            last_line = std::time::Instant::now();
         }
     };
     let design = design_clasps(&a, &b, &scene, &settings, &made, &mut progress)?;
@@ -266,8 +281,7 @@ pub(crate) fn run(args: &PlanArgs) -> anyhow::Result<ExitCode> {
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     }
-    std::fs::write(&args.out, plan_csv(&design, &a, &b))
-        .with_context(|| format!("cannot write {}", args.out.display()))?;
+    crate::output::write_atomic(&args.out, plan_csv(&design, &a, &b))?;
     text += &format!("wrote {}", args.out.display());
     if let Some(j) = &args.json {
         let json = PlanJson {
@@ -294,10 +308,9 @@ pub(crate) fn run(args: &PlanArgs) -> anyhow::Result<ExitCode> {
         if let Some(dir) = j.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
         }
-        std::fs::write(j, serde_json::to_string_pretty(&json)? + "\n")
-            .with_context(|| format!("cannot write {}", j.display()))?;
+        crate::output::write_atomic(j, serde_json::to_string_pretty(&json)? + "\n")?;
         text += &format!(", {}", j.display());
     }
-    println!("{text}");
+    outln!("{text}");
     Ok(code)
 }

@@ -74,30 +74,51 @@ pub(crate) fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         (None, true) => Some(crate::record::Sink::Spawn),
         (None, false) => None,
     };
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
+    // a failed run writes nothing: say what the output folder still holds
+    let failed = |e: crate::run::RunError| -> anyhow::Error {
+        if out.join("readings.csv").is_file() {
+            eprintln!("note: no outputs written; {} keeps the earlier run's files", out.display());
+        }
+        e.into()
+    };
     let (result, recorder) = match &sink {
         Some(sink) => {
             let live = matches!(sink, crate::record::Sink::Spawn);
             let mut recorder = crate::record::Recorder::new(crate::record::open(sink)?, live);
-            let result = run_scene(&scene, method, &mut crate::record::Both(&mut progress, &mut recorder))?;
-            (result, Some(recorder))
+            match run_scene(&scene, method, &mut crate::record::Both(&mut progress, &mut recorder)) {
+                Ok(result) => (result, Some(recorder)),
+                Err(e) => {
+                    drop(recorder);
+                    crate::record::discard(sink);
+                    return Err(failed(e));
+                }
+            }
         }
-        None => (run_scene(&scene, method, &mut progress)?, None),
+        None => (run_scene(&scene, method, &mut progress).map_err(failed)?, None),
     };
     if progress.terminal {
         eprintln!();
     }
-    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
-    write_outputs(&out, &scene, &result)?;
     let report = run_report(&scene, &result);
-    print!("{report}");
-    if let Some(recorder) = recorder {
+    if let Err(e) = write_outputs(&out, &scene, &result) {
+        if let Some(sink) = &sink {
+            drop(recorder);
+            crate::record::discard(sink);
+        }
+        return Err(e.into());
+    }
+    if let (Some(recorder), Some(sink)) = (recorder, &sink) {
         if let Some(e) = recorder.finish(&report) {
+            crate::record::discard(sink);
             anyhow::bail!("recording: {e}");
         }
-        if let Some(p) = &args.rrd {
-            println!("wrote {}", p.display());
-        }
+        crate::record::commit(sink)?;
     }
-    println!("wrote {}/readings.csv, truth.csv, result.json", out.display());
+    out!("{report}");
+    if let Some(p) = &args.rrd {
+        outln!("wrote {}", p.display());
+    }
+    outln!("wrote {}/readings.csv, truth.csv, result.json", out.display());
     Ok(if result.within_tolerance { ExitCode::SUCCESS } else { ExitCode::from(super::EXIT_TOLERANCE) })
 }

@@ -77,7 +77,12 @@ pub enum StressSub {
 
 fn parse_shard(s: &str) -> anyhow::Result<(usize, usize)> {
     let (k, m) = s.split_once('/').with_context(|| format!("--shard {s}: expected K/M"))?;
-    let (k, m): (usize, usize) = (k.trim().parse()?, m.trim().parse()?);
+    let number = |x: &str, what: &str| {
+        x.trim()
+            .parse::<usize>()
+            .map_err(|e| anyhow::anyhow!("--shard {s}: {what} `{}` is not a whole number: {e}", x.trim()))
+    };
+    let (k, m) = (number(k, "K")?, number(m, "M")?);
     if m == 0 || k == 0 || k > m {
         anyhow::bail!("--shard {s}: K must be in 1..=M");
     }
@@ -102,31 +107,50 @@ pub fn campaign(args: &StressArgs) -> anyhow::Result<Campaign> {
     if trials == 0 {
         anyhow::bail!("--trials must be at least 1");
     }
+    let grid: usize =
+        sweeps.iter().map(|s| s.values.len()).try_fold(1usize, |a, n| a.checked_mul(n)).unwrap_or(usize::MAX);
+    if trials > crate::stress::MAX_TRIALS || grid.saturating_mul(trials) > crate::stress::MAX_TRIALS {
+        anyhow::bail!(
+            "--trials {trials} x {grid} grid points: at most {} trials in a campaign (each is a whole scene run, \
+             about a second; shard a larger study into campaigns)",
+            crate::stress::MAX_TRIALS
+        );
+    }
     let mut fixed = table
         .set
         .iter()
         .map(|s| crate::scene::parse_override(s).map_err(|e| scene.error("stress.set", e)))
         .collect::<Result<Vec<_>, _>>()?;
     fixed.extend(args.set.iter().cloned());
-    Ok(Campaign { scene: scene_path, scene_name: scene.name, scene_seed: scene.seed, fixed, sweeps, trials })
+    let files = scene.files();
+    Campaign::define(&scene_path, scene.name, scene.seed, &files, fixed, sweeps, trials)
+        .with_context(|| format!("{}: cannot read the scene's files", scene_path.display()))
 }
 
 pub(crate) fn run(args: &StressArgs) -> anyhow::Result<ExitCode> {
     if let Some(StressSub::Merge { dirs, out }) = &args.merge {
-        let trials = merge(dirs, out)?;
-        let plots = write_summary(out, &trials, "Stress campaign (merged)")?;
-        println!("merged {} trials from {} folders into {}", trials.len(), dirs.len(), out.display());
+        let (trials, done) = merge(dirs, out)?;
+        let title = if done.partial() {
+            format!("Stress campaign (merged; {done})")
+        } else {
+            "Stress campaign (merged)".to_string()
+        };
+        let plots = write_summary(out, &trials, &title)?;
+        outln!("merged {} trials from {} folders into {} ({done})", trials.len(), dirs.len(), out.display());
+        if done.partial() {
+            eprintln!("note: the merged campaign is partial ({done}): shards are missing or unfinished");
+        }
         for p in plots {
-            println!("wrote {}", p.display());
+            outln!("wrote {}", p.display());
         }
         return Ok(ExitCode::SUCCESS);
     }
     if let Some(StressSub::Compare { dirs, out }) = &args.merge {
         let rows = dirs.iter().map(|d| crate::stress::Comparison::of(d)).collect::<Result<Vec<_>, _>>()?;
-        print!("{}", crate::stress::comparison_md(&rows));
+        out!("{}", crate::stress::comparison_md(&rows));
         let series: Vec<(String, Vec<f64>)> = rows.iter().map(|r| (r.label.clone(), r.errors_mm.clone())).collect();
         crate::stress::compare_cdf(out, &series).with_context(|| format!("{}: cannot draw", out.display()))?;
-        println!("wrote {}", out.display());
+        outln!("wrote {}", out.display());
         return Ok(ExitCode::SUCCESS);
     }
     let c = campaign(args)?;
@@ -141,17 +165,27 @@ pub(crate) fn run(args: &StressArgs) -> anyhow::Result<ExitCode> {
         shard.map_or(String::new(), |(k, m)| format!(" (shard {k}/{m})"))
     );
     let trials = run_campaign(&c, &out, jobs, shard)?;
-    let plots = write_summary(&out, &trials, &format!("Stress campaign: {}", c.scene_name))?;
+    let done = crate::stress::Completeness { present: trials.len(), total: c.total_trials() };
+    let title = if done.partial() {
+        format!(
+            "Stress campaign: {} ({done}{})",
+            c.scene_name,
+            shard.map_or(String::new(), |(k, m)| format!(", shard {k}/{m}"))
+        )
+    } else {
+        format!("Stress campaign: {}", c.scene_name)
+    };
+    let plots = write_summary(&out, &trials, &title)?;
     let failed = trials.iter().filter(|t| t.error.is_some()).count();
-    println!("{} trials in {} ({failed} without a calibration)", trials.len(), out.display());
-    print!("{}", std::fs::read_to_string(out.join("summary.md")).unwrap_or_default());
+    outln!("{} trials in {} ({failed} without a calibration)", trials.len(), out.display());
+    out!("{}", std::fs::read_to_string(out.join("summary.md")).unwrap_or_default());
     for p in plots {
-        println!("wrote {}", p.display());
+        outln!("wrote {}", p.display());
     }
     #[cfg(feature = "record")]
     if let Some(rrd) = &args.rrd {
         crate::record::record_campaign(&crate::record::Sink::File(rrd.clone()), &trials)?;
-        println!("wrote {}", rrd.display());
+        outln!("wrote {}", rrd.display());
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -3,11 +3,10 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::Context as _;
 use clap::Args;
 
 use crate::scene::load_scene;
-use crate::validate::validate;
+use crate::validate::validate_with_progress;
 
 /// Run canonical experiments (a block's slip onset and hold drift, the grip force, B's float
 /// compliance and A's stiffness per axis, the clasp's pull-out, hold drift and centring) with
@@ -31,12 +30,24 @@ pub struct ValidateArgs {
 
 pub(crate) fn run(args: &ValidateArgs) -> anyhow::Result<ExitCode> {
     let scene = load_scene(&args.scene, &args.set)?;
-    let report = validate(&scene)?;
-    print!("{}", report.table());
+    use std::io::IsTerminal as _;
+    let terminal = std::io::stderr().is_terminal();
+    let report = validate_with_progress(&scene, &mut |stage, k, n| {
+        if terminal {
+            eprint!("\r\x1b[2Kvalidate {}/{n}: {stage}", k + 1);
+        } else {
+            eprintln!("validate {}/{n}: {stage}", k + 1);
+        }
+    });
+    if terminal {
+        eprintln!();
+    }
+    let report = report?;
+    out!("{}", report.table());
     if let Some(path) = &args.json {
         let text = serde_json::to_string_pretty(&report)?;
-        std::fs::write(path, text + "\n").with_context(|| format!("{}: cannot write", path.display()))?;
-        println!("wrote {}", path.display());
+        crate::output::write_atomic(path, text + "\n")?;
+        outln!("wrote {}", path.display());
     }
     Ok(if report.pass() { ExitCode::SUCCESS } else { ExitCode::from(super::EXIT_TOLERANCE) })
 }

@@ -153,7 +153,21 @@ fn split_line(text: &str) -> Result<Vec<String>, String> {
 }
 
 /// Parses CSV text; `path` only labels messages.
+///
+/// The text must end with a newline: a file cut short by a write that did not finish (a full
+/// disk, a killed writer) ends inside its last line, often inside a number that would still
+/// parse, so a missing final newline is refused, naming the line.
 pub fn parse_csv(text: &str, path: &Path) -> Result<CsvTable, DataError> {
+    if !text.is_empty() && !text.ends_with('\n') {
+        let last = text.lines().count();
+        return Err(DataError::Row {
+            path: path.to_path_buf(),
+            line: last,
+            message: "the file does not end with a newline: it may have been cut short (a write that did not \
+                      finish); a complete file ends its last line with a newline"
+                .into(),
+        });
+    }
     let mut header: Option<(usize, Vec<String>)> = None;
     let mut rows = Vec::new();
     for (i, raw) in text.lines().enumerate() {
@@ -207,6 +221,14 @@ mod tests {
     fn ragged_row_names_its_line() {
         let e = parse_csv("a,b\n1,2\n3\n", Path::new("r.csv")).unwrap_err();
         assert_eq!(e.to_string(), "r.csv:3: 1 fields, but the header has 2");
+    }
+
+    #[test]
+    fn a_file_cut_inside_its_last_line_is_refused() {
+        // as a full disk leaves it: the last row ends inside a number that still parses
+        let e = parse_csv("a,b\n1,2\n3,0.12", Path::new("cut.csv")).unwrap_err().to_string();
+        assert!(e.starts_with("cut.csv:3: the file does not end with a newline"), "{e}");
+        assert!(parse_csv("a,b\n1,2\n3,0.12\n", Path::new("whole.csv")).is_ok());
     }
 
     #[test]

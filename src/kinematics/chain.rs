@@ -218,6 +218,14 @@ impl Chain {
                     if lower.is_nan() || upper.is_nan() || lower > upper {
                         return Err(bad(format!("limits [{lower}, {upper}] are not an interval")));
                     }
+                    if lower == upper {
+                        return Err(bad(format!(
+                            "limits [{lower}, {upper}] leave the joint no range: a {} joint needs \
+                             `<limit lower=... upper=...>` (a missing `<limit>` reads as [0, 0]); an unlimited \
+                             rotation is type=\"continuous\"",
+                            if kind == JointKind::Prismatic { "prismatic" } else { "revolute" }
+                        )));
+                    }
                     joints.push(ChainJoint {
                         name: joint.name.clone(),
                         kind,

@@ -254,3 +254,114 @@ impl CellGeometry {
         (&self.a.label, &self.b.label)
     }
 }
+
+/// How far (m) the seated stroke a scene states may stand from the geometry's before it is
+/// refused: the seat check's own tolerance (the controller reads 0.25 mm short as unseated).
+pub const SEATED_STROKE_TOLERANCE_M: f64 = 0.25e-3;
+
+/// The finger stroke at which `gripper`'s fingers (its tool's prismatic joints) touch the ball
+/// `probe` carries at its TCP, the ball centred at the gripper's TCP: the mean over the
+/// fingers of the smallest stroke at which each finger's collision shapes touch the ball,
+/// found by bisection on parry3d distances. This is where a seated clasp's fingers stand (the
+/// controller's seat check compares the fingers' mean stroke with it).
+///
+/// Errors name the robot: a probe without a sphere collision at its TCP, a gripper without
+/// fingers, a finger that closes to its limit without touching the ball (the ball is too small
+/// for the grooves) or touches it already fully open (too large).
+pub fn seated_stroke_m(probe: &RobotModel, gripper: &RobotModel) -> Result<f64, PlanError> {
+    let geometry = |label: &str, m: &RobotModel| RobotGeometry::new(label, m);
+    let (pa, gb) = (geometry("A", probe)?, geometry("B", gripper)?);
+    let bad = |robot: &str, link: &str, message: String| PlanError::Geometry {
+        robot: robot.into(),
+        link: link.into(),
+        message,
+    };
+    // the ball: a sphere of a tool link of A centred (within 1 mm) at A's TCP
+    let qa = vec![0.0; pa.dof];
+    let tcp_a = probe.chain.base_from_tip(&qa);
+    let mut ball = None;
+    for (l, x) in pa.links.iter().zip(pa.poses(&qa, 0.0)) {
+        if !l.tool {
+            continue;
+        }
+        for s in &l.shapes {
+            if let Some(b) = s.shape.as_ball() {
+                let centre = x * s.link_from_shape * Point3::origin();
+                if (centre - Point3::from(tcp_a.translation.vector)).norm() < 1e-3 {
+                    ball = Some(b.radius as f64);
+                }
+            }
+        }
+    }
+    let radius = ball.ok_or_else(|| {
+        bad(
+            "A",
+            probe.chain.tip(),
+            "the probe has no sphere collision centred at its TCP: the clasp seats a ball".into(),
+        )
+    })?;
+    let qb = vec![0.0; gb.dof];
+    let tcp_b = gripper.chain.base_from_tip(&qb);
+    let ball_pose = glam_pose(&tcp_b);
+    let ball_shape = SharedShape::ball(radius as f32);
+    let mut strokes = Vec::new();
+    for (k, l) in gb.links.iter().enumerate() {
+        if !l.finger {
+            continue;
+        }
+        let joint = l.chain.joints().iter().zip(&l.arm_index).find(|(_, i)| i.is_none()).map(|(j, _)| j);
+        let Some(joint) = joint else { continue };
+        let (lower, upper) = (joint.lower, joint.upper);
+        let gap = |s: f64| -> f64 {
+            let x = gb.poses(&qb, s)[k];
+            l.shapes
+                .iter()
+                .map(|sh| {
+                    parry3d::query::distance(
+                        &glam_pose(&(x * sh.link_from_shape)),
+                        sh.shape.as_ref(),
+                        &ball_pose,
+                        ball_shape.as_ref(),
+                    )
+                    .map_or(0.0, |d| d.distance as f64)
+                })
+                .fold(f64::INFINITY, f64::min)
+        };
+        if gap(lower) <= 0.0 {
+            return Err(bad(
+                "B",
+                &l.name,
+                format!(
+                    "the finger touches the probe's {:.1} mm ball already at its open limit ({lower} m): \
+                     the ball is too large for the gripper",
+                    radius * 2e3
+                ),
+            ));
+        }
+        if gap(upper) > 0.0 {
+            return Err(bad(
+                "B",
+                &l.name,
+                format!(
+                    "the finger closes to its limit ({upper} m) without touching the probe's {:.1} mm ball: \
+                     the ball is too small for the gripper, which cannot seat it",
+                    radius * 2e3
+                ),
+            ));
+        }
+        let (mut lo, mut hi) = (lower, upper);
+        while hi - lo > 1e-8 {
+            let mid = 0.5 * (lo + hi);
+            if gap(mid) > 0.0 { lo = mid } else { hi = mid }
+        }
+        strokes.push(0.5 * (lo + hi));
+    }
+    if strokes.is_empty() {
+        return Err(bad(
+            "B",
+            gripper.chain.tip(),
+            "the gripper has no finger (a prismatic joint of its tool) with a collision shape".into(),
+        ));
+    }
+    Ok(strokes.iter().sum::<f64>() / strokes.len() as f64)
+}

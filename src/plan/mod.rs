@@ -20,7 +20,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 pub use design::{Criterion, Prediction, Sigma};
-pub use geometry::{CellGeometry, Clearance, RobotGeometry};
+pub use geometry::{CellGeometry, Clearance, RobotGeometry, SEATED_STROKE_TOLERANCE_M, seated_stroke_m};
 pub use motion::{
     BPlan, ClaspPlan, Trajectory, joint_move, min_singular_value, plan_b, plan_clasp, probe_pose, smoothstep, tour,
 };
@@ -115,15 +115,31 @@ fn plan_random(a: &Chain, b: &Chain, scene: &Scene) -> Result<Vec<ClaspPlan>, Pl
         }
         ClaspTargets::Generated { count, min, max, min_spread_m } => {
             let mut attempts = 0;
+            // why drawn targets were refused, by robot: (count, first reason)
+            let mut refused: [(usize, String); 2] = Default::default();
             while plans.len() < *count {
                 attempts += 1;
                 if attempts > 200 * count {
+                    let why: Vec<String> = ["A", "B"]
+                        .iter()
+                        .zip(&refused)
+                        .filter(|(_, (n, _))| *n > 0)
+                        .map(|(who, (n, first))| format!("{n} refused for robot {who} (first: {first})"))
+                        .collect();
+                    // the box is the scene's choice: name it, unless B's aim through the guess is to blame
                     return Err(scene
                         .error(
-                            "clasps.count",
+                            "clasps.box_min_m",
                             format!(
-                                "only {} of {count} targets in the box are reachable by both arms with margin",
-                                plans.len()
+                                "only {} of {count} targets drawn in the box [clasps.box_min_m, clasps.box_max_m] are \
+                                 reachable by both arms with margin, after {} draws: {}",
+                                plans.len(),
+                                attempts - 1,
+                                if why.is_empty() {
+                                    "all too close to each other (clasps.min_spread_m)".to_string()
+                                } else {
+                                    why.join("; ")
+                                }
                             ),
                         )
                         .into());
@@ -134,8 +150,15 @@ fn plan_random(a: &Chain, b: &Chain, scene: &Scene) -> Result<Vec<ClaspPlan>, Pl
                     continue;
                 }
                 let id = format!("{}", plans.len() + 1);
-                if let Ok(plan) = plan_clasp(a, b, scene, &id, &p, t, (&scene.a.home, &scene.b.home)) {
-                    plans.push(plan);
+                match plan_clasp(a, b, scene, &id, &p, t, (&scene.a.home, &scene.b.home)) {
+                    Ok(plan) => plans.push(plan),
+                    Err(why) => {
+                        let k = usize::from(why.starts_with("robot B"));
+                        if refused[k].0 == 0 {
+                            refused[k].1 = format!("target {:.3?} m: {why}", [p.x, p.y, p.z]);
+                        }
+                        refused[k].0 += 1;
+                    }
                 }
             }
             // generated targets have no order of their own: visit them on a short tour

@@ -536,11 +536,14 @@ pub enum Sink {
 }
 
 /// Opens a recording stream.
+///
+/// A file is written under a temporary name beside it; [`commit`] puts it in place once the
+/// recording is whole, [`discard`] removes it (a failed run leaves no half recording).
 pub fn open(sink: &Sink) -> Result<RecordingStream, OutputError> {
     let builder = rerun::RecordingStreamBuilder::new(APP_ID);
     match sink {
         Sink::File(p) => builder
-            .save(p)
+            .save(crate::output::temporary_beside(p))
             .map_err(|e| OutputError::Recording { path: Some(p.clone()), message: format!("cannot record: {e}") }),
         Sink::Spawn => builder.spawn().map_err(|e| OutputError::Recording {
             path: None,
@@ -566,6 +569,21 @@ impl<A: Observer, B: Observer> Observer for Both<'_, A, B> {
     }
 }
 
+/// Puts a finished file recording in place (nothing to do for a viewer).
+pub fn commit(sink: &Sink) -> Result<(), OutputError> {
+    match sink {
+        Sink::File(p) => crate::output::commit(&crate::output::temporary_beside(p), p),
+        Sink::Spawn => Ok(()),
+    }
+}
+
+/// Removes an unfinished file recording.
+pub fn discard(sink: &Sink) {
+    if let Sink::File(p) = sink {
+        let _ = std::fs::remove_file(crate::output::temporary_beside(p));
+    }
+}
+
 /// Records a stress campaign as Rerun time series: per trial (timeline `trial`, the trials in
 /// grid order) each solver's translation and rotation error, the mean misalignment and the
 /// failed clasps; and per swept key (a timeline named after the key, counting its values in
@@ -573,13 +591,19 @@ impl<A: Observer, B: Observer> Observer for Both<'_, A, B> {
 /// translation error, as the PNG plots show them.
 pub fn record_campaign(sink: &Sink, trials: &[crate::stress::TrialResult]) -> Result<(), OutputError> {
     let rec = open(sink)?;
-    log_campaign(&rec, trials).map_err(|e| OutputError::Recording {
-        path: match sink {
-            Sink::File(p) => Some(p.clone()),
-            Sink::Spawn => None,
-        },
-        message: e.to_string(),
-    })
+    let logged = log_campaign(&rec, trials).and_then(|()| Ok(rec.flush_blocking()?));
+    drop(rec);
+    if let Err(e) = logged {
+        discard(sink);
+        return Err(OutputError::Recording {
+            path: match sink {
+                Sink::File(p) => Some(p.clone()),
+                Sink::Spawn => None,
+            },
+            message: e.to_string(),
+        });
+    }
+    commit(sink)
 }
 
 fn log_campaign(

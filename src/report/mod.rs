@@ -15,5 +15,5 @@ pub fn write_json<T: serde::Serialize>(path: &std::path::Path, doc: &T) -> Resul
         std::fs::create_dir_all(dir).at(dir, "create the folder")?;
     }
     let text = crate::output::json_text(path, doc)?;
-    std::fs::write(path, text).at(path, "write")
+    crate::output::write_atomic(path, text)
 }

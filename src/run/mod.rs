@@ -117,6 +117,7 @@ impl RunError {
     /// The kind of failure.
     pub fn kind(&self) -> RunFailure {
         match self {
+            RunError::Sim(crate::sim::SimError::Diverged { .. }) => RunFailure::Simulation,
             RunError::Scene(_) | RunError::Plan(_) | RunError::Sim(_) => RunFailure::BadInput,
             RunError::Clasp(f) if f.kind == crate::sim::FailureKind::Diverged => RunFailure::Simulation,
             RunError::Clasp(_) | RunError::Calib { .. } => RunFailure::Outcome,

@@ -4,7 +4,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use crate::output::{IoContext as _, OutputError, json_text};
+use crate::output::{OutputError, json_text};
 use serde_json::{Value, json};
 
 use super::RunResult;
@@ -152,15 +152,13 @@ pub fn run_json(scene: &Scene, r: &RunResult) -> Value {
 
 /// Writes the three files into `dir`.
 pub fn write_outputs(dir: &Path, scene: &Scene, r: &RunResult) -> Result<(), OutputError> {
-    std::fs::create_dir_all(dir).at(dir, "create the folder")?;
-    let w = |name: &str, text: String| {
-        let p = dir.join(name);
-        std::fs::write(&p, text).at(&p, "write")
-    };
-    w("readings.csv", write_readings(&r.readings, &r.joints.0, &r.joints.1))?;
-    w("truth.csv", truth_csv(r))?;
-    let p = dir.join("result.json");
-    w("result.json", json_text(&p, &run_json(scene, r))?)
+    let readings = write_readings(&r.readings, &r.joints.0, &r.joints.1);
+    let truth = truth_csv(r);
+    let result = json_text(&dir.join("result.json"), &run_json(scene, r))?;
+    crate::output::write_set(
+        dir,
+        &[("readings.csv", readings.as_bytes()), ("truth.csv", truth.as_bytes()), ("result.json", result.as_bytes())],
+    )
 }
 
 /// The short terminal report of a run.

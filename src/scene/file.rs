@@ -238,19 +238,17 @@ pub struct ControllerFile {
     /// Finger closing speed until contact (m/s).
     #[serde(default = "default_finger_speed")]
     pub finger_speed_m_s: f64,
-    /// Finger position at which the grooves touch a centred probe (m): the gripper's and the
-    /// probe's geometry (0.025 for `robots/gripper.urdf` with `robots/probe.urdf`). A settled
-    /// clasp whose fingers stand more than 0.25 mm more open is not seated.
-    #[serde(default = "default_seated_stroke")]
-    pub seated_stroke_m: f64,
+    /// Finger position at which the grooves touch a centred probe (m). Optional: the testbed
+    /// computes it from the gripper's and the probe's collision geometry (0.025 for
+    /// `robots/gripper.urdf` with `robots/probe.urdf`) and refuses a stated value more than
+    /// 0.25 mm from that. A settled clasp whose fingers stand more than 0.25 mm more open is
+    /// not seated.
+    #[serde(default)]
+    pub seated_stroke_m: Option<f64>,
 }
 
 fn default_finger_speed() -> f64 {
     0.05
-}
-
-fn default_seated_stroke() -> f64 {
-    0.025
 }
 
 /// Motion script.

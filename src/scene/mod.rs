@@ -218,8 +218,10 @@ pub struct Controller {
     pub finger_open_m: f64,
     /// Finger closing speed (m/s).
     pub finger_speed_m_s: f64,
-    /// Finger position at which the grooves touch a centred probe (m).
-    pub seated_stroke_m: f64,
+    /// Finger position at which the grooves touch a centred probe (m), as the scene states it;
+    /// the testbed computes it from the gripper's and probe's geometry and refuses a stated
+    /// value that differs from that by more than the seat check's 0.25 mm.
+    pub seated_stroke_m: Option<f64>,
 }
 
 /// Motion settings.
@@ -289,6 +291,9 @@ pub struct Scene {
     pub path: PathBuf,
     /// Its text (for line numbers of later errors).
     pub text: String,
+    /// The overrides applied to it (`--set`, a trial's sweep values; not the seed), so that a
+    /// later error at one of their keys says the value was the override's.
+    pub overrides: Vec<(String, String)>,
     /// Name.
     pub name: String,
     /// Seed.
@@ -400,14 +405,24 @@ impl Scene {
         self.a.world_from_base.inverse() * self.b.world_from_base
     }
 
-    /// An error at a dotted field of this scene.
+    /// The files the scene names, by their dotted fields (a campaign's identity hashes them).
+    pub fn files(&self) -> Vec<(String, PathBuf)> {
+        vec![
+            ("robots.a.arm".into(), self.a.arm.clone()),
+            ("robots.a.tool".into(), self.a.tool.clone()),
+            ("robots.b.arm".into(), self.b.arm.clone()),
+            ("robots.b.tool".into(), self.b.tool.clone()),
+        ]
+    }
+
+    /// An error at a dotted field of this scene (saying so where an override set its value).
     pub fn error(&self, field: &str, message: impl Into<String>) -> SceneError {
-        SceneError {
-            path: self.path.clone(),
-            line: locate(&self.text, field),
-            field: field.into(),
-            message: message.into(),
+        let mut message = message.into();
+        let base = |f: &str| f.split('[').next().unwrap_or(f).to_string();
+        if let Some((k, v)) = self.overrides.iter().rev().find(|(k, _)| base(k) == base(field)) {
+            message = format!("{message} (the value set by the override `{k}={v}`, not the file's)");
         }
+        SceneError { path: self.path.clone(), line: locate(&self.text, field), field: field.into(), message }
     }
 }
 
@@ -452,6 +467,37 @@ pub fn locate(text: &str, field: &str) -> usize {
         }
     }
     table_line.unwrap_or(1)
+}
+
+/// Where an array still open at `line` began: TOML notices a missing `]` only at a later
+/// line, so a parse error there belongs to the array's key. Brackets inside strings and
+/// comments, and table headers, are not counted.
+fn unclosed_array_start(text: &str, line: usize) -> Option<usize> {
+    let mut depth = 0usize;
+    let mut start = None;
+    for (i, l) in text.lines().enumerate().take(line) {
+        let t = l.trim_start();
+        if depth == 0 && t.starts_with('[') {
+            continue; // a table header
+        }
+        let mut in_string = None;
+        for c in l.chars() {
+            match (in_string, c) {
+                (None, '#') => break,
+                (None, '"' | '\'') => in_string = Some(c),
+                (Some(q), c) if c == q => in_string = None,
+                (None, '[') => {
+                    if depth == 0 {
+                        start = Some(i + 1);
+                    }
+                    depth += 1;
+                }
+                (None, ']') => depth = depth.saturating_sub(1),
+                _ => {}
+            }
+        }
+    }
+    if depth > 0 && start.is_some_and(|s| s < line) { start } else { None }
 }
 
 /// The dotted name of the key written on `line` (`physics.dt_s`), or its table.
@@ -512,12 +558,49 @@ impl Checker<'_> {
     fn file(&self, field: &str, rel: &str) -> Result<PathBuf, SceneError> {
         let base = self.path.parent().unwrap_or(Path::new("."));
         let p = base.join(rel);
-        if p.is_file() { Ok(p) } else { Err(self.err(field, format!("file `{}` not found", p.display()))) }
+        if p.is_file() {
+            Ok(p)
+        } else if p.is_dir() {
+            Err(self.err(field, format!("`{}` is a folder, not a file", p.display())))
+        } else {
+            Err(self.err(field, format!("file `{}` not found", p.display())))
+        }
     }
     fn robot(&self, who: &str, r: &RobotFile) -> Result<RobotSpec, SceneError> {
         let f = |k: &str| format!("robots.{who}.{k}");
         self.finite(&f("world_from_base"), &[r.world_from_base.xyz_m, r.world_from_base.rpy_deg].concat())?;
         self.finite(&f("home_rad"), &r.home_rad)?;
+        let (arm, tool) = (self.file(&f("arm"), &r.arm)?, self.file(&f("tool"), &r.tool)?);
+        // the chain the testbed builds: its joint count and limits judge the joint lists
+        let model = crate::kinematics::RobotModel::load(&arm, Some(&tool), &Default::default())
+            .map_err(|e| self.err(&f("arm"), e.to_string()))?;
+        let joints = model.chain.joints();
+        if r.home_rad.len() != joints.len() {
+            return Err(self.err(
+                &f("home_rad"),
+                format!(
+                    "{} values, but the chain of `{}` has {} joints ({})",
+                    r.home_rad.len(),
+                    arm.display(),
+                    joints.len(),
+                    joints.iter().map(|j| j.name.as_str()).collect::<Vec<_>>().join(", ")
+                ),
+            ));
+        }
+        for (i, (q, j)) in r.home_rad.iter().zip(joints).enumerate() {
+            if !(j.lower..=j.upper).contains(q) {
+                return Err(self.err(
+                    &format!("{}[{i}]", f("home_rad")),
+                    format!(
+                        "{q} rad is outside joint `{}`'s limits [{}, {}] (`{}`)",
+                        j.name,
+                        j.lower,
+                        j.upper,
+                        arm.display()
+                    ),
+                ));
+            }
+        }
         let n = r.home_rad.len();
         let zero = r.zero_offsets_deg.clone().unwrap_or_else(|| vec![0.0; n]);
         let links = r.link_length_errors_mm.clone().unwrap_or_else(|| vec![0.0; n]);
@@ -528,8 +611,8 @@ impl Checker<'_> {
             }
         }
         Ok(RobotSpec {
-            arm: self.file(&f("arm"), &r.arm)?,
-            tool: self.file(&f("tool"), &r.tool)?,
+            arm,
+            tool,
             world_from_base: pose(&r.world_from_base),
             home: r.home_rad.clone(),
             zero_offsets_rad: zero.iter().map(|d| d.to_radians()).collect(),
@@ -551,6 +634,7 @@ pub fn parse_override(kv: &str) -> Result<(String, String), String> {
 pub fn parse_scene(text: &str, path: &Path) -> Result<Scene, SceneError> {
     let file: SceneFile = toml::from_str(text).map_err(|e| {
         let line = e.span().map_or(1, |s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+        let line = unclosed_array_start(text, line).unwrap_or(line);
         SceneError { path: path.into(), line, field: field_at(text, line), message: e.message().trim().to_string() }
     })?;
     validate(file, text, path)
@@ -583,18 +667,22 @@ pub fn load_scene(path: &Path, overrides: &[(String, String)]) -> Result<Scene, 
     let merged = if rest.is_empty() {
         text.clone()
     } else {
-        let mut doc: toml::Table = toml::from_str(&text).map_err(|e| SceneError {
-            path: path.into(),
-            line: 1,
-            field: "(syntax)".into(),
-            message: e.message().to_string(),
+        let mut doc: toml::Table = toml::from_str(&text).map_err(|e| {
+            let line = e.span().map_or(1, |s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+            let line = unclosed_array_start(&text, line).unwrap_or(line);
+            SceneError {
+                path: path.into(),
+                line,
+                field: field_at(&text, line),
+                message: e.message().trim().to_string(),
+            }
         })?;
         for (key, value) in &rest {
             set_dotted(&mut doc, key, value).map_err(|message| SceneError {
                 path: path.into(),
                 line: locate(&text, key),
                 field: key.clone(),
-                message,
+                message: format!("{message} (in the override `{key}={value}`)"),
             })?;
         }
         toml::to_string(&doc).map_err(|e| SceneError {
@@ -609,11 +697,17 @@ pub fn load_scene(path: &Path, overrides: &[(String, String)]) -> Result<Scene, 
     let relocated = |mut e: SceneError| {
         if !rest.is_empty() && e.field != "(scene)" {
             e.line = locate(&text, &e.field);
+            // the value in effect is the override's, not the one written on that line
+            let base = |f: &str| f.split('[').next().unwrap_or(f).to_string();
+            if let Some((k, v)) = rest.iter().rev().find(|(k, _)| base(k) == base(&e.field)) {
+                e.message = format!("{} (the value set by the override `{k}={v}`, not the file's)", e.message);
+            }
         }
         e
     };
     let mut file: SceneFile = toml::from_str(&merged).map_err(|e| {
         let line = e.span().map_or(1, |s| merged[..s.start.min(merged.len())].matches('\n').count() + 1);
+        let line = unclosed_array_start(&merged, line).unwrap_or(line);
         relocated(SceneError {
             path: path.into(),
             line,
@@ -627,6 +721,7 @@ pub fn load_scene(path: &Path, overrides: &[(String, String)]) -> Result<Scene, 
     match validate(file, &merged, path) {
         Ok(mut scene) => {
             scene.text = text;
+            scene.overrides = rest;
             Ok(scene)
         }
         Err(e) => Err(relocated(e)),
@@ -636,7 +731,14 @@ pub fn load_scene(path: &Path, overrides: &[(String, String)]) -> Result<Scene, 
 /// Replaces the value at a dotted key (which must exist) by a TOML value given as text.
 pub fn set_dotted(doc: &mut toml::Table, key: &str, value: &str) -> Result<(), String> {
     let parsed: toml::Value = toml::from_str::<toml::Table>(&format!("v = {value}"))
-        .map_err(|e| format!("`{value}` is not a TOML value: {}", e.message()))?
+        .map_err(|e| {
+            let bare = !value.is_empty()
+                && value.chars().next().is_some_and(|c| c.is_alphabetic())
+                && !matches!(value, "true" | "false" | "inf" | "nan");
+            let hint =
+                if bare { format!(" (a string is quoted in TOML: --set '{key}=\"{value}\"')") } else { String::new() };
+            format!("`{value}` is not a TOML value: {}{hint}", e.message().trim().replace('\n', "; "))
+        })?
         .remove("v")
         .ok_or("no value")?;
     let mut parts: Vec<&str> = key.split('.').collect();
@@ -655,10 +757,31 @@ pub fn set_dotted(doc: &mut toml::Table, key: &str, value: &str) -> Result<(), S
     }
     *slot = match (&*slot, parsed) {
         (toml::Value::Float(_), toml::Value::Integer(i)) => toml::Value::Float(i as f64),
+        // a swept value arrives as a float: a whole one sets an integer key
+        (toml::Value::Integer(_), toml::Value::Float(x)) => {
+            if x.fract() == 0.0 && x.abs() < 9.0e15 {
+                toml::Value::Integer(x as i64)
+            } else {
+                return Err(format!("`{value}` is not a whole number, and `{key}` is an integer"));
+            }
+        }
         (_, v) => v,
     };
     Ok(())
 }
+
+/// The most clasps a scene may ask for: a real cell makes tens; a testbed clasp costs about
+/// 2 s of simulated and 0.1 s of wall time, so 1000 is minutes of work.
+pub const MAX_CLASPS: usize = 1000;
+const CLASPS_WHY: &str = "a real cell makes tens; each testbed clasp is about 2 s simulated, 0.1 s of wall time";
+/// The most candidates a designed plan may draw from (each is an IK solve and collision checks).
+pub const MAX_PLAN_CANDIDATES: usize = 1_000_000;
+/// The finest physics step (s): finer only multiplies the work, the contacts converge at 1e-3 s.
+pub const MIN_DT_S: f64 = 1e-4;
+/// The largest nominal guess error a scene may draw (mm, deg): B aims its first clasp through it.
+pub const MAX_APPROACH_ERROR_MM: f64 = 50.0;
+/// See [`MAX_APPROACH_ERROR_MM`].
+pub const MAX_APPROACH_ERROR_DEG: f64 = 5.0;
 
 fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> {
     let c = Checker { path, text };
@@ -674,6 +797,25 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
         None => {
             let mm = c.non_negative("approach.approach_error_mm", f.approach.approach_error_mm)?;
             let deg = c.non_negative("approach.approach_error_deg", f.approach.approach_error_deg)?;
+            // B aims its first clasp through this guess, and the gripper captures the probe
+            // within millimetres: a guess off by more cannot make a first clasp
+            if mm > MAX_APPROACH_ERROR_MM {
+                return Err(c.err(
+                    "approach.approach_error_mm",
+                    format!(
+                        "{mm} mm: at most {MAX_APPROACH_ERROR_MM} mm (B aims its first clasp through the nominal guess, \
+                         and the gripper captures the probe within millimetres of its aim)"
+                    ),
+                ));
+            }
+            if deg > MAX_APPROACH_ERROR_DEG {
+                return Err(c.err(
+                    "approach.approach_error_deg",
+                    format!(
+                        "{deg} deg: at most {MAX_APPROACH_ERROR_DEG} deg (B aims its first clasp through the guess)"
+                    ),
+                ));
+            }
             // Seeded directions: the same scene and seed give the same nominal guess.
             let mut rng = ChaCha8Rng::seed_from_u64(f.seed ^ 0x0A99_0AC4);
             let mut dir = || loop {
@@ -697,6 +839,11 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
             if t.len() < 4 {
                 return Err(c.err("clasps.targets_m", format!("{} targets: at least 4 are needed", t.len())));
             }
+            if t.len() > MAX_CLASPS {
+                return Err(
+                    c.err("clasps.targets_m", format!("{} targets: at most {MAX_CLASPS} ({CLASPS_WHY})", t.len()))
+                );
+            }
             let mut out = Vec::new();
             for (i, p) in t.iter().enumerate() {
                 let field = format!("clasps.targets_m[{i}]");
@@ -716,6 +863,9 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
             }
             if count < 4 {
                 return Err(c.err("clasps.count", format!("{count} clasps: at least 4 are needed")));
+            }
+            if count > MAX_CLASPS {
+                return Err(c.err("clasps.count", format!("{count} clasps: at most {MAX_CLASPS} ({CLASPS_WHY})")));
             }
             ClaspTargets::Generated {
                 count,
@@ -746,8 +896,13 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
         return Err(c.err("clasps.clasp_offset_sigma_mm", "every sigma must be non-negative"));
     }
     let candidates = cl.plan_candidates.unwrap_or(DEFAULT_PLAN_CANDIDATES);
-    if candidates == 0 || candidates > 1_000_000 {
-        return Err(c.err("clasps.plan_candidates", format!("{candidates} is not in 1..=1000000")));
+    if candidates == 0 || candidates > MAX_PLAN_CANDIDATES {
+        return Err(c.err(
+            "clasps.plan_candidates",
+            format!(
+                "{candidates} is not in 1..={MAX_PLAN_CANDIDATES} (each candidate is an IK solve and collision checks)"
+            ),
+        ));
     }
     let design = DesignSpec {
         choice,
@@ -766,6 +921,16 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
     let dt = c.positive("physics.dt_s", p.dt_s)?;
     if dt > 0.02 {
         return Err(c.err("physics.dt_s", format!("{dt} s is too coarse for contact (at most 0.02)")));
+    }
+    if dt < MIN_DT_S {
+        return Err(c.err(
+            "physics.dt_s",
+            format!(
+                "{dt} s is finer than {MIN_DT_S} s: a clasp (about 2 s simulated) would take over {:.0} steps, \
+                 hours of wall time, where the contacts converge at 1e-3 s",
+                2.0 / dt
+            ),
+        ));
     }
     if p.solver_iterations == 0 || p.solver_iterations > 64 {
         return Err(c.err("physics.solver_iterations", format!("{} is not in 1..=64", p.solver_iterations)));
@@ -841,7 +1006,7 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
             .non_negative("controller.finger_sync_damping", k.finger_sync_damping.unwrap_or(2.5 * k.finger_damping))?,
         finger_open_m: c.non_negative("controller.finger_open_m", k.finger_open_m)?,
         finger_speed_m_s: c.positive("controller.finger_speed_m_s", k.finger_speed_m_s)?,
-        seated_stroke_m: c.positive("controller.seated_stroke_m", k.seated_stroke_m)?,
+        seated_stroke_m: k.seated_stroke_m.map(|s| c.positive("controller.seated_stroke_m", s)).transpose()?,
     };
     let m = &f.motion;
     let motion = Motion {
@@ -1000,5 +1165,6 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
         tolerance_deg: c.positive("tolerance.rotation_deg", f.tolerance.rotation_deg)?,
         stress: f.stress,
         calibration,
+        overrides: Vec::new(),
     })
 }

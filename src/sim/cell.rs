@@ -126,6 +126,9 @@ pub struct Cell {
     pub colliders_b: Vec<ColliderHandle>,
     /// The load on a tool now (body, world force, torque).
     load: Option<(Pushed, Vector3<f64>, Vector3<f64>)>,
+    /// The fingers' mean stroke on a seated ball (m), from the gripper's and the probe's
+    /// collision geometry ([`crate::plan::seated_stroke_m`]): the controller's seat check.
+    pub seated_stroke_m: f64,
 }
 
 /// The true robot: each chain joint's origin lengthened by its error (along the origin).
@@ -177,6 +180,46 @@ fn colliders_of(world: &PhysicsWorld, sim: &SimArm, links: Option<&[String]>) ->
     out
 }
 
+/// Refuses a link that a movable joint drives without mass or without rotational inertia: the
+/// multibody's mass matrix would be singular (or its motion arbitrary), and a run would pass
+/// on physics that is not there.
+fn check_masses(model: &RobotModel, label: &str) -> Result<(), SimError> {
+    use urdf_rs::JointType;
+    for j in &model.robot.joints {
+        if matches!(j.joint_type, JointType::Fixed | JointType::Floating | JointType::Planar) {
+            continue;
+        }
+        let Some(link) = model.robot.links.iter().find(|l| l.name == j.child.link) else { continue };
+        let (m, i) = (link.inertial.mass.value, &link.inertial.inertia);
+        let file = if model.chain.joints().iter().any(|c| c.name == j.name) {
+            model.arm_path.display().to_string()
+        } else {
+            model.tool_path.as_ref().map_or_else(|| model.arm_path.display().to_string(), |p| p.display().to_string())
+        };
+        if !(m.is_finite() && m > 0.0) {
+            return Err(SimError::Model {
+                robot: label.into(),
+                message: format!(
+                    "{file}: link `{}` (moved by joint `{}`) has mass {m}: every moving link needs a positive \
+                     `<inertial><mass>`",
+                    link.name, j.name
+                ),
+            });
+        }
+        if ![i.ixx, i.iyy, i.izz].iter().all(|v| v.is_finite() && *v > 0.0) {
+            return Err(SimError::Model {
+                robot: label.into(),
+                message: format!(
+                    "{file}: link `{}` (moved by joint `{}`) has inertia ixx {}, iyy {}, izz {}: every moving link \
+                     needs a positive `<inertial><inertia>` diagonal",
+                    link.name, j.name, i.ixx, i.iyy, i.izz
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
 impl Robot {
     fn new(world: &mut PhysicsWorld, spec: &RobotSpec, scene: &Scene, label: &str) -> Result<Robot, SimError> {
         let model_err =
@@ -188,6 +231,7 @@ impl Robot {
                 message: format!("home_rad has {} values, the arm has {} joints", spec.home.len(), nominal.chain.dof()),
             });
         }
+        check_masses(&nominal, label)?;
         let on = scene.sensors.kinematic_errors;
         let errors: Vec<f64> = if on { spec.link_length_errors_m.clone() } else { vec![0.0; spec.home.len()] };
         let zero_offsets = if on { spec.zero_offsets_rad.clone() } else { vec![0.0; spec.home.len()] };
@@ -316,6 +360,21 @@ impl Robot {
     }
 }
 
+/// Whether a world has left physics after a step: a body the solver quarantined, a
+/// non-finite pose or velocity, or a body faster than `max_speed_m_s`; says which and how.
+pub fn world_diverged(world: &PhysicsWorld, max_speed_m_s: f64) -> Option<String> {
+    if !world.quarantine().bodies().is_empty() {
+        return Some(format!("{} bodies with a non-finite state", world.quarantine().bodies().len()));
+    }
+    for (_, b) in world.bodies.iter() {
+        let (p, v) = (b.translation(), b.linvel());
+        if !(p.is_finite() && v.is_finite()) || f64::from(v.length()) > max_speed_m_s {
+            return Some(format!("a body at {p:?} m moving at {:.3e} m/s", v.length()));
+        }
+    }
+    None
+}
+
 /// An empty world with a scene's physics settings: the one place they are set, for the cell
 /// and for the `validate` experiments alike.
 pub fn world_for(p: &crate::scene::Physics) -> PhysicsWorld {
@@ -362,6 +421,33 @@ impl Cell {
                 message: format!("the tool `{}` has no prismatic finger joint to clasp with", scene.b.tool.display()),
             });
         }
+        if let Some(f) = b.fingers.iter().find(|f| scene.controller.grip_force_n > f.max_force) {
+            return Err(SimError::Scene(scene.error(
+                "controller.grip_force_n",
+                format!(
+                    "{} N is more than finger joint `{}` of `{}` can push ({} N, its URDF effort limit)",
+                    scene.controller.grip_force_n,
+                    f.name,
+                    scene.b.tool.display(),
+                    f.max_force
+                ),
+            )));
+        }
+        let seated_stroke_m = crate::plan::seated_stroke_m(&a.nominal, &b.nominal)
+            .map_err(|e| SimError::Model { robot: "B".into(), message: format!("the clasp cannot seat: {e}") })?;
+        if let Some(stated) = scene.controller.seated_stroke_m
+            && (stated - seated_stroke_m).abs() > crate::plan::SEATED_STROKE_TOLERANCE_M
+        {
+            return Err(SimError::Scene(scene.error(
+                "controller.seated_stroke_m",
+                format!(
+                    "{stated} m, but the fingers of `{}` seat the ball of `{}` at {seated_stroke_m:.5} m (from \
+                     their collision geometry): leave the key out, or correct it",
+                    scene.b.tool.display(),
+                    scene.a.tool.display()
+                ),
+            )));
+        }
         let probe_links: Vec<String> =
             a.truth.robot.links.iter().filter(|l| is_tool_link(&a.truth, &l.name)).map(|l| l.name.clone()).collect();
         let finger_links: Vec<String> = b.fingers.iter().map(|f| f.link.clone()).collect();
@@ -395,6 +481,7 @@ impl Cell {
             colliders_a,
             colliders_b,
             load: None,
+            seated_stroke_m,
         };
         if scene.controller.gravity_compensation == GravityCompensation::Always {
             cell.a.gravity_ff = true;

@@ -14,7 +14,7 @@ mod truth;
 
 pub use arm::{DofRef, SimArm};
 pub(crate) use cell::contact_dist_now;
-pub use cell::{Cell, ContactFrame, Finger, Robot, TOUCH_M, Which, world_for};
+pub use cell::{Cell, ContactFrame, Finger, Robot, TOUCH_M, Which, world_diverged, world_for};
 pub use events::{Event, Judgement, NoObserver, Observer, Phase};
 pub use sequence::{ClaspFailure, ClaspRecord, FailureKind, SimRun, run_clasps, running_estimate};
 pub use truth::{ClaspTruth, SlipMeter, clasp_frame, probe_centre, probe_in_fingers};
@@ -28,6 +28,17 @@ pub enum SimError {
     Model {
         /// Robot label.
         robot: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A scene field the simulator checks against the models is wrong.
+    #[error(transparent)]
+    Scene(#[from] crate::scene::SceneError),
+    /// The simulation of an experiment diverged: its measurement would be no measurement.
+    #[error("{experiment}: the simulation diverged ({message})")]
+    Diverged {
+        /// The experiment (and axis) whose simulation diverged.
+        experiment: String,
         /// What is wrong.
         message: String,
     },

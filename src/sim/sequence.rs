@@ -451,7 +451,7 @@ impl<O: Observer> Runner<'_, O> {
                 let fingers = self.cell.b.fingers();
                 let mean_stroke = fingers.iter().map(|f| self.cell.b.sim.coord(&self.cell.world, &f.dof)).sum::<f64>()
                     / fingers.len().max(1) as f64;
-                let short_m = scene.controller.seated_stroke_m - mean_stroke;
+                let short_m = self.cell.seated_stroke_m - mean_stroke;
                 if scene.motion.reject_unseated && short_m > SEAT_TOLERANCE_M {
                     return Err((
                         FailureKind::NotSeated,

@@ -4,6 +4,12 @@ use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 
+/// The most values one swept key may take.
+pub const MAX_SWEEP_POINTS: usize = 1000;
+/// The most trials a campaign may hold (grid points times trials per point): a trial is a
+/// whole scene run (about a second), so a million is weeks of one machine.
+pub const MAX_TRIALS: usize = 1_000_000;
+
 /// One swept key: `KEY=START:STOP:COUNT`, evenly spaced and inclusive.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Sweep {
@@ -32,6 +38,9 @@ impl Sweep {
                 let n: usize = n.parse().map_err(|_| format!("`{text}`: COUNT `{n}` is not a whole number"))?;
                 match n {
                     0 => return Err(format!("`{text}`: COUNT must be at least 1")),
+                    n if n > MAX_SWEEP_POINTS => {
+                        return Err(format!("`{text}`: COUNT {n} is more than {MAX_SWEEP_POINTS} values of one key"));
+                    }
                     1 => vec![a],
                     _ => (0..n).map(|i| a + (b - a) * i as f64 / (n - 1) as f64).collect(),
                 }
@@ -43,9 +52,14 @@ impl Sweep {
 }
 
 /// What a campaign is: stored beside its trials so a resumed run can check it is the same.
+///
+/// Its identity is its [`fingerprint`](Campaign::fingerprint): a hash of the program version,
+/// the scene file's contents and those of every file it names, the overrides, the sweeps and
+/// the trial count. The scene's path is not part of it: the same scene named another way is
+/// the same campaign. Every trial record carries the fingerprint too.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Campaign {
-    /// Scene file.
+    /// Scene file (as given; not part of the identity).
     pub scene: PathBuf,
     /// Scene name and seed (part of every trial's seed).
     pub scene_name: String,
@@ -57,6 +71,24 @@ pub struct Campaign {
     pub sweeps: Vec<Sweep>,
     /// Trials per grid point.
     pub trials: usize,
+    /// The program version that defined it.
+    #[serde(default)]
+    pub version: String,
+    /// A hash of each input file (the scene itself as `scene`, then each file it names by its
+    /// scene field), hex.
+    #[serde(default)]
+    pub inputs: std::collections::BTreeMap<String, String>,
+    /// The hash of the whole definition, hex (empty in a manifest from before fingerprints).
+    #[serde(default)]
+    pub fingerprint: String,
+    /// The files behind `inputs` (this run's paths; not stored, not part of the identity).
+    #[serde(skip)]
+    pub input_files: Vec<(String, PathBuf)>,
+}
+
+/// The hash of one file's bytes, hex.
+pub fn file_digest(path: &std::path::Path) -> std::io::Result<String> {
+    Ok(format!("{:016x}", fnv1a(&std::fs::read(path)?, 0xcbf2_9ce4_8422_2325)))
 }
 
 /// One trial to run.
@@ -82,6 +114,109 @@ fn fnv1a(bytes: &[u8], mut h: u64) -> u64 {
 }
 
 impl Campaign {
+    /// A campaign of `scene` (read from `scene_path`) with its inputs' digests and fingerprint.
+    /// `files` are the files the scene names, by their scene field (`robots.a.arm`, ...).
+    pub fn define(
+        scene_path: &std::path::Path,
+        scene_name: String,
+        scene_seed: u64,
+        files: &[(String, PathBuf)],
+        fixed: Vec<(String, String)>,
+        sweeps: Vec<Sweep>,
+        trials: usize,
+    ) -> std::io::Result<Campaign> {
+        let mut inputs = std::collections::BTreeMap::new();
+        let mut input_files = vec![("scene".to_string(), scene_path.to_path_buf())];
+        input_files.extend(files.iter().cloned());
+        for (field, path) in &input_files {
+            inputs.insert(field.clone(), file_digest(path)?);
+        }
+        let mut c = Campaign {
+            scene: scene_path.to_path_buf(),
+            scene_name,
+            scene_seed,
+            fixed,
+            sweeps,
+            trials,
+            version: env!("CARGO_PKG_VERSION").to_string(),
+            inputs,
+            fingerprint: String::new(),
+            input_files,
+        };
+        c.fingerprint = c.compute_fingerprint();
+        Ok(c)
+    }
+
+    /// The hash of everything but the scene's path and the fingerprint itself.
+    pub fn compute_fingerprint(&self) -> String {
+        let mut h = fnv1a(self.version.as_bytes(), 0xcbf2_9ce4_8422_2325);
+        for (k, v) in &self.inputs {
+            h = fnv1a(&[0], fnv1a(k.as_bytes(), h));
+            h = fnv1a(&[0], fnv1a(v.as_bytes(), h));
+        }
+        h = fnv1a(self.scene_name.as_bytes(), fnv1a(&[1], h));
+        h = fnv1a(&self.scene_seed.to_le_bytes(), h);
+        for (k, v) in &self.fixed {
+            h = fnv1a(&[2], fnv1a(k.as_bytes(), h));
+            h = fnv1a(&[0], fnv1a(v.as_bytes(), h));
+        }
+        for s in &self.sweeps {
+            h = fnv1a(&[3], fnv1a(s.key.as_bytes(), h));
+            for v in &s.values {
+                h = fnv1a(&v.to_bits().to_le_bytes(), h);
+            }
+        }
+        h = fnv1a(&(self.trials as u64).to_le_bytes(), fnv1a(&[4], h));
+        format!("{h:016x}")
+    }
+
+    /// What differs between this campaign and `other` (a folder's), in words: each item as
+    /// "the folder's, this one's" (empty when they are one campaign).
+    pub fn differences(&self, other: &Campaign) -> Vec<String> {
+        let mut d = Vec::new();
+        if self.fingerprint.is_empty() || other.fingerprint.is_empty() {
+            d.push("one of them was written before campaigns had fingerprints".to_string());
+        }
+        if self.version != other.version {
+            d.push(format!("program version: the folder's {}, this run's {}", other.version, self.version));
+        }
+        let keys: std::collections::BTreeSet<&String> = self.inputs.keys().chain(other.inputs.keys()).collect();
+        for k in keys {
+            if self.inputs.get(k) != other.inputs.get(k) {
+                d.push(if k == "scene" {
+                    "the scene file's contents".to_string()
+                } else {
+                    format!("the contents of the file named by `{k}`")
+                });
+            }
+        }
+        if self.scene_name != other.scene_name || self.scene_seed != other.scene_seed {
+            d.push("the scene's name or seed".into());
+        }
+        if self.fixed != other.fixed {
+            d.push(format!(
+                "the overrides (--set, [stress] set): the folder's {:?}, this run's {:?}",
+                other.fixed, self.fixed
+            ));
+        }
+        if self.sweeps != other.sweeps {
+            let show = |s: &[Sweep]| s.iter().map(|w| format!("{} x{}", w.key, w.values.len())).collect::<Vec<_>>();
+            d.push(format!("the sweeps: the folder's {:?}, this run's {:?}", show(&other.sweeps), show(&self.sweeps)));
+        }
+        if self.trials != other.trials {
+            d.push(format!("trials per grid point: the folder's {}, this run's {}", other.trials, self.trials));
+        }
+        if d.is_empty() && self.fingerprint != other.fingerprint {
+            d.push(format!("fingerprint: the folder's {}, this run's {}", other.fingerprint, self.fingerprint));
+        }
+        d
+    }
+
+    /// Number of trials in the whole campaign (every shard).
+    pub fn total_trials(&self) -> usize {
+        self.grid_len() * self.trials
+    }
+
     /// Number of grid points.
     pub fn grid_len(&self) -> usize {
         self.sweeps.iter().map(|s| s.values.len()).product::<usize>().max(1)
@@ -149,6 +284,10 @@ mod tests {
             fixed: vec![],
             sweeps: vec![s, Sweep::parse("controller.grip_force_n=4:8:2").unwrap()],
             trials: 3,
+            version: String::new(),
+            inputs: Default::default(),
+            fingerprint: String::new(),
+            input_files: Vec::new(),
         };
         assert_eq!(c.grid_len(), 8);
         assert_eq!(c.grid_point(1)[1].1, 8.0);

@@ -13,11 +13,11 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
-use crate::output::{IoContext as _, OutputError};
+use crate::output::OutputError;
 
-pub use campaign::{Campaign, Sweep, TrialSpec};
+pub use campaign::{Campaign, MAX_SWEEP_POINTS, MAX_TRIALS, Sweep, TrialSpec};
 pub use plot::{bands, compare_cdf, key_values};
-pub use store::{SolverError, Stat, Store, TrialResult, read_trials};
+pub use store::{SolverError, Stat, Store, TrialResult, check_trials, read_manifest, read_trials};
 pub use summary::{Row, SOLVERS, percentile, summarize, summary_csv, summary_md, write_summary};
 
 use crate::calib::Method;
@@ -50,6 +50,12 @@ pub enum StressError {
     /// Nothing to do.
     #[error("{0}")]
     Nothing(&'static str),
+    /// An input file changed while the campaign ran: its trials are of two definitions.
+    #[error(
+        "{}: changed while the campaign ran, so its trials mix two definitions; run it again into another --out",
+        .0.display()
+    )]
+    Changed(PathBuf),
 }
 
 /// Runs one trial; a trial that yields no calibration is recorded with its error.
@@ -71,6 +77,7 @@ pub fn run_trial(c: &Campaign, t: &TrialSpec) -> TrialResult {
         misalignments_mm: Vec::new(),
         predicted_translation_mm: None,
         coordination_mm: None,
+        fingerprint: c.fingerprint.clone(),
     };
     let scene = match load_scene(&c.scene, &trial_overrides(c, t)) {
         Ok(s) => s,
@@ -166,9 +173,17 @@ pub fn run_campaign(
     shard: Option<(usize, usize)>,
 ) -> Result<Vec<TrialResult>, StressError> {
     let all = c.trials(shard);
-    // a bad key or value must stop the campaign before it starts, not fail every trial
+    // a bad key or value must stop the campaign before it starts, not fail every trial:
+    // the first trial's overrides, then every value of every sweep
     if let Some(first) = all.first() {
         load_scene(&c.scene, &trial_overrides(c, first))?;
+        for s in &c.sweeps {
+            for v in &s.values {
+                let mut o = c.fixed.clone();
+                o.push((s.key.clone(), format!("{v:?}")));
+                load_scene(&c.scene, &o)?;
+            }
+        }
     }
     let mut store = Store::open(dir, c)?;
     let todo: Vec<TrialSpec> = all.iter().filter(|t| !store.is_done(t.grid_index, t.trial)).cloned().collect();
@@ -205,26 +220,68 @@ pub fn run_campaign(
     if let Some(e) = write_error.into_inner().unwrap_or_else(|p| p.into_inner()) {
         return Err(e.into());
     }
+    // the trials read the scene and its files as they ran: an edit meanwhile mixed them
+    for (field, path) in &c.input_files {
+        if campaign::file_digest(path).ok().as_ref() != c.inputs.get(field) {
+            return Err(StressError::Changed(path.clone()));
+        }
+    }
     let (trials, _) = read_trials(&dir.join("trials.jsonl"))?;
     Ok(trials)
 }
 
+/// How many of a campaign's trials a folder holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Completeness {
+    /// Distinct trials present.
+    pub present: usize,
+    /// Trials of the whole campaign (every shard).
+    pub total: usize,
+}
+
+impl Completeness {
+    /// Whether trials are missing.
+    pub fn partial(&self) -> bool {
+        self.present < self.total
+    }
+}
+
+impl std::fmt::Display for Completeness {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.partial() {
+            write!(f, "PARTIAL: {} of {} trials", self.present, self.total)
+        } else {
+            write!(f, "all {} trials", self.total)
+        }
+    }
+}
+
 /// Joins shard folders into `out`: trials deduplicated, one campaign, summary and plots.
-pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Vec<TrialResult>, StressError> {
+/// Returns the merged trials and how many of the campaign's trials they are.
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(Vec<TrialResult>, Completeness), StressError> {
     let mut campaign: Option<Campaign> = None;
     let mut trials: BTreeMap<(usize, usize), TrialResult> = BTreeMap::new();
     for d in dirs {
         let m = d.join("campaign.json");
-        let text = std::fs::read_to_string(&m).at(&m, "read")?;
-        let content = |message: String| OutputError::Content { path: m.clone(), line: None, message };
-        let c: Campaign = serde_json::from_str(&text).map_err(|e| content(format!("not a campaign manifest: {e}")))?;
+        let c = read_manifest(d)?;
         match &campaign {
-            Some(first) if first != &c => {
-                return Err(content(format!("another campaign than {}'s", dirs[0].display())).into());
+            Some(first) => {
+                let diff = first.differences(&c);
+                if !diff.is_empty() {
+                    return Err(OutputError::Content {
+                        path: m.clone(),
+                        line: None,
+                        message: format!("another campaign than {}'s ({})", dirs[0].display(), diff.join("; ")),
+                    }
+                    .into());
+                }
             }
-            _ => campaign = Some(c),
+            None => campaign = Some(c.clone()),
         }
-        for t in read_trials(&d.join("trials.jsonl"))?.0 {
+        let path = d.join("trials.jsonl");
+        let (found, _) = read_trials(&path)?;
+        check_trials(&path, &found, &c)?;
+        for t in found {
             trials.entry((t.grid_index, t.trial)).or_insert(t);
         }
     }
@@ -234,7 +291,8 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Vec<TrialResult>, StressErr
         store.append(t)?;
     }
     let (all, _) = read_trials(&out.join("trials.jsonl"))?;
-    Ok(all)
+    let done = Completeness { present: all.len(), total: campaign.total_trials() };
+    Ok((all, done))
 }
 
 /// One campaign's line of `stress compare`: the refined solver's translation error over its
@@ -253,6 +311,8 @@ pub struct Comparison {
     pub predicted_mm: Option<(f64, f64)>,
     /// The coordination errors (rms over the held-out points, mm), trial order.
     pub coordination_mm: Vec<f64>,
+    /// How many of its campaign's trials the folder holds (`None` without a manifest).
+    pub completeness: Option<Completeness>,
 }
 
 impl Comparison {
@@ -275,7 +335,16 @@ impl Comparison {
         let predicted_mm = (!p.is_empty() && p.len() == with.len()).then(|| {
             (rms(&p.iter().map(|x| x.0).collect::<Vec<_>>()), rms(&p.iter().map(|x| x.1).collect::<Vec<_>>()))
         });
+        let completeness = match read_manifest(dir) {
+            Ok(c) => {
+                check_trials(&path, &trials, &c)?;
+                Some(Completeness { present: trials.len(), total: c.total_trials() })
+            }
+            Err(OutputError::Io { source, .. }) if source.kind() == std::io::ErrorKind::NotFound => None,
+            Err(e) => return Err(e),
+        };
         Ok(Comparison {
+            completeness,
             label: dir.file_name().map_or_else(|| dir.display().to_string(), |n| n.to_string_lossy().into_owned()),
             trials: (errors_mm.len(), trials.len()),
             failed: (trials.iter().map(|t| t.failed_clasps.len()).sum(), trials.iter().map(|t| t.clasps).sum()),
@@ -303,8 +372,13 @@ pub fn comparison_md(rows: &[Comparison]) -> String {
         } else {
             format!("{:.3} / {:.3}", percentile(&c, 0.5), percentile(&c, 0.95))
         };
+        let of = match r.completeness {
+            Some(c) if c.partial() => format!(" (PARTIAL: {} of {} planned)", c.present, c.total),
+            Some(_) => String::new(),
+            None => " (no campaign.json: completeness unknown)".into(),
+        };
         s += &format!(
-            "| {} | {} of {} | {:.3} / {:.3} / {:.3} | {:.3} | {} | {coord} | {} of {} |\n",
+            "| {} | {} of {}{of} | {:.3} / {:.3} / {:.3} | {:.3} | {} | {coord} | {} of {} |\n",
             r.label,
             r.trials.0,
             r.trials.1,

@@ -59,7 +59,12 @@ pub fn bands(trials: &[TrialResult], key: &str, solver: Method) -> Vec<(f64, f64
 
 /// Translation error (mm) against `key`.
 pub fn error_vs_key(path: &Path, trials: &[TrialResult], key: &str) -> Result<(), OutputError> {
-    draw(path, trials, key).map_err(|e| plot_error(path, e))
+    let tmp = crate::output::temporary_beside(path);
+    if let Err(e) = draw(&tmp, trials, key) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(plot_error(path, e));
+    }
+    crate::output::commit(&tmp, path)
 }
 
 fn draw(path: &Path, trials: &[TrialResult], key: &str) -> Result<(), Box<dyn std::error::Error>> {
@@ -110,13 +115,23 @@ pub fn error_cdf(path: &Path, trials: &[TrialResult]) -> Result<(), OutputError>
         })
         .collect();
     let title = format!("Calibration translation error over {} trials", trials.len());
-    draw_cdfs(path, &title, &series).map_err(|e| plot_error(path, e))
+    let tmp = crate::output::temporary_beside(path);
+    if let Err(e) = draw_cdfs(&tmp, &title, &series) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(plot_error(path, e));
+    }
+    crate::output::commit(&tmp, path)
 }
 
 /// The distributions of the refined translation error (mm) of several campaigns, one line
 /// each (`(label, errors)`), for `stress compare`.
 pub fn compare_cdf(path: &Path, series: &[(String, Vec<f64>)]) -> Result<(), OutputError> {
-    draw_cdfs(path, "Refined translation error by campaign", series).map_err(|e| plot_error(path, e))
+    let tmp = crate::output::temporary_beside(path);
+    if let Err(e) = draw_cdfs(&tmp, "Refined translation error by campaign", series) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(plot_error(path, e));
+    }
+    crate::output::commit(&tmp, path)
 }
 
 /// Empirical distributions of translation errors (mm), one labelled line each.

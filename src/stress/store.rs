@@ -87,6 +87,9 @@ pub struct TrialResult {
     /// identified one when the scene identifies, else base only).
     #[serde(default)]
     pub coordination_mm: Option<f64>,
+    /// The fingerprint of the campaign that ran it ([`Campaign::fingerprint`]).
+    #[serde(default)]
+    pub fingerprint: String,
 }
 
 /// The campaign folder.
@@ -94,10 +97,44 @@ pub struct Store {
     path: PathBuf,
     file: File,
     done: HashSet<(usize, usize)>,
+    /// Held (an exclusive lock) while the store is open: one writer per folder.
+    _lock: File,
 }
 
 const MANIFEST: &str = "campaign.json";
 const TRIALS: &str = "trials.jsonl";
+const LOCK: &str = ".lock";
+
+/// Reads a folder's `campaign.json`.
+pub fn read_manifest(dir: &Path) -> Result<Campaign, OutputError> {
+    let manifest = dir.join(MANIFEST);
+    let text = std::fs::read_to_string(&manifest).at(&manifest, "read")?;
+    serde_json::from_str(&text).map_err(|e| OutputError::Content {
+        path: manifest.clone(),
+        line: None,
+        message: format!("not a campaign manifest: {e}"),
+    })
+}
+
+/// Refuses trials of another campaign than `c` (by their fingerprints), naming how many.
+pub fn check_trials(path: &Path, trials: &[TrialResult], c: &Campaign) -> Result<(), OutputError> {
+    let foreign: Vec<&TrialResult> = trials.iter().filter(|t| t.fingerprint != c.fingerprint).collect();
+    if let Some(first) = foreign.first() {
+        let fp = if first.fingerprint.is_empty() { "none".to_string() } else { first.fingerprint.clone() };
+        return Err(OutputError::Content {
+            path: path.to_path_buf(),
+            line: None,
+            message: format!(
+                "{} of its {} trials are of another campaign (fingerprint {fp}, this campaign's {}): \
+                 the scene, a file it names, the overrides, sweeps or trial count changed; use another --out",
+                foreign.len(),
+                trials.len(),
+                c.fingerprint
+            ),
+        });
+    }
+    Ok(())
+}
 
 /// Reads the complete lines of a trials file; the byte length of the part that parses.
 pub fn read_trials(path: &Path) -> Result<(Vec<TrialResult>, u64), OutputError> {
@@ -135,29 +172,52 @@ impl Store {
     /// Opens (or creates) a campaign folder; refuses one that holds another campaign.
     pub fn open(dir: &Path, campaign: &Campaign) -> Result<Store, OutputError> {
         std::fs::create_dir_all(dir).at(dir, "create the folder")?;
+        let lock_path = dir.join(LOCK);
+        let lock =
+            OpenOptions::new().create(true).truncate(false).write(true).open(&lock_path).at(&lock_path, "open")?;
+        match lock.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                return Err(OutputError::Content {
+                    path: dir.to_path_buf(),
+                    line: None,
+                    message: "another handclasp process is writing this campaign folder (it holds its lock); \
+                              wait for it, or use another --out"
+                        .into(),
+                });
+            }
+            Err(std::fs::TryLockError::Error(e)) => return Err(e).at(&lock_path, "lock"),
+        }
         let manifest = dir.join(MANIFEST);
         let text = json_text(&manifest, campaign)?;
         let content = |message: String| OutputError::Content { path: manifest.clone(), line: None, message };
-        match std::fs::read_to_string(&manifest) {
-            Ok(old) => {
-                let old: Campaign =
-                    serde_json::from_str(&old).map_err(|e| content(format!("not a campaign manifest: {e}")))?;
-                if &old != campaign {
-                    return Err(content(
-                        "this folder holds another campaign (scene, sweeps, trials or --set differ); use another --out"
-                            .into(),
-                    ));
-                }
+        let has_manifest = match std::fs::metadata(&manifest) {
+            Ok(_) => true,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => false,
+            Err(e) => return Err(e).at(&manifest, "read"),
+        };
+        if has_manifest {
+            let old = read_manifest(dir)?;
+            let d = campaign.differences(&old);
+            if !d.is_empty() {
+                return Err(content(format!(
+                    "this folder holds another campaign ({}); use another --out",
+                    d.join("; ")
+                )));
             }
-            Err(_) => std::fs::write(&manifest, text).at(&manifest, "write")?,
         }
+        // the trials too: a folder whose manifest is gone still says whose trials it holds
         let path = dir.join(TRIALS);
         let (existing, good) = read_trials(&path)?;
+        check_trials(&path, &existing, campaign)?;
+        if !has_manifest {
+            crate::output::write_atomic(&manifest, text)?;
+        }
         let file = OpenOptions::new().create(true).append(true).open(&path).at(&path, "open")?;
         // cut a partial last line off before appending
         file.set_len(good).at(&path, "truncate")?;
         let done = existing.iter().map(|t| (t.grid_index, t.trial)).collect();
-        Ok(Store { path, file, done })
+        Ok(Store { path, file, done, _lock: lock })
     }
 
     /// Whether a trial is already recorded.

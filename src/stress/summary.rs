@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
-use crate::output::{IoContext as _, OutputError};
+use crate::output::OutputError;
 
 use super::store::TrialResult;
 use crate::calib::Method;
@@ -203,7 +203,7 @@ pub fn write_summary(dir: &Path, trials: &[TrialResult], title: &str) -> Result<
     let rows = summarize(trials);
     let w = |name: &str, text: String| {
         let p = dir.join(name);
-        std::fs::write(&p, text).at(&p, "write")
+        crate::output::write_atomic(&p, text)
     };
     w("summary.csv", summary_csv(&rows))?;
     w("summary.md", summary_md(&rows, title))?;

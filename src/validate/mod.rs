@@ -21,7 +21,8 @@ use crate::plan::{ClaspPlan, plan_all};
 use crate::scene::{Disturbance, LoadFrame, Pushed, Scene, SoftFloat, SoftFloatJoints};
 use crate::sim::convert::{vec_to_glam, vec_to_na};
 use crate::sim::{
-    Cell, Event, Observer, Phase, SimError, clasp_frame, probe_centre, probe_in_fingers, run_clasps, world_for,
+    Cell, Event, Observer, Phase, SimError, clasp_frame, probe_centre, probe_in_fingers, run_clasps, world_diverged,
+    world_for,
 };
 
 /// How a tolerance is meant.
@@ -128,13 +129,41 @@ impl Report {
 
 /// Runs every built experiment at the scene's physics.
 pub fn validate(scene: &Scene) -> Result<Report, SimError> {
-    let mut experiments = block_experiments(scene);
-    experiments.push(finger_slip_onset(scene));
-    experiments.push(finger_wedge_onset(scene));
+    validate_with_progress(scene, &mut |_, _, _| {})
+}
+
+/// [`validate`], telling `progress` each stage as it starts: `(stage, index, stages)`.
+pub fn validate_with_progress(scene: &Scene, progress: &mut dyn FnMut(&str, usize, usize)) -> Result<Report, SimError> {
+    const STAGES: [&str; 8] = [
+        "block on a plate",
+        "block under a finger",
+        "finger wedge",
+        "grip force",
+        "float compliance",
+        "arm stiffness",
+        "clasp pull-out and hold",
+        "clasp centring",
+    ];
+    let mut stage = 0;
+    let mut next = |progress: &mut dyn FnMut(&str, usize, usize)| {
+        progress(STAGES[stage], stage, STAGES.len());
+        stage += 1;
+    };
+    next(progress);
+    let mut experiments = block_experiments(scene)?;
+    next(progress);
+    experiments.push(finger_slip_onset(scene)?);
+    next(progress);
+    experiments.push(finger_wedge_onset(scene)?);
+    next(progress);
     experiments.push(grip_force(scene)?);
+    next(progress);
     experiments.extend(float_compliance(scene)?);
+    next(progress);
     experiments.extend(arm_stiffness(scene)?);
+    next(progress);
     experiments.extend(clasp_load_experiments(scene)?);
+    next(progress);
     experiments.extend(clasp_centring(scene)?);
     Ok(Report { scene: scene.name.clone(), experiments })
 }
@@ -178,26 +207,28 @@ fn push_protocol(
     rig: &mut BlockRig,
     capacity: f64,
     dt: f64,
+    row: &str,
     mut each_step: impl FnMut(&mut PhysicsWorld),
-) -> (f64, f64) {
+) -> Result<(f64, f64), SimError> {
     let (block, push_dir) = (rig.block, rig.push_dir);
     let position = |w: &PhysicsWorld| w.bodies.get(block).map(|b| vec_to_na(b.translation())).unwrap_or_default();
+    let mut watch = Watch::new(row, dt);
     let mut push = |w: &mut PhysicsWorld, f: f64| {
         if let Some(b) = w.bodies.get_mut(block) {
             b.reset_forces(true);
             b.add_force(vec_to_glam(&(push_dir * f)), true);
         }
         each_step(w);
-        w.step();
+        watch.step(w)
     };
     let world = &mut rig.world;
     for _ in 0..(0.5 / dt) as usize {
-        push(world, 0.0);
+        push(world, 0.0)?;
     }
     let hold_steps = (5.0 / dt) as usize;
     let mut at_1s = Vector3::zeros();
     for k in 0..hold_steps {
-        push(world, 0.8 * capacity);
+        push(world, 0.8 * capacity)?;
         if k == (1.0 / dt) as usize {
             at_1s = position(world);
         }
@@ -207,28 +238,73 @@ fn push_protocol(
     let ramp_steps = (15.0 / dt) as usize;
     for k in 0..ramp_steps {
         let f = capacity * (0.8 + 0.7 * k as f64 / ramp_steps as f64);
-        push(world, f);
+        push(world, f)?;
         if (position(world) - start).dot(&push_dir) > 50e-6 {
-            return (f, drift_um_s);
+            return Ok((f, drift_um_s));
         }
     }
-    (f64::NAN, drift_um_s)
+    Ok((f64::NAN, drift_um_s))
+}
+
+/// Steps a rig's world and refuses a step that leaves physics, naming the experiment and the
+/// simulated time: a diverged rig's numbers are no measurement.
+struct Watch<'a> {
+    row: &'a str,
+    dt: f64,
+    t_s: f64,
+}
+
+impl<'a> Watch<'a> {
+    /// No rig body moves faster than this (m/s): the blocks and fingers creep at um/s.
+    const MAX_SPEED_M_S: f64 = 5.0;
+
+    fn new(row: &'a str, dt: f64) -> Self {
+        Watch { row, dt, t_s: 0.0 }
+    }
+
+    fn step(&mut self, w: &mut PhysicsWorld) -> Result<(), SimError> {
+        w.step();
+        self.t_s += self.dt;
+        match world_diverged(w, Self::MAX_SPEED_M_S) {
+            Some(m) => Err(SimError::Diverged {
+                experiment: self.row.into(),
+                message: format!("at t = {:.3} s: {m}", self.t_s),
+            }),
+            None => Ok(()),
+        }
+    }
+}
+
+/// A clasp of an experiment: a diverged simulation is an error naming the experiment; any
+/// other failure leaves the experiment's measurement missing (NaN, a failed row).
+fn clasp_ran(r: Result<crate::sim::SimRun, crate::sim::ClaspFailure>, row: &str) -> Result<(), SimError> {
+    match r {
+        Err(f) if f.kind == crate::sim::FailureKind::Diverged => {
+            Err(SimError::Diverged { experiment: row.into(), message: f.message })
+        }
+        _ => Ok(()),
+    }
+}
+
+/// A cell step of an experiment, refused with the experiment's name if it diverges.
+fn cell_step(cell: &mut Cell, row: &str) -> Result<(), SimError> {
+    cell.step().map_err(|message| SimError::Diverged { experiment: row.into(), message })
 }
 
 /// `block-slip-onset` and `block-hold-drift`: the block on the plate, friction `mu` = finger
 /// friction x probe friction (the clasp's), pushed horizontally at its centre of mass.
 /// Coulomb: it stays while the push is below `mu m g` and slides above; onset within 10%,
 /// hold drift below 1 um/s.
-fn block_experiments(scene: &Scene) -> Vec<Experiment> {
+fn block_experiments(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
     let mu = scene.physics.finger_friction * scene.physics.probe_friction;
     let g = scene.physics.gravity.norm();
     let mut rig = block_rig(scene, mu);
     let capacity = mu * 1.0 * g;
-    let (onset, drift_um_s) = push_protocol(&mut rig, capacity, scene.physics.dt_s, |_| {});
-    vec![
+    let (onset, drift_um_s) = push_protocol(&mut rig, capacity, scene.physics.dt_s, "block-slip-onset", |_| {})?;
+    Ok(vec![
         Experiment::new("block-slip-onset", None, onset, capacity, "N", 0.10, ToleranceKind::Relative),
         Experiment::new("block-hold-drift", None, drift_um_s, 0.0, "um/s", 1.0, ToleranceKind::Absolute),
-    ]
+    ])
 }
 
 /// `finger-slip-onset`: the same block pressed onto the plate by a multibody finger (another
@@ -236,7 +312,7 @@ fn block_experiments(scene: &Scene) -> Vec<Experiment> {
 /// down with the scene's grip force `N`, applied as a force pair between the finger and its
 /// root (as the gripper's drive). Friction `mu` at both faces, and the finger cannot follow
 /// the block sideways, so Coulomb's onset is `mu (m g + N) + mu N`; 10%.
-fn finger_slip_onset(scene: &Scene) -> Experiment {
+fn finger_slip_onset(scene: &Scene) -> Result<Experiment, SimError> {
     let mu = scene.physics.finger_friction * scene.physics.probe_friction;
     let g = scene.physics.gravity.norm();
     let press = scene.controller.grip_force_n;
@@ -254,15 +330,15 @@ fn finger_slip_onset(scene: &Scene) -> Experiment {
     rig.world.multibody_joints.insert(root, finger, joint, true);
     let force = vec_to_glam(&(down * press));
     let capacity = mu * (1.0 * g + press) + mu * press;
-    let (onset, _) = push_protocol(&mut rig, capacity, scene.physics.dt_s, |w| {
+    let (onset, _) = push_protocol(&mut rig, capacity, scene.physics.dt_s, "finger-slip-onset", |w| {
         for (body, f) in [(finger, force), (root, -force)] {
             if let Some(b) = w.bodies.get_mut(body) {
                 b.reset_forces(true);
                 b.add_force(f, true);
             }
         }
-    });
-    Experiment::new("finger-slip-onset", None, onset, capacity, "N", 0.10, ToleranceKind::Relative)
+    })?;
+    Ok(Experiment::new("finger-slip-onset", None, onset, capacity, "N", 0.10, ToleranceKind::Relative))
 }
 
 /// `finger-wedge-onset`: one of the clasp's V-groove fingers (finger 1's two walls at 45
@@ -274,7 +350,7 @@ fn finger_slip_onset(scene: &Scene) -> Experiment {
 /// holds until `F (1 + mu) / (1 - mu)`; the onset (the push when the finger has opened by
 /// 50 um) against it; 10%. The clasp's pull-out across a groove adds the other
 /// finger's friction to this.
-fn finger_wedge_onset(scene: &Scene) -> Experiment {
+fn finger_wedge_onset(scene: &Scene) -> Result<Experiment, SimError> {
     let mu = scene.physics.finger_friction * scene.physics.probe_friction;
     let grip = scene.controller.grip_force_n;
     let capacity = if mu < 1.0 { grip * (1.0 + mu) / (1.0 - mu) } else { f64::INFINITY };
@@ -318,6 +394,7 @@ fn finger_wedge_onset(scene: &Scene) -> Experiment {
     let ramp = (12.0 / dt) as usize;
     let mut y0 = 0.0;
     let mut onset = f64::NAN;
+    let mut watch = Watch::new("finger-wedge-onset", dt);
     for k in 0..settle + ramp {
         let load = if k < settle { 0.0 } else { 1.5 * capacity * (k - settle) as f64 / ramp as f64 };
         let press = Vector3::new(0.0, -grip, 0.0);
@@ -327,7 +404,7 @@ fn finger_wedge_onset(scene: &Scene) -> Experiment {
                 b.add_force(vec_to_glam(&f), true);
             }
         }
-        w.step();
+        watch.step(&mut w)?;
         let y = w.bodies.get(finger).map_or(0.0, |b| b.translation().y as f64);
         if k == settle {
             y0 = y;
@@ -338,7 +415,7 @@ fn finger_wedge_onset(scene: &Scene) -> Experiment {
             break;
         }
     }
-    Experiment::new("finger-wedge-onset", None, onset, capacity, "N", 0.10, ToleranceKind::Relative)
+    Ok(Experiment::new("finger-wedge-onset", None, onset, capacity, "N", 0.10, ToleranceKind::Relative))
 }
 
 /// Records the finger forces along the closing axis at the first clasp's readings.
@@ -385,7 +462,7 @@ fn first_clasp(scene: &Scene, edit: impl FnOnce(&mut Scene)) -> Result<(Scene, C
 fn grip_force(scene: &Scene) -> Result<Experiment, SimError> {
     let (one, mut cell, plan) = first_clasp(scene, |s| s.motion.retries = 1)?;
     let mut probe = GripProbe { measured: None };
-    let _ = run_clasps(&mut cell, &one, std::slice::from_ref(&plan), &mut probe);
+    clasp_ran(run_clasps(&mut cell, &one, std::slice::from_ref(&plan), &mut probe), "grip-force")?;
     let measured = probe.measured.unwrap_or(f64::NAN);
     Ok(Experiment::new("grip-force", None, measured, scene.controller.grip_force_n, "N", 0.05, ToleranceKind::Relative))
 }
@@ -406,7 +483,7 @@ fn float_compliance(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
     let dt = scene.physics.dt_s;
     let step = |cell: &mut Cell, n: usize| -> Result<(), SimError> {
         for _ in 0..n {
-            cell.step().map_err(|m| SimError::Model { robot: "B".into(), message: m })?;
+            cell_step(cell, "float-compliance")?;
         }
         Ok(())
     };
@@ -535,19 +612,18 @@ fn arm_stiffness(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
     let force_n = 10.0;
     let dt = scene.physics.dt_s;
     let q_a = first_clasp(scene, |_| {})?.2.q_a;
-    let model_err = |message: String| SimError::Model { robot: "A".into(), message };
     let deflect = |dir: Vector3<f64>| -> Result<f64, SimError> {
         let mut cell = Cell::new(scene)?;
         let physical: Vec<f64> = q_a.iter().zip(&cell.a.zero_offsets).map(|(q, o)| q - o).collect();
         cell.a.sim.set_chain_q(&mut cell.world, &physical);
         cell.a.set_command(&q_a);
         for _ in 0..(1.0 / dt).ceil() as usize {
-            cell.step().map_err(model_err)?;
+            cell_step(&mut cell, "arm-stiffness")?;
         }
         let start = cell.a.tcp_world(&cell.world).translation.vector;
         cell.set_load(Some((Pushed::Probe, dir * force_n, Vector3::zeros())));
         for _ in 0..(2.0 / dt).ceil() as usize {
-            cell.step().map_err(model_err)?;
+            cell_step(&mut cell, "arm-stiffness")?;
         }
         Ok((cell.a.tcp_world(&cell.world).translation.vector - start).dot(&dir))
     };
@@ -686,7 +762,7 @@ pub fn clasp_under_load(
         };
     })?;
     let mut trace = LoadTrace::default();
-    let _ = run_clasps(&mut cell, &one, std::slice::from_ref(&plan), &mut trace);
+    clasp_ran(run_clasps(&mut cell, &one, std::slice::from_ref(&plan), &mut trace), "clasp under load")?;
     Ok(trace.samples)
 }
 
@@ -1137,7 +1213,7 @@ fn clasp_centring(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
         plan.q_b_standoff = b.q_standoff;
         plan.approach = b.approach;
         let mut trace = CentringTrace::default();
-        let _ = run_clasps(&mut cell, &one, std::slice::from_ref(&plan), &mut trace);
+        clasp_ran(run_clasps(&mut cell, &one, std::slice::from_ref(&plan), &mut trace), "clasp-centring")?;
         let rest_mm = trace.rest_m.map_or(f64::NAN, |m| m.norm() * 1e3);
         let tolerance_mm = CENTRED_REST_MM.max(rest_dead_band_mm(scene, &cell));
         out.push(Experiment::new(

@@ -113,9 +113,25 @@ pub fn identify(
             )
         })
         .collect();
-    let base_options =
-        super::CalibOptions { method: Method::Refined, sigma_point_m: options.sigma_point_m, refine: options.refine };
-    let base_only = calibrate(&nominal_pairs, &base_options)?;
+    // the base-only fit is a start: the plausibility bound applies to the identified residuals
+    let base_options = super::CalibOptions {
+        method: Method::Refined,
+        sigma_point_m: options.sigma_point_m,
+        refine: options.refine,
+        max_rms_residual_m: f64::INFINITY,
+    };
+    let base_only = match calibrate(&nominal_pairs, &base_options) {
+        Ok(c) => c,
+        // a spread "below the noise" may be data that are no clasp points at all (readings in
+        // degrees): say which, with the plausibility bound the identification keeps
+        Err(e @ CalibError::Undetermined { .. }) => {
+            let checked = super::CalibOptions { max_rms_residual_m: options.max_rms_residual_m, ..base_options };
+            let (ca, cb) = super::check_spread(&nominal_pairs, "refined", false)?;
+            super::solve::svd_checks(&nominal_pairs, Method::Refined, (&ca, &cb), &checked)?;
+            return Err(e);
+        }
+        Err(e) => return Err(e),
+    };
     let n = clasps.len();
     let start = |dof: usize| JointCorrections {
         compliance_rad_per_nm: vec![options.known_compliance_rad_per_nm.unwrap_or(0.0); dof],
@@ -132,7 +148,7 @@ pub fn identify(
     let (_, jac0) = linearise(clasps, a, b, &zero, &cands);
     let (kept_cols, held_cols) = select(&jac0, &g_kept);
     let structural_held: Vec<usize> = idx.iter().copied().filter(|k| !g_kept.contains(k)).collect();
-    let min_clasps = (6 + g_kept.len() + 1).div_ceil(3);
+    let min_clasps = Method::Refined.min_clasps().max((6 + g_kept.len() + 1).div_ceil(3));
     if n < min_clasps {
         return Err(CalibError::TooFewClasps { method: "identify", needed: min_clasps, got: n });
     }
@@ -364,6 +380,13 @@ pub fn identify(
             iterations,
         }
     };
+    super::solve::plausible(
+        Method::Refined,
+        clasps.iter().map(|c| c.id.as_str()).zip(calibration.weights.iter().copied()),
+        &calibration.residuals_m,
+        &calibration.outliers,
+        options.max_rms_residual_m,
+    )?;
     Ok(Identification {
         calibration,
         params_asked: options.params,

@@ -152,6 +152,9 @@ pub struct IdentifyOptions {
     pub known_compliance_rad_per_nm: Option<f64>,
     /// Loss and limits (as the `refined` method).
     pub refine: RefineOptions,
+    /// The plausibility bound (m) on the identified fit's rms residual over the clasps kept
+    /// ([`MAX_RMS_RESIDUAL_M`](crate::calib::MAX_RMS_RESIDUAL_M) by default).
+    pub max_rms_residual_m: f64,
 }
 
 impl Default for IdentifyOptions {
@@ -162,6 +165,7 @@ impl Default for IdentifyOptions {
             prior: None,
             known_compliance_rad_per_nm: None,
             refine: RefineOptions::default(),
+            max_rms_residual_m: crate::calib::MAX_RMS_RESIDUAL_M,
         }
     }
 }
