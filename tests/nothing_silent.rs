@@ -282,6 +282,7 @@ fn a_full_stdout_is_exit_2_with_one_line_not_a_panic() {
         vec!["calibrate", "--points", "tests/data/example_points.csv"],
         vec!["calibrate", "--points", "tests/data/example_points.csv", "--method", "gan-dai"],
         vec!["fk", "--urdf", "robots/ur5e.urdf", "--q", "0,-1.57,1.57,0,1.57,0"],
+        vec!["--help"],
     ] {
         let out = std::process::Command::new(env!("CARGO_BIN_EXE_handclasp"))
             .args(&args)
