@@ -259,11 +259,13 @@ impl CellGeometry {
 /// refused: the seat check's own tolerance (the controller reads 0.25 mm short as unseated).
 pub const SEATED_STROKE_TOLERANCE_M: f64 = 0.25e-3;
 
-/// The finger stroke at which `gripper`'s fingers (its tool's prismatic joints) touch the ball
-/// `probe` carries at its TCP, the ball centred at the gripper's TCP: the mean over the
-/// fingers of the smallest stroke at which each finger's collision shapes touch the ball,
-/// found by bisection on parry3d distances. This is where a seated clasp's fingers stand (the
-/// controller's seat check compares the fingers' mean stroke with it).
+/// The finger stroke at which `gripper`'s fingers (its tool's prismatic joints) stop on the
+/// probe `probe` carries, its TCP (the ball's centre) at the gripper's TCP and facing it as the
+/// planner aims every clasp (z opposite: the gripper's frame is the probe's turned half a turn
+/// about x): the mean over the fingers of the smallest stroke at which each finger's collision
+/// shapes touch any of the probe tool's shapes (the ball, and its stem where a deep seat would
+/// reach it), found by bisection on parry3d distances. This is where a seated clasp's fingers
+/// stand (the controller's seat check compares the fingers' mean stroke with it).
 ///
 /// Errors name the robot: a probe without a sphere collision at its TCP, a gripper without
 /// fingers, a finger that closes to its limit without touching the ball (the ball is too small
@@ -276,21 +278,29 @@ pub fn seated_stroke_m(probe: &RobotModel, gripper: &RobotModel) -> Result<f64, 
         link: link.into(),
         message,
     };
-    // the ball: a sphere of a tool link of A centred (within 1 mm) at A's TCP
+    // the ball: a sphere of a tool link of A centred (within 1 mm) at A's TCP; and every shape
+    // of A's tool in the clasp frame (B's TCP, the probe's frame turned about x)
     let qa = vec![0.0; pa.dof];
     let tcp_a = probe.chain.base_from_tip(&qa);
+    let flip = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
+    let clasp_from_a = (tcp_a * Isometry3::from_parts(nalgebra::Translation3::identity(), flip)).inverse();
     let mut ball = None;
+    // every shape of the probe, flagged where it is the ball
+    let mut probe_shapes: Vec<(Pose, &SharedShape, bool)> = Vec::new();
     for (l, x) in pa.links.iter().zip(pa.poses(&qa, 0.0)) {
         if !l.tool {
             continue;
         }
         for s in &l.shapes {
+            let mut is_ball = false;
             if let Some(b) = s.shape.as_ball() {
                 let centre = x * s.link_from_shape * Point3::origin();
                 if (centre - Point3::from(tcp_a.translation.vector)).norm() < 1e-3 {
                     ball = Some(b.radius as f64);
+                    is_ball = true;
                 }
             }
+            probe_shapes.push((glam_pose(&(clasp_from_a * x * s.link_from_shape)), &s.shape, is_ball));
         }
     }
     let radius = ball.ok_or_else(|| {
@@ -302,8 +312,7 @@ pub fn seated_stroke_m(probe: &RobotModel, gripper: &RobotModel) -> Result<f64, 
     })?;
     let qb = vec![0.0; gb.dof];
     let tcp_b = gripper.chain.base_from_tip(&qb);
-    let ball_pose = glam_pose(&tcp_b);
-    let ball_shape = SharedShape::ball(radius as f32);
+    let clasp_from_base_b = tcp_b.inverse();
     let mut strokes = Vec::new();
     for (k, l) in gb.links.iter().enumerate() {
         if !l.finger {
@@ -312,21 +321,24 @@ pub fn seated_stroke_m(probe: &RobotModel, gripper: &RobotModel) -> Result<f64, 
         let joint = l.chain.joints().iter().zip(&l.arm_index).find(|(_, i)| i.is_none()).map(|(j, _)| j);
         let Some(joint) = joint else { continue };
         let (lower, upper) = (joint.lower, joint.upper);
-        let gap = |s: f64| -> f64 {
-            let x = gb.poses(&qb, s)[k];
-            l.shapes
-                .iter()
-                .map(|sh| {
-                    parry3d::query::distance(
-                        &glam_pose(&(x * sh.link_from_shape)),
-                        sh.shape.as_ref(),
-                        &ball_pose,
-                        ball_shape.as_ref(),
-                    )
-                    .map_or(0.0, |d| d.distance as f64)
-                })
-                .fold(f64::INFINITY, f64::min)
+        // the gap to the ball alone (`ball_only`) or to any shape of the probe
+        let gap_to = |s: f64, ball_only: bool| -> f64 {
+            let x = clasp_from_base_b * gb.poses(&qb, s)[k];
+            let mut least = f64::INFINITY;
+            for sh in &l.shapes {
+                let finger_pose = glam_pose(&(x * sh.link_from_shape));
+                for (pose, shape, is_ball) in &probe_shapes {
+                    if ball_only && !is_ball {
+                        continue;
+                    }
+                    let d = parry3d::query::distance(&finger_pose, sh.shape.as_ref(), pose, shape.as_ref())
+                        .map_or(0.0, |d| d.distance as f64);
+                    least = least.min(d);
+                }
+            }
+            least
         };
+        let gap = |s: f64| gap_to(s, true);
         if gap(lower) <= 0.0 {
             return Err(bad(
                 "B",
@@ -349,12 +361,31 @@ pub fn seated_stroke_m(probe: &RobotModel, gripper: &RobotModel) -> Result<f64, 
                 ),
             ));
         }
-        let (mut lo, mut hi) = (lower, upper);
-        while hi - lo > 1e-8 {
-            let mid = 0.5 * (lo + hi);
-            if gap(mid) > 0.0 { lo = mid } else { hi = mid }
+        let touch = |ball_only: bool| {
+            let (mut lo, mut hi) = (lower, upper);
+            while hi - lo > 1e-8 {
+                let mid = 0.5 * (lo + hi);
+                if gap_to(mid, ball_only) > 0.0 { lo = mid } else { hi = mid }
+            }
+            0.5 * (lo + hi)
+        };
+        let on_ball = touch(true);
+        // the finger must reach the ball before anything else of the probe stops it
+        let first = touch(false);
+        if first < on_ball - 1e-6 {
+            return Err(bad(
+                "B",
+                &l.name,
+                format!(
+                    "the finger meets the probe's other shapes (its stem) at a stroke of {:.2} mm, before its groove \
+                     touches the {:.1} mm ball (at {:.2} mm): this gripper cannot seat this probe",
+                    first * 1e3,
+                    radius * 2e3,
+                    on_ball * 1e3
+                ),
+            ));
         }
-        strokes.push(0.5 * (lo + hi));
+        strokes.push(on_ball);
     }
     if strokes.is_empty() {
         return Err(bad(

@@ -433,8 +433,12 @@ impl Cell {
                 ),
             )));
         }
-        let seated_stroke_m = crate::plan::seated_stroke_m(&a.nominal, &b.nominal)
-            .map_err(|e| SimError::Model { robot: "B".into(), message: format!("the clasp cannot seat: {e}") })?;
+        let seated_stroke_m = crate::plan::seated_stroke_m(&a.nominal, &b.nominal).map_err(|e| match e {
+            crate::plan::PlanError::Geometry { robot, link, message } => {
+                SimError::Model { robot, message: format!("the clasp cannot seat: link `{link}`: {message}") }
+            }
+            e => SimError::Model { robot: "B".into(), message: format!("the clasp cannot seat: {e}") },
+        })?;
         if let Some(stated) = scene.controller.seated_stroke_m
             && (stated - seated_stroke_m).abs() > crate::plan::SEATED_STROKE_TOLERANCE_M
         {
