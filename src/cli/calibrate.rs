@@ -329,7 +329,7 @@ fn diagnosis(args: &CalibrateArgs, options: &CalibOptions) -> String {
 fn refused(e: CalibError, source: &str, args: &CalibrateArgs, options: &CalibOptions) -> anyhow::Error {
     if matches!(e, CalibError::Implausible { .. }) {
         let d = diagnosis(args, options);
-        return anyhow::Error::new(e).context(format!("{source}: calibration refused ({d})"));
+        return anyhow::anyhow!("{source}: calibration refused: {e}\n{d}");
     }
     anyhow::Error::new(e).context(format!("{source}: calibration refused"))
 }
