@@ -21,6 +21,7 @@ pub mod run;
 pub mod scene;
 #[cfg(feature = "sim")]
 pub mod sim;
+pub mod streams;
 #[cfg(feature = "sim")]
 pub mod stress;
 #[cfg(feature = "sim")]

@@ -22,6 +22,8 @@ mod sim_encoders;
 #[cfg(feature = "sim")]
 mod sim_fk_agrees;
 #[cfg(feature = "sim")]
+mod streams;
+#[cfg(feature = "sim")]
 mod stress;
 #[cfg(feature = "sim")]
 mod testbed;

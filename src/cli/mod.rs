@@ -16,6 +16,7 @@ macro_rules! outln {
 mod calibrate;
 mod fk;
 mod plan;
+mod readings;
 #[cfg(feature = "sim")]
 mod run;
 #[cfg(feature = "sim")]
@@ -82,6 +83,8 @@ pub enum Command {
     Fk(FkArgs),
     /// Plan clasps for accuracy before the robots move (candidates, collisions, design criteria).
     Plan(Box<PlanArgs>),
+    /// Find the clasps in joint streams (a ROS 2 bag or a timestamped log) and write readings.
+    Readings(Box<readings::ReadingsArgs>),
     /// Run a scene in the physics testbed and calibrate from its readings.
     #[cfg(feature = "sim")]
     Run(RunArgs),
@@ -118,6 +121,7 @@ fn run_command(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Calibrate(args) => calibrate::run(&args),
         Command::Fk(args) => fk::run(&args),
         Command::Plan(args) => plan::run(&args),
+        Command::Readings(args) => readings::run(&args),
         #[cfg(feature = "sim")]
         Command::Run(args) => run::run(&args),
         #[cfg(feature = "sim")]

@@ -39,6 +39,11 @@ pub struct RunArgs {
     /// Stream the recording to a Rerun viewer started now (for a person watching live).
     #[arg(long, conflicts_with = "rrd")]
     pub spawn: bool,
+    /// Write both robots' joint states for the whole run as a ROS 2 bag (MCAP):
+    /// sensor_msgs/msg/JointState on /robot_a/joint_states and /robot_b/joint_states at 250 Hz,
+    /// the encoders' readings with B's fingers (`handclasp readings` finds the clasps in it).
+    #[arg(long, value_name = "OUT.mcap")]
+    pub bag: Option<PathBuf>,
 }
 
 /// Progress on stderr: a line per clasp.
@@ -82,20 +87,33 @@ pub(crate) fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         }
         e.into()
     };
-    let (result, recorder) = match &sink {
+    let mut recorder = match &sink {
         Some(sink) => {
             let live = matches!(sink, crate::record::Sink::Spawn);
-            let mut recorder = crate::record::Recorder::new(crate::record::open(sink)?, live);
-            match run_scene(&scene, method, &mut crate::record::Both(&mut progress, &mut recorder)) {
-                Ok(result) => (result, Some(recorder)),
-                Err(e) => {
-                    drop(recorder);
-                    crate::record::discard(sink);
-                    return Err(failed(e));
-                }
-            }
+            Some(crate::record::Recorder::new(crate::record::open(sink)?, live))
         }
-        None => (run_scene(&scene, method, &mut progress).map_err(failed)?, None),
+        None => None,
+    };
+    let mut bag = args.bag.as_ref().map(|_| crate::run::JointStateLog::new(&scene));
+    let outcome = {
+        let mut observers: Vec<&mut dyn Observer> = vec![&mut progress];
+        if let Some(r) = recorder.as_mut() {
+            observers.push(r);
+        }
+        if let Some(b) = bag.as_mut() {
+            observers.push(b);
+        }
+        run_scene(&scene, method, &mut crate::run::Tee(observers))
+    };
+    let result = match outcome {
+        Ok(r) => r,
+        Err(e) => {
+            if let Some(sink) = &sink {
+                drop(recorder);
+                crate::record::discard(sink);
+            }
+            return Err(failed(e));
+        }
     };
     if progress.terminal {
         eprintln!();
@@ -115,9 +133,15 @@ pub(crate) fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         }
         crate::record::commit(sink)?;
     }
+    if let (Some(path), Some(log)) = (&args.bag, &bag) {
+        crate::streams::write_bag(path, ("/robot_a/joint_states", "/robot_b/joint_states"), &log.samples)?;
+    }
     out!("{report}");
     if let Some(p) = &args.rrd {
         outln!("wrote {}", p.display());
+    }
+    if let Some(p) = &args.bag {
+        outln!("wrote {} (joint states at {} Hz)", p.display(), crate::run::JOINT_STATE_RATE_HZ);
     }
     outln!("wrote {}/readings.csv, truth.csv, result.json", out.display());
     Ok(if result.within_tolerance { ExitCode::SUCCESS } else { ExitCode::from(super::EXIT_TOLERANCE) })

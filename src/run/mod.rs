@@ -4,6 +4,7 @@
 //! The calibration side sees only the readings and the nominal models; the truth meets the
 //! estimate here, in the report.
 
+mod bag;
 mod coordination;
 mod outputs;
 
@@ -20,6 +21,7 @@ use crate::plan::plan_all;
 use crate::scene::Scene;
 use crate::sim::{Cell, Observer, SimRun, run_clasps};
 
+pub use bag::{JOINT_STATE_RATE_HZ, JointStateLog, Tee};
 pub use coordination::{CellModel, CoordinationError, TrueRobot, WindUp, coordination_error, held_out_points};
 pub use outputs::{run_json, run_report, truth_csv, write_outputs};
 

@@ -1,0 +1,136 @@
+//! `sensor_msgs/msg/JointState` in ROS 2's CDR (little-endian XCDR1, as rosbag2 stores it):
+//! a 4-byte encapsulation header, then the fields aligned to their size from the end of that
+//! header. Only what a joint log needs: the stamp, the names and the positions.
+
+/// The `ros2msg` schema text of `sensor_msgs/msg/JointState`, with its dependencies, as the
+/// ROS 2 tooling writes it into a bag.
+pub const JOINT_STATE_SCHEMA: &str = "std_msgs/Header header\nstring[] name\nfloat64[] position\nfloat64[] velocity\nfloat64[] effort\n================================================================================\nMSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n================================================================================\nMSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n";
+
+/// One decoded joint state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointState {
+    /// Header stamp (s).
+    pub stamp_s: f64,
+    /// Joint names.
+    pub name: Vec<String>,
+    /// Positions (rad or m), one per name.
+    pub position: Vec<f64>,
+}
+
+struct Reader<'a> {
+    data: &'a [u8],
+    pos: usize,
+    little: bool,
+}
+
+impl Reader<'_> {
+    fn align(&mut self, n: usize) {
+        // alignment counts from the end of the 4-byte encapsulation header
+        let off = self.pos - 4;
+        self.pos += (n - off % n) % n;
+    }
+    fn take(&mut self, n: usize) -> Result<&[u8], String> {
+        let end = self.pos.checked_add(n).filter(|e| *e <= self.data.len()).ok_or("the message ends early")?;
+        let s = &self.data[self.pos..end];
+        self.pos = end;
+        Ok(s)
+    }
+    fn u32(&mut self) -> Result<u32, String> {
+        self.align(4);
+        let b: [u8; 4] = self.take(4)?.try_into().map_err(|_| "short")?;
+        Ok(if self.little { u32::from_le_bytes(b) } else { u32::from_be_bytes(b) })
+    }
+    fn f64(&mut self) -> Result<f64, String> {
+        self.align(8);
+        let b: [u8; 8] = self.take(8)?.try_into().map_err(|_| "short")?;
+        Ok(if self.little { f64::from_le_bytes(b) } else { f64::from_be_bytes(b) })
+    }
+    fn string(&mut self) -> Result<String, String> {
+        let n = self.u32()? as usize;
+        let bytes = self.take(n)?;
+        let text = bytes.strip_suffix(&[0]).unwrap_or(bytes);
+        String::from_utf8(text.to_vec()).map_err(|_| "a string is not UTF-8".to_string())
+    }
+    fn count(&mut self, what: &str) -> Result<usize, String> {
+        let n = self.u32()? as usize;
+        // each element takes at least 4 bytes: a count beyond the message is corrupt
+        if n > self.data.len() {
+            return Err(format!("{what}: a count of {n} in a message of {} bytes", self.data.len()));
+        }
+        Ok(n)
+    }
+}
+
+/// Decodes a CDR-encoded `sensor_msgs/msg/JointState`.
+pub fn decode_joint_state(data: &[u8]) -> Result<JointState, String> {
+    if data.len() < 4 {
+        return Err("shorter than the CDR header".into());
+    }
+    let little = match data[1] {
+        0x01 | 0x03 => true,
+        0x00 | 0x02 => false,
+        k => return Err(format!("unknown CDR encapsulation kind {k:#04x}")),
+    };
+    let mut r = Reader { data, pos: 4, little };
+    let sec = r.u32()? as i32;
+    let nanosec = r.u32()?;
+    let _frame_id = r.string()?;
+    let n = r.count("name")?;
+    let name = (0..n).map(|_| r.string()).collect::<Result<Vec<_>, _>>()?;
+    let n = r.count("position")?;
+    let position = (0..n).map(|_| r.f64()).collect::<Result<Vec<_>, _>>()?;
+    if position.len() != name.len() {
+        return Err(format!("{} names but {} positions", name.len(), position.len()));
+    }
+    Ok(JointState { stamp_s: f64::from(sec) + f64::from(nanosec) * 1e-9, name, position })
+}
+
+/// Encodes a `sensor_msgs/msg/JointState` as little-endian CDR (velocity and effort empty).
+pub fn encode_joint_state(stamp_ns: u64, frame_id: &str, name: &[String], position: &[f64]) -> Vec<u8> {
+    let mut out = vec![0x00, 0x01, 0x00, 0x00];
+    let align = |out: &mut Vec<u8>, n: usize| {
+        while !(out.len() - 4).is_multiple_of(n) {
+            out.push(0);
+        }
+    };
+    let u32_ = |out: &mut Vec<u8>, v: u32| {
+        align(out, 4);
+        out.extend_from_slice(&v.to_le_bytes());
+    };
+    let string = |out: &mut Vec<u8>, s: &str| {
+        u32_(out, s.len() as u32 + 1);
+        out.extend_from_slice(s.as_bytes());
+        out.push(0);
+    };
+    u32_(&mut out, (stamp_ns / 1_000_000_000) as u32);
+    u32_(&mut out, (stamp_ns % 1_000_000_000) as u32);
+    string(&mut out, frame_id);
+    u32_(&mut out, name.len() as u32);
+    for n in name {
+        string(&mut out, n);
+    }
+    u32_(&mut out, position.len() as u32);
+    for p in position {
+        align(&mut out, 8);
+        out.extend_from_slice(&p.to_le_bytes());
+    }
+    u32_(&mut out, 0); // velocity
+    u32_(&mut out, 0); // effort
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_joint_state_round_trips_and_a_cut_one_is_refused() {
+        let names = vec!["j1".to_string(), "joint_two".to_string()];
+        let data = encode_joint_state(12_500_000_001, "base", &names, &[0.25, -1.5]);
+        let s = decode_joint_state(&data).unwrap();
+        assert_eq!(s.name, names);
+        assert_eq!(s.position, vec![0.25, -1.5]);
+        assert!((s.stamp_s - 12.500_000_001).abs() < 1e-9);
+        assert!(decode_joint_state(&data[..data.len() - 20]).is_err());
+    }
+}

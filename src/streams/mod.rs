@@ -1,0 +1,592 @@
+//! Clasps found in joint streams: each robot's joint positions over time, from a ROS 2 bag's
+//! `sensor_msgs/msg/JointState` topics (MCAP, CDR) or a timestamped CSV log, turned into the
+//! readings `calibrate` takes: one row per clasp, the mean over the window in which both
+//! robots stood still (and, where asked, the gripper was closed).
+//!
+//! The criterion: a robot stands still over a window when every one of its chain joints
+//! ranges over at most `still_rad` (revolute, rad) or `still_m` (prismatic, m) within any
+//! `dwell_s` of it; a clasp is a maximal window of at least `dwell_s` in which both robots
+//! stand still and the gripper condition holds at every sample.
+
+pub mod cdr;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use crate::data::{ClaspReading, JointReadings};
+use crate::kinematics::{JointKind, RobotModel};
+
+/// Why no readings came out of the streams.
+#[derive(Debug, Clone, thiserror::Error)]
+#[non_exhaustive]
+pub enum StreamError {
+    /// The file could not be read or is not what it claims to be.
+    #[error("{}: {message}", path.display())]
+    File {
+        /// The bag or log.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// A named topic is not in the bag (or holds another message type).
+    #[error("{}: topic `{topic}` {message}", path.display())]
+    Topic {
+        /// The bag.
+        path: PathBuf,
+        /// The topic.
+        topic: String,
+        /// What is wrong (with the topics found).
+        message: String,
+    },
+    /// A joint of a robot's chain is in none of its stream's messages.
+    #[error("robot {robot}: joint `{joint}` is not in its stream (the stream names {found}){hint}")]
+    JointMissing {
+        /// `a` or `b`.
+        robot: String,
+        /// The chain joint.
+        joint: String,
+        /// The joint names the stream carries.
+        found: String,
+        /// How to map it.
+        hint: String,
+    },
+    /// A stream's time goes backwards.
+    #[error("{source_name}: time goes backwards at sample {index} ({t_s} s after {previous_s} s)")]
+    TimeBackwards {
+        /// The topic or the log file.
+        source_name: String,
+        /// 0-based sample.
+        index: usize,
+        /// Its time (s).
+        t_s: f64,
+        /// The time before it (s).
+        previous_s: f64,
+    },
+    /// Fewer clasps than a calibration needs.
+    #[error("{found} clasps found, at least {needed} needed ({why})")]
+    TooFew {
+        /// Found.
+        found: usize,
+        /// Needed.
+        needed: usize,
+        /// The criterion, and what the streams held.
+        why: String,
+    },
+    /// A bad flag value.
+    #[error("{0}")]
+    Flag(String),
+}
+
+/// One robot's stream: all joint names it carries and, per sample, the time and the value of
+/// each (NaN where a message did not carry it).
+#[derive(Debug, Clone, Default)]
+pub struct Stream {
+    /// Where it came from (topic or file), for messages.
+    pub source: String,
+    /// Joint names as carried (after `--map`).
+    pub names: Vec<String>,
+    /// Samples: time (s) and values in `names` order.
+    pub samples: Vec<(f64, Vec<f64>)>,
+}
+
+impl Stream {
+    fn push(&mut self, t: f64, names: &[String], values: &[f64]) -> Result<(), StreamError> {
+        if let Some((prev, _)) = self.samples.last()
+            && t < *prev
+        {
+            return Err(StreamError::TimeBackwards {
+                source_name: self.source.clone(),
+                index: self.samples.len(),
+                t_s: t,
+                previous_s: *prev,
+            });
+        }
+        let mut row = vec![f64::NAN; self.names.len()];
+        for (n, v) in names.iter().zip(values) {
+            let k = match self.names.iter().position(|x| x == n) {
+                Some(k) => k,
+                None => {
+                    self.names.push(n.clone());
+                    for (_, s) in &mut self.samples {
+                        s.push(f64::NAN);
+                    }
+                    row.push(f64::NAN);
+                    self.names.len() - 1
+                }
+            };
+            row[k] = *v;
+        }
+        self.samples.push((t, row));
+        Ok(())
+    }
+}
+
+/// A gripper condition: `ROBOT.JOINT<VALUE` or `ROBOT.JOINT>VALUE` (the joint's units).
+#[derive(Debug, Clone, PartialEq)]
+pub struct GripperCondition {
+    /// `a` or `b`.
+    pub robot: String,
+    /// The joint (as the stream names it, after `--map`).
+    pub joint: String,
+    /// True for `>`.
+    pub above: bool,
+    /// The threshold.
+    pub value: f64,
+}
+
+impl std::str::FromStr for GripperCondition {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (lhs, above, rhs) = if let Some((l, r)) = s.split_once('<') {
+            (l, false, r)
+        } else if let Some((l, r)) = s.split_once('>') {
+            (l, true, r)
+        } else {
+            return Err(format!("`{s}`: expected ROBOT.JOINT<VALUE or ROBOT.JOINT>VALUE"));
+        };
+        let (robot, joint) =
+            lhs.trim().split_once('.').ok_or_else(|| format!("`{s}`: the joint is named ROBOT.JOINT (a.x or b.x)"))?;
+        if robot != "a" && robot != "b" {
+            return Err(format!("`{s}`: the robot is `a` or `b`, got `{robot}`"));
+        }
+        let value: f64 = rhs
+            .trim()
+            .parse()
+            .ok()
+            .filter(|v: &f64| v.is_finite())
+            .ok_or_else(|| format!("`{s}`: `{rhs}` is not a number"))?;
+        Ok(GripperCondition { robot: robot.into(), joint: joint.trim().into(), above, value })
+    }
+}
+
+/// How clasps are found.
+#[derive(Debug, Clone)]
+pub struct FindSettings {
+    /// The shortest still window that counts as a clasp (s).
+    pub dwell_s: f64,
+    /// The most a revolute joint may range over a dwell while still (rad).
+    pub still_rad: f64,
+    /// The most a prismatic joint may range over a dwell while still (m).
+    pub still_m: f64,
+    /// The gripper's closed condition, if any.
+    pub gripper: Option<GripperCondition>,
+    /// Fewest clasps accepted.
+    pub min_clasps: usize,
+}
+
+impl Default for FindSettings {
+    fn default() -> Self {
+        FindSettings { dwell_s: 0.2, still_rad: 2e-4, still_m: 2e-4, gripper: None, min_clasps: 4 }
+    }
+}
+
+/// One clasp found: its window and the readings averaged over it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct FoundClasp {
+    /// Clasp id (1, 2, ...).
+    pub clasp: String,
+    /// Window start and end (s).
+    pub t_start_s: f64,
+    /// Window end (s).
+    pub t_end_s: f64,
+    /// Samples of A and of B averaged.
+    pub samples: (usize, usize),
+    /// The largest range of one chain joint over the window, A's and B's (rad or m).
+    pub spread: (f64, f64),
+    /// A's readings (chain order).
+    pub q_a: Vec<f64>,
+    /// B's readings (chain order).
+    pub q_b: Vec<f64>,
+}
+
+/// The chain's joints' columns in a stream: by exact name, else by a common prefix stripped
+/// (said in the returned note).
+fn columns(robot: &str, model: &RobotModel, s: &Stream) -> Result<(Vec<usize>, Option<String>), StreamError> {
+    let joints: Vec<&str> = model.chain.joints().iter().map(|j| j.name.as_str()).collect();
+    if let Some(cols) = joints.iter().map(|j| s.names.iter().position(|n| n == j)).collect::<Option<Vec<_>>>() {
+        return Ok((cols, None));
+    }
+    // a driver's prefix: every chain joint found as PREFIX + name, with one PREFIX for all
+    let prefix = s.names.iter().find_map(|n| n.strip_suffix(joints[0]).map(str::to_string));
+    if let Some(p) = prefix
+        && let Some(cols) =
+            joints.iter().map(|j| s.names.iter().position(|n| *n == format!("{p}{j}"))).collect::<Option<Vec<_>>>()
+    {
+        return Ok((cols, Some(format!("robot {robot}: the stream's joint names carry the prefix `{p}`, stripped"))));
+    }
+    let missing = joints.iter().find(|j| !s.names.iter().any(|n| n == *j)).copied().unwrap_or(joints[0]);
+    Err(StreamError::JointMissing {
+        robot: robot.into(),
+        joint: missing.into(),
+        found: if s.names.is_empty() { "nothing".into() } else { s.names.join(", ") },
+        hint: format!("; name it with --map {robot}.STREAM_NAME={missing}"),
+    })
+}
+
+/// The windows (start, end) in which every point lies in some `dwell`-long run of samples
+/// over which each chosen column ranges within its tolerance.
+fn still_windows(s: &Stream, cols: &[usize], tol: &[f64], dwell: f64) -> Vec<(f64, f64)> {
+    use std::collections::VecDeque;
+    let n = s.samples.len();
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    let mut maxq: Vec<VecDeque<usize>> = vec![VecDeque::new(); cols.len()];
+    let mut minq: Vec<VecDeque<usize>> = vec![VecDeque::new(); cols.len()];
+    let mut start = 0;
+    let v = |i: usize, c: usize| s.samples[i].1[c];
+    for i in 0..n {
+        for (k, &c) in cols.iter().enumerate() {
+            while maxq[k].back().is_some_and(|&j| v(j, c) <= v(i, c)) {
+                maxq[k].pop_back();
+            }
+            maxq[k].push_back(i);
+            while minq[k].back().is_some_and(|&j| v(j, c) >= v(i, c)) {
+                minq[k].pop_back();
+            }
+            minq[k].push_back(i);
+        }
+        // shrink the window from the left until every column is within its tolerance
+        loop {
+            let bad = cols.iter().enumerate().any(|(k, &c)| {
+                let (hi, lo) = (v(maxq[k][0], c), v(minq[k][0], c));
+                (hi - lo).is_nan() || hi - lo > tol[k]
+            });
+            if !bad || start == i {
+                break;
+            }
+            start += 1;
+            for k in 0..cols.len() {
+                while maxq[k].front().is_some_and(|&j| j < start) {
+                    maxq[k].pop_front();
+                }
+                while minq[k].front().is_some_and(|&j| j < start) {
+                    minq[k].pop_front();
+                }
+            }
+        }
+        let (t0, t1) = (s.samples[start].0, s.samples[i].0);
+        let finite = cols.iter().all(|&c| v(i, c).is_finite());
+        if finite && t1 - t0 >= dwell {
+            match out.last_mut() {
+                Some(last) if t0 <= last.1 => last.1 = t1,
+                _ => out.push((t0, t1)),
+            }
+        }
+    }
+    out
+}
+
+/// The windows in which a condition holds at every sample (between the first and the last
+/// sample that meet it, broken where one does not).
+fn condition_windows(s: &Stream, col: usize, cond: &GripperCondition) -> Vec<(f64, f64)> {
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    let mut open: Option<(f64, f64)> = None;
+    for (t, row) in &s.samples {
+        let x = row[col];
+        let ok = if cond.above { x > cond.value } else { x < cond.value };
+        match (&mut open, ok) {
+            (Some(w), true) => w.1 = *t,
+            (None, true) => open = Some((*t, *t)),
+            (Some(_), false) => out.extend(open.take()),
+            (None, false) => {}
+        }
+    }
+    out.extend(open);
+    out
+}
+
+fn intersect(a: &[(f64, f64)], b: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    let (mut i, mut j) = (0, 0);
+    while i < a.len() && j < b.len() {
+        let (lo, hi) = (a[i].0.max(b[j].0), a[i].1.min(b[j].1));
+        if lo <= hi {
+            out.push((lo, hi));
+        }
+        if a[i].1 < b[j].1 { i += 1 } else { j += 1 }
+    }
+    out
+}
+
+/// Finds the clasps in two robots' streams, through their models' chains.
+/// Returns the clasps and notes (prefixes stripped).
+pub fn find_clasps(
+    models: (&RobotModel, &RobotModel),
+    streams: (&Stream, &Stream),
+    settings: &FindSettings,
+) -> Result<(Vec<FoundClasp>, Vec<String>), StreamError> {
+    if !(settings.dwell_s.is_finite() && settings.dwell_s > 0.0) {
+        return Err(StreamError::Flag(format!(
+            "--dwell-s must be a positive number of seconds, got {}",
+            settings.dwell_s
+        )));
+    }
+    for (flag, v) in [("--still-rad", settings.still_rad), ("--still-m", settings.still_m)] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(StreamError::Flag(format!("{flag} must be a positive number, got {v}")));
+        }
+    }
+    let mut notes = Vec::new();
+    let mut per_robot = Vec::new();
+    for (robot, model, s) in [("a", models.0, streams.0), ("b", models.1, streams.1)] {
+        if s.samples.is_empty() {
+            return Err(StreamError::TooFew {
+                found: 0,
+                needed: settings.min_clasps,
+                why: format!("{} holds no sample", s.source),
+            });
+        }
+        let (cols, note) = columns(robot, model, s)?;
+        notes.extend(note);
+        let tol: Vec<f64> = model
+            .chain
+            .joints()
+            .iter()
+            .map(|j| if j.kind == JointKind::Prismatic { settings.still_m } else { settings.still_rad })
+            .collect();
+        let windows = still_windows(s, &cols, &tol, settings.dwell_s);
+        per_robot.push((cols, windows));
+    }
+    let mut windows = intersect(&per_robot[0].1, &per_robot[1].1);
+    let mut gripper_note = String::new();
+    if let Some(g) = &settings.gripper {
+        let s = if g.robot == "a" { streams.0 } else { streams.1 };
+        let col = s.names.iter().position(|n| *n == g.joint).ok_or_else(|| StreamError::JointMissing {
+            robot: g.robot.clone(),
+            joint: g.joint.clone(),
+            found: s.names.join(", "),
+            hint: " (the --gripper joint)".into(),
+        })?;
+        windows = intersect(&windows, &condition_windows(s, col, g));
+        gripper_note = format!(", {}.{} {} {}", g.robot, g.joint, if g.above { ">" } else { "<" }, g.value);
+    }
+    windows.retain(|(t0, t1)| t1 - t0 >= settings.dwell_s);
+    let mean_over = |s: &Stream, cols: &[usize], (t0, t1): (f64, f64)| -> (Vec<f64>, usize, f64) {
+        let rows: Vec<&Vec<f64>> = s.samples.iter().filter(|(t, _)| *t >= t0 && *t <= t1).map(|(_, r)| r).collect();
+        let n = rows.len().max(1) as f64;
+        let mean: Vec<f64> = cols.iter().map(|&c| rows.iter().map(|r| r[c]).sum::<f64>() / n).collect();
+        let spread = cols
+            .iter()
+            .map(|&c| {
+                let (lo, hi) =
+                    rows.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), r| (lo.min(r[c]), hi.max(r[c])));
+                hi - lo
+            })
+            .fold(0.0, f64::max);
+        (mean, rows.len(), spread)
+    };
+    let clasps: Vec<FoundClasp> = windows
+        .iter()
+        .enumerate()
+        .map(|(k, w)| {
+            let (q_a, na, sa) = mean_over(streams.0, &per_robot[0].0, *w);
+            let (q_b, nb, sb) = mean_over(streams.1, &per_robot[1].0, *w);
+            FoundClasp {
+                clasp: (k + 1).to_string(),
+                t_start_s: w.0,
+                t_end_s: w.1,
+                samples: (na, nb),
+                spread: (sa, sb),
+                q_a,
+                q_b,
+            }
+        })
+        .filter(|c| c.samples.0 > 0 && c.samples.1 > 0 && c.q_a.iter().chain(&c.q_b).all(|v| v.is_finite()))
+        .collect();
+    if clasps.len() < settings.min_clasps {
+        return Err(StreamError::TooFew {
+            found: clasps.len(),
+            needed: settings.min_clasps,
+            why: format!(
+                "both robots still for {} s within {} rad / {} m{gripper_note}; {} still windows of A, {} of B",
+                settings.dwell_s,
+                settings.still_rad,
+                settings.still_m,
+                per_robot[0].1.len(),
+                per_robot[1].1.len()
+            ),
+        });
+    }
+    Ok((clasps, notes))
+}
+
+/// The readings of the clasps found, for `write_readings`.
+pub fn readings_of(clasps: &[FoundClasp]) -> JointReadings {
+    JointReadings {
+        clasps: clasps
+            .iter()
+            .map(|c| ClaspReading { id: c.clasp.clone(), line: 0, q_a: c.q_a.clone(), q_b: c.q_b.clone() })
+            .collect(),
+    }
+}
+
+/// Renames joints of a stream: `(robot, from, to)` entries for this robot.
+fn map_names(names: &[String], map: &BTreeMap<String, String>) -> Vec<String> {
+    names.iter().map(|n| map.get(n).cloned().unwrap_or_else(|| n.clone())).collect()
+}
+
+/// Reads both robots' `sensor_msgs/msg/JointState` topics from an MCAP bag (`topics`: A's,
+/// B's). Message times are the header stamps; `maps` rename joints per robot.
+pub fn read_bag(
+    path: &Path,
+    topics: (&str, &str),
+    maps: (&BTreeMap<String, String>, &BTreeMap<String, String>),
+) -> Result<(Stream, Stream), StreamError> {
+    let file = |message: String| StreamError::File { path: path.to_path_buf(), message };
+    let bytes = std::fs::read(path).map_err(|e| file(format!("cannot read: {e}")))?;
+    // a recording that did not finish (a killed `ros2 bag record`, a full disk) has no closing
+    // magic: its messages so far are not the whole bag
+    if bytes.len() >= 8 && !bytes.ends_with(b"\x89MCAP0\r\n") {
+        return Err(file(
+            "the bag is cut short (it does not end with MCAP's closing magic): a recording that did not \
+             finish; `mcap recover` (the MCAP CLI) rebuilds its readable part"
+                .into(),
+        ));
+    }
+    let stream = mcap::MessageStream::new(&bytes).map_err(|e| file(format!("not an MCAP file: {e}")))?;
+    let mut out = (
+        Stream { source: format!("{}:{}", path.display(), topics.0), ..Default::default() },
+        Stream { source: format!("{}:{}", path.display(), topics.1), ..Default::default() },
+    );
+    let mut seen: BTreeMap<String, String> = BTreeMap::new();
+    for m in stream {
+        let m = m.map_err(|e| file(format!("a corrupt record: {e}")))?;
+        let topic = m.channel.topic.as_str();
+        let schema = m.channel.schema.as_ref().map_or(String::new(), |s| s.name.clone());
+        seen.entry(topic.to_string()).or_insert_with(|| schema.clone());
+        let which = if topic == topics.0 {
+            0
+        } else if topic == topics.1 {
+            1
+        } else {
+            continue;
+        };
+        if schema != "sensor_msgs/msg/JointState" || m.channel.message_encoding != "cdr" {
+            return Err(StreamError::Topic {
+                path: path.to_path_buf(),
+                topic: topic.into(),
+                message: format!(
+                    "holds `{schema}` in `{}`, not sensor_msgs/msg/JointState in CDR",
+                    m.channel.message_encoding
+                ),
+            });
+        }
+        let js = cdr::decode_joint_state(&m.data)
+            .map_err(|e| file(format!("topic `{topic}`, message {}: {e}", m.sequence)))?;
+        let (s, map) = if which == 0 { (&mut out.0, maps.0) } else { (&mut out.1, maps.1) };
+        s.push(js.stamp_s, &map_names(&js.name, map), &js.position)?;
+    }
+    for t in [topics.0, topics.1] {
+        if !seen.contains_key(t) {
+            let found: Vec<String> = seen.iter().map(|(t, s)| format!("{t} ({s})")).collect();
+            return Err(StreamError::Topic {
+                path: path.to_path_buf(),
+                topic: t.into(),
+                message: format!(
+                    "is not in the bag (it holds {})",
+                    if found.is_empty() { "no messages".into() } else { found.join(", ") }
+                ),
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// Reads a timestamped CSV log: a time column (s) and `a.<joint>` / `b.<joint>` columns (after
+/// `maps`); a row gives a robot a sample where its columns are filled (all empty: no sample of
+/// that robot at that time, as in a merged export of two controllers); `deg` reads revolute columns in degrees (and
+/// prismatic in mm) as the models' joints say.
+pub fn read_log(
+    path: &Path,
+    time_column: &str,
+    maps: (&BTreeMap<String, String>, &BTreeMap<String, String>),
+    units_deg: Option<(&RobotModel, &RobotModel)>,
+) -> Result<(Stream, Stream), StreamError> {
+    let t = crate::data::read_csv(path)
+        .map_err(|e| StreamError::File { path: path.to_path_buf(), message: e.to_string() })?;
+    let tcol = t.header.iter().position(|h| h == time_column).ok_or_else(|| StreamError::File {
+        path: path.to_path_buf(),
+        message: format!("no time column `{time_column}` (the header has {})", t.header.join(", ")),
+    })?;
+    let mut cols: [Vec<(usize, String)>; 2] = [Vec::new(), Vec::new()];
+    for (i, h) in t.header.iter().enumerate() {
+        for (k, prefix) in ["a.", "b."].iter().enumerate() {
+            if let Some(name) = h.strip_prefix(prefix) {
+                let m = if k == 0 { maps.0 } else { maps.1 };
+                cols[k].push((i, m.get(name).cloned().unwrap_or_else(|| name.to_string())));
+            }
+        }
+    }
+    let scale = |k: usize, name: &str| -> f64 {
+        let Some(models) = units_deg else { return 1.0 };
+        let m = if k == 0 { models.0 } else { models.1 };
+        match m.chain.joints().iter().find(|j| j.name == name) {
+            Some(j) if j.kind == JointKind::Prismatic => 1e-3,
+            Some(_) => 1f64.to_radians(),
+            None => 1.0,
+        }
+    };
+    let mut out = (
+        Stream { source: path.display().to_string(), ..Default::default() },
+        Stream { source: path.display().to_string(), ..Default::default() },
+    );
+    for row in &t.rows {
+        let time =
+            t.number(row, tcol).map_err(|e| StreamError::File { path: path.to_path_buf(), message: e.to_string() })?;
+        for (k, cols_k) in cols.iter().enumerate() {
+            // a merged export of two controllers: a row carries one robot's sample, the other's
+            // columns empty
+            let empty = cols_k.iter().filter(|(c, _)| row.fields[*c].is_empty()).count();
+            if empty == cols_k.len() {
+                continue;
+            }
+            let names: Vec<String> = cols_k.iter().map(|(_, n)| n.clone()).collect();
+            let values = cols_k
+                .iter()
+                .map(|(c, n)| t.number(row, *c).map(|v| v * scale(k, n)))
+                .collect::<Result<Vec<f64>, _>>()
+                .map_err(|e| StreamError::File { path: path.to_path_buf(), message: e.to_string() })?;
+            let s = if k == 0 { &mut out.0 } else { &mut out.1 };
+            s.push(time, &names, &values).map_err(|e| match e {
+                StreamError::TimeBackwards { t_s, previous_s, .. } => StreamError::File {
+                    path: PathBuf::from(format!("{}:{}", path.display(), row.line)),
+                    message: format!("time goes backwards ({t_s} s after {previous_s} s)"),
+                },
+                e => e,
+            })?;
+        }
+    }
+    Ok(out)
+}
+
+/// Writes both robots' joint states as a ROS 2 bag (MCAP, `sensor_msgs/msg/JointState` in
+/// CDR): `samples` are (time ns, robot 0 or 1, names, positions), in time order.
+pub fn write_bag(
+    path: &Path,
+    topics: (&str, &str),
+    samples: &[(u64, usize, Vec<String>, Vec<f64>)],
+) -> Result<(), crate::output::OutputError> {
+    let fail = |m: String| crate::output::OutputError::Content { path: path.to_path_buf(), line: None, message: m };
+    let mut buf = std::io::Cursor::new(Vec::new());
+    {
+        let mut w = mcap::Writer::new(&mut buf).map_err(|e| fail(e.to_string()))?;
+        let schema = w
+            .add_schema("sensor_msgs/msg/JointState", "ros2msg", cdr::JOINT_STATE_SCHEMA.as_bytes())
+            .map_err(|e| fail(e.to_string()))?;
+        let mut ids = Vec::new();
+        for t in [topics.0, topics.1] {
+            ids.push(w.add_channel(schema, t, "cdr", &BTreeMap::new()).map_err(|e| fail(e.to_string()))?);
+        }
+        for (seq, (t_ns, robot, names, q)) in samples.iter().enumerate() {
+            let data = cdr::encode_joint_state(*t_ns, "", names, q);
+            let header = mcap::records::MessageHeader {
+                channel_id: ids[*robot],
+                sequence: seq as u32,
+                log_time: *t_ns,
+                publish_time: *t_ns,
+            };
+            w.write_to_known_channel(&header, &data).map_err(|e| fail(e.to_string()))?;
+        }
+        w.finish().map_err(|e| fail(e.to_string()))?;
+    }
+    crate::output::write_atomic(path, buf.into_inner())
+}
