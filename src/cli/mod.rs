@@ -62,6 +62,8 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
     {
         return EXIT_SIM_FAILED;
     }
+    #[cfg(not(feature = "sim"))]
+    let _ = e; // without the testbed every error is bad input
     EXIT_BAD_INPUT
 }
 
