@@ -88,3 +88,79 @@ fn bad_input_exits_2_with_file_line_and_column() {
     assert_eq!(out.status.code(), Some(2));
     let _ = rng(0);
 }
+
+#[test]
+fn the_ros_forms_round_trip_to_the_calibration() {
+    use nalgebra::{Isometry3, Matrix4, Quaternion, Translation3, UnitQuaternion};
+    let dir = scratch("emit");
+    let (json, launch, urdf, yaml) =
+        (dir.join("c.json"), dir.join("cal.launch.py"), dir.join("joint.urdf"), dir.join("cal.yaml"));
+    let out = handclasp(&[
+        "calibrate",
+        "--points",
+        "tests/data/example_points.csv",
+        "--json",
+        json.to_str().unwrap(),
+        "--frame-a",
+        "ur_base",
+        "--frame-b",
+        "kr_base",
+        "--emit",
+        "ros2-launch",
+        launch.to_str().unwrap(),
+        "--emit",
+        "urdf-joint",
+        urdf.to_str().unwrap(),
+        "--emit",
+        "yaml",
+        yaml.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let m: Vec<f64> = v["base_a_from_base_b"]["matrix"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|r| r.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()))
+        .collect();
+    let want = Matrix4::from_row_slice(&m);
+    let close = |x: &Isometry3<f64>, what: &str| {
+        let d = (x.to_homogeneous() - want).abs().max();
+        assert!(d < 1e-8, "{what}: {d:e}\n{x}\n{want}");
+    };
+    // the URDF joint through urdf-rs and the kinematics: base_b's pose in base_a
+    let joint = std::fs::read_to_string(&urdf).unwrap();
+    assert!(joint.contains("<parent link=\"ur_base\"/>") && joint.contains("<child link=\"kr_base\"/>"));
+    let cell = format!("<robot name=\"cell\"><link name=\"ur_base\"/><link name=\"kr_base\"/>{joint}</robot>");
+    let robot = urdf_rs::read_from_string(&cell).unwrap();
+    let chain = handclasp::kinematics::Chain::new(&robot, "ur_base", "kr_base").unwrap();
+    close(&chain.base_from_tip(&[]), "urdf-joint");
+    // the launch file's named arguments
+    let text = std::fs::read_to_string(&launch).unwrap();
+    let arg = |name: &str| -> String {
+        let key = format!("\"--{name}\", \"");
+        let at = text.find(&key).unwrap_or_else(|| panic!("no --{name}")) + key.len();
+        text[at..].split('"').next().unwrap().to_string()
+    };
+    assert_eq!((arg("frame-id").as_str(), arg("child-frame-id").as_str()), ("ur_base", "kr_base"));
+    let n = |k: &str| arg(k).parse::<f64>().unwrap();
+    let q = UnitQuaternion::from_quaternion(Quaternion::new(n("qw"), n("qx"), n("qy"), n("qz")));
+    close(&Isometry3::from_parts(Translation3::new(n("x"), n("y"), n("z")), q), "ros2-launch");
+    // the YAML record: its rpy as URDF reads it, its quaternion, its frames and sigmas
+    let y = std::fs::read_to_string(&yaml).unwrap();
+    assert!(y.contains("parent_frame: ur_base\nchild_frame: kr_base\n"), "{y}");
+    let field = |line: &str, key: &str| -> f64 {
+        let l = y.lines().find(|l| l.starts_with(line)).unwrap();
+        let at = l.find(&format!("{key}: ")).unwrap() + key.len() + 2;
+        l[at..].split([',', '}']).next().unwrap().trim().parse().unwrap()
+    };
+    let t = Translation3::new(field("translation_m", "x"), field("translation_m", "y"), field("translation_m", "z"));
+    let rpy = ["roll", "pitch", "yaw"].map(|k| field("rotation_rpy_rad", k));
+    close(&Isometry3::from_parts(t, UnitQuaternion::from_euler_angles(rpy[0], rpy[1], rpy[2])), "yaml rpy");
+    let q = ["w", "x", "y", "z"].map(|k| field("rotation_quaternion", k));
+    close(
+        &Isometry3::from_parts(t, UnitQuaternion::from_quaternion(Quaternion::new(q[0], q[1], q[2], q[3]))),
+        "yaml q",
+    );
+    assert!(y.contains("sigma_1:\n  translation_mm: ["), "{y}");
+}

@@ -131,6 +131,40 @@ pub struct CalibrateArgs {
     /// Write the result as JSON here.
     #[arg(long, value_name = "OUT.json")]
     pub json: Option<PathBuf>,
+    /// Also write the result in a form ROS cells load: `ros2-launch FILE.launch.py` (a static
+    /// transform publisher), `urdf-joint FILE.urdf` (a fixed joint between the base links) or
+    /// `yaml FILE.yaml` (xyz, quaternion, rpy and 1-sigma); repeatable. Each names its frames:
+    /// the pose of --frame-b in --frame-a.
+    #[arg(long, num_args = 2, value_names = ["FORM", "FILE"], action = clap::ArgAction::Append)]
+    pub emit: Vec<String>,
+    /// Robot A's base frame in the emitted forms (the parent).
+    #[arg(long, value_name = "FRAME", default_value = "base_a")]
+    pub frame_a: String,
+    /// Robot B's base frame in the emitted forms (the child).
+    #[arg(long, value_name = "FRAME", default_value = "base_b")]
+    pub frame_b: String,
+}
+
+/// Writes the `--emit` forms of a calibration.
+fn emit(args: &CalibrateArgs, cal: &crate::calib::Calibration) -> anyhow::Result<()> {
+    use crate::report::ros;
+    let frames = ros::Frames { parent: args.frame_a.clone(), child: args.frame_b.clone() };
+    for pair in args.emit.chunks(2) {
+        let [form, file] = pair else { anyhow::bail!("--emit takes FORM FILE") };
+        let x = &cal.base_a_from_base_b;
+        let text = match form.as_str() {
+            "ros2-launch" => ros::ros2_launch(x, &frames),
+            "urdf-joint" => ros::urdf_joint(x, &frames),
+            "yaml" => {
+                ros::yaml(x, &frames, cal.uncertainty.translation_mm_1sigma(), cal.uncertainty.rotation_deg_1sigma())
+            }
+            other => anyhow::bail!("--emit {other}: the forms are ros2-launch, urdf-joint and yaml"),
+        };
+        let path = PathBuf::from(file);
+        crate::output::write_atomic(&path, text)?;
+        outln!("wrote {} ({form}: the pose of {} in {})", path.display(), frames.child, frames.parent);
+    }
+    Ok(())
 }
 
 fn parse_params(s: &str) -> Result<ParamSet, String> {
@@ -398,6 +432,7 @@ fn run_identification(args: &CalibrateArgs, readings_path: &std::path::Path) -> 
     if let Some(path) = &args.write_urdf_b {
         write_corrected(path, &b, &id.corrections_b)?;
     }
+    emit(args, &id.calibration)?;
     if let Some(path) = &args.json {
         let mut doc = serde_json::to_value(calibration_json(&id.calibration))?;
         if let serde_json::Value::Object(o) = &mut doc {
@@ -430,6 +465,7 @@ pub(crate) fn run(args: &CalibrateArgs) -> anyhow::Result<ExitCode> {
     let source = args.points.as_ref().or(args.readings.as_ref()).map(|p| p.display().to_string()).unwrap_or_default();
     let cal = calibrate(&pairs, &options).map_err(|e| refused(e, &source, args, &options))?;
     out!("{}", text_report(&cal));
+    emit(args, &cal)?;
     if let Some(path) = &args.json {
         crate::report::write_json(path, &calibration_json(&cal))?;
         outln!("wrote {}", path.display());

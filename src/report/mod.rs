@@ -2,6 +2,7 @@
 
 mod identify;
 mod json;
+pub mod ros;
 mod text;
 
 pub use identify::{IdentifiedJson, identification_text, identified_json};
