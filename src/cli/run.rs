@@ -134,7 +134,12 @@ pub(crate) fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         crate::record::commit(sink)?;
     }
     if let (Some(path), Some(log)) = (&args.bag, &bag) {
-        crate::streams::write_bag(path, ("/robot_a/joint_states", "/robot_b/joint_states"), &log.samples)?;
+        // the true base frames, as a cell's static transforms would give them
+        let frames = [
+            ("world".to_string(), "base_a".to_string(), scene.a.world_from_base),
+            ("world".to_string(), "base_b".to_string(), scene.b.world_from_base),
+        ];
+        crate::streams::write_bag(path, ("/robot_a/joint_states", "/robot_b/joint_states"), &log.samples, &frames)?;
     }
     out!("{report}");
     if let Some(p) = &args.rrd {

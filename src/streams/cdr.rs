@@ -119,6 +119,44 @@ pub fn encode_joint_state(stamp_ns: u64, frame_id: &str, name: &[String], positi
     out
 }
 
+/// The `ros2msg` schema text of `tf2_msgs/msg/TFMessage`, with its dependencies.
+pub const TF_MESSAGE_SCHEMA: &str = "geometry_msgs/TransformStamped[] transforms\n================================================================================\nMSG: geometry_msgs/TransformStamped\nstd_msgs/Header header\nstring child_frame_id\ngeometry_msgs/Transform transform\n================================================================================\nMSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n================================================================================\nMSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n================================================================================\nMSG: geometry_msgs/Transform\nVector3 translation\nQuaternion rotation\n================================================================================\nMSG: geometry_msgs/Vector3\nfloat64 x\nfloat64 y\nfloat64 z\n================================================================================\nMSG: geometry_msgs/Quaternion\nfloat64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n";
+
+/// Encodes a `tf2_msgs/msg/TFMessage` as little-endian CDR: `(parent, child, xyz, quaternion
+/// xyzw)` per transform, all stamped `stamp_ns`.
+pub fn encode_tf_message(stamp_ns: u64, transforms: &[(String, String, [f64; 3], [f64; 4])]) -> Vec<u8> {
+    let mut out = vec![0x00, 0x01, 0x00, 0x00];
+    fn align(out: &mut Vec<u8>, n: usize) {
+        while !(out.len() - 4).is_multiple_of(n) {
+            out.push(0);
+        }
+    }
+    fn u32_(out: &mut Vec<u8>, v: u32) {
+        align(out, 4);
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+    fn string(out: &mut Vec<u8>, s: &str) {
+        u32_(out, s.len() as u32 + 1);
+        out.extend_from_slice(s.as_bytes());
+        out.push(0);
+    }
+    fn f64_(out: &mut Vec<u8>, v: f64) {
+        align(out, 8);
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+    u32_(&mut out, transforms.len() as u32);
+    for (parent, child, t, q) in transforms {
+        u32_(&mut out, (stamp_ns / 1_000_000_000) as u32);
+        u32_(&mut out, (stamp_ns % 1_000_000_000) as u32);
+        string(&mut out, parent);
+        string(&mut out, child);
+        for v in t.iter().chain(q) {
+            f64_(&mut out, *v);
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -559,11 +559,13 @@ pub fn read_log(
 }
 
 /// Writes both robots' joint states as a ROS 2 bag (MCAP, `sensor_msgs/msg/JointState` in
-/// CDR): `samples` are (time ns, robot 0 or 1, names, positions), in time order.
+/// CDR): `samples` are (time ns, robot 0 or 1, names, positions), in time order; and
+/// `static_frames` (parent, child, `parent_from_child`) once on `/tf_static` at time 0.
 pub fn write_bag(
     path: &Path,
     topics: (&str, &str),
     samples: &[(u64, usize, Vec<String>, Vec<f64>)],
+    static_frames: &[(String, String, nalgebra::Isometry3<f64>)],
 ) -> Result<(), crate::output::OutputError> {
     let fail = |m: String| crate::output::OutputError::Content { path: path.to_path_buf(), line: None, message: m };
     let mut buf = std::io::Cursor::new(Vec::new());
@@ -575,6 +577,26 @@ pub fn write_bag(
         let mut ids = Vec::new();
         for t in [topics.0, topics.1] {
             ids.push(w.add_channel(schema, t, "cdr", &BTreeMap::new()).map_err(|e| fail(e.to_string()))?);
+        }
+        if !static_frames.is_empty() {
+            let tf = w
+                .add_schema("tf2_msgs/msg/TFMessage", "ros2msg", cdr::TF_MESSAGE_SCHEMA.as_bytes())
+                .map_err(|e| fail(e.to_string()))?;
+            // latched, as a static transform publisher offers it
+            let qos = "- history: 3\n  depth: 0\n  reliability: 1\n  durability: 1\n  deadline:\n    sec: 2147483647\n    nsec: 4294967295\n  lifespan:\n    sec: 2147483647\n    nsec: 4294967295\n  liveliness: 1\n  liveliness_lease_duration:\n    sec: 2147483647\n    nsec: 4294967295\n  avoid_ros_namespace_conventions: false\n";
+            let meta = BTreeMap::from([("offered_qos_profiles".to_string(), qos.to_string())]);
+            let channel = w.add_channel(tf, "/tf_static", "cdr", &meta).map_err(|e| fail(e.to_string()))?;
+            let transforms: Vec<(String, String, [f64; 3], [f64; 4])> = static_frames
+                .iter()
+                .map(|(p, c, x)| {
+                    let q = crate::calib::forms::quaternion_wxyz(x);
+                    (p.clone(), c.clone(), crate::calib::forms::translation_m(x), [q[1], q[2], q[3], q[0]])
+                })
+                .collect();
+            let header =
+                mcap::records::MessageHeader { channel_id: channel, sequence: 0, log_time: 0, publish_time: 0 };
+            w.write_to_known_channel(&header, &cdr::encode_tf_message(0, &transforms))
+                .map_err(|e| fail(e.to_string()))?;
         }
         for (seq, (t_ns, robot, names, q)) in samples.iter().enumerate() {
             let data = cdr::encode_joint_state(*t_ns, "", names, q);
