@@ -204,20 +204,29 @@ pub(crate) fn svd_checks(
     let dof = (3 * kept.len() as i64 - 6).max(1) as f64;
     let ss: f64 = kept.iter().map(|&i| pairs[i].weight * res[i].norm_squared()).sum();
     let sigma = options.sigma_point_m.unwrap_or((ss / dof).sqrt() / std::f64::consts::SQRT_2);
-    let need_volume = method == Method::GanDai;
+    spread_above_noise(method, conditioning, sigma)
+}
+
+/// Refuses a set whose spread (in either base) across a direction `method` needs (across the
+/// line; for Gan & Dai, out of the plane) is not above [`SPREAD_OVER_NOISE`] times `sigma_m`.
+fn spread_above_noise(
+    method: Method,
+    conditioning: (&Conditioning, &Conditioning),
+    sigma_m: f64,
+) -> Result<(), CalibError> {
     for c in [conditioning.0, conditioning.1] {
-        let (spread_m, kind, what) = if need_volume {
+        let (spread_m, kind, what) = if method == Method::GanDai {
             (c.singular_values_m[2], Degeneracy::Coplanar, "plane")
         } else {
             (c.singular_values_m[1], Degeneracy::Collinear, "line")
         };
-        if spread_m <= SPREAD_OVER_NOISE * sigma {
+        if spread_m <= SPREAD_OVER_NOISE * sigma_m {
             return Err(CalibError::Undetermined {
                 kind,
                 what,
                 method: method.name(),
                 spread_m,
-                noise_m: sigma,
+                noise_m: sigma_m,
                 singular_values_m: c.singular_values_m,
             });
         }
@@ -380,23 +389,7 @@ pub fn calibrate(pairs: &[ClaspPair], options: &CalibOptions) -> Result<Calibrat
     };
     // A direction spread by not clearly more than the noise is not determined, whatever the
     // algebra returns: refuse it rather than report a rotation (and an uncertainty) it cannot have.
-    for c in [&conditioning, &conditioning_b] {
-        let (spread_m, kind, what) = if need_volume {
-            (c.singular_values_m[2], Degeneracy::Coplanar, "plane")
-        } else {
-            (c.singular_values_m[1], Degeneracy::Collinear, "line")
-        };
-        if spread_m <= SPREAD_OVER_NOISE * sigma_point_m {
-            return Err(CalibError::Undetermined {
-                kind,
-                what,
-                method: method.name(),
-                spread_m,
-                noise_m: sigma_point_m,
-                singular_values_m: c.singular_values_m,
-            });
-        }
-    }
+    spread_above_noise(method, (&conditioning, &conditioning_b), sigma_point_m)?;
     let sigma_r = sigma_point_m * std::f64::consts::SQRT_2;
     let covariance = match method {
         Method::GanDai => gan_dai_covariance(pairs, &x, sigma_r),
