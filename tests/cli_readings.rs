@@ -62,7 +62,7 @@ fn robots() -> (RobotModel, RobotModel) {
     )
 }
 
-const ROBOT_FLAGS: [&str; 8] = [
+pub const ROBOT_FLAGS: [&str; 8] = [
     "--robot-a",
     "robots/ur5e.urdf",
     "--tool-a",

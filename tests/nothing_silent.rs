@@ -8,7 +8,9 @@ use handclasp::scene::load_scene;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
 use crate::cli_calibrate::{handclasp, scratch};
+use crate::cli_readings::ROBOT_FLAGS;
 use crate::common::*;
+use crate::scene_files::edited;
 
 fn truth() -> Isometry3<f64> {
     Isometry3::from_parts(Translation3::new(1.2, 0.15, 0.02), UnitQuaternion::from_euler_angles(-0.01, 0.03, 2.6))
@@ -22,15 +24,6 @@ fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     let p = dir.join(name);
     std::fs::write(&p, text).unwrap();
     p
-}
-
-/// The default scene with `from` replaced by `to` (robot paths made absolute), in `dir`.
-fn scene_with(dir: &Path, name: &str, from: &str, to: &str) -> PathBuf {
-    let text = std::fs::read_to_string("scenes/default.toml").unwrap();
-    assert!(text.contains(from), "`{from}` is not in the default scene");
-    let robots = std::fs::canonicalize("robots").unwrap();
-    let text = text.replace(from, to).replace("\"../robots/", &format!("\"{}/", robots.display()));
-    write(dir, name, &text)
 }
 
 fn line_of(path: &Path, needle: &str) -> usize {
@@ -163,24 +156,13 @@ fn readings_in_degrees(dir: &Path) -> PathBuf {
     write(dir, "degrees.csv", &out)
 }
 
-const ROBOTS: [&str; 8] = [
-    "--robot-a",
-    "robots/ur5e.urdf",
-    "--tool-a",
-    "robots/probe.urdf",
-    "--robot-b",
-    "robots/kr6r900sixx.urdf",
-    "--tool-b",
-    "robots/gripper.urdf",
-];
-
 #[test]
 fn readings_in_degrees_are_refused_with_the_diagnosis_and_read_with_units_deg() {
     let dir = scratch("degrees");
     let deg = readings_in_degrees(&dir);
     for method in ["refined", "svd", "gan-dai"] {
         let mut args = vec!["calibrate", "--readings", deg.to_str().unwrap(), "--method", method];
-        args.extend_from_slice(&ROBOTS);
+        args.extend_from_slice(&ROBOT_FLAGS);
         let out = handclasp(&args);
         let e = stderr(&out);
         assert_eq!(out.status.code(), Some(2), "{method}: {e}");
@@ -191,7 +173,7 @@ fn readings_in_degrees_are_refused_with_the_diagnosis_and_read_with_units_deg() 
         let j = dir.join(name);
         let mut args =
             vec!["calibrate", "--readings", path.to_str().unwrap(), "--units", units, "--json", j.to_str().unwrap()];
-        args.extend_from_slice(&ROBOTS);
+        args.extend_from_slice(&ROBOT_FLAGS);
         let out = handclasp(&args);
         assert!(out.status.success(), "{}", stderr(&out));
         let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(j).unwrap()).unwrap();
@@ -222,7 +204,7 @@ fn a_reversed_joint_order_is_diagnosed() {
     }
     let p = write(&dir, "reversed.csv", &out);
     let mut args = vec!["calibrate", "--readings", p.to_str().unwrap(), "--method", "svd"];
-    args.extend_from_slice(&ROBOTS);
+    args.extend_from_slice(&ROBOT_FLAGS);
     let o = handclasp(&args);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("robot A's joint columns look reversed"), "{}", stderr(&o));
@@ -238,7 +220,7 @@ fn a_readings_file_cut_short_is_refused_naming_its_last_line() {
     let at = text.lines().take(9).map(|l| l.len() + 1).sum::<usize>() + 40;
     let p = write(&dir, "cut.csv", &text[..at]);
     let mut args = vec!["calibrate", "--readings", p.to_str().unwrap()];
-    args.extend_from_slice(&ROBOTS);
+    args.extend_from_slice(&ROBOT_FLAGS);
     let out = handclasp(&args);
     assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
     assert!(stderr(&out).contains(":10: the file does not end with a newline"), "{}", stderr(&out));
@@ -371,14 +353,13 @@ fn urdfs_the_testbed_cannot_simulate_are_bad_input_naming_the_link_or_joint() {
 
 #[test]
 fn a_home_pose_outside_the_limits_or_of_the_wrong_length_names_home_rad() {
-    let dir = scratch("home");
     let text = std::fs::read_to_string("scenes/default.toml").unwrap();
     let home = text.lines().find(|l| l.starts_with("home_rad")).unwrap().to_string();
-    let p = scene_with(&dir, "five.toml", &home, "home_rad = [0.0, -1.57, 1.57, 0.0, 1.57]");
+    let p = edited("five.toml", &home, "home_rad = [0.0, -1.57, 1.57, 0.0, 1.57]");
     let e = load_scene(&p, &[]).unwrap_err().to_string();
     let line = line_of(&p, "home_rad = [0.0, -1.57, 1.57, 0.0, 1.57]");
     assert!(e.starts_with(&format!("{}:{line}: robots.a.home_rad:", p.display())) && e.contains("5 values"), "{e}");
-    let p = scene_with(&dir, "far.toml", &home, "home_rad = [0.0, -1.57, 1.57, 0.0, 1.57, 9.0]");
+    let p = edited("far.toml", &home, "home_rad = [0.0, -1.57, 1.57, 0.0, 1.57, 9.0]");
     let e = load_scene(&p, &[]).unwrap_err().to_string();
     assert!(e.contains("robots.a.home_rad[5]:") && e.contains("outside joint"), "{e}");
 }
@@ -387,7 +368,6 @@ fn a_home_pose_outside_the_limits_or_of_the_wrong_length_names_home_rad() {
 
 #[test]
 fn wrong_blames_name_the_field_and_the_line_the_user_wrote() {
-    let dir = scratch("blame");
     // an override's bad value says it came from the override
     let e = load_scene(Path::new("scenes/default.toml"), &[("physics.finger_friction".into(), "-1.0".into())])
         .unwrap_err()
@@ -400,7 +380,7 @@ fn wrong_blames_name_the_field_and_the_line_the_user_wrote() {
     assert!(e.contains("quoted") && e.contains("clasps.plan=\"d-optimal\""), "{e}");
     // a URDF path that is a folder
     let robots = std::fs::canonicalize("robots").unwrap();
-    let p = scene_with(&dir, "folder.toml", "\"../robots/ur5e.urdf\"", &format!("\"{}\"", robots.display()));
+    let p = edited("folder.toml", "\"../robots/ur5e.urdf\"", &format!("\"{}\"", robots.display()));
     let e = load_scene(&p, &[]).unwrap_err().to_string();
     assert!(e.contains("robots.a.arm:") && e.contains("is a folder"), "{e}");
     // a swept integer key: whole values set it, a fraction is refused
@@ -446,7 +426,7 @@ fn the_seated_stroke_follows_the_probe_and_gripper_geometry() {
     let e = handclasp::plan::seated_stroke_m(&load("robots/ur5e.urdf", &tiny), &b).unwrap_err().to_string();
     assert!(e.contains("too small"), "{e}");
     // a scene that states another stroke than the geometry is refused, naming the key
-    let p = scene_with(&dir, "stroke.toml", "seated_stroke_m = 0.025", "seated_stroke_m = 0.03");
+    let p = edited("stroke.toml", "seated_stroke_m = 0.025", "seated_stroke_m = 0.03");
     let out = handclasp(&["run", p.to_str().unwrap(), "--out", dir.join("o").to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
     let line = line_of(&p, "seated_stroke_m = 0.03");
@@ -455,11 +435,10 @@ fn the_seated_stroke_follows_the_probe_and_gripper_geometry() {
 
 #[test]
 fn an_unclosed_array_is_reported_at_its_own_line() {
-    let dir = scratch("unclosed");
     let text = std::fs::read_to_string("scenes/default.toml").unwrap();
     let home = text.lines().find(|l| l.starts_with("home_rad")).unwrap().to_string();
     let open = home.trim_end_matches(']').to_string();
-    let p = scene_with(&dir, "open.toml", &home, &open);
+    let p = edited("open.toml", &home, &open);
     let e = load_scene(&p, &[]).unwrap_err().to_string();
     let line = line_of(&p, &open);
     assert!(e.starts_with(&format!("{}:{line}: robots.a.home_rad:", p.display())), "line {line}: {e}");

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use handclasp::scene::load_scene;
 
 /// The default scene with `from` replaced by `to`, written where its robot paths still resolve.
-fn edited(name: &str, from: &str, to: &str) -> PathBuf {
+pub fn edited(name: &str, from: &str, to: &str) -> PathBuf {
     let text = std::fs::read_to_string("scenes/default.toml").unwrap();
     assert!(text.contains(from), "`{from}` is not in the default scene");
     let robots = std::fs::canonicalize("robots").unwrap();

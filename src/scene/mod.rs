@@ -417,12 +417,18 @@ impl Scene {
 
     /// An error at a dotted field of this scene (saying so where an override set its value).
     pub fn error(&self, field: &str, message: impl Into<String>) -> SceneError {
-        let mut message = message.into();
-        let base = |f: &str| f.split('[').next().unwrap_or(f).to_string();
-        if let Some((k, v)) = self.overrides.iter().rev().find(|(k, _)| base(k) == base(field)) {
-            message = format!("{message} (the value set by the override `{k}={v}`, not the file's)");
-        }
+        let message = with_override_note(&self.overrides, field, message.into());
         SceneError { path: self.path.clone(), line: locate(&self.text, field), field: field.into(), message }
+    }
+}
+
+/// `message`, saying which override set `field`'s value where one did (the last one wins):
+/// an error then points at the file's line, whose value is not the one in effect.
+fn with_override_note(overrides: &[(String, String)], field: &str, message: String) -> String {
+    let base = |f: &str| f.split('[').next().unwrap_or(f).to_string();
+    match overrides.iter().rev().find(|(k, _)| base(k) == base(field)) {
+        Some((k, v)) => format!("{message} (the value set by the override `{k}={v}`, not the file's)"),
+        None => message,
     }
 }
 
@@ -698,10 +704,7 @@ pub fn load_scene(path: &Path, overrides: &[(String, String)]) -> Result<Scene, 
         if !rest.is_empty() && e.field != "(scene)" {
             e.line = locate(&text, &e.field);
             // the value in effect is the override's, not the one written on that line
-            let base = |f: &str| f.split('[').next().unwrap_or(f).to_string();
-            if let Some((k, v)) = rest.iter().rev().find(|(k, _)| base(k) == base(&e.field)) {
-                e.message = format!("{} (the value set by the override `{k}={v}`, not the file's)", e.message);
-            }
+            e.message = with_override_note(&rest, &e.field, e.message);
         }
         e
     };

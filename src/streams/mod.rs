@@ -447,28 +447,36 @@ pub fn read_bag(
         Stream { source: format!("{}:{}", path.display(), topics.0), ..Default::default() },
         Stream { source: format!("{}:{}", path.display(), topics.1), ..Default::default() },
     );
+    // topic -> schema name, for the message of a topic asked for that is not there; and the
+    // channels checked, so that a message costs no more than its decoding
     let mut seen: BTreeMap<String, String> = BTreeMap::new();
+    let mut checked: std::collections::BTreeSet<u16> = std::collections::BTreeSet::new();
     for m in stream {
         let m = m.map_err(|e| file(format!("a corrupt record: {e}")))?;
         let topic = m.channel.topic.as_str();
-        let schema = m.channel.schema.as_ref().map_or(String::new(), |s| s.name.clone());
-        seen.entry(topic.to_string()).or_insert_with(|| schema.clone());
         let which = if topic == topics.0 {
             0
         } else if topic == topics.1 {
             1
         } else {
+            if !seen.contains_key(topic) {
+                seen.insert(topic.to_string(), m.channel.schema.as_ref().map_or(String::new(), |s| s.name.clone()));
+            }
             continue;
         };
-        if schema != "sensor_msgs/msg/JointState" || m.channel.message_encoding != "cdr" {
-            return Err(StreamError::Topic {
-                path: path.to_path_buf(),
-                topic: topic.into(),
-                message: format!(
-                    "holds `{schema}` in `{}`, not sensor_msgs/msg/JointState in CDR",
-                    m.channel.message_encoding
-                ),
-            });
+        if checked.insert(m.channel.id) {
+            let schema = m.channel.schema.as_ref().map_or(String::new(), |s| s.name.clone());
+            seen.insert(topic.to_string(), schema.clone());
+            if schema != "sensor_msgs/msg/JointState" || m.channel.message_encoding != "cdr" {
+                return Err(StreamError::Topic {
+                    path: path.to_path_buf(),
+                    topic: topic.into(),
+                    message: format!(
+                        "holds `{schema}` in `{}`, not sensor_msgs/msg/JointState in CDR",
+                        m.channel.message_encoding
+                    ),
+                });
+            }
         }
         let js = cdr::decode_joint_state(&m.data)
             .map_err(|e| file(format!("topic `{topic}`, message {}: {e}", m.sequence)))?;
