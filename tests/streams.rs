@@ -79,6 +79,44 @@ fn a_bag_from_the_ros2_tooling_gives_its_clasps_and_the_logs_readings() {
 }
 
 #[test]
+fn a_noisy_bag_at_other_rates_and_prefixes_gives_exactly_its_clasps() {
+    // `make_bag.py --noisy`: A at 500 Hz as `robot_a/...`, B at 30 Hz as `kr6_...`, 1e-4 rad of
+    // noise on every sample (a range over a clasp's 0.6 s of about 6e-4 rad, three times the
+    // default tolerance), 8 clasps and a pause with the gripper open
+    let dir = scratch("streams-noisy");
+    let (out, json) = (dir.join("r.csv"), dir.join("r.json"));
+    let mut args = vec!["--bag", "tests/data/noisy_robots.mcap"];
+    args.extend_from_slice(&TOPICS);
+    args.extend_from_slice(&["--gripper", "b.kr6_finger_1_joint>0.02", "--out", out.to_str().unwrap()]);
+    args.extend_from_slice(&["--json", json.to_str().unwrap()]);
+    let o = readings(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("prefix `robot_a/`, stripped") && e.contains("prefix `kr6_`, stripped"), "{e}");
+    assert!(e.contains("robot a: the stream is noisy") && e.contains("robot b: the stream is noisy"), "{e}");
+    let found = rows(&out);
+    assert_eq!(found.len(), 8, "exactly the 8 clasps, not the open pause");
+    // each joint's estimated noise within 25 % of the 1e-4 it was written with
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    for robot in ["a", "b"] {
+        for c in v["still"][robot].as_array().unwrap() {
+            let sd = c["noise_sd"].as_f64().unwrap();
+            assert!((sd / 1e-4 - 1.0).abs() < 0.25, "{robot}: {c}");
+        }
+    }
+    // each reading the generating one to 5 sd of its window's mean: 1e-4 / sqrt(n)
+    let truth = rows(Path::new("tests/data/example_readings.csv"));
+    let clasps = v["clasps"].as_array().unwrap();
+    for ((rf, rt), c) in found.iter().zip(&truth).zip(clasps) {
+        let n = [c["samples"][0].as_f64().unwrap(), c["samples"][1].as_f64().unwrap()];
+        for (k, (x, y)) in rf.iter().zip(rt).enumerate() {
+            let sd_mean = 1e-4 / n[usize::from(k >= 6)].sqrt();
+            assert!((x - y).abs() < 5.0 * sd_mean, "joint {k}: {x} vs {y} (n = {n:?})");
+        }
+    }
+}
+
+#[test]
 fn bad_bags_and_logs_are_exit_2_naming_the_cause() {
     let dir = scratch("streams-bad");
     let out = dir.join("r.csv");
@@ -137,24 +175,27 @@ fn bad_bags_and_logs_are_exit_2_naming_the_cause() {
 fn the_testbed_bag_gives_the_runs_clasps_and_calibration() {
     let dir = scratch("streams-sim");
     let (bag, run) = (dir.join("run.mcap"), dir.join("run"));
-    let o = handclasp(&[
-        "run",
-        "scenes/default.toml",
-        "--set",
-        "clasps.count=6",
-        "--bag",
-        bag.to_str().unwrap(),
-        "--out",
-        run.to_str().unwrap(),
-    ]);
+    let o = handclasp(&["run", "scenes/default.toml", "--bag", bag.to_str().unwrap(), "--out", run.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     let found = dir.join("found.csv");
     let mut args = vec!["--bag", bag.to_str().unwrap()];
     args.extend_from_slice(&TOPICS);
+    // the testbed reads a clasp once it has settled twice (the float's settle, then the
+    // seated one, each over `settle_window_s` = 0.1 s) and opens at once: its clasps stand
+    // still 0.20 to 0.27 s (seeds 1-8), so the dwell here is the settle window, not the
+    // default 0.2 s a real cell's pause of a second or more clears
+    args.extend_from_slice(&["--dwell-s", "0.1"]);
     args.extend_from_slice(&["--gripper", "b.finger_1_joint>0.02", "--out", found.to_str().unwrap()]);
     let o = readings(&args);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert_eq!(rows(&found).len(), 6, "exactly the run's clasps");
+    assert_eq!(rows(&found).len(), 12, "exactly the run's clasps");
+    // and without the gripper's condition too: the testbed stands still nowhere else
+    let any = dir.join("any.csv");
+    let mut args = vec!["--bag", bag.to_str().unwrap()];
+    args.extend_from_slice(&TOPICS);
+    args.extend_from_slice(&["--dwell-s", "0.1", "--out", any.to_str().unwrap()]);
+    assert!(readings(&args).status.success());
+    assert_eq!(rows(&any).len(), 12, "no pause that is not a clasp");
     let json = dir.join("cal.json");
     let o = handclasp(&[
         "calibrate",
@@ -172,7 +213,8 @@ fn the_testbed_bag_gives_the_runs_clasps_and_calibration() {
     };
     let (a, b) = (t(&json), t(&run.join("result.json")));
     // the bag's mean over each still window against the run's one reading per clasp: the
-    // encoders' noise and the float's last creep, measured at 0.02 mm over seeds 1-6
+    // encoders' noise (3e-6 rad sd) and the float's last creep, measured at 0.002 to 0.016 mm
+    // over seeds 1-8
     for k in 0..3 {
         assert!((a[k] - b[k]).abs() < 0.05e-3, "{a:?} vs {b:?}");
     }

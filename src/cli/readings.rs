@@ -138,12 +138,13 @@ pub(crate) fn run(args: &ReadingsArgs) -> anyhow::Result<ExitCode> {
             .map_err(|e| anyhow::anyhow!("--gripper {e}"))?,
         ..Default::default()
     };
-    let (clasps, notes) = find_clasps((&a, &b), (&sa, &sb), &settings)?;
-    for n in &notes {
+    let found = find_clasps((&a, &b), (&sa, &sb), &settings)?;
+    let (clasps, notes) = (&found.clasps, &found.notes);
+    for n in notes {
         eprintln!("note: {n}");
     }
     let names = |m: &RobotModel| m.chain.joints().iter().map(|j| j.name.clone()).collect::<Vec<_>>();
-    let text = crate::data::write_readings(&readings_of(&clasps), &names(&a), &names(&b));
+    let text = crate::data::write_readings(&readings_of(clasps), &names(&a), &names(&b));
     crate::output::write_atomic(&args.out, text)?;
     out!(
         "{:<6} {:>12} {:>12} {:>8} {:>8} {:>13} {:>13}\n",
@@ -155,7 +156,7 @@ pub(crate) fn run(args: &ReadingsArgs) -> anyhow::Result<ExitCode> {
         "A spread",
         "B spread"
     );
-    for c in &clasps {
+    for c in clasps {
         out!(
             "{:<6} {:>12.3} {:>12.3} {:>8} {:>8} {:>13.2e} {:>13.2e}\n",
             c.clasp,
@@ -170,7 +171,8 @@ pub(crate) fn run(args: &ReadingsArgs) -> anyhow::Result<ExitCode> {
     outln!("{} clasps; wrote {}", clasps.len(), args.out.display());
     if let Some(j) = &args.json {
         let doc = serde_json::json!({ "clasps": clasps, "notes": notes, "dwell_s": settings.dwell_s,
-            "still_rad": settings.still_rad, "still_m": settings.still_m });
+            "still_rad": settings.still_rad, "still_m": settings.still_m,
+            "still": { "a": found.still.0, "b": found.still.1 } });
         crate::report::write_json(j, &doc)?;
         outln!("wrote {}", j.display());
     }

@@ -45,11 +45,14 @@ impl Reader<'_> {
         let b: [u8; 8] = self.take(8)?.try_into().map_err(|_| "short")?;
         Ok(if self.little { f64::from_le_bytes(b) } else { f64::from_be_bytes(b) })
     }
-    fn string(&mut self) -> Result<String, String> {
+    fn str(&mut self) -> Result<&str, String> {
         let n = self.u32()? as usize;
         let bytes = self.take(n)?;
         let text = bytes.strip_suffix(&[0]).unwrap_or(bytes);
-        String::from_utf8(text.to_vec()).map_err(|_| "a string is not UTF-8".to_string())
+        std::str::from_utf8(text).map_err(|_| "a string is not UTF-8".to_string())
+    }
+    fn string(&mut self) -> Result<String, String> {
+        self.str().map(str::to_string)
     }
     fn count(&mut self, what: &str) -> Result<usize, String> {
         let n = self.u32()? as usize;
@@ -59,6 +62,51 @@ impl Reader<'_> {
         }
         Ok(n)
     }
+}
+
+/// Decodes a CDR-encoded `sensor_msgs/msg/JointState` into reused buffers: `names` keeps its
+/// strings where the message repeats them (a driver sends the same names in every message), so
+/// a long bag costs no allocation per message. Returns the stamp (s) and whether the names
+/// changed.
+pub fn decode_joint_state_into(
+    data: &[u8],
+    names: &mut Vec<String>,
+    positions: &mut Vec<f64>,
+) -> Result<(f64, bool), String> {
+    if data.len() < 4 {
+        return Err("shorter than the CDR header".into());
+    }
+    let little = match data[1] {
+        0x01 | 0x03 => true,
+        0x00 | 0x02 => false,
+        k => return Err(format!("unknown CDR encapsulation kind {k:#04x}")),
+    };
+    let mut r = Reader { data, pos: 4, little };
+    let sec = r.u32()? as i32;
+    let nanosec = r.u32()?;
+    r.str()?;
+    let n = r.count("name")?;
+    let mut changed = n != names.len();
+    names.truncate(n);
+    for i in 0..n {
+        let s = r.str()?;
+        if i >= names.len() {
+            names.push(s.to_string());
+            changed = true;
+        } else if names[i] != s {
+            names[i] = s.to_string();
+            changed = true;
+        }
+    }
+    let n = r.count("position")?;
+    positions.clear();
+    for _ in 0..n {
+        positions.push(r.f64()?);
+    }
+    if positions.len() != names.len() {
+        return Err(format!("{} names but {} positions", names.len(), positions.len()));
+    }
+    Ok((f64::from(sec) + f64::from(nanosec) * 1e-9, changed))
 }
 
 /// Decodes a CDR-encoded `sensor_msgs/msg/JointState`.

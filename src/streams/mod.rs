@@ -90,7 +90,25 @@ pub struct Stream {
 }
 
 impl Stream {
-    fn push(&mut self, t: f64, names: &[String], values: &[f64]) -> Result<(), StreamError> {
+    /// The columns of `names`, adding the names not carried so far (NaN in earlier samples).
+    fn columns_of(&mut self, names: &[String]) -> Vec<usize> {
+        names
+            .iter()
+            .map(|n| match self.names.iter().position(|x| x == n) {
+                Some(k) => k,
+                None => {
+                    self.names.push(n.clone());
+                    for (_, s) in &mut self.samples {
+                        s.push(f64::NAN);
+                    }
+                    self.names.len() - 1
+                }
+            })
+            .collect()
+    }
+
+    /// One sample: `values[i]` in column `cols[i]` (from [`Stream::columns_of`]).
+    fn push_columns(&mut self, t: f64, cols: &[usize], values: &[f64]) -> Result<(), StreamError> {
         if let Some((prev, _)) = self.samples.last()
             && t < *prev
         {
@@ -102,22 +120,16 @@ impl Stream {
             });
         }
         let mut row = vec![f64::NAN; self.names.len()];
-        for (n, v) in names.iter().zip(values) {
-            let k = match self.names.iter().position(|x| x == n) {
-                Some(k) => k,
-                None => {
-                    self.names.push(n.clone());
-                    for (_, s) in &mut self.samples {
-                        s.push(f64::NAN);
-                    }
-                    row.push(f64::NAN);
-                    self.names.len() - 1
-                }
-            };
+        for (&k, v) in cols.iter().zip(values) {
             row[k] = *v;
         }
         self.samples.push((t, row));
         Ok(())
+    }
+
+    fn push(&mut self, t: f64, names: &[String], values: &[f64]) -> Result<(), StreamError> {
+        let cols = self.columns_of(names);
+        self.push_columns(t, &cols, values)
     }
 }
 
@@ -223,6 +235,82 @@ fn columns(robot: &str, model: &RobotModel, s: &Stream) -> Result<(Vec<usize>, O
     })
 }
 
+/// How many estimated noise standard deviations a still joint may range over: the range of
+/// white noise of sd `s` exceeds `10 s` only where one sample strays 5 sd from the mean, about
+/// 6e-7 of samples (under 1e-3 over a 1 s window at 500 Hz).
+pub const NOISE_RANGE_K: f64 = 10.0;
+
+/// One joint's stillness criterion: its noise as estimated from the stream and the range
+/// allowed over a still window (the larger of the given tolerance and [`NOISE_RANGE_K`] x the
+/// noise).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct StillCriterion {
+    /// The chain joint.
+    pub joint: String,
+    /// The noise sd estimated from the quietest stretches of the stream (rad or m).
+    pub noise_sd: f64,
+    /// The range allowed over a still window (rad or m).
+    pub tolerance: f64,
+}
+
+/// The clasps found in two streams, with how stillness was judged.
+#[derive(Debug, Clone)]
+pub struct Found {
+    /// The clasps, in time order.
+    pub clasps: Vec<FoundClasp>,
+    /// What was assumed on the way (prefixes stripped, tolerances raised for noise).
+    pub notes: Vec<String>,
+    /// Each robot's chain joints' stillness criteria, A's and B's.
+    pub still: (Vec<StillCriterion>, Vec<StillCriterion>),
+}
+
+/// A column's noise sd, a first estimate: over blocks of `block` samples, the sd of the sample-to-sample steps
+/// about their block mean (a constant velocity drops out), / sqrt 2; the 10th percentile over
+/// the blocks, so that the still stretches (at least the clasps, and whatever the robots stand)
+/// judge it and the moving ones, whose steps vary, do not. 0 for a quantised still joint.
+fn noise_sd(s: &Stream, col: usize, block: usize) -> f64 {
+    let block = block.max(8);
+    let mut sds: Vec<f64> = s
+        .samples
+        .chunks_exact(block)
+        .filter_map(|b| {
+            let steps: Vec<f64> = b.windows(2).map(|w| w[1].1[col] - w[0].1[col]).collect();
+            if !steps.iter().all(|d| d.is_finite()) {
+                return None;
+            }
+            let m = steps.iter().sum::<f64>() / steps.len() as f64;
+            let var = steps.iter().map(|d| (d - m).powi(2)).sum::<f64>() / (steps.len() - 1) as f64;
+            Some((var / 2.0).sqrt())
+        })
+        .collect();
+    if sds.is_empty() {
+        return 0.0;
+    }
+    sds.sort_by(f64::total_cmp);
+    sds[(sds.len() - 1) / 10]
+}
+
+/// Each column's noise sd pooled over still windows: the samples' spread about each window's
+/// mean, with one degree of freedom per window spent on the mean. `None` where the windows
+/// hold too few samples (fewer than 10 degrees of freedom).
+fn pooled_sd(s: &Stream, cols: &[usize], windows: &[(f64, f64)]) -> Vec<Option<f64>> {
+    let mut sum = vec![0.0; cols.len()];
+    let mut dof = 0usize;
+    for &(t0, t1) in windows {
+        let (i0, i1) = (s.samples.partition_point(|(t, _)| *t < t0), s.samples.partition_point(|(t, _)| *t <= t1));
+        let rows = &s.samples[i0..i1];
+        if rows.len() < 2 {
+            continue;
+        }
+        dof += rows.len() - 1;
+        for (k, &c) in cols.iter().enumerate() {
+            let m = rows.iter().map(|r| r.1[c]).sum::<f64>() / rows.len() as f64;
+            sum[k] += rows.iter().map(|r| (r.1[c] - m).powi(2)).sum::<f64>();
+        }
+    }
+    sum.iter().map(|v| (dof >= 10).then(|| (v / dof as f64).sqrt())).collect()
+}
+
 /// The windows (start, end) in which every point lies in some `dwell`-long run of samples
 /// over which each chosen column ranges within its tolerance.
 fn still_windows(s: &Stream, cols: &[usize], tol: &[f64], dwell: f64) -> Vec<(f64, f64)> {
@@ -307,13 +395,14 @@ fn intersect(a: &[(f64, f64)], b: &[(f64, f64)]) -> Vec<(f64, f64)> {
     out
 }
 
-/// Finds the clasps in two robots' streams, through their models' chains.
-/// Returns the clasps and notes (prefixes stripped).
+/// Finds the clasps in two robots' streams, through their models' chains. A joint's still
+/// tolerance is the given one, raised to [`NOISE_RANGE_K`] x its noise where the stream is
+/// noisier than that allows (said in the notes).
 pub fn find_clasps(
     models: (&RobotModel, &RobotModel),
     streams: (&Stream, &Stream),
     settings: &FindSettings,
-) -> Result<(Vec<FoundClasp>, Vec<String>), StreamError> {
+) -> Result<Found, StreamError> {
     if !(settings.dwell_s.is_finite() && settings.dwell_s > 0.0) {
         return Err(StreamError::Flag(format!(
             "--dwell-s must be a positive number of seconds, got {}",
@@ -327,6 +416,7 @@ pub fn find_clasps(
     }
     let mut notes = Vec::new();
     let mut per_robot = Vec::new();
+    let mut still = Vec::new();
     for (robot, model, s) in [("a", models.0, streams.0), ("b", models.1, streams.1)] {
         if s.samples.is_empty() {
             return Err(StreamError::TooFew {
@@ -337,14 +427,44 @@ pub fn find_clasps(
         }
         let (cols, note) = columns(robot, model, s)?;
         notes.extend(note);
-        let tol: Vec<f64> = model
+        // samples in half a dwell: a clasp holds at least one whole block
+        let span = s.samples.last().map_or(0.0, |l| l.0) - s.samples[0].0;
+        let rate = if span > 0.0 { (s.samples.len() - 1) as f64 / span } else { 0.0 };
+        let block = (rate * settings.dwell_s / 2.0) as usize;
+        let given: Vec<f64> = model
             .chain
             .joints()
             .iter()
             .map(|j| if j.kind == JointKind::Prismatic { settings.still_m } else { settings.still_rad })
             .collect();
+        // the noise in two passes: first from the quietest blocks (biased low where a block
+        // holds few samples, as at 30 Hz), then pooled over the still windows that criterion
+        // finds (unbiased, with many degrees of freedom)
+        let first: Vec<f64> = cols.iter().map(|&c| noise_sd(s, c, block)).collect();
+        let tol: Vec<f64> = given.iter().zip(&first).map(|(g, sd)| g.max(NOISE_RANGE_K * sd)).collect();
+        let pooled = pooled_sd(s, &cols, &still_windows(s, &cols, &tol, settings.dwell_s));
+        let criteria: Vec<StillCriterion> = model
+            .chain
+            .joints()
+            .iter()
+            .zip(given.iter().zip(first.iter().zip(&pooled)))
+            .map(|(j, (g, (first, pooled)))| {
+                let noise_sd = pooled.unwrap_or(*first);
+                StillCriterion { joint: j.name.clone(), noise_sd, tolerance: g.max(NOISE_RANGE_K * noise_sd) }
+            })
+            .collect();
+        let given = |c: &StillCriterion| c.tolerance > NOISE_RANGE_K * c.noise_sd;
+        if let Some(worst) = criteria.iter().filter(|c| !given(c)).max_by(|x, y| x.noise_sd.total_cmp(&y.noise_sd)) {
+            notes.push(format!(
+                "robot {robot}: the stream is noisy ({} at {:.2e} sd): a still joint may range over {NOISE_RANGE_K} \
+                 x its noise, here up to {:.2e}, more than the given tolerance",
+                worst.joint, worst.noise_sd, worst.tolerance
+            ));
+        }
+        let tol: Vec<f64> = criteria.iter().map(|c| c.tolerance).collect();
         let windows = still_windows(s, &cols, &tol, settings.dwell_s);
         per_robot.push((cols, windows));
+        still.push(criteria);
     }
     let mut windows = intersect(&per_robot[0].1, &per_robot[1].1);
     let mut gripper_note = String::new();
@@ -361,7 +481,9 @@ pub fn find_clasps(
     }
     windows.retain(|(t0, t1)| t1 - t0 >= settings.dwell_s);
     let mean_over = |s: &Stream, cols: &[usize], (t0, t1): (f64, f64)| -> (Vec<f64>, usize, f64) {
-        let rows: Vec<&Vec<f64>> = s.samples.iter().filter(|(t, _)| *t >= t0 && *t <= t1).map(|(_, r)| r).collect();
+        // the samples are in time order
+        let (i0, i1) = (s.samples.partition_point(|(t, _)| *t < t0), s.samples.partition_point(|(t, _)| *t <= t1));
+        let rows: Vec<&Vec<f64>> = s.samples[i0..i1].iter().map(|(_, r)| r).collect();
         let n = rows.len().max(1) as f64;
         let mean: Vec<f64> = cols.iter().map(|&c| rows.iter().map(|r| r[c]).sum::<f64>() / n).collect();
         let spread = cols
@@ -406,7 +528,9 @@ pub fn find_clasps(
             ),
         });
     }
-    Ok((clasps, notes))
+    let b = still.pop().unwrap_or_default();
+    let a = still.pop().unwrap_or_default();
+    Ok(Found { clasps, notes, still: (a, b) })
 }
 
 /// The readings of the clasps found, for `write_readings`.
@@ -451,6 +575,14 @@ pub fn read_bag(
     // channels checked, so that a message costs no more than its decoding
     let mut seen: BTreeMap<String, String> = BTreeMap::new();
     let mut checked: std::collections::BTreeSet<u16> = std::collections::BTreeSet::new();
+    // per topic: the last message's names, their columns in the stream, its positions
+    #[derive(Default)]
+    struct Buffers {
+        names: Vec<String>,
+        columns: Vec<usize>,
+        positions: Vec<f64>,
+    }
+    let mut bufs = (Buffers::default(), Buffers::default());
     for m in stream {
         let m = m.map_err(|e| file(format!("a corrupt record: {e}")))?;
         let topic = m.channel.topic.as_str();
@@ -478,10 +610,14 @@ pub fn read_bag(
                 });
             }
         }
-        let js = cdr::decode_joint_state(&m.data)
+        let (s, map, buf) =
+            if which == 0 { (&mut out.0, maps.0, &mut bufs.0) } else { (&mut out.1, maps.1, &mut bufs.1) };
+        let (stamp_s, changed) = cdr::decode_joint_state_into(&m.data, &mut buf.names, &mut buf.positions)
             .map_err(|e| file(format!("topic `{topic}`, message {}: {e}", m.sequence)))?;
-        let (s, map) = if which == 0 { (&mut out.0, maps.0) } else { (&mut out.1, maps.1) };
-        s.push(js.stamp_s, &map_names(&js.name, map), &js.position)?;
+        if changed || buf.columns.len() != buf.names.len() {
+            buf.columns = s.columns_of(&map_names(&buf.names, map));
+        }
+        s.push_columns(stamp_s, &buf.columns, &buf.positions)?;
     }
     for t in [topics.0, topics.1] {
         if !seen.contains_key(t) {
@@ -619,4 +755,65 @@ pub fn write_bag(
         w.finish().map_err(|e| fail(e.to_string()))?;
     }
     crate::output::write_atomic(path, buf.into_inner())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng as _;
+    use rand_distr::Distribution as _;
+
+    fn stream(rate_hz: f64, q: impl Fn(f64) -> f64, sd: f64, seed: u64) -> Stream {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let noise = rand_distr::Normal::new(0.0, sd).unwrap();
+        let mut s = Stream { source: "test".into(), names: vec!["j".into()], samples: Vec::new() };
+        for i in 0..(20.0 * rate_hz) as usize {
+            let t = i as f64 / rate_hz;
+            s.samples.push((t, vec![q(t) + noise.sample(&mut rng)]));
+        }
+        s
+    }
+
+    /// Moves 1.5 s of every 2 s (a cosine ramp of 0.3 rad), still 0.5 s.
+    fn moves(t: f64) -> f64 {
+        let (k, p) = ((t / 2.0).floor(), t % 2.0);
+        let s = if p < 1.5 { 0.5 - 0.5 * (std::f64::consts::PI * p / 1.5).cos() } else { 1.0 };
+        0.3 * (k + s)
+    }
+
+    #[test]
+    fn the_noise_is_judged_where_the_joint_stands_not_where_it_moves() {
+        // white noise on a joint that moves three quarters of the time: the estimate within
+        // 25 % of the truth (the 10th percentile of block sds of 50 steps runs about 10 %
+        // low), at 500 and at 50 Hz, over 5 seeds each
+        for (rate, sd) in [(500.0, 1e-4), (500.0, 1e-5), (50.0, 1e-4)] {
+            for seed in 0..5 {
+                let s = stream(rate, moves, sd, seed);
+                let est = noise_sd(&s, 0, (rate * 0.1) as usize);
+                assert!((est / sd - 1.0).abs() < 0.25, "{rate} Hz, sd {sd}: estimated {est}");
+            }
+        }
+        // no noise at all: 0 (the moving blocks' steps vary with the ramp, the still ones not)
+        let s = stream(500.0, moves, 0.0, 0);
+        assert_eq!(noise_sd(&s, 0, 50), 0.0);
+    }
+
+    #[test]
+    fn a_noisy_still_joint_stands_still_as_its_noise_allows() {
+        // sd 1e-4 rad: ranges over 0.5 s at 500 Hz of about 6e-4, three times the 2e-4 the
+        // default tolerance allows; raised to 10 sd, each of the 10 still spans is one window
+        for seed in 0..5 {
+            let s = stream(500.0, moves, 1e-4, seed);
+            let sd = noise_sd(&s, 0, 50);
+            assert!(still_windows(&s, &[0], &[2e-4], 0.2).len() < 10);
+            let w = still_windows(&s, &[0], &[NOISE_RANGE_K * sd], 0.2);
+            assert_eq!(w.len(), 10, "seed {seed}: {w:?}");
+            // each within its still span (1.5 to 2.0 s of every 2 s), give or take the
+            // ramp's last and first 0.1 s, where it moves less than the tolerance
+            for (t0, t1) in w {
+                let p0 = t0 % 2.0;
+                assert!(p0 > 1.35 && (t1 - t0) > 0.4 && (t1 - t0) < 0.8, "{t0} {t1}");
+            }
+        }
+    }
 }

@@ -10,10 +10,18 @@ URDF's names and its finger joint. They move between the 12 clasps of example_re
 1e-6 rad of noise, and once pause 0.8 s with the gripper open (not a clasp).
 
     pip install mcap-ros2-support==0.6.0 && python3 tests/data/make_bag.py
+
+With `--noisy` it writes tests/data/noisy_robots.mcap instead: A at 500 Hz prefixed
+`robot_a/`, B at 30 Hz prefixed `kr6_`, 1e-4 rad of noise on every sample (moving or not, the
+finger included at 1e-5 m), the first 8 clasps only, 0.6 s still each, and the open pause;
+no log.
 """
 import csv
 import math
 import random
+import sys
+
+NOISY = "--noisy" in sys.argv[1:]
 
 from mcap_ros2.writer import Writer
 
@@ -34,6 +42,9 @@ uint32 nanosec
 
 rows = list(csv.reader(open("tests/data/example_readings.csv")))
 header, clasps = rows[0], [[float(v) for v in r[1:]] for r in rows[1:]]
+if NOISY:
+    clasps = clasps[:8]
+HOLD = 0.6 if NOISY else 0.8
 a_names = [h[2:] for h in header[1:] if h.startswith("a.")]
 b_names = [h[2:] for h in header[1:] if h.startswith("b.")]
 na = len(a_names)
@@ -43,8 +54,8 @@ home = [0.0] * len(clasps[0])
 plan, t, prev = [], 1.0, home
 for k, q in enumerate(clasps):
     plan.append((t, t + 1.0, prev, q, False))
-    plan.append((t + 1.0, t + 1.8, q, q, True))
-    t, prev = t + 1.8, q
+    plan.append((t + 1.0, t + 1.0 + HOLD, q, q, True))
+    t, prev = t + 1.0 + HOLD, q
     if k == 5:  # a pause with the gripper open: not a clasp
         plan.append((t, t + 0.8, q, q, False))
         t += 0.8
@@ -61,17 +72,23 @@ def state(time):
 
 random.seed(2011)
 samples = []  # (time ns, robot, names, positions)
-for robot, rate, names, off in (("a", 125, ["left_" + n for n in a_names], 0), ("b", 50, b_names + ["finger_1_joint"], na)):
+if NOISY:
+    robots = (("a", 500, ["robot_a/" + n for n in a_names], 0), ("b", 30, ["kr6_" + n for n in b_names + ["finger_1_joint"]], na))
+    sd, finger_sd = 1e-4, 1e-5
+else:
+    robots = (("a", 125, ["left_" + n for n in a_names], 0), ("b", 50, b_names + ["finger_1_joint"], na))
+    sd, finger_sd = 1e-6, 0.0
+for robot, rate, names, off in robots:
     for i in range(int(end * rate)):
         t_ns = int(round(i * 1e9 / rate)) + (0 if robot == "a" else 3_000_000)
         q, closed, still = state(t_ns * 1e-9)
-        vals = [v + (random.gauss(0, 1e-6) if still else 0.0) for v in q[off:off + (na if robot == "a" else len(b_names))]]
+        vals = [v + (random.gauss(0, sd) if still or NOISY else 0.0) for v in q[off:off + (na if robot == "a" else len(b_names))]]
         if robot == "b":
-            vals.append(0.025 if closed else 0.012)
+            vals.append((0.025 if closed else 0.012) + (random.gauss(0, finger_sd) if NOISY else 0.0))
         samples.append((t_ns, robot, names, vals))
 samples.sort(key=lambda s: (s[0], s[1]))
 
-with open("tests/data/two_robots.mcap", "wb") as f:
+with open("tests/data/noisy_robots.mcap" if NOISY else "tests/data/two_robots.mcap", "wb") as f:
     w = Writer(f)
     schema = w.register_msgdef("sensor_msgs/msg/JointState", MSGDEF)
     for t_ns, robot, names, vals in samples:
@@ -84,6 +101,9 @@ with open("tests/data/two_robots.mcap", "wb") as f:
         }
         w.write_message(f"/robot_{robot}/joint_states", schema, msg, log_time=t_ns, publish_time=t_ns)
     w.finish()
+
+if NOISY:
+    sys.exit(0)
 
 # the same samples as a log: one row per sample, the other robot's columns empty (two
 # controllers at their own rates, merged as an exporter does)
