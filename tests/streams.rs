@@ -67,6 +67,17 @@ fn a_bag_from_the_ros2_tooling_gives_its_clasps_and_the_logs_readings() {
             assert!((x - y).abs() < 1e-6, "{x} vs {y}");
         }
     }
+    // the bag folder `ros2 bag record` writes (metadata.yaml beside NAME_0.mcap) reads the same
+    let folder = dir.join("rosbag2_2026_12_21-03_00_00");
+    std::fs::create_dir_all(&folder).unwrap();
+    std::fs::write(folder.join("metadata.yaml"), "rosbag2_bagfile_information: {}\n").unwrap();
+    std::fs::copy(BAG, folder.join("rosbag2_2026_12_21-03_00_00_0.mcap")).unwrap();
+    let from_folder = dir.join("folder.csv");
+    let mut args = vec!["--bag", folder.to_str().unwrap()];
+    args.extend_from_slice(&TOPICS);
+    args.extend_from_slice(&["--gripper", "b.finger_1_joint>0.02", "--out", from_folder.to_str().unwrap()]);
+    assert!(readings(&args).status.success());
+    assert_eq!(rows(&from_folder), b);
     // without the gripper condition the still start counts as well, and the open pause
     // (right after clasp 6, at the same pose) lengthens clasp 6's window
     let mut args = vec!["--bag", BAG];
@@ -158,6 +169,26 @@ fn bad_bags_and_logs_are_exit_2_naming_the_cause() {
     let r = o(&args);
     assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
     assert!(stderr(&r).contains("cut short"), "{}", stderr(&r));
+    // other storage than MCAP, named: rosbag2's SQLite, a ROS 1 bag, a folder without MCAP
+    let db3 = dir.join("cell_0.db3");
+    std::fs::write(&db3, b"SQLite format 3\0 and so on").unwrap();
+    let ros1 = dir.join("cell.bag");
+    std::fs::write(&ros1, b"#ROSBAG V2.0\n and so on").unwrap();
+    let folder = dir.join("sqlite_bag");
+    std::fs::create_dir_all(&folder).unwrap();
+    std::fs::write(folder.join("metadata.yaml"), "rosbag2_bagfile_information: {}\n").unwrap();
+    std::fs::copy(&db3, folder.join("sqlite_bag_0.db3")).unwrap();
+    for (bag, says) in [
+        (&db3, "rosbag2's SQLite storage (.db3), not MCAP"),
+        (&ros1, "this is a ROS 1 bag"),
+        (&folder, "the bag folder holds rosbag2's SQLite storage"),
+    ] {
+        let mut args = vec!["--bag", bag.to_str().unwrap()];
+        args.extend_from_slice(&TOPICS);
+        let r = o(&args);
+        assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
+        assert!(stderr(&r).contains(says), "{}", stderr(&r));
+    }
     // time going backwards in a log
     let text = std::fs::read_to_string("tests/data/two_robots_log.csv").unwrap();
     let mut lines: Vec<String> = text.lines().map(String::from).collect();

@@ -20,7 +20,8 @@ use crate::streams::{FindSettings, GripperCondition, find_clasps, read_bag, read
   handclasp readings --log pendant.csv --time-column t --units deg --scene scenes/default.toml --out readings.csv")]
 #[command(group(clap::ArgGroup::new("source").required(true).args(["bag", "log"])))]
 pub struct ReadingsArgs {
-    /// A ROS 2 bag (MCAP) with each robot's sensor_msgs/msg/JointState topic.
+    /// A ROS 2 bag with each robot's sensor_msgs/msg/JointState topic: an MCAP file, or the
+    /// folder `ros2 bag record -s mcap` writes.
     #[arg(long, value_name = "BAG.mcap")]
     pub bag: Option<PathBuf>,
     /// A robot's topic in the bag: `a=/TOPIC` and `b=/TOPIC` (both needed with --bag).

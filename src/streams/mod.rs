@@ -548,13 +548,97 @@ fn map_names(names: &[String], map: &BTreeMap<String, String>) -> Vec<String> {
     names.iter().map(|n| map.get(n).cloned().unwrap_or_else(|| n.clone())).collect()
 }
 
+/// The MCAP files of a bag: the file itself, or in a bag folder as `ros2 bag record` writes
+/// it (`metadata.yaml` beside `NAME_0.mcap`, `NAME_1.mcap`, ... when split), in their
+/// split order. Other storage is named: rosbag2's SQLite (`.db3`) and ROS 1 bags.
+pub fn bag_files(path: &Path) -> Result<Vec<PathBuf>, StreamError> {
+    let file = |p: &Path, message: String| StreamError::File { path: p.to_path_buf(), message };
+    let sqlite = "rosbag2's SQLite storage (.db3), not MCAP: record with `ros2 bag record -s mcap`, or convert \
+                  with `ros2 bag convert`";
+    if path.is_dir() {
+        let entries = std::fs::read_dir(path).map_err(|e| file(path, format!("cannot read the folder: {e}")))?;
+        let mut mcap = Vec::new();
+        let mut db3 = false;
+        for e in entries {
+            let p = e.map_err(|e| file(path, format!("cannot read the folder: {e}")))?.path();
+            match p.extension().and_then(|x| x.to_str()) {
+                Some("mcap") => mcap.push(p),
+                Some("db3") => db3 = true,
+                _ => {}
+            }
+        }
+        if mcap.is_empty() {
+            return Err(file(
+                path,
+                if db3 { format!("the bag folder holds {sqlite}") } else { "the folder holds no .mcap file".into() },
+            ));
+        }
+        // split files end in _<index>: order by it, not by the name's text (_10 after _9)
+        let index = |p: &PathBuf| {
+            let stem = p.file_stem().and_then(|s| s.to_str()).unwrap_or("");
+            stem.rsplit_once('_').and_then(|(_, k)| k.parse::<u64>().ok())
+        };
+        mcap.sort_by(|x, y| index(x).cmp(&index(y)).then_with(|| x.cmp(y)));
+        return Ok(mcap);
+    }
+    let mut head = [0u8; 16];
+    let n = std::fs::File::open(path)
+        .and_then(|mut f| std::io::Read::read(&mut f, &mut head))
+        .map_err(|e| file(path, format!("cannot read: {e}")))?;
+    if head[..n].starts_with(b"SQLite format 3") {
+        return Err(file(path, format!("this is {sqlite}")));
+    }
+    if head[..n].starts_with(b"#ROSBAG V") {
+        return Err(file(
+            path,
+            "this is a ROS 1 bag: convert it to a ROS 2 MCAP bag (for example with the `rosbags-convert` tool)".into(),
+        ));
+    }
+    Ok(vec![path.to_path_buf()])
+}
+
 /// Reads both robots' `sensor_msgs/msg/JointState` topics from an MCAP bag (`topics`: A's,
-/// B's). Message times are the header stamps; `maps` rename joints per robot.
+/// B's), a file or a bag folder ([`bag_files`]). Message times are the header stamps; `maps`
+/// rename joints per robot.
 pub fn read_bag(
     path: &Path,
     topics: (&str, &str),
     maps: (&BTreeMap<String, String>, &BTreeMap<String, String>),
 ) -> Result<(Stream, Stream), StreamError> {
+    let files = bag_files(path)?;
+    let mut out = (
+        Stream { source: format!("{}:{}", path.display(), topics.0), ..Default::default() },
+        Stream { source: format!("{}:{}", path.display(), topics.1), ..Default::default() },
+    );
+    let mut seen: BTreeMap<String, String> = BTreeMap::new();
+    for f in &files {
+        read_mcap(f, topics, maps, &mut out, &mut seen)?;
+    }
+    for t in [topics.0, topics.1] {
+        if !seen.contains_key(t) {
+            let found: Vec<String> = seen.iter().map(|(t, s)| format!("{t} ({s})")).collect();
+            return Err(StreamError::Topic {
+                path: path.to_path_buf(),
+                topic: t.into(),
+                message: format!(
+                    "is not in the bag (it holds {})",
+                    if found.is_empty() { "no messages".into() } else { found.join(", ") }
+                ),
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// One MCAP file's messages of the two topics, appended to `out`; `seen` gathers topic ->
+/// schema name.
+fn read_mcap(
+    path: &Path,
+    topics: (&str, &str),
+    maps: (&BTreeMap<String, String>, &BTreeMap<String, String>),
+    out: &mut (Stream, Stream),
+    seen: &mut BTreeMap<String, String>,
+) -> Result<(), StreamError> {
     let file = |message: String| StreamError::File { path: path.to_path_buf(), message };
     let bytes = std::fs::read(path).map_err(|e| file(format!("cannot read: {e}")))?;
     // a recording that did not finish (a killed `ros2 bag record`, a full disk) has no closing
@@ -567,13 +651,7 @@ pub fn read_bag(
         ));
     }
     let stream = mcap::MessageStream::new(&bytes).map_err(|e| file(format!("not an MCAP file: {e}")))?;
-    let mut out = (
-        Stream { source: format!("{}:{}", path.display(), topics.0), ..Default::default() },
-        Stream { source: format!("{}:{}", path.display(), topics.1), ..Default::default() },
-    );
-    // topic -> schema name, for the message of a topic asked for that is not there; and the
-    // channels checked, so that a message costs no more than its decoding
-    let mut seen: BTreeMap<String, String> = BTreeMap::new();
+    // the channels checked, so that a message costs no more than its decoding
     let mut checked: std::collections::BTreeSet<u16> = std::collections::BTreeSet::new();
     // per topic: the last message's names, their columns in the stream, its positions
     #[derive(Default)]
@@ -619,20 +697,7 @@ pub fn read_bag(
         }
         s.push_columns(stamp_s, &buf.columns, &buf.positions)?;
     }
-    for t in [topics.0, topics.1] {
-        if !seen.contains_key(t) {
-            let found: Vec<String> = seen.iter().map(|(t, s)| format!("{t} ({s})")).collect();
-            return Err(StreamError::Topic {
-                path: path.to_path_buf(),
-                topic: t.into(),
-                message: format!(
-                    "is not in the bag (it holds {})",
-                    if found.is_empty() { "no messages".into() } else { found.join(", ") }
-                ),
-            });
-        }
-    }
-    Ok(out)
+    Ok(())
 }
 
 /// Reads a timestamped CSV log: a time column (s) and `a.<joint>` / `b.<joint>` columns (after
@@ -779,6 +844,20 @@ mod tests {
         let (k, p) = ((t / 2.0).floor(), t % 2.0);
         let s = if p < 1.5 { 0.5 - 0.5 * (std::f64::consts::PI * p / 1.5).cos() } else { 1.0 };
         0.3 * (k + s)
+    }
+
+    #[test]
+    fn a_split_bag_reads_in_its_split_order() {
+        let dir = std::env::temp_dir().join(format!("handclasp-split-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for k in [10, 2, 0, 1] {
+            std::fs::write(dir.join(format!("cell_{k}.mcap")), b"").unwrap();
+        }
+        std::fs::write(dir.join("metadata.yaml"), b"").unwrap();
+        let files = bag_files(&dir).unwrap();
+        let names: Vec<_> = files.iter().map(|p| p.file_name().unwrap().to_str().unwrap().to_string()).collect();
+        assert_eq!(names, ["cell_0.mcap", "cell_1.mcap", "cell_2.mcap", "cell_10.mcap"]);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
