@@ -9,6 +9,7 @@
 pub mod calib;
 pub mod cli;
 pub mod data;
+pub mod geometry;
 pub mod gripper;
 pub mod kinematics;
 pub mod output;

@@ -20,8 +20,13 @@ fn joint(n: &str, kind: &str, parent: &str, child: &str) -> String {
 
 fn model(text: &str, tip: Option<&str>) -> Result<RobotModel, String> {
     let robot = parse_urdf(text, Path::new("bad.urdf")).map_err(|e| e.to_string())?;
-    RobotModel::from_parts(robot, Path::new("bad.urdf"), None, &ChainSpec { base: None, tip: tip.map(String::from) })
-        .map_err(|e| e.to_string())
+    RobotModel::from_parts(
+        robot,
+        Path::new("bad.urdf"),
+        None,
+        &ChainSpec { tip: tip.map(String::from), ..Default::default() },
+    )
+    .map_err(|e| e.to_string())
 }
 
 #[test]
@@ -86,7 +91,7 @@ fn no_path_and_unknown_tip_are_named() {
         robot,
         Path::new("bad.urdf"),
         None,
-        &ChainSpec { base: Some("c".into()), tip: Some("b".into()) },
+        &ChainSpec { base: Some("c".into()), tip: Some("b".into()), ..Default::default() },
     )
     .unwrap_err()
     .to_string();

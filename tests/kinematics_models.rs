@@ -11,7 +11,7 @@ use rand::Rng;
 use crate::common::rng;
 
 pub fn load(arm: &str, tool: Option<&str>, base: Option<&str>, tip: Option<&str>) -> RobotModel {
-    let spec = ChainSpec { base: base.map(String::from), tip: tip.map(String::from) };
+    let spec = ChainSpec { base: base.map(String::from), tip: tip.map(String::from), ..Default::default() };
     RobotModel::load(Path::new(arm), tool.map(Path::new), &spec).unwrap_or_else(|e| panic!("{arm}: {e}"))
 }
 

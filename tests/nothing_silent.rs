@@ -404,26 +404,30 @@ fn the_seated_stroke_follows_the_probe_and_gripper_geometry() {
     let load = |arm: &str, tool: &Path| RobotModel::load(Path::new(arm), Some(tool), &ChainSpec::default()).unwrap();
     let a = load("robots/ur5e.urdf", Path::new("robots/probe.urdf"));
     let b = load("robots/kr6r900sixx.urdf", Path::new("robots/gripper.urdf"));
-    let s = handclasp::plan::seated_stroke_m(&a, &b).unwrap();
+    let s = handclasp::plan::seated_stroke_m(&a, &b, &Default::default()).unwrap();
     // the gripper's comment: at 0.025 m the grooves touch the centred 30 mm ball
     assert!((s - 0.025).abs() < 1e-6, "{s}");
     // a 36 mm ball seats shallower: the 45 degree walls stand sqrt 2 times the radius change back
     let dir = scratch("probe");
     let text = std::fs::read_to_string("robots/probe.urdf").unwrap().replace("radius=\"0.015\"", "radius=\"0.018\"");
     let large = write(&dir, "probe_36.urdf", &text);
-    let s36 = handclasp::plan::seated_stroke_m(&load("robots/ur5e.urdf", &large), &b).unwrap();
+    let s36 = handclasp::plan::seated_stroke_m(&load("robots/ur5e.urdf", &large), &b, &Default::default()).unwrap();
     assert!((s36 - (0.025 - 0.003 * std::f64::consts::SQRT_2)).abs() < 1e-6, "{s36}");
     // a 24 mm ball would seat 4.2 mm deeper, but finger 2's mouth-side wall meets the probe's
     // stem first (at 28.1 mm, where the simulated fingers stop too): it cannot be seated, and a
     // run once read such clasps as "0 failed", 4.1 mm off
     let text = std::fs::read_to_string("robots/probe.urdf").unwrap().replace("radius=\"0.015\"", "radius=\"0.012\"");
     let small = write(&dir, "probe_24.urdf", &text);
-    let e = handclasp::plan::seated_stroke_m(&load("robots/ur5e.urdf", &small), &b).unwrap_err().to_string();
+    let e = handclasp::plan::seated_stroke_m(&load("robots/ur5e.urdf", &small), &b, &Default::default())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("finger_2") && e.contains("stem") && e.contains("cannot seat"), "{e}");
     // a 4 mm ball the grooves cannot hold (at 6 mm the fingers would meet it at their limit)
     let text = std::fs::read_to_string("robots/probe.urdf").unwrap().replace("radius=\"0.015\"", "radius=\"0.002\"");
     let tiny = write(&dir, "probe_4.urdf", &text);
-    let e = handclasp::plan::seated_stroke_m(&load("robots/ur5e.urdf", &tiny), &b).unwrap_err().to_string();
+    let e = handclasp::plan::seated_stroke_m(&load("robots/ur5e.urdf", &tiny), &b, &Default::default())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("too small"), "{e}");
     // a scene that states another stroke than the geometry is refused, naming the key
     let p = edited("stroke.toml", "seated_stroke_m = 0.025", "seated_stroke_m = 0.03");

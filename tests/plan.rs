@@ -56,8 +56,8 @@ fn plan_at_the_clasp_the_tools_are_as_far_apart_as_the_gripper_is_drawn() {
     let (a, b) = models(&s);
     let d = designed(&s, &a, &b, 6, 300);
     let g = CellGeometry::new(
-        RobotGeometry::new("A", &a).unwrap(),
-        RobotGeometry::new("B", &b).unwrap(),
+        RobotGeometry::new("A", &a, &Default::default(), Default::default()).unwrap(),
+        RobotGeometry::new("B", &b, &Default::default(), Default::default()).unwrap(),
         s.nominal_base_a_from_base_b,
         s.controller.finger_open_m,
     );
@@ -81,8 +81,8 @@ fn plan_overlapping_robots_have_no_clearance() {
     let s = scene(&[]);
     let (a, b) = models(&s);
     let g = CellGeometry::new(
-        RobotGeometry::new("A", &a).unwrap(),
-        RobotGeometry::new("B", &b).unwrap(),
+        RobotGeometry::new("A", &a, &Default::default(), Default::default()).unwrap(),
+        RobotGeometry::new("B", &b, &Default::default(), Default::default()).unwrap(),
         Isometry3::identity(),
         0.012,
     );
@@ -91,7 +91,12 @@ fn plan_overlapping_robots_have_no_clearance() {
     assert!(!c.keeps(0.0));
     // and 1 m apart along y, nothing nearer than the horizon is reported wrongly
     let apart = Isometry3::translation(0.0, 3.0, 0.0);
-    let g = CellGeometry::new(RobotGeometry::new("A", &a).unwrap(), RobotGeometry::new("B", &b).unwrap(), apart, 0.012);
+    let g = CellGeometry::new(
+        RobotGeometry::new("A", &a, &Default::default(), Default::default()).unwrap(),
+        RobotGeometry::new("B", &b, &Default::default(), Default::default()).unwrap(),
+        apart,
+        0.012,
+    );
     let c = g.clearance(&s.a.home, &s.b.home, 0.5);
     assert_eq!(c.distance_m, 0.5, "{c:?}");
 }

@@ -17,7 +17,8 @@ fn check(arm: &str, tool: &str, links: &[&str], seed: u64) {
     let model = RobotModel::load(Path::new(arm), Some(Path::new(tool)), &ChainSpec::default()).unwrap();
     let world_from_base = Isometry3::new(Vector3::new(1.2, 0.3, 0.05), Vector3::new(0.02, -0.03, 2.5));
     let mut world = PhysicsWorld::default();
-    let sim = SimArm::insert(&mut world, &model, world_from_base, "A").unwrap();
+    let shapes = handclasp::geometry::collision_shapes(&model, &Default::default(), Default::default()).unwrap();
+    let sim = SimArm::insert(&mut world, &model, world_from_base, "A", &shapes).unwrap();
     let mut rng = rng(seed);
     for case in 0..100 {
         // random values of every movable joint (chain and fingers)

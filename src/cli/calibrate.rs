@@ -71,6 +71,9 @@ pub struct CalibrateArgs {
     /// Robot A's tip link (default: the tool's TCP, else the arm's one moving leaf).
     #[arg(long, value_name = "LINK")]
     pub tip_a: Option<String>,
+    /// Robot A's link the tool is mounted on (default: `tool0`, else the one moving leaf).
+    #[arg(long, value_name = "LINK")]
+    pub flange_a: Option<String>,
     /// Robot B's arm URDF (with --readings).
     #[arg(long, value_name = "URDF")]
     pub robot_b: Option<PathBuf>,
@@ -83,6 +86,9 @@ pub struct CalibrateArgs {
     /// Robot B's tip link (default: the tool's TCP, else the arm's one moving leaf).
     #[arg(long, value_name = "LINK")]
     pub tip_b: Option<String>,
+    /// Robot B's link the tool is mounted on (default: `tool0`, else the one moving leaf).
+    #[arg(long, value_name = "LINK")]
+    pub flange_b: Option<String>,
     /// Units of the joint readings: rad (rad and m, the default) or deg (deg and mm, as a pendant shows them).
     #[arg(long, value_enum, default_value_t = UnitsArg::Rad)]
     pub units: UnitsArg,
@@ -243,27 +249,38 @@ impl CalibrateArgs {
 
 /// Loads robot A and B from their flags (or from the scene's robots).
 pub(crate) fn load_pair(args: &CalibrateArgs) -> anyhow::Result<(RobotModel, RobotModel)> {
-    let from_scene = match &args.scene {
-        Some(path) => {
-            let scene = crate::scene::load_scene(path, &[])?;
-            Some([(scene.a.arm, scene.a.tool), (scene.b.arm, scene.b.tool)])
-        }
-        None => None,
-    };
-    let load =
-        |arm: &Option<PathBuf>, tool: &Option<PathBuf>, base: &Option<String>, tip: &Option<String>, k: usize| {
-            let who = ["a", "b"][k];
-            let (arm, tool) = match &from_scene {
-                Some(robots) => (Some(robots[k].0.clone()), Some(robots[k].1.clone())),
-                None => (arm.clone(), tool.clone()),
+    // a scene's robots with its links and mount; the flags name links over them
+    if let Some(path) = &args.scene {
+        let scene = crate::scene::load_scene(path, &[])?;
+        let load =
+            |r: &crate::scene::RobotSpec, base: &Option<String>, tip: &Option<String>, flange: &Option<String>| {
+                let spec = ChainSpec {
+                    base: base.clone().or_else(|| r.chain.base.clone()),
+                    tip: tip.clone().or_else(|| r.chain.tip.clone()),
+                    flange: flange.clone().or_else(|| r.chain.flange.clone()),
+                    tool_mount: r.chain.tool_mount,
+                };
+                RobotModel::load(&r.arm, Some(&r.tool), &spec)
             };
-            let arm = arm.with_context(|| format!("--readings needs --robot-{who} (or --scene)"))?;
-            let spec = ChainSpec { base: base.clone(), tip: tip.clone() };
-            RobotModel::load(&arm, tool.as_deref(), &spec).with_context(|| format!("robot {}", who.to_uppercase()))
-        };
+        return Ok((
+            load(&scene.a, &args.base_a, &args.tip_a, &args.flange_a).context("robot A")?,
+            load(&scene.b, &args.base_b, &args.tip_b, &args.flange_b).context("robot B")?,
+        ));
+    }
+    let load = |arm: &Option<PathBuf>,
+                tool: &Option<PathBuf>,
+                base: &Option<String>,
+                tip: &Option<String>,
+                flange: &Option<String>,
+                k: usize| {
+        let who = ["a", "b"][k];
+        let arm = arm.clone().with_context(|| format!("--readings needs --robot-{who} (or --scene)"))?;
+        let spec = ChainSpec { base: base.clone(), tip: tip.clone(), flange: flange.clone(), tool_mount: None };
+        RobotModel::load(&arm, tool.as_deref(), &spec).with_context(|| format!("robot {}", who.to_uppercase()))
+    };
     Ok((
-        load(&args.robot_a, &args.tool_a, &args.base_a, &args.tip_a, 0)?,
-        load(&args.robot_b, &args.tool_b, &args.base_b, &args.tip_b, 1)?,
+        load(&args.robot_a, &args.tool_a, &args.base_a, &args.tip_a, &args.flange_a, 0)?,
+        load(&args.robot_b, &args.tool_b, &args.base_b, &args.tip_b, &args.flange_b, 1)?,
     ))
 }
 

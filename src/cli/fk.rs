@@ -28,6 +28,9 @@ pub struct FkArgs {
     /// Tip link (default: the tool's TCP, else the arm's one moving leaf).
     #[arg(long, value_name = "LINK")]
     pub tip: Option<String>,
+    /// The arm's link the tool is mounted on (default: `tool0`, else the arm's one moving leaf).
+    #[arg(long, value_name = "LINK")]
+    pub flange: Option<String>,
     /// Joint values, comma-separated, in chain order (rad and m; see --deg).
     #[arg(long, value_name = "q1,q2,...", allow_hyphen_values = true)]
     pub q: String,
@@ -49,7 +52,8 @@ struct FkJson {
 }
 
 pub(crate) fn run(args: &FkArgs) -> anyhow::Result<ExitCode> {
-    let spec = ChainSpec { base: args.base.clone(), tip: args.tip.clone() };
+    let spec =
+        ChainSpec { base: args.base.clone(), tip: args.tip.clone(), flange: args.flange.clone(), tool_mount: None };
     let model = RobotModel::load(&args.urdf, args.tool.as_deref(), &spec)?;
     let chain = &model.chain;
     let mut q = Vec::new();

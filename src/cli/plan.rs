@@ -10,7 +10,7 @@ use serde::Serialize;
 
 use crate::calib::ParamSet;
 use crate::data::read_readings;
-use crate::kinematics::{ChainSpec, RobotModel};
+use crate::kinematics::RobotModel;
 use crate::plan::{Criterion, Design, DesignSettings, PoolStats, Sigma, design_clasps};
 use crate::scene::{ClaspChoice, ClaspTargets, load_scene};
 
@@ -182,7 +182,7 @@ pub(crate) fn run(args: &PlanArgs) -> anyhow::Result<ExitCode> {
         settings.identify = set;
     }
     settings.until = until;
-    let load = |spec: &crate::scene::RobotSpec| RobotModel::load(&spec.arm, Some(&spec.tool), &ChainSpec::default());
+    let load = |spec: &crate::scene::RobotSpec| spec.model();
     let a = load(&scene.a)?;
     let b = load(&scene.b)?;
     let made: Vec<(Vec<f64>, Vec<f64>)> = match &args.after {

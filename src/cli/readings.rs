@@ -75,22 +75,16 @@ pub struct ReadingsArgs {
 }
 
 fn models(args: &ReadingsArgs) -> anyhow::Result<(RobotModel, RobotModel)> {
-    let (a, ta, b, tb) = match &args.scene {
-        Some(p) => {
-            let s = crate::scene::load_scene(p, &[])?;
-            (s.a.arm, Some(s.a.tool), s.b.arm, Some(s.b.tool))
-        }
-        None => (
-            args.robot_a.clone().context("give --scene or --robot-a and --robot-b")?,
-            args.tool_a.clone(),
-            args.robot_b.clone().context("give --scene or --robot-a and --robot-b")?,
-            args.tool_b.clone(),
-        ),
-    };
+    if let Some(p) = &args.scene {
+        let s = crate::scene::load_scene(p, &[])?;
+        return Ok((s.a.model().context("robot A")?, s.b.model().context("robot B")?));
+    }
+    let a = args.robot_a.clone().context("give --scene or --robot-a and --robot-b")?;
+    let b = args.robot_b.clone().context("give --scene or --robot-a and --robot-b")?;
     let load = |arm: &PathBuf, tool: &Option<PathBuf>, who: &str| {
         RobotModel::load(arm, tool.as_deref(), &ChainSpec::default()).with_context(|| format!("robot {who}"))
     };
-    Ok((load(&a, &ta, "A")?, load(&b, &tb, "B")?))
+    Ok((load(&a, &args.tool_a, "A")?, load(&b, &args.tool_b, "B")?))
 }
 
 pub(crate) fn run(args: &ReadingsArgs) -> anyhow::Result<ExitCode> {

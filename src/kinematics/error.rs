@@ -110,6 +110,19 @@ pub enum KinematicsError {
         /// Why.
         why: String,
     },
+    /// The flange the tool goes on cannot be chosen without help.
+    #[error(
+        "{}: cannot choose the link the tool is mounted on: the arm `{robot}` has no `tool0` and not exactly one moving leaf; name it with the scene's `flange_link` or --flange-a / --flange-b (candidates: {candidates})",
+        arm.display()
+    )]
+    AmbiguousFlange {
+        /// Robot name.
+        robot: String,
+        /// The arm's URDF.
+        arm: std::path::PathBuf,
+        /// Candidate links.
+        candidates: String,
+    },
     /// The tip cannot be chosen without help.
     #[error("{robot}: cannot choose the tip link: {why}; name it with --tip (candidates: {candidates})")]
     AmbiguousTip {

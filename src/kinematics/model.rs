@@ -35,12 +35,17 @@ pub struct RobotModel {
 }
 
 /// Which frames to use.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct ChainSpec {
     /// Base link (default: the arm's root).
     pub base: Option<String>,
     /// Tip link (default: the tool's TCP, else the arm's movable leaf).
     pub tip: Option<String>,
+    /// The arm's link the tool is mounted on (default: `tool0` where the arm has one, else its
+    /// one moving leaf).
+    pub flange: Option<String>,
+    /// The tool's root in the flange frame (default: identity).
+    pub tool_mount: Option<nalgebra::Isometry3<f64>>,
 }
 
 const JOINT_TYPES: [&str; 7] = ["revolute", "continuous", "prismatic", "fixed", "floating", "planar", "spherical"];
@@ -93,8 +98,33 @@ pub fn read_urdf(path: &Path) -> Result<Robot, KinematicsError> {
     parse_urdf(&text, path)
 }
 
+/// Whether URDF text is an unexpanded xacro file: a `<xacro:...>` element, or a `${...}` or
+/// `$(...)` substitution, outside comments.
+fn is_xacro(text: &str) -> bool {
+    let mut rest = text;
+    let mut outside = String::with_capacity(text.len());
+    while let Some(start) = rest.find("<!--") {
+        outside.push_str(&rest[..start]);
+        rest = rest[start..].find("-->").map_or("", |end| &rest[start + end + 3..]);
+    }
+    outside.push_str(rest);
+    outside.contains("<xacro:") || outside.contains("${") || outside.contains("$(")
+}
+
 /// Parses URDF text; `path` labels messages.
 pub fn parse_urdf(text: &str, path: &Path) -> Result<Robot, KinematicsError> {
+    // a xacro file, whatever its name: its elements, `${...}` and `$(...)` outside comments
+    // are not URDF (an expanded file keeps the namespace declaration, which is harmless)
+    if is_xacro(text) {
+        return Err(KinematicsError::Parse {
+            path: path.to_path_buf(),
+            message: format!(
+                "this is a xacro file, not URDF: expand it first (`xacro {0} > robot.urdf`, or in ROS 2 \
+                 `ros2 run xacro xacro {0} -o robot.urdf`, with the arguments your launch file gives)",
+                path.display()
+            ),
+        });
+    }
     scan_joint_types(text, path)?;
     let robot = urdf_rs::read_from_string(text)
         .map_err(|e| KinematicsError::Parse { path: path.to_path_buf(), message: e.to_string() })?;
@@ -144,15 +174,18 @@ fn single_root(robot: &Robot, path: &Path) -> Result<String, KinematicsError> {
     }
 }
 
-/// Attaches `tool` to `arm` at `flange` (default `tool0`, else the arm's movable leaf).
+/// Attaches `tool` to `arm` at `flange` (default `tool0`, else the arm's movable leaf), its
+/// root at `mount` in the flange frame (default: on the flange).
 pub fn attach_tool(
     arm: &Robot,
     arm_path: &Path,
     tool: &Robot,
     tool_path: &Path,
     flange: Option<&str>,
+    mount: Option<&nalgebra::Isometry3<f64>>,
 ) -> Result<(Robot, String, String), KinematicsError> {
     let tool_root = single_root(tool, tool_path)?;
+    let mount_pose = mount;
     let flange = match flange {
         Some(f) => f.to_string(),
         None if arm.links.iter().any(|l| l.name == "tool0") => "tool0".to_string(),
@@ -163,9 +196,9 @@ pub fn attach_tool(
             match moving.as_slice() {
                 [one] => one.clone(),
                 _ => {
-                    return Err(KinematicsError::AmbiguousTip {
+                    return Err(KinematicsError::AmbiguousFlange {
                         robot: arm.name.clone(),
-                        why: "the arm has no `tool0` and not exactly one moving leaf to attach the tool to".into(),
+                        arm: arm_path.into(),
                         candidates: moving.join(", "),
                     });
                 }
@@ -203,10 +236,18 @@ pub fn attach_tool(
         }
         robot.joints.push(j.clone());
     }
+    let origin = match mount_pose {
+        None => urdf_rs::Pose::default(),
+        Some(x) => {
+            let t = x.translation.vector;
+            let (r, p, y) = x.rotation.euler_angles();
+            urdf_rs::Pose { xyz: urdf_rs::Vec3([t.x, t.y, t.z]), rpy: urdf_rs::Vec3([r, p, y]) }
+        }
+    };
     robot.joints.push(urdf_rs::Joint {
         name: mount,
         joint_type: JointType::Fixed,
-        origin: urdf_rs::Pose::default(),
+        origin,
         parent: urdf_rs::LinkName { link: flange.clone() },
         child: urdf_rs::LinkName { link: tool_root.clone() },
         axis: urdf_rs::Axis::default(),
@@ -238,7 +279,8 @@ impl RobotModel {
         let arm_root = single_root(&arm, arm_path)?;
         let (robot, flange, tool_root, tool_mass_kg) = match &tool {
             Some((t, p)) => {
-                let (robot, flange, tool_root) = attach_tool(&arm, arm_path, t, p, None)?;
+                let (robot, flange, tool_root) =
+                    attach_tool(&arm, arm_path, t, p, spec.flange.as_deref(), spec.tool_mount.as_ref())?;
                 let mass = t.links.iter().map(|l| l.inertial.mass.value).sum();
                 (robot, Some(flange), Some(tool_root), mass)
             }

@@ -8,10 +8,10 @@
 use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
 use parry3d::math::{Pose, Rotation, Vector};
 use parry3d::shape::SharedShape;
-use urdf_rs::Geometry;
 
 use super::PlanError;
-use crate::kinematics::{Chain, JointKind, RobotModel, origin_isometry};
+use crate::geometry::{Collision, PackagePaths, collision_shapes};
+use crate::kinematics::{Chain, JointKind, RobotModel};
 
 /// One collision shape of a link.
 struct Shape {
@@ -30,7 +30,10 @@ struct Link {
     tool: bool,
     /// True for a finger (a link behind one of the tool's prismatic joints).
     finger: bool,
-    chain: Chain,
+    /// The chain from the base to the link; `None` for a link above the base (a UR's
+    /// `base_link` under its `base`), fixed at `fixed` in the base frame.
+    chain: Option<Chain>,
+    fixed: Isometry3<f64>,
     /// For each joint of `chain`: its index in the robot's main chain, or `None` (a finger).
     arm_index: Vec<Option<usize>>,
     shapes: Vec<Shape>,
@@ -53,73 +56,50 @@ fn glam_pose(x: &Isometry3<f64>) -> Pose {
 }
 
 impl RobotGeometry {
-    /// The collision shapes of `model` (arm and tool) in its base frame. A mesh is refused:
-    /// the planner's checks cover what the testbed simulates (boxes, cylinders, capsules,
-    /// spheres).
-    pub fn new(label: &str, model: &RobotModel) -> Result<RobotGeometry, PlanError> {
-        // the tool: the links the flange carries
-        let is_tool = |link: &str| {
-            model.flange.as_deref().is_some_and(|f| f != link && Chain::new(&model.robot, f, link).is_ok())
-        };
-        let mut links = Vec::new();
-        for l in &model.robot.links {
-            if l.collision.is_empty() {
-                continue;
+    /// The collision shapes of `model` (arm and tool) in its base frame, as the testbed
+    /// simulates them ([`crate::geometry::collision_shapes`]: primitives, and a mesh's convex
+    /// hull).
+    pub fn new(
+        label: &str,
+        model: &RobotModel,
+        packages: &PackagePaths,
+        collision: Collision,
+    ) -> Result<RobotGeometry, PlanError> {
+        let all = collision_shapes(model, packages, collision)
+            .map_err(|source| PlanError::Shapes { robot: label.into(), source })?;
+        let mut links: Vec<Link> = Vec::new();
+        for s in all {
+            if links.last().is_none_or(|l| l.name != s.link) {
+                let bad = |message: String| PlanError::Geometry { robot: label.into(), link: s.link.clone(), message };
+                let (chain, fixed) = match Chain::new(&model.robot, model.chain.base(), &s.link) {
+                    Ok(c) => (Some(c), Isometry3::identity()),
+                    // above the base, through fixed joints only
+                    Err(e) => match Chain::new(&model.robot, &s.link, model.chain.base()) {
+                        Ok(up) if up.dof() == 0 => (None, up.base_from_tip(&[]).inverse()),
+                        _ => return Err(bad(e.to_string())),
+                    },
+                };
+                let joints = chain.as_ref().map_or(&[][..], |c| c.joints());
+                let arm_index: Vec<Option<usize>> =
+                    joints.iter().map(|j| model.chain.joints().iter().position(|a| a.name == j.name)).collect();
+                let finger = joints.iter().zip(&arm_index).any(|(j, i)| i.is_none() && j.kind == JointKind::Prismatic);
+                links.push(Link {
+                    name: s.link.clone(),
+                    tool: s.tool,
+                    finger,
+                    chain,
+                    fixed,
+                    arm_index,
+                    shapes: Vec::new(),
+                });
             }
-            let bad = |message: String| PlanError::Geometry { robot: label.into(), link: l.name.clone(), message };
-            let chain = Chain::new(&model.robot, model.chain.base(), &l.name).map_err(|e| bad(e.to_string()))?;
-            let arm_index: Vec<Option<usize>> =
-                chain.joints().iter().map(|j| model.chain.joints().iter().position(|a| a.name == j.name)).collect();
-            let finger =
-                chain.joints().iter().zip(&arm_index).any(|(j, i)| i.is_none() && j.kind == JointKind::Prismatic);
-            let mut shapes = Vec::new();
-            for (k, c) in l.collision.iter().enumerate() {
-                let origin = origin_isometry(c.origin.xyz.0, c.origin.rpy.0);
-                let positive = |v: f64, what: &str| {
-                    if v.is_finite() && v > 0.0 {
-                        Ok(v)
-                    } else {
-                        Err(bad(format!("collision {k}: {what} {v} is not a positive length")))
-                    }
-                };
-                let (shape, turn, radius) = match &c.geometry {
-                    Geometry::Box { size } => {
-                        let h = [
-                            positive(size[0], "box size")? / 2.0,
-                            positive(size[1], "box size")? / 2.0,
-                            positive(size[2], "box size")? / 2.0,
-                        ];
-                        let r = (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt();
-                        (SharedShape::cuboid(h[0] as f32, h[1] as f32, h[2] as f32), None, r)
-                    }
-                    Geometry::Cylinder { radius, length } => {
-                        let (r, h) =
-                            (positive(*radius, "cylinder radius")?, positive(*length, "cylinder length")? / 2.0);
-                        // parry's cylinder runs along y, the URDF's along z
-                        let turn = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2);
-                        (SharedShape::cylinder(h as f32, r as f32), Some(turn), (r * r + h * h).sqrt())
-                    }
-                    Geometry::Capsule { radius, length } => {
-                        let (r, h) = (positive(*radius, "capsule radius")?, positive(*length, "capsule length")? / 2.0);
-                        (SharedShape::capsule_z(h as f32, r as f32), None, r + h)
-                    }
-                    Geometry::Sphere { radius } => {
-                        let r = positive(*radius, "sphere radius")?;
-                        (SharedShape::ball(r as f32), None, r)
-                    }
-                    Geometry::Mesh { filename, .. } => {
-                        return Err(bad(format!(
-                            "collision {k} is a mesh (`{filename}`): the planner checks boxes, cylinders, capsules and spheres, as the testbed simulates"
-                        )));
-                    }
-                };
-                let link_from_shape = match turn {
-                    Some(t) => origin * Isometry3::from_parts(nalgebra::Translation3::identity(), t),
-                    None => origin,
-                };
-                shapes.push(Shape { link_from_shape, shape, centre: Point3::from(origin.translation.vector), radius });
-            }
-            links.push(Link { name: l.name.clone(), tool: is_tool(&l.name), finger, chain, arm_index, shapes });
+            let link = links.last_mut().expect("pushed above");
+            link.shapes.push(Shape {
+                link_from_shape: s.link_from_shape,
+                shape: s.shape,
+                centre: s.bound.0,
+                radius: s.bound.1,
+            });
         }
         Ok(RobotGeometry { label: label.into(), links, dof: model.chain.dof() })
     }
@@ -132,7 +112,7 @@ impl RobotGeometry {
             .iter()
             .map(|l| {
                 let sub: Vec<f64> = l.arm_index.iter().map(|i| i.map_or(finger, |i| q[i])).collect();
-                l.chain.base_from_tip(&sub)
+                l.chain.as_ref().map_or(l.fixed, |c| c.base_from_tip(&sub))
             })
             .collect()
     }
@@ -270,8 +250,9 @@ pub const SEATED_STROKE_TOLERANCE_M: f64 = 0.25e-3;
 /// Errors name the robot: a probe without a sphere collision at its TCP, a gripper without
 /// fingers, a finger that closes to its limit without touching the ball (the ball is too small
 /// for the grooves) or touches it already fully open (too large).
-pub fn seated_stroke_m(probe: &RobotModel, gripper: &RobotModel) -> Result<f64, PlanError> {
-    let geometry = |label: &str, m: &RobotModel| RobotGeometry::new(label, m);
+pub fn seated_stroke_m(probe: &RobotModel, gripper: &RobotModel, packages: &PackagePaths) -> Result<f64, PlanError> {
+    // the tools' shapes only: the arms' play no part in the seat
+    let geometry = |label: &str, m: &RobotModel| RobotGeometry::new(label, m, packages, Collision::None);
     let (pa, gb) = (geometry("A", probe)?, geometry("B", gripper)?);
     let bad = |robot: &str, link: &str, message: String| PlanError::Geometry {
         robot: robot.into(),
@@ -318,7 +299,8 @@ pub fn seated_stroke_m(probe: &RobotModel, gripper: &RobotModel) -> Result<f64, 
         if !l.finger {
             continue;
         }
-        let joint = l.chain.joints().iter().zip(&l.arm_index).find(|(_, i)| i.is_none()).map(|(j, _)| j);
+        let joint =
+            l.chain.iter().flat_map(|c| c.joints()).zip(&l.arm_index).find(|(_, i)| i.is_none()).map(|(j, _)| j);
         let Some(joint) = joint else { continue };
         let (lower, upper) = (joint.lower, joint.upper);
         // the gap to the ball alone (`ball_only`) or to any shape of the probe

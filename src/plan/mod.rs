@@ -38,6 +38,14 @@ pub enum PlanError {
     /// The scene asks for what cannot be planned (the error names the field).
     #[error(transparent)]
     Scene(#[from] SceneError),
+    /// A robot's collision shapes cannot be loaded.
+    #[error("robot {robot}: {source}")]
+    Shapes {
+        /// Robot label.
+        robot: String,
+        /// The shape, and why.
+        source: crate::geometry::GeometryError,
+    },
     /// A robot's collision geometry cannot be checked.
     #[error("robot {robot}: link `{link}`: {message}")]
     Geometry {
@@ -566,8 +574,8 @@ pub fn design_clasps(
             .map_err(|e| PlanError::Made(format!("clasp {}: {e}", i + 1)))?;
     }
     let geometry = CellGeometry::new(
-        RobotGeometry::new("A", a)?,
-        RobotGeometry::new("B", b)?,
+        RobotGeometry::new("A", a, &scene.packages, scene.a.collision)?,
+        RobotGeometry::new("B", b, &scene.packages, scene.b.collision)?,
         scene.nominal_base_a_from_base_b,
         scene.controller.finger_open_m,
     );

@@ -33,6 +33,9 @@ pub type MethodOutcome = Result<(Calibration, TruthError), String>;
 
 /// What a run produced.
 pub struct RunResult {
+    /// What the reports say of the robots' collision geometry (meshes as hulls, an arm without
+    /// collisions).
+    pub geometry_notes: Vec<String>,
     /// The simulation.
     pub sim: SimRun,
     /// The joint readings, in the real-robot format.
@@ -289,6 +292,7 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
     let made: Vec<(Vec<f64>, Vec<f64>)> = sim.records.iter().map(|r| (r.q_a.clone(), r.q_b.clone())).collect();
     let predicted = crate::plan::predict(&cell.a.nominal, &cell.b.nominal, scene, &made);
     Ok(RunResult {
+        geometry_notes: [&cell.a.geometry_note, &cell.b.geometry_note].into_iter().flatten().cloned().collect(),
         sim,
         readings,
         joints,

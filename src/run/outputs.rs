@@ -79,6 +79,9 @@ pub fn run_json(scene: &Scene, r: &RunResult) -> Value {
     if let Value::Object(o) = &mut doc {
         o.insert("scene".into(), json!(scene.name));
         o.insert("seed".into(), json!(scene.seed));
+        if !r.geometry_notes.is_empty() {
+            o.insert("geometry".into(), json!(r.geometry_notes));
+        }
         o.insert("truth".into(), json!({ "base_a_from_base_b": TransformJson::from(&r.truth) }));
         o.insert("nominal_base_a_from_base_b".into(), json!(TransformJson::from(&scene.nominal_base_a_from_base_b)));
         o.insert(
@@ -164,6 +167,9 @@ pub fn write_outputs(dir: &Path, scene: &Scene, r: &RunResult) -> Result<(), Out
 /// The short terminal report of a run.
 pub fn run_report(scene: &Scene, r: &RunResult) -> String {
     let mut s = String::new();
+    for n in &r.geometry_notes {
+        let _ = writeln!(s, "{n}");
+    }
     let _ = writeln!(
         s,
         "scene {} (seed {}): {} clasps, {} failed",

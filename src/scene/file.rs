@@ -31,6 +31,21 @@ pub struct RobotFile {
     /// Link-length errors (mm) of the true robot: each joint origin lengthened by this.
     #[serde(default)]
     pub link_length_errors_mm: Option<Vec<f64>>,
+    /// `"urdf"` (default: the URDF's collision shapes, meshes as convex hulls) or `"none"`
+    /// (no collision shapes on the arm's links; the tool keeps its own; said in every report).
+    #[serde(default)]
+    pub collision: Option<crate::geometry::Collision>,
+    /// The chain's base link, the controller's base frame (default: the URDF root; a UR's is
+    /// `base`).
+    #[serde(default)]
+    pub base_link: Option<String>,
+    /// The arm's link the tool is mounted on (default: `tool0`, else the arm's one moving
+    /// leaf).
+    #[serde(default)]
+    pub flange_link: Option<String>,
+    /// The tool's root in the flange frame (default: identity).
+    #[serde(default)]
+    pub tool_mount: Option<PoseFile>,
 }
 
 /// Both robots.
@@ -392,6 +407,10 @@ pub struct SceneFile {
     pub name: String,
     /// Seed of every random choice.
     pub seed: u64,
+    /// Folders where `package://` mesh URIs are looked for (relative to the scene file),
+    /// before `AMENT_PREFIX_PATH` and `ROS_PACKAGE_PATH`.
+    #[serde(default)]
+    pub package_paths: Vec<String>,
     /// Calibration method for the verdict (all four are reported).
     #[serde(default)]
     pub method: Option<String>,

@@ -43,6 +43,17 @@ pub struct RobotSpec {
     pub zero_offsets_rad: Vec<f64>,
     /// Lengthening of each joint origin of the true robot (m).
     pub link_length_errors_m: Vec<f64>,
+    /// Whether the arm's links collide.
+    pub collision: crate::geometry::Collision,
+    /// The chain's base link, the tool's flange and mount (`tip` stays the tool's TCP).
+    pub chain: crate::kinematics::ChainSpec,
+}
+
+impl RobotSpec {
+    /// The nominal model: arm and tool as the scene names them.
+    pub fn model(&self) -> Result<crate::kinematics::RobotModel, crate::kinematics::KinematicsError> {
+        crate::kinematics::RobotModel::load(&self.arm, Some(&self.tool), &self.chain)
+    }
 }
 
 /// Where the clasps happen.
@@ -298,6 +309,8 @@ pub struct Scene {
     pub name: String,
     /// Seed.
     pub seed: u64,
+    /// Where `package://` mesh URIs are found.
+    pub packages: crate::geometry::PackagePaths,
     /// Verdict method.
     pub method: Method,
     /// Robot A (probe).
@@ -578,8 +591,31 @@ impl Checker<'_> {
         self.finite(&f("home_rad"), &r.home_rad)?;
         let (arm, tool) = (self.file(&f("arm"), &r.arm)?, self.file(&f("tool"), &r.tool)?);
         // the chain the testbed builds: its joint count and limits judge the joint lists
-        let model = crate::kinematics::RobotModel::load(&arm, Some(&tool), &Default::default())
-            .map_err(|e| self.err(&f("arm"), e.to_string()))?;
+        let chain = crate::kinematics::ChainSpec {
+            base: r.base_link.clone(),
+            tip: None,
+            flange: r.flange_link.clone(),
+            tool_mount: r.tool_mount.as_ref().map(pose),
+        };
+        if let Some(m) = &r.tool_mount {
+            self.finite(&f("tool_mount"), &[m.xyz_m, m.rpy_deg].concat())?;
+        }
+        let model = crate::kinematics::RobotModel::load(&arm, Some(&tool), &chain).map_err(|e| {
+            let key = match &e {
+                crate::kinematics::KinematicsError::UnknownLink { link, .. }
+                    if r.flange_link.as_deref() == Some(link.as_str()) =>
+                {
+                    "flange_link"
+                }
+                crate::kinematics::KinematicsError::UnknownLink { link, .. }
+                    if r.base_link.as_deref() == Some(link.as_str()) =>
+                {
+                    "base_link"
+                }
+                _ => "arm",
+            };
+            self.err(&f(key), e.to_string())
+        })?;
         let joints = model.chain.joints();
         if r.home_rad.len() != joints.len() {
             return Err(self.err(
@@ -623,6 +659,8 @@ impl Checker<'_> {
             home: r.home_rad.clone(),
             zero_offsets_rad: zero.iter().map(|d| d.to_radians()).collect(),
             link_length_errors_m: links.iter().map(|mm| mm * 1e-3).collect(),
+            collision: r.collision.unwrap_or_default(),
+            chain,
         })
     }
 }
@@ -1146,12 +1184,21 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
     if sensors.encoder_noise_counts > 0.0 && sensors.encoder_counts_per_rev == 0.0 {
         return Err(c.err("sensors.encoder_noise_counts", "noise in counts needs encoder_counts_per_rev > 0"));
     }
+    let mut package_dirs = Vec::new();
+    for (i, d) in f.package_paths.iter().enumerate() {
+        let p = path.parent().unwrap_or(Path::new(".")).join(d);
+        if !p.is_dir() {
+            return Err(c.err(&format!("package_paths[{i}]"), format!("`{}` is not a folder", p.display())));
+        }
+        package_dirs.push(p);
+    }
     Ok(Scene {
         disturbance,
         path: path.into(),
         text: text.into(),
         name: f.name.clone(),
         seed: f.seed,
+        packages: crate::geometry::PackagePaths::with_env(package_dirs),
         method,
         a,
         b,

@@ -10,6 +10,7 @@ use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 
 use super::SimError;
 use super::convert::{pose_to_glam, pose_to_na};
+use crate::geometry::LinkShape;
 use crate::kinematics::{Chain, RobotModel};
 
 /// Where one URDF joint's coordinate lives in its multibody.
@@ -49,11 +50,17 @@ pub struct SimArm {
 
 impl SimArm {
     /// Inserts `model` with its base at `world_from_base`.
+    ///
+    /// `shapes` are the robot's collision shapes ([`crate::geometry::collision_shapes`]): its
+    /// primitives are built by rapier3d-urdf from the URDF as written, its meshes (as their
+    /// convex hulls) and nothing else are added here; a link without a shape in `shapes` (an
+    /// arm declared `collision = "none"`) gets no collider.
     pub fn insert(
         world: &mut PhysicsWorld,
         model: &RobotModel,
         world_from_base: Isometry3<f64>,
         label: &str,
+        shapes: &[LinkShape],
     ) -> Result<SimArm, SimError> {
         let root = model
             .robot
@@ -83,8 +90,30 @@ impl SimArm {
             r.inertial.mass.value = 1.0;
             r.inertial.inertia = urdf_rs::Inertia { ixx: 1e-3, iyy: 1e-3, izz: 1e-3, ..Default::default() };
         }
+        // what the loader is not to build: meshes (added below as hulls) and the shapes of
+        // links left out of `shapes`; each becomes an empty box, which the loader skips while
+        // the link keeps its body as written
+        for l in &mut robot.links {
+            for (k, c) in l.collision.iter_mut().enumerate() {
+                let kept = shapes.iter().any(|s| s.link == l.name && s.index == k);
+                if !kept || matches!(c.geometry, urdf_rs::Geometry::Mesh { .. }) {
+                    c.geometry = urdf_rs::Geometry::Box { size: urdf_rs::Vec3([0.0; 3]) };
+                }
+            }
+        }
         let robot = &robot;
-        let urdf = UrdfRobot::from_robot(robot, options, mesh_dir);
+        let mut urdf = UrdfRobot::from_robot(robot, options, mesh_dir);
+        for l in &mut urdf.links {
+            let name = &robot.links[l.urdf_link_index].name;
+            for s in shapes.iter().filter(|s| &s.link == name && s.mesh.is_some()) {
+                // as the loader builds a collider: no density (the URDF's inertia is the body's)
+                let collider = ColliderBuilder::new(s.shape.clone())
+                    .density(0.0)
+                    .position(pose_to_glam(&s.link_from_shape))
+                    .build();
+                l.colliders.push(rapier3d_urdf::UrdfCollider { collider, visual: None });
+            }
+        }
         let link_names: Vec<String> = urdf.links.iter().map(|l| robot.links[l.urdf_link_index].name.clone()).collect();
         let joint_sources: Vec<usize> = urdf.joints.iter().map(|j| j.source_urdf_joint_index()).collect();
         let handles = urdf.insert_using_multibody_joints(

@@ -13,12 +13,15 @@ use rapier3d::prelude::*;
 
 use super::convert::{pose_to_na, vec_to_glam};
 use super::{SimArm, SimError};
-use crate::kinematics::{Chain, ChainSpec, GravityModel, RobotModel};
+use crate::kinematics::{Chain, GravityModel, RobotModel};
 use crate::scene::{GravityCompensation, Pushed, RobotSpec, Scene, SoftFloat, SoftFloatJoints};
 
 /// One robot: its nominal model (what the controller and the calibration know), its true
 /// model (what the physics simulates), and its simulated body.
 pub struct Robot {
+    /// How its collision geometry is simulated, when not all primitives from the URDF (meshes
+    /// as hulls, or an arm without collisions), for every report.
+    pub geometry_note: Option<String>,
     /// Nominal model.
     pub nominal: RobotModel,
     /// True model (nominal plus the scene's kinematic errors).
@@ -220,11 +223,37 @@ fn check_masses(model: &RobotModel, label: &str) -> Result<(), SimError> {
     Ok(())
 }
 
+/// What a report says of a robot's collision geometry: the meshes simulated as convex hulls
+/// (how many, and how much volume their hulls add), or an arm simulated without collisions.
+fn geometry_note(
+    label: &str,
+    collision: crate::geometry::Collision,
+    shapes: &[crate::geometry::LinkShape],
+) -> Option<String> {
+    if collision == crate::geometry::Collision::None {
+        return Some(format!(
+            "robot {label}: simulated WITHOUT collision shapes on its arm (collision = \"none\"): only its tool collides"
+        ));
+    }
+    let meshes: Vec<&crate::geometry::MeshInfo> = shapes.iter().filter_map(|s| s.mesh.as_ref()).collect();
+    if meshes.is_empty() {
+        return None;
+    }
+    let ratios: Vec<f64> = meshes.iter().map(|m| m.hull_over_mesh).filter(|r| r.is_finite()).collect();
+    let range = if ratios.is_empty() {
+        "open meshes: no volume to compare".to_string()
+    } else {
+        let (lo, hi) = ratios.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), r| (lo.min(*r), hi.max(*r)));
+        format!("hull / mesh volume {lo:.2} to {hi:.2}")
+    };
+    Some(format!("robot {label}: {} collision meshes simulated as their convex hulls ({range})", meshes.len()))
+}
+
 impl Robot {
     fn new(world: &mut PhysicsWorld, spec: &RobotSpec, scene: &Scene, label: &str) -> Result<Robot, SimError> {
         let model_err =
             |e: crate::kinematics::KinematicsError| SimError::Model { robot: label.into(), message: e.to_string() };
-        let nominal = RobotModel::load(&spec.arm, Some(&spec.tool), &ChainSpec::default()).map_err(model_err)?;
+        let nominal = spec.model().map_err(model_err)?;
         if spec.home.len() != nominal.chain.dof() {
             return Err(SimError::Model {
                 robot: label.into(),
@@ -241,7 +270,9 @@ impl Robot {
             robot: true_robot,
             ..nominal.clone()
         };
-        let sim = SimArm::insert(world, &truth, spec.world_from_base, label)?;
+        let shapes = crate::geometry::collision_shapes(&nominal, &scene.packages, spec.collision)
+            .map_err(|e| SimError::Model { robot: label.into(), message: e.to_string() })?;
+        let sim = SimArm::insert(world, &truth, spec.world_from_base, label, &shapes)?;
         let tcp_body = body_of(&truth.robot, &sim, truth.chain.tip())?;
         // masses of the nominal model, for the controller's gravity compensation; of the true
         // one, for what the gearboxes carry (the encoders' wind-up)
@@ -287,6 +318,7 @@ impl Robot {
         let home_phys: Vec<f64> = spec.home.iter().zip(&zero_offsets).map(|(q, o)| q - o).collect();
         sim.set_chain_q(world, &home_phys);
         Ok(Robot {
+            geometry_note: geometry_note(label, spec.collision, &shapes),
             nominal,
             truth,
             sim,
@@ -433,12 +465,13 @@ impl Cell {
                 ),
             )));
         }
-        let seated_stroke_m = crate::plan::seated_stroke_m(&a.nominal, &b.nominal).map_err(|e| match e {
-            crate::plan::PlanError::Geometry { robot, link, message } => {
-                SimError::Model { robot, message: format!("the clasp cannot seat: link `{link}`: {message}") }
-            }
-            e => SimError::Model { robot: "B".into(), message: format!("the clasp cannot seat: {e}") },
-        })?;
+        let seated_stroke_m =
+            crate::plan::seated_stroke_m(&a.nominal, &b.nominal, &scene.packages).map_err(|e| match e {
+                crate::plan::PlanError::Geometry { robot, link, message } => {
+                    SimError::Model { robot, message: format!("the clasp cannot seat: link `{link}`: {message}") }
+                }
+                e => SimError::Model { robot: "B".into(), message: format!("the clasp cannot seat: {e}") },
+            })?;
         if let Some(stated) = scene.controller.seated_stroke_m
             && (stated - seated_stroke_m).abs() > crate::plan::SEATED_STROKE_TOLERANCE_M
         {
