@@ -14,6 +14,8 @@ mod kinematics_models;
 #[cfg(feature = "sim")]
 mod nothing_silent;
 mod plan;
+#[cfg(feature = "sim")]
+mod real_arms;
 #[cfg(feature = "record")]
 mod recording;
 mod scene_files;
