@@ -301,7 +301,9 @@ mod tests {
         let (v, f) = load_mesh(&p, [0.1, 0.2, 0.3]).unwrap();
         assert_eq!(f.len(), 12);
         let hi = v.iter().fold([0.0f64; 3], |m, p| [m[0].max(p[0]), m[1].max(p[1]), m[2].max(p[2])]);
-        assert_eq!(hi, [0.1, 0.2, 0.30000000000000004]);
+        for (h, want) in hi.iter().zip([0.1, 0.2, 0.3]) {
+            assert!((h - want).abs() < 1e-12, "{hi:?}");
+        }
         assert!((closed_volume(&v, &f) - 0.006).abs() < 1e-12);
         // not a mesh
         let bad = dir.join("cube.ply");

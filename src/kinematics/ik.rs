@@ -5,6 +5,12 @@
 //! in the base frame) weighted by `orientation_weight` (m per rad; 0 for position only).
 //! Each step solves `(J^T J + lambda^2 I) dq = J^T e`, is clipped to `max_step` and to the
 //! joint limits, and is kept only if it lowers the error; `lambda` adapts.
+//!
+//! A redundant arm (7 joints for a 6-dof pose) has a null space; no secondary objective is
+//! added. Its preference is the damped least-squares step's own: of the joint changes that
+//! lower the error equally, the smallest, so a solution stays near its seed (the home pose
+//! for a clasp's first solve, the previous waypoint along a path) and no null-space motion
+//! is made that the task does not need.
 
 use nalgebra::{DMatrix, DVector, Isometry3, Vector3};
 

@@ -5,8 +5,10 @@
 //! index) for per-clasp results and the running calibration.
 //!
 //! Geometry is logged from the URDF collision primitives (box, cylinder, sphere, capsule),
-//! each as a static child of its link's entity; a `<mesh>` is logged as an `Asset3D` from
-//! its file when that file exists, so a user's mesh URDF shows too. (Rerun's own URDF
+//! each as a static child of its link's entity. A link with collision meshes is drawn by its
+//! visual meshes (`Asset3D`, found as the testbed finds meshes: `package://`, `file://`,
+//! relative) where Rerun shows them all (STL, OBJ, glTF), else by its collision meshes, said
+//! once per robot in the log (a Collada visual, a visual file not shipped). (Rerun's own URDF
 //! importer needs the heavy `importers` feature and a file per robot, while our robots are
 //! built by attaching tools in memory.)
 
@@ -147,20 +149,73 @@ impl Recorder {
             Which::A => rerun::Color::from_rgb(80, 130, 210),
             Which::B => rerun::Color::from_rgb(235, 120, 40),
         };
-        let urdf_dir = robot.truth.arm_path.parent().unwrap_or(Path::new(".")).to_path_buf();
-        let tool_dir = robot.truth.tool_path.as_ref().and_then(|p| p.parent()).unwrap_or(Path::new(".")).to_path_buf();
+        let tools = crate::geometry::tool_links(&robot.truth);
+        let (arm_path, tool_path) = (robot.truth.arm_path.clone(), robot.truth.tool_path.clone());
         let links: Vec<urdf_rs::Link> = robot.truth.robot.links.clone();
         let truth_base = robot.sim.world_from_base;
         let bodies = robot.sim.bodies.clone();
+        let packages = cell.packages.clone();
+        let label = if which == Which::A { "A" } else { "B" };
+        // formats Rerun's Asset3D shows
+        let shown = |p: &Path| {
+            p.extension().and_then(|e| e.to_str()).is_some_and(|e| {
+                matches!(e.to_ascii_lowercase().as_str(), "stl" | "obj" | "glb" | "gltf")
+            })
+        };
+        let mut not_shown: Vec<String> = Vec::new();
         for link in links {
             if !bodies.contains_key(&link.name) {
                 continue;
+            }
+            let urdf = if tools.contains(&link.name) { tool_path.clone().unwrap_or(arm_path.clone()) } else { arm_path.clone() };
+            // a mesh link is drawn by its visual meshes where Rerun shows them all; else by its
+            // collision shapes (said once per robot)
+            let visual_meshes: Vec<(usize, Isometry3<f64>, std::path::PathBuf, Option<[f64; 3]>)> = link
+                .visual
+                .iter()
+                .enumerate()
+                .filter_map(|(i, v)| match &v.geometry {
+                    urdf_rs::Geometry::Mesh { filename, scale } => Some((
+                        i,
+                        crate::kinematics::origin_isometry(v.origin.xyz.0, v.origin.rpy.0),
+                        packages.resolve(filename, &urdf).unwrap_or_else(|_| std::path::PathBuf::from(filename)),
+                        scale.map(|s| s.0),
+                    )),
+                    _ => None,
+                })
+                .collect();
+            let collision_mesh = link.collision.iter().any(|c| matches!(c.geometry, urdf_rs::Geometry::Mesh { .. }));
+            if collision_mesh && !visual_meshes.is_empty() {
+                if visual_meshes.iter().all(|(_, _, p, _)| p.is_file() && shown(p)) {
+                    for (i, origin, file, scale) in visual_meshes {
+                        let path = format!("{base}/{}/visual_{i}", link.name);
+                        self.try_log(|rec| {
+                            let mut t = transform(&origin);
+                            if let Some(s) = scale {
+                                t = t.with_scale([s[0] as f32, s[1] as f32, s[2] as f32]);
+                            }
+                            rec.log_static(path.as_str(), &t)?;
+                            rec.log_static(path.as_str(), &rerun::Asset3D::from_file_path(&file)?)?;
+                            Ok(())
+                        });
+                    }
+                    continue;
+                }
+                let (_, _, p, _) = visual_meshes.iter().find(|(_, _, p, _)| !(p.is_file() && shown(p))).expect("one");
+                not_shown.push(format!(
+                    "{} ({})",
+                    link.name,
+                    if p.is_file() { "a format Rerun cannot show" } else { "not found" }
+                ));
             }
             for (i, c) in link.collision.iter().enumerate() {
                 let path = format!("{base}/{}/collision_{i}", link.name);
                 let origin = crate::kinematics::origin_isometry(c.origin.xyz.0, c.origin.rpy.0);
                 let geometry = c.geometry.clone();
-                let (urdf_dir, tool_dir) = (urdf_dir.clone(), tool_dir.clone());
+                let mesh_file = match &geometry {
+                    urdf_rs::Geometry::Mesh { filename, .. } => Some(packages.resolve(filename, &urdf)),
+                    _ => None,
+                };
                 self.try_log(|rec| {
                     rec.log_static(path.as_str(), &transform(&origin))?;
                     let logged: rerun::RecordingStreamResult<()> = match geometry {
@@ -191,24 +246,32 @@ impl Recorder {
                                 .with_colors([color])
                                 .with_fill_mode(rerun::FillMode::Solid),
                         ),
-                        urdf_rs::Geometry::Mesh { filename, .. } => {
-                            let candidates = [urdf_dir.join(&filename), tool_dir.join(&filename)];
-                            match candidates.iter().find(|p| p.is_file()) {
-                                Some(p) => rec.log_static(path.as_str(), &rerun::Asset3D::from_file_path(p)?),
-                                None => rec.log_static(
-                                    LOG,
-                                    &rerun::TextLog::new(format!(
-                                        "mesh `{filename}` of link {} not found: not drawn",
-                                        link.name
-                                    ))
-                                    .with_level(rerun::TextLogLevel::WARN),
-                                ),
-                            }
-                        }
+                        urdf_rs::Geometry::Mesh { filename, .. } => match mesh_file {
+                            // the testbed loaded it (or refused the run): the file is there
+                            Some(Ok(p)) if shown(&p) => rec.log_static(path.as_str(), &rerun::Asset3D::from_file_path(&p)?),
+                            _ => rec.log_static(
+                                LOG,
+                                &rerun::TextLog::new(format!(
+                                    "collision mesh `{filename}` of link {} is in a format Rerun cannot show: not drawn",
+                                    link.name
+                                ))
+                                .with_level(rerun::TextLogLevel::WARN),
+                            ),
+                        },
                     };
                     Ok(logged?)
                 });
             }
+        }
+        if !not_shown.is_empty() {
+            let text = format!(
+                "robot {label}: visual meshes not drawn, its collision meshes instead: {}",
+                not_shown.join(", ")
+            );
+            self.try_log(|rec| {
+                rec.log_static(LOG, &rerun::TextLog::new(text).with_level(rerun::TextLogLevel::INFO))?;
+                Ok(())
+            });
         }
         self.try_log(|rec| {
             rec.log_static(

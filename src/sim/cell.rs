@@ -106,6 +106,8 @@ pub struct Finger {
 pub struct Cell {
     /// The physics.
     pub world: PhysicsWorld,
+    /// Where the robots' `package://` meshes are found (for the recordings).
+    pub packages: crate::geometry::PackagePaths,
     /// Robot A (probe).
     pub a: Robot,
     /// Robot B (gripper).
@@ -505,6 +507,7 @@ impl Cell {
             }
         }
         let mut cell = Cell {
+            packages: scene.packages.clone(),
             world,
             a,
             b,
