@@ -180,3 +180,23 @@ fn an_arm_without_tool0_takes_its_tool_on_the_flange_named() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("flange") && stderr(&o).contains("link_eef"), "{}", stderr(&o));
 }
+
+#[test]
+fn a_description_with_a_stray_link_loads_with_a_note() {
+    // as published descriptions carry them: a fixed `world` root (the xArm's, kept: it holds
+    // the arm) and an orphan an unexpanded macro named (dropped, and said)
+    let dir = scratch("stray");
+    let xarm = std::fs::read_to_string("robots/example-robot-data/robots/xarm_description/urdf/xarm7.urdf").unwrap();
+    let p = dir.join("xarm7.urdf");
+    std::fs::write(&p, xarm.replace("</robot>", "  <link name=\"${prefix}link_eef\"/>\n</robot>")).unwrap();
+    let o = handclasp(&["fk", "--urdf", p.to_str().unwrap(), "--q", "0,0,0,0,0,0,0"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("link `${prefix}link_eef` is joined to nothing"), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).starts_with("world -> link_eef (7 joints)"));
+    // a stray that is joined to something is no leftover: two roots stay an error
+    let two = xarm.replace("</robot>", "  <link name=\"x\"/><link name=\"y\"/><joint name=\"xy\" type=\"fixed\"><parent link=\"x\"/><child link=\"y\"/></joint>\n</robot>");
+    std::fs::write(&p, two).unwrap();
+    let o = handclasp(&["fk", "--urdf", p.to_str().unwrap(), "--q", "0,0,0,0,0,0,0"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("expected one root link, found 2"), "{}", stderr(&o));
+}

@@ -249,6 +249,14 @@ impl CalibrateArgs {
 
 /// Loads robot A and B from their flags (or from the scene's robots).
 pub(crate) fn load_pair(args: &CalibrateArgs) -> anyhow::Result<(RobotModel, RobotModel)> {
+    let (a, b) = load_both(args)?;
+    for n in a.notes.iter().chain(&b.notes) {
+        eprintln!("note: {n}");
+    }
+    Ok((a, b))
+}
+
+fn load_both(args: &CalibrateArgs) -> anyhow::Result<(RobotModel, RobotModel)> {
     // a scene's robots with its links and mount; the flags name links over them
     if let Some(path) = &args.scene {
         let scene = crate::scene::load_scene(path, &[])?;

@@ -55,6 +55,9 @@ pub(crate) fn run(args: &FkArgs) -> anyhow::Result<ExitCode> {
     let spec =
         ChainSpec { base: args.base.clone(), tip: args.tip.clone(), flange: args.flange.clone(), tool_mount: None };
     let model = RobotModel::load(&args.urdf, args.tool.as_deref(), &spec)?;
+    for n in &model.notes {
+        eprintln!("note: {n}");
+    }
     let chain = &model.chain;
     let mut q = Vec::new();
     for (i, text) in args.q.split(',').enumerate() {

@@ -52,6 +52,10 @@ pub struct PlanArgs {
     /// Override a scene value by its dotted key (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE", value_parser = crate::scene::parse_override)]
     pub set: Vec<(String, String)>,
+    /// A folder where `package://` mesh URIs are found, before the scene's `package_paths`
+    /// and the environment's AMENT_PREFIX_PATH and ROS_PACKAGE_PATH (repeatable).
+    #[arg(long, value_name = "DIR")]
+    pub package_path: Vec<std::path::PathBuf>,
     /// The plan: one row per clasp, both robots' joint targets and the clasp point in base A.
     #[arg(long, value_name = "PLAN.csv")]
     pub out: PathBuf,
@@ -148,7 +152,8 @@ pub(crate) fn run(args: &PlanArgs) -> anyhow::Result<ExitCode> {
         overrides.push(("seed".to_string(), seed.to_string()));
     }
     overrides.extend(args.set.iter().cloned());
-    let scene = load_scene(&args.scene, &overrides)?;
+    let mut scene = load_scene(&args.scene, &overrides)?;
+    crate::geometry::packages::prepend(&mut scene.packages, &args.package_path).map_err(anyhow::Error::msg)?;
     let ClaspTargets::Generated { count: scene_count, .. } = &scene.clasps else {
         anyhow::bail!("{}: the plan chooses clasps in a box: the scene gives `clasps.targets_m`", args.scene.display());
     };

@@ -33,6 +33,10 @@ pub struct RunArgs {
     /// (repeatable; the key must exist in the scene).
     #[arg(long = "set", value_name = "KEY=VALUE", value_parser = crate::scene::parse_override)]
     pub set: Vec<(String, String)>,
+    /// A folder where `package://` mesh URIs are found, before the scene's `package_paths`
+    /// and the environment's AMENT_PREFIX_PATH and ROS_PACKAGE_PATH (repeatable).
+    #[arg(long, value_name = "DIR")]
+    pub package_path: Vec<std::path::PathBuf>,
     /// Write a Rerun recording here (open it with the viewer of the same version: `rerun FILE.rrd`).
     #[arg(long, value_name = "FILE.rrd")]
     pub rrd: Option<PathBuf>,
@@ -71,7 +75,8 @@ pub(crate) fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         overrides.push(("seed".to_string(), seed.to_string()));
     }
     overrides.extend(args.set.iter().cloned());
-    let scene = load_scene(&args.scene, &overrides)?;
+    let mut scene = load_scene(&args.scene, &overrides)?;
+    crate::geometry::packages::prepend(&mut scene.packages, &args.package_path).map_err(anyhow::Error::msg)?;
     let method = args.method.unwrap_or(scene.method);
     let mut progress = Progress { terminal: std::io::stderr().is_terminal() };
     let sink = match (&args.rrd, args.spawn) {

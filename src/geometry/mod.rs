@@ -25,7 +25,7 @@ use urdf_rs::Geometry;
 
 pub use packages::PackagePaths;
 
-use crate::kinematics::{Chain, RobotModel, origin_isometry};
+use crate::kinematics::{RobotModel, origin_isometry};
 
 /// Whether a robot's arm collides.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
@@ -97,14 +97,27 @@ impl std::fmt::Debug for LinkShape {
     }
 }
 
-/// The links `model`'s tool brings (below the flange), by name.
+/// The links `model`'s tool brings: the descendants of the flange (not a link on a side
+/// branch, such as a Panda's fingers beside a flange named at its hand's TCP), by name.
 pub fn tool_links(model: &RobotModel) -> Vec<String> {
     let Some(flange) = model.flange.as_deref() else { return Vec::new() };
+    let parent = |link: &str| model.robot.joints.iter().find(|j| j.child.link == link).map(|j| j.parent.link.as_str());
     model
         .robot
         .links
         .iter()
-        .filter(|l| l.name != flange && Chain::new(&model.robot, flange, &l.name).is_ok())
+        .filter(|l| {
+            let mut at = l.name.as_str();
+            // bounded by the link count: a URDF is a tree (checked when it was read)
+            for _ in 0..model.robot.links.len() {
+                match parent(at) {
+                    Some(p) if p == flange => return true,
+                    Some(p) => at = p,
+                    None => return false,
+                }
+            }
+            false
+        })
         .map(|l| l.name.clone())
         .collect()
 }

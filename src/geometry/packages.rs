@@ -118,6 +118,16 @@ impl PackagePaths {
     }
 }
 
+/// Puts `dirs` (a command's `--package-path`) before the folders `paths` holds; a folder that is
+/// not there is an error naming it.
+pub fn prepend(paths: &mut PackagePaths, dirs: &[PathBuf]) -> Result<(), String> {
+    if let Some(d) = dirs.iter().find(|d| !d.is_dir()) {
+        return Err(format!("--package-path {}: not a folder", d.display()));
+    }
+    paths.dirs.splice(0..0, dirs.iter().cloned());
+    Ok(())
+}
+
 /// The `<name>` in `dir/package.xml`, if there is one.
 fn package_name(dir: &Path) -> Option<String> {
     let text = std::fs::read_to_string(dir.join("package.xml")).ok()?;

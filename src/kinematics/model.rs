@@ -32,6 +32,9 @@ pub struct RobotModel {
     pub chain: Chain,
     /// Mass of the tool's links (kg), 0 without a tool.
     pub tool_mass_kg: f64,
+    /// What was left out of the description as published, and why (a stray link that
+    /// touches no chain, as an unexpanded xacro macro leaves).
+    pub notes: Vec<String>,
 }
 
 /// Which frames to use.
@@ -98,8 +101,8 @@ pub fn read_urdf(path: &Path) -> Result<Robot, KinematicsError> {
     parse_urdf(&text, path)
 }
 
-/// Whether URDF text is an unexpanded xacro file: a `<xacro:...>` element, or a `${...}` or
-/// `$(...)` substitution, outside comments.
+/// Whether URDF text is an unexpanded xacro file: a `<xacro:...>` element, a `$(...)`
+/// substitution, or a `${...}` one other than in a link's name, outside comments.
 fn is_xacro(text: &str) -> bool {
     let mut rest = text;
     let mut outside = String::with_capacity(text.len());
@@ -108,7 +111,15 @@ fn is_xacro(text: &str) -> bool {
         rest = rest[start..].find("-->").map_or("", |end| &rest[start + end + 3..]);
     }
     outside.push_str(rest);
-    outside.contains("<xacro:") || outside.contains("${") || outside.contains("$(")
+    if outside.contains("<xacro:") || outside.contains("$(") {
+        return true;
+    }
+    // `${...}` anywhere but in a `<link name="...">` (a leftover a macro left unexpanded, which
+    // the loader drops where it touches nothing)
+    outside.match_indices("${").any(|(at, _)| {
+        let tag = outside[..at].rfind('<').map_or("", |start| &outside[start..at]);
+        !(tag.starts_with("<link") && tag.trim_end().ends_with("name=\"") || tag.starts_with("<link name=\""))
+    })
 }
 
 /// Parses URDF text; `path` labels messages.
@@ -172,6 +183,30 @@ fn single_root(robot: &Robot, path: &Path) -> Result<String, KinematicsError> {
             message: format!("expected one root link, found {}: {}", r.len(), r.join(", ")),
         }),
     }
+}
+
+/// A description as published may carry strays beside the arm: a link under no joint that
+/// no joint names either (an orphan an unexpanded xacro macro leaves, `${prefix}link_eef`).
+/// Where the arm has several roots and all but one are such lone links, they are dropped and
+/// named in the returned notes; anything else is left for [`single_root`] to refuse.
+fn without_strays(mut arm: Robot, path: &Path) -> (Robot, Vec<String>) {
+    let r = roots(&arm);
+    if r.len() < 2 {
+        return (arm, Vec::new());
+    }
+    let lone = |l: &str| !arm.joints.iter().any(|j| j.parent.link == l || j.child.link == l);
+    let strays: Vec<String> = r.iter().filter(|l| lone(l)).cloned().collect();
+    if strays.len() != r.len() - 1 {
+        return (arm, Vec::new());
+    }
+    arm.links.retain(|l| !strays.contains(&l.name));
+    let notes = strays
+        .iter()
+        .map(|l| {
+            format!("{}: link `{l}` is joined to nothing (a leftover of the description): left out", path.display())
+        })
+        .collect();
+    (arm, notes)
 }
 
 /// Attaches `tool` to `arm` at `flange` (default `tool0`, else the arm's movable leaf), its
@@ -276,6 +311,7 @@ impl RobotModel {
         tool: Option<(Robot, &Path)>,
         spec: &ChainSpec,
     ) -> Result<RobotModel, KinematicsError> {
+        let (arm, notes) = without_strays(arm, arm_path);
         let arm_root = single_root(&arm, arm_path)?;
         let (robot, flange, tool_root, tool_mass_kg) = match &tool {
             Some((t, p)) => {
@@ -319,6 +355,7 @@ impl RobotModel {
             flange,
             chain,
             tool_mass_kg,
+            notes,
         })
     }
 }

@@ -369,7 +369,7 @@ pub fn candidates(
     let judge = |k: usize| -> Outcome {
         let (p, t) = &draws[k];
         let out = match plan_clasp(a, b, scene, &format!("c{}", k + 1), p, *t, (&scene.a.home, &scene.b.home)) {
-            // the reason without its figures: "robot B: no far stand-off pose within limits"
+            // the reason without its figures: "robot B: the far stand-off pose is within the joint-limit margin"
             Err(why) => Err(Some(why.split(" (").next().unwrap_or(&why).to_string())),
             Ok(plan) => {
                 let c = b_path_clearance(geometry, &plan, horizon);

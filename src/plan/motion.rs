@@ -75,6 +75,27 @@ pub struct BPlan {
     pub approach: Vec<Vec<f64>>,
 }
 
+/// Why B's IK solution `r` for its `what` pose is no pose to go to: not converged (with what
+/// is left of position and orientation), or within the limit margin (naming the joint).
+fn unreached(chain: &Chain, r: &crate::kinematics::IkResult, margin: f64, what: &str) -> Result<(), String> {
+    if !r.converged {
+        return Err(format!(
+            "robot B: no {what} pose: IK did not converge ({:.2} mm, {:.3} deg left)",
+            r.position_error_m * 1e3,
+            r.orientation_error_rad.to_degrees()
+        ));
+    }
+    if let Some((j, q)) =
+        chain.joints().iter().zip(&r.q).find(|(j, q)| **q < j.lower + margin || **q > j.upper - margin)
+    {
+        return Err(format!(
+            "robot B: the {what} pose is within the joint-limit margin ({} at {:.3} rad, limits {:.3} to {:.3}, margin {:.3})",
+            j.name, q, j.lower, j.upper, margin
+        ));
+    }
+    Ok(())
+}
+
 /// Plans B's moves toward `probe_in_a` (A's probe pose in base A) as predicted through
 /// `base_a_from_base_b`, seeding the IK at `seed`, keeping `margin` (rad) from the limits.
 pub fn plan_b(
@@ -94,14 +115,10 @@ pub fn plan_b(
     // the last stretch to the stand-off is short and stays near the approach line.
     let far = back(3.0 * scene.motion.standoff_m);
     let rf = solve_ik(chain, &far, seed, &full);
-    if !rf.converged || !chain.within_limits(&rf.q, margin) {
-        return Err(format!("robot B: no far stand-off pose within limits ({:.2} mm left)", rf.position_error_m * 1e3));
-    }
+    unreached(chain, &rf, margin, "far stand-off")?;
     let standoff = back(scene.motion.standoff_m);
     let rs = solve_ik(chain, &standoff, &rf.q, &full);
-    if !rs.converged || !chain.within_limits(&rs.q, margin) {
-        return Err(format!("robot B: no stand-off pose within limits ({:.2} mm left)", rs.position_error_m * 1e3));
-    }
+    unreached(chain, &rs, margin, "stand-off")?;
     let n = scene.motion.approach_waypoints;
     let mut approach = Vec::with_capacity(n);
     let mut q = rs.q.clone();

@@ -158,16 +158,20 @@ impl Recorder {
         let label = if which == Which::A { "A" } else { "B" };
         // formats Rerun's Asset3D shows
         let shown = |p: &Path| {
-            p.extension().and_then(|e| e.to_str()).is_some_and(|e| {
-                matches!(e.to_ascii_lowercase().as_str(), "stl" | "obj" | "glb" | "gltf")
-            })
+            p.extension()
+                .and_then(|e| e.to_str())
+                .is_some_and(|e| matches!(e.to_ascii_lowercase().as_str(), "stl" | "obj" | "glb" | "gltf"))
         };
         let mut not_shown: Vec<String> = Vec::new();
         for link in links {
             if !bodies.contains_key(&link.name) {
                 continue;
             }
-            let urdf = if tools.contains(&link.name) { tool_path.clone().unwrap_or(arm_path.clone()) } else { arm_path.clone() };
+            let urdf = if tools.contains(&link.name) {
+                tool_path.clone().unwrap_or(arm_path.clone())
+            } else {
+                arm_path.clone()
+            };
             // a mesh link is drawn by its visual meshes where Rerun shows them all; else by its
             // collision shapes (said once per robot)
             let visual_meshes: Vec<(usize, Isometry3<f64>, std::path::PathBuf, Option<[f64; 3]>)> = link

@@ -292,7 +292,15 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
     let made: Vec<(Vec<f64>, Vec<f64>)> = sim.records.iter().map(|r| (r.q_a.clone(), r.q_b.clone())).collect();
     let predicted = crate::plan::predict(&cell.a.nominal, &cell.b.nominal, scene, &made);
     Ok(RunResult {
-        geometry_notes: [&cell.a.geometry_note, &cell.b.geometry_note].into_iter().flatten().cloned().collect(),
+        geometry_notes: cell
+            .a
+            .nominal
+            .notes
+            .iter()
+            .chain(&cell.b.nominal.notes)
+            .chain([&cell.a.geometry_note, &cell.b.geometry_note].into_iter().flatten())
+            .cloned()
+            .collect(),
         sim,
         readings,
         joints,

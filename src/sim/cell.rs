@@ -282,8 +282,29 @@ impl Robot {
         let true_gravity = GravityModel::new(&truth);
         let n = spec.home.len();
         let mut fingers = Vec::new();
+        let tool_links = crate::geometry::tool_links(&nominal);
         for j in &nominal.robot.joints {
             let is_chain = nominal.chain.joints().iter().any(|c| c.name == j.name);
+            let movable = !matches!(j.joint_type, urdf_rs::JointType::Fixed);
+            // the arm's own movable joints off the chain (a Panda's hand fingers behind the
+            // flange named): held where they are, at 0 within their limits, by a stiff servo
+            if movable && !is_chain && !tool_links.contains(&j.child.link) {
+                if let Some(d) = sim.dofs.get(&j.name)
+                    && let Some((mb, link)) = world.multibody_joints.get_mut(d.handle)
+                    && let Some(l) = mb.link_mut(link)
+                {
+                    let (k, c) = if j.joint_type == urdf_rs::JointType::Prismatic {
+                        (scene.controller.finger_stiffness, scene.controller.finger_damping)
+                    } else {
+                        (scene.controller.arm_stiffness, scene.controller.arm_damping)
+                    };
+                    let hold = 0f64.clamp(j.limit.lower.min(j.limit.upper), j.limit.upper.max(j.limit.lower));
+                    let data = &mut l.joint.data;
+                    data.set_motor_model(d.joint_axis(), MotorModel::ForceBased);
+                    data.set_motor(d.joint_axis(), hold as Real, 0.0, k as Real, c as Real);
+                }
+                continue;
+            }
             if j.joint_type == urdf_rs::JointType::Prismatic && !is_chain {
                 let missing =
                     || SimError::Model { robot: label.into(), message: format!("finger `{}` has no bodies", j.name) };
