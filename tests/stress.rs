@@ -74,6 +74,31 @@ fn a_small_campaign_writes_trials_summaries_and_plots() {
     let csv = std::fs::read_to_string(dir.join("summary.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 2 * 4, "{csv}");
     assert!(csv.lines().next().unwrap().contains("translation_mm_p95"));
+    // each solver's "within tolerance" is its own trials' share within the scene's 2 mm and
+    // 0.2 deg, not the verdict method's
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    for row in csv.lines().skip(1) {
+        let f: Vec<&str> = row.split(',').collect();
+        let (solver, grip) = (f[col("solver")], f[col("controller.grip_force_n")].parse::<f64>().unwrap());
+        let ts: Vec<serde_json::Value> = l
+            .iter()
+            .map(|x| serde_json::from_str::<serde_json::Value>(x).unwrap())
+            .filter(|v| v["grid_point"]["controller.grip_force_n"].as_f64() == Some(grip))
+            .collect();
+        let within = ts
+            .iter()
+            .filter(|v| {
+                let e = &v["solvers"][solver];
+                e["translation_mm"].as_f64().is_some_and(|t| t <= 2.0)
+                    && e["rotation_deg"].as_f64().is_some_and(|r| r <= 0.2)
+            })
+            .count() as f64
+            / ts.len() as f64;
+        let stated: f64 = f[col("within_tolerance")].parse().unwrap();
+        // (the CSV states it to 4 decimals)
+        assert!((stated - within).abs() <= 5e-5, "{solver} at {grip} N: {stated} vs {within}");
+    }
     let md = std::fs::read_to_string(dir.join("summary.md")).unwrap();
     assert!(md.contains("| refined |"));
     let png = std::fs::read(dir.join("error_vs_controller_grip_force_n.png")).unwrap();

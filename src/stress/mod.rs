@@ -74,6 +74,7 @@ pub fn run_trial(c: &Campaign, t: &TrialSpec) -> TrialResult {
         failed_clasps: Vec::new(),
         error: None,
         within_tolerance: false,
+        tolerance: None,
         misalignments_mm: Vec::new(),
         predicted_translation_mm: None,
         coordination_mm: None,
@@ -98,6 +99,7 @@ pub fn run_trial(c: &Campaign, t: &TrialSpec) -> TrialResult {
             out.misalignment_mm = Stat::of(&mis);
             out.misalignments_mm = mis;
             out.within_tolerance = r.within_tolerance;
+            out.tolerance = Some((scene.tolerance_mm, scene.tolerance_deg));
             out.slip_mm = Stat::of(&slip);
             let centring: Vec<f64> = r.sim.records.iter().map(|x| x.truth.centring_m * 1e3).collect();
             out.centring_mm = Stat::of(&centring);

@@ -76,6 +76,10 @@ pub struct TrialResult {
     /// Whether the verdict method's calibration met the scene's tolerance (false without one).
     #[serde(default)]
     pub within_tolerance: bool,
+    /// The scene's tolerance (translation mm, rotation deg) the trial was judged by, so that
+    /// each solver's share within it can be counted (absent in records from before).
+    #[serde(default)]
+    pub tolerance: Option<(f64, f64)>,
     /// Misalignment of each successful clasp (mm), in clasp order.
     #[serde(default)]
     pub misalignments_mm: Vec<f64>,

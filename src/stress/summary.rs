@@ -74,7 +74,18 @@ pub fn summarize(trials: &[TrialResult]) -> Vec<Row> {
         let failed: usize = ts.iter().map(|t| t.failed_clasps.len()).sum();
         let mis =
             sorted(ts.iter().filter(|t| t.error.is_none()).flat_map(|t| t.misalignments_mm.iter().copied()).collect());
-        let within = ts.iter().filter(|t| t.within_tolerance).count() as f64 / ts.len() as f64;
+        // each solver's share of trials within the scene's tolerance (records from before the
+        // tolerance was stored: the verdict method's flag, for every solver)
+        let within = |solver: Method| {
+            ts.iter()
+                .filter(|t| match (t.tolerance, t.solvers.get(&solver)) {
+                    (Some((mm, deg)), Some(e)) => e.translation_mm <= mm && e.rotation_deg <= deg,
+                    (Some(_), None) => false,
+                    (None, _) => t.within_tolerance,
+                })
+                .count() as f64
+                / ts.len() as f64
+        };
         let slip = sorted(ts.iter().filter(|t| t.error.is_none()).map(|t| t.slip_mm.mean).collect());
         let centring = sorted(ts.iter().filter(|t| t.error.is_none()).map(|t| t.centring_mm.mean).collect());
         for solver in SOLVERS {
@@ -100,7 +111,7 @@ pub fn summarize(trials: &[TrialResult]) -> Vec<Row> {
                 translation_mm: three(&tr),
                 rotation_deg: three(&rot),
                 failure_rate: if attempted > 0 { failed as f64 / attempted as f64 } else { 0.0 },
-                within_tolerance: within,
+                within_tolerance: within(solver),
                 misalignment_mm: [percentile(&mis, 0.5), percentile(&mis, 0.95)],
                 slip_mm: percentile(&slip, 0.5),
                 centring_mm: percentile(&centring, 0.5),
