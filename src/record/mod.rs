@@ -43,6 +43,9 @@ fn robot_path(which: Which) -> &'static str {
     }
 }
 
+/// A link's visual mesh: its index, origin, file and scale.
+type VisualMesh = (usize, Isometry3<f64>, std::path::PathBuf, Option<[f64; 3]>);
+
 /// Times, translations and rotations of one entity's buffered poses.
 type PoseSeries = (Vec<f64>, Vec<[f32; 3]>, Vec<rerun::Quaternion>);
 
@@ -174,7 +177,7 @@ impl Recorder {
             };
             // a mesh link is drawn by its visual meshes where Rerun shows them all; else by its
             // collision shapes (said once per robot)
-            let visual_meshes: Vec<(usize, Isometry3<f64>, std::path::PathBuf, Option<[f64; 3]>)> = link
+            let visual_meshes: Vec<VisualMesh> = link
                 .visual
                 .iter()
                 .enumerate()
