@@ -62,7 +62,7 @@ EOF
   cat <<'EOF'
 
 `plan.csv` holds each clasp's joint targets for both robots, in the order to visit them:
-teach them as waypoints. (Details: the README's "Plan the clasps".)
+teach them as waypoints. (Details: plan.md.)
 
 ## 3. Record the clasps
 
@@ -121,7 +121,7 @@ EOF
 Read the result as the pose of B's base in A's base (`base_a_from_base_b`). The residuals
 are each clasp's disagreement after the fit; the uncertainty is 1 sigma, from the residuals
 (or `--sigma-mm`). The last line tests whether the robots' own kinematic errors show: when it
-warns, `--identify joint-offsets,link-lengths` fits them from the same clasps (README,
+warns, `--identify joint-offsets,link-lengths` fits them from the same clasps ([calibrate.md](calibrate.md),
 "Kinematic identification"). A set that cannot determine the answer (too few clasps, all in
 a line or a plane, readings in the wrong units) is refused, not answered: see
 [refusals.md](refusals.md).

@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
-# Reruns what the README shows, into out/readme/ (one file per command, its stdout and stderr)
+# Reruns what the README and docs/*.md show, into out/readme/ (one file per command, its stdout and stderr)
 # and the campaigns' directories under out/, and redraws docs/*.png but the recording's
-# screenshot (README "Recordings for review" says how to take that). For a change that moves
-# the physics (a scene's [physics] or [controller] defaults): run this, then bring the README's
-# blocks and figures in line with out/readme/. It does not edit the README.
+# screenshot (recordings.md says how to take that). For a change that moves
+# the physics (a scene's [physics] or [controller] defaults): run this, then bring the README's and
+# docs' blocks and figures in line with out/readme/. It edits neither.
 #
 #   bash docs/regenerate.sh            # everything (16 campaigns of about 30-45 s each on 2 cores)
 #   bash docs/regenerate.sh quick      # the single runs only, no campaigns (about 1 minute)

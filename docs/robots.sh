@@ -136,7 +136,7 @@ the xArm 7's visual meshes are its STL files.
 ![scenes/real_arms.toml in the Rerun viewer: the UR5 (left, its collision meshes) and the xArm 7 (its visual meshes) at the first clasp](real_arms_recording.png)
 
 (`handclasp run scenes/real_arms.toml --rrd out/real_arms.rrd`, the viewer headless as the
-README's "Recordings for review" says, the screenshot 15 s after start.)
+recordings.md says, the screenshot 15 s after start.)
 EOF
 } > docs/robots.md
 echo "wrote docs/robots.md" >&2

@@ -4,7 +4,7 @@
 //! rotation, no arms, no gravity); the carriage pushed along a signed axis with a ramp to 1.5
 //! times the clasp's capacity over 12 s. Prints the push at which the fingers have opened by
 //! 50 um, against `handclasp::gripper`'s capacity across a groove (the diagnostic behind the
-//! README's "Validate": it separates the grasp's mechanics from the cell's).
+//! docs/validate.md: it separates the grasp's mechanics from the cell's).
 //!
 //! `cargo run --release --example two_finger -- AXIS SIGN [sync|-] [held]` (AXIS 0 = x, 2 = z;
 //! SIGN 1 or -1; `sync` adds a 40000 N/m synchroniser holding both fingers at the same opening;

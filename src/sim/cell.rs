@@ -440,7 +440,7 @@ pub fn world_for(p: &crate::scene::Physics) -> PhysicsWorld {
     // A pair whose relative pose moved less than this since its last full narrow-phase update
     // keeps its contact points, and with them the friction rows' tangential anchor (the
     // points' drift since then): regenerated every step, the anchor restarts each step and a
-    // held clasp creeps by what one step leaves (README "Validate"). The distances read
+    // held clasp creeps by what one step leaves (docs/validate.md). The distances read
     // back are computed from the points and the poses now (`contact_dist_now`), not the
     // narrow phase's, which recycling leaves as old as the pair's last full update.
     world.integration_parameters.contact_recycling = p.contact_recycle_mm > 0.0;
@@ -450,7 +450,7 @@ pub fn world_for(p: &crate::scene::Physics) -> PhysicsWorld {
     // clasp (four contacts between two multibodies) the friction then stays at its seating
     // value while a load grows, and two of the six load senses hold a third to a half of
     // Coulomb's capacity. Without them friction is solved with the contacts' tangential
-    // anchor in the biased pass (README "Validate").
+    // anchor in the biased pass (docs/validate.md).
     world.integration_parameters.num_internal_stabilization_iterations = p.stabilization_iterations;
     // Rapier steps a multibody contact's two friction rows each by its own effective mass,
     // and a sliding contact's friction then points against the slip weighted by those masses,

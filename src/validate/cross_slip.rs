@@ -1,5 +1,5 @@
 //! Does a sliding contact's friction point against its slip? A rig for what `validate`'s
-//! clasp rows found at high friction (README "Validate"): a 1 kg block on a fixed plate,
+//! clasp rows found at high friction (docs/validate.md): a 1 kg block on a fixed plate,
 //! friction `mu`, pressed by its weight, pushed with 1.3 `mu m g` at 30 degrees to x against
 //! equal viscous damping along x and y. Coulomb's maximum dissipation puts the friction
 //! against the slip, so with isotropic damping the block slides along the push.

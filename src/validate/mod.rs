@@ -607,7 +607,7 @@ fn gravity_stiffness(robot: &crate::sim::Robot, q: &[f64], gravity_world: &Vecto
 /// Rapier solves a multibody's joint motors with Gauss-Seidel passes and no warm start, so a
 /// chain of stiff, heavily damped servos converges only over several passes: at one pass per
 /// substep and the damping of 4000 N m s/rad this arm deflected 5 to 13 times the prediction
-/// (README "Validate"), and the clasp's pull-out along -y fell to 0.80 of its capacity.
+/// (docs/validate.md), and the clasp's pull-out along -y fell to 0.80 of its capacity.
 fn arm_stiffness(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
     let force_n = 10.0;
     let dt = scene.physics.dt_s;
@@ -738,7 +738,7 @@ impl Observer for LoadTrace {
 /// finger friction 1.0 and 4 N the ball rested 0.22 mm off centre on one wall of the crossing
 /// groove, the other finger's friction along x at its limit (1.73 N of mu N = 1.73), and a +z
 /// load released it (0.17 mm) at 0.59 of the capacity; seated from the exact aim it pulls
-/// out at 1.03. README "Validate".
+/// out at 1.03. docs/validate.md.
 pub fn clasp_under_load(
     scene: &Scene,
     direction: Vector3<f64>,
