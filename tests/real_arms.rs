@@ -200,3 +200,47 @@ fn a_description_with_a_stray_link_loads_with_a_note() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("expected one root link, found 2"), "{}", stderr(&o));
 }
+
+#[test]
+fn an_arms_own_joint_off_the_chain_is_held_not_taken_for_a_gripper_finger() {
+    // a UR5e with a slide of its own on its last link, beside the flange (as a Panda's hand
+    // fingers are beside a flange named at its TCP): not the chain's, not the tool's
+    let dir = scratch("held-joint");
+    let urdf = std::fs::read_to_string("robots/ur5e.urdf").unwrap().replace(
+        "</robot>",
+        "  <joint name=\"hand_slide\" type=\"prismatic\"><parent link=\"wrist_3_link\"/><child link=\"hand_slider\"/>\
+         <origin xyz=\"0.06 0 -0.02\" rpy=\"0 0 0\"/><axis xyz=\"1 0 0\"/>\
+         <limit lower=\"-0.05\" upper=\"0.05\" effort=\"10\" velocity=\"0.1\"/></joint>\n  \
+         <link name=\"hand_slider\"><inertial><mass value=\"0.1\"/>\
+         <inertia ixx=\"1e-5\" iyy=\"1e-5\" izz=\"1e-5\" ixy=\"0\" ixz=\"0\" iyz=\"0\"/></inertial></link>\n</robot>",
+    );
+    std::fs::write(dir.join("ur5e_slide.urdf"), urdf).unwrap();
+    let robots = std::fs::canonicalize("robots").unwrap();
+    let scene = std::fs::read_to_string("scenes/default.toml")
+        .unwrap()
+        .replace("\"../robots/ur5e.urdf\"", &format!("\"{}\"", dir.join("ur5e_slide.urdf").display()))
+        .replace("\"../robots/", &format!("\"{}/", robots.display()));
+    let path = dir.join("slide.toml");
+    std::fs::write(&path, scene).unwrap();
+    let scene = load_scene(&path, &[]).unwrap();
+    let mut cell = Cell::new(&scene).unwrap();
+    assert!(cell.a.fingers().is_empty(), "robot A has no gripper fingers");
+    let slide = cell.a.sim.dofs["hand_slide"];
+    // 1 s with the wrist turning the slide through gravity's direction: held at 0 within
+    // what its servo (8000 N/m) lets 0.1 kg sag, 0.12 mm
+    for _ in 0..240 {
+        cell.step().unwrap();
+    }
+    let at = cell.a.sim.coord(&cell.world, &slide);
+    assert!(at.abs() < 0.5e-3, "the slide moved to {at} m");
+    // and the cell clasps as before
+    let o = handclasp(&[
+        "run",
+        path.to_str().unwrap(),
+        "--set",
+        "clasps.count=4",
+        "--out",
+        dir.join("out").to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
