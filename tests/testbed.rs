@@ -557,8 +557,8 @@ fn validate_fails_with_exit_1_where_the_arm_servos_do_not_converge() {
     }
 }
 
-/// `handclasp validate` on the default scene with these `--set` values, in a subprocess (the
-/// friction projection is process-wide): its exit code, the rows of its JSON and its stdout.
+/// `handclasp validate` on the default scene with these `--set` values, as a user runs it: its
+/// exit code, the rows of its JSON and its stdout.
 fn validate_with(name: &str, sets: &[&str]) -> (Option<i32>, Vec<serde_json::Value>, String) {
     let json = scratch(name).join("validate.json");
     let mut args = vec!["validate", "scenes/default.toml", "--json", json.to_str().unwrap()];

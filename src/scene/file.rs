@@ -184,7 +184,7 @@ pub struct PhysicsFile {
     /// How a multibody contact's friction is projected onto its disc: `"coulomb"` (default:
     /// a sliding contact's two tangent rows stepped by one step size, so that its friction
     /// points against its slip; `vendor/rapier3d/PATCH.md`) or `"rapier"` (Rapier's own
-    /// solver). Process-wide while a world steps.
+    /// solver). A setting of the world (its integration parameters).
     #[serde(default)]
     pub friction_projection: Option<super::FrictionProjection>,
     /// Contact recycling distance (mm): a pair whose relative pose moved less than this since

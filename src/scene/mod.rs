@@ -182,7 +182,7 @@ pub struct Physics {
     pub pgs_iterations: usize,
     /// Unbiased relaxation passes per substep (0: friction is solved in the biased pass).
     pub stabilization_iterations: usize,
-    /// How multibody contacts project their friction (process-wide: see [`FrictionProjection`]).
+    /// How multibody contacts project their friction (see [`FrictionProjection`]).
     pub friction_projection: FrictionProjection,
     /// Contact recycling distance (mm; 0: none).
     pub contact_recycle_mm: f64,

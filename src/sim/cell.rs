@@ -455,11 +455,9 @@ pub fn world_for(p: &crate::scene::Physics) -> PhysicsWorld {
     // Rapier steps a multibody contact's two friction rows each by its own effective mass,
     // and a sliding contact's friction then points against the slip weighted by those masses,
     // not against the slip (`examples/cross_slip.rs`); the patched solver can step both by one
-    // (`vendor/rapier3d/PATCH.md`). A process-wide switch: the last world made sets it.
-    rapier3d::COULOMB_FRICTION_PROJECTION.store(
-        p.friction_projection == crate::scene::FrictionProjection::Coulomb,
-        std::sync::atomic::Ordering::Relaxed,
-    );
+    // (`vendor/rapier3d/PATCH.md`), a setting of this world's integration parameters.
+    world.integration_parameters.coulomb_friction_projection =
+        p.friction_projection == crate::scene::FrictionProjection::Coulomb;
     world
 }
 

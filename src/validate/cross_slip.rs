@@ -197,7 +197,6 @@ mod tests {
     fn with_one_step_size_the_friction_points_against_the_slip_on_every_rig() {
         // the patched projection (vendor/rapier3d/PATCH.md): every rig slides along the push,
         // its friction its full mu N against the slip
-        let _one_at_a_time = crate::validate::tests::WORLDS.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
         for (rig, s, size) in slides("coulomb") {
             assert!((size - 1.0).abs() < 0.01, "{rig:?}: {size} mu N");
             assert!((s.slip_deg - s.push_deg).abs() < 0.5, "{rig:?} slid at {} deg", s.slip_deg);
@@ -213,7 +212,6 @@ mod tests {
         // weighted by the effective masses says. This pins the engine's behaviour: if a
         // Rapier upgrade makes it Coulomb's, this fails, and the README's account of the clasp
         // at high friction must be looked at again.
-        let _one_at_a_time = crate::validate::tests::WORLDS.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
         for (rig, s, size) in slides("rapier") {
             let off_coulomb = angle_between(s.friction_deg, s.coulomb_deg);
             let off_weighted = angle_between(s.friction_deg, s.weighted_deg);

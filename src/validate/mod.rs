@@ -1267,10 +1267,6 @@ pub(crate) mod tests {
 
     use super::{LoadSample, slip_onset_n};
 
-    /// The tests of this binary that step a world hold this: the friction projection is a
-    /// process-wide switch, and one of them sets it.
-    pub(crate) static WORLDS: std::sync::Mutex<()> = std::sync::Mutex::new(());
-
     #[test]
     fn the_centring_model_moves_at_the_quasi_static_speed_once_the_fingers_are_level() {
         // a Cartesian arm (three prismatic joints along the clasp axes) of negligible mass,
@@ -1317,7 +1313,6 @@ pub(crate) mod tests {
 
     #[test]
     fn the_joint_float_gives_way_as_its_gains_and_gravity_say() {
-        let _one_at_a_time = WORLDS.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
         // B on its joint float (gains 0.001 of the arm's): the deflection under 0.5 N against
         // J (K + H)^-1 J^T; without the gravity stiffness H the prediction along y was 15%
         // short (1.53 mm against 1.77), so the 10% tolerance separates the two
@@ -1333,7 +1328,6 @@ pub(crate) mod tests {
 
     #[test]
     fn a_slow_centring_is_timed_not_cut_off_at_the_settling_time() {
-        let _one_at_a_time = WORLDS.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
         // finger friction 1.0 (mu 0.3) with a 4 N grip: the model takes 4.4 s to centre the
         // probe along z from 3 mm, past the scene's 3 s settling time, where the row read NaN
         let overrides = [
