@@ -22,7 +22,8 @@ use rand_chacha::ChaCha8Rng;
 pub use design::{Criterion, Prediction, Sigma};
 pub use geometry::{CellGeometry, Clearance, RobotGeometry, SEATED_STROKE_TOLERANCE_M, seated_stroke_m};
 pub use motion::{
-    BPlan, ClaspPlan, Trajectory, joint_move, min_singular_value, plan_b, plan_clasp, probe_pose, smoothstep, tour,
+    BPlan, ClaspPlan, Reason, Trajectory, Unreachable, joint_move, min_singular_value, plan_b, plan_clasp, probe_pose,
+    smoothstep, tour,
 };
 
 use crate::calib::{
@@ -161,7 +162,7 @@ fn plan_random(a: &Chain, b: &Chain, scene: &Scene) -> Result<Vec<ClaspPlan>, Pl
                 match plan_clasp(a, b, scene, &id, &p, t, (&scene.a.home, &scene.b.home)) {
                     Ok(plan) => plans.push(plan),
                     Err(why) => {
-                        let k = usize::from(why.starts_with("robot B"));
+                        let k = usize::from(why.robot == "B");
                         if refused[k].0 == 0 {
                             refused[k].1 = format!("target {:.3?} m: {why}", [p.x, p.y, p.z]);
                         }
@@ -370,7 +371,7 @@ pub fn candidates(
         let (p, t) = &draws[k];
         let out = match plan_clasp(a, b, scene, &format!("c{}", k + 1), p, *t, (&scene.a.home, &scene.b.home)) {
             // the reason without its figures: "robot B: the far stand-off pose is within the joint-limit margin"
-            Err(why) => Err(Some(why.split(" (").next().unwrap_or(&why).to_string())),
+            Err(why) => Err(Some(format!("robot {}: {}", why.robot, why.reason))),
             Ok(plan) => {
                 let c = b_path_clearance(geometry, &plan, horizon);
                 if c.keeps(settings.clearance_m) {

@@ -75,22 +75,86 @@ pub struct BPlan {
     pub approach: Vec<Vec<f64>>,
 }
 
+/// Why a robot cannot make a clasp: the robot, the reason (what a tally counts by) and its
+/// figures. Displayed as `robot B: <reason> (<figures>)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Unreachable {
+    /// `A` or `B`.
+    pub robot: &'static str,
+    /// What stopped it, without figures.
+    pub reason: Reason,
+    /// The figures (what IK left, the joint in its margin), if any.
+    pub detail: Option<String>,
+}
+
+/// What stopped a robot from a clasp pose.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Reason {
+    /// IK did not converge for this pose (`None`: A's probe pose).
+    NotConverged(Option<&'static str>),
+    /// The solution is within the joint-limit margin (`None`: A's probe pose).
+    LimitMargin(Option<&'static str>),
+    /// An approach waypoint (k of n) is unreachable.
+    ApproachWaypoint(usize, usize),
+    /// The pose is too close to a singularity (`Some("clasp")`: B's clasp pose).
+    Singular(Option<&'static str>),
+    /// A's shifted probe pose (a disturbance) is unreachable.
+    ShiftedProbe,
+}
+
+impl std::fmt::Display for Reason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Reason::NotConverged(None) => f.write_str("IK did not converge"),
+            Reason::NotConverged(Some(what)) => write!(f, "no {what} pose: IK did not converge"),
+            Reason::LimitMargin(None) => f.write_str("the pose is within the joint-limit margin"),
+            Reason::LimitMargin(Some(what)) => write!(f, "the {what} pose is within the joint-limit margin"),
+            Reason::ApproachWaypoint(k, n) => write!(f, "approach waypoint {k} of {n} unreachable"),
+            Reason::Singular(None) => f.write_str("the pose is too close to a singularity"),
+            Reason::Singular(Some(what)) => write!(f, "the {what} pose is too close to a singularity"),
+            Reason::ShiftedProbe => f.write_str("the shifted probe pose is unreachable"),
+        }
+    }
+}
+
+impl std::fmt::Display for Unreachable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "robot {}: {}", self.robot, self.reason)?;
+        match &self.detail {
+            Some(d) => write!(f, " ({d})"),
+            None => Ok(()),
+        }
+    }
+}
+
+impl Unreachable {
+    fn new(robot: &'static str, reason: Reason, detail: Option<String>) -> Unreachable {
+        Unreachable { robot, reason, detail }
+    }
+}
+
 /// Why B's IK solution `r` for its `what` pose is no pose to go to: not converged (with what
 /// is left of position and orientation), or within the limit margin (naming the joint).
-fn unreached(chain: &Chain, r: &crate::kinematics::IkResult, margin: f64, what: &str) -> Result<(), String> {
+fn unreached(
+    chain: &Chain,
+    r: &crate::kinematics::IkResult,
+    margin: f64,
+    what: &'static str,
+) -> Result<(), Unreachable> {
     if !r.converged {
-        return Err(format!(
-            "robot B: no {what} pose: IK did not converge ({:.2} mm, {:.3} deg left)",
-            r.position_error_m * 1e3,
-            r.orientation_error_rad.to_degrees()
+        return Err(Unreachable::new(
+            "B",
+            Reason::NotConverged(Some(what)),
+            Some(format!("{:.2} mm, {:.3} deg left", r.position_error_m * 1e3, r.orientation_error_rad.to_degrees())),
         ));
     }
     if let Some((j, q)) =
         chain.joints().iter().zip(&r.q).find(|(j, q)| **q < j.lower + margin || **q > j.upper - margin)
     {
-        return Err(format!(
-            "robot B: the {what} pose is within the joint-limit margin ({} at {:.3} rad, limits {:.3} to {:.3}, margin {:.3})",
-            j.name, q, j.lower, j.upper, margin
+        return Err(Unreachable::new(
+            "B",
+            Reason::LimitMargin(Some(what)),
+            Some(format!("{} at {:.3} rad, limits {:.3} to {:.3}, margin {:.3}", j.name, q, j.lower, j.upper, margin)),
         ));
     }
     Ok(())
@@ -105,7 +169,7 @@ pub fn plan_b(
     base_a_from_base_b: &Isometry3<f64>,
     seed: &[f64],
     margin: f64,
-) -> Result<BPlan, String> {
+) -> Result<BPlan, Unreachable> {
     let full = IkOptions { orientation_weight: 0.5, tolerance_m: 1e-9, tolerance_rad: 1e-8, ..Default::default() };
     // B's gripper faces the probe: z opposite, as predicted through the estimate.
     let flip = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
@@ -126,13 +190,13 @@ pub fn plan_b(
         let pose = back(scene.motion.standoff_m * (1.0 - k as f64 / n as f64));
         let r = solve_ik(chain, &pose, &q, &full);
         if !r.converged || !chain.within_limits(&r.q, margin * 0.5) {
-            return Err(format!("robot B: approach waypoint {k} of {n} unreachable"));
+            return Err(Unreachable::new("B", Reason::ApproachWaypoint(k, n), None));
         }
         q = r.q;
         approach.push(q.clone());
     }
     if min_singular_value(chain, &q) < scene.limits.min_singular_value {
-        return Err("robot B: the clasp pose is too close to a singularity".into());
+        return Err(Unreachable::new("B", Reason::Singular(Some("clasp")), None));
     }
     Ok(BPlan { q_far: rf.q, q_standoff: rs.q, approach })
 }
@@ -147,30 +211,29 @@ pub fn plan_clasp(
     target: &Point3<f64>,
     tilt: (f64, f64),
     seeds: (&[f64], &[f64]),
-) -> Result<ClaspPlan, String> {
+) -> Result<ClaspPlan, Unreachable> {
     let nominal = &scene.nominal_base_a_from_base_b;
     let margin = scene.limits.limit_margin_rad;
     let probe = probe_pose(target, &nominal.translation.vector, tilt);
     let full = IkOptions { orientation_weight: 0.5, tolerance_m: 1e-9, tolerance_rad: 1e-8, ..Default::default() };
     let ra = solve_ik(a_chain, &probe, seeds.0, &full);
     if !ra.converged {
-        return Err(format!("robot A: IK did not converge ({:.2} mm left)", ra.position_error_m * 1e3));
+        let left = format!("{:.2} mm left", ra.position_error_m * 1e3);
+        return Err(Unreachable::new("A", Reason::NotConverged(None), Some(left)));
     }
     if !a_chain.within_limits(&ra.q, margin) {
-        return Err("robot A: the pose is within the joint-limit margin".into());
+        return Err(Unreachable::new("A", Reason::LimitMargin(None), None));
     }
     if min_singular_value(a_chain, &ra.q) < scene.limits.min_singular_value {
-        return Err("robot A: the pose is too close to a singularity".into());
+        return Err(Unreachable::new("A", Reason::Singular(None), None));
     }
     let shift = scene.a.world_from_base.rotation.inverse() * scene.disturbance.a_shift_m;
     let q_a_shifted = if shift.norm() > 0.0 {
         let shifted = Translation3::from(shift) * probe;
         let r = solve_ik(a_chain, &shifted, &ra.q, &full);
         if !r.converged || !a_chain.within_limits(&r.q, margin) {
-            return Err(format!(
-                "robot A: the shifted probe pose is unreachable ({:.2} mm left)",
-                r.position_error_m * 1e3
-            ));
+            let left = format!("{:.2} mm left", r.position_error_m * 1e3);
+            return Err(Unreachable::new("A", Reason::ShiftedProbe, Some(left)));
         }
         Some(r.q)
     } else {
@@ -243,5 +306,32 @@ impl Trajectory {
         let q = self.from.iter().zip(&self.to).map(|(a, b)| a + s * (b - a)).collect();
         let v = self.from.iter().zip(&self.to).map(|(a, b)| ds * (b - a) / self.duration).collect();
         (q, v)
+    }
+}
+
+#[cfg(test)]
+mod unreachable_tests {
+    use super::{Reason, Unreachable};
+
+    #[test]
+    fn a_refusal_reads_as_robot_reason_and_figures_and_tallies_by_reason() {
+        let far = Unreachable::new("B", Reason::LimitMargin(Some("far stand-off")), Some("joint_a2 at 1.2 rad".into()));
+        assert_eq!(
+            far.to_string(),
+            "robot B: the far stand-off pose is within the joint-limit margin (joint_a2 at 1.2 rad)"
+        );
+        let a = Unreachable::new("A", Reason::NotConverged(None), Some("3.00 mm left".into()));
+        assert_eq!(a.to_string(), "robot A: IK did not converge (3.00 mm left)");
+        assert_eq!(
+            Unreachable::new("B", Reason::Singular(Some("clasp")), None).to_string(),
+            "robot B: the clasp pose is too close to a singularity"
+        );
+        assert_eq!(
+            Unreachable::new("B", Reason::ApproachWaypoint(3, 30), None).to_string(),
+            "robot B: approach waypoint 3 of 30 unreachable"
+        );
+        // the tally's key: the reason, whatever its figures
+        let other = Unreachable { detail: Some("joint_a3 at 2.0 rad".into()), ..far.clone() };
+        assert_eq!(far.reason, other.reason);
     }
 }

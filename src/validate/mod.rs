@@ -1208,7 +1208,7 @@ fn clasp_centring(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
             &plan.q_b_far,
             margin,
         )
-        .map_err(model_err)?;
+        .map_err(|e| model_err(e.to_string()))?;
         plan.q_b_far = b.q_far;
         plan.q_b_standoff = b.q_standoff;
         plan.approach = b.approach;
