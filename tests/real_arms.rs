@@ -18,12 +18,13 @@ fn stderr(o: &std::process::Output) -> String {
 /// After the first steps of a cell built from `scene` with `set`: whether the arms touched, or
 /// how the simulation failed.
 fn first_steps(scene: &Path, set: &[(&str, &str)]) -> Result<bool, String> {
+    // (the simulation's refusal as it reads)
     let o: Vec<(String, String)> = set.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
     let scene = load_scene(scene, &o).unwrap();
     let mut cell = Cell::new(&scene).unwrap();
     let mut touched = false;
     for _ in 0..3 {
-        cell.step()?;
+        cell.step().map_err(|d| d.to_string())?;
         touched |= cell.arm_collision();
     }
     Ok(touched)

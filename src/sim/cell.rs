@@ -461,6 +461,47 @@ pub fn world_for(p: &crate::scene::Physics) -> PhysicsWorld {
     world
 }
 
+/// The cell's simulation left the finite or plausible: when, and the state that says so.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Diverged {
+    /// Simulated time (s).
+    pub t_s: f64,
+    /// What is wrong.
+    pub state: DivergedState,
+}
+
+/// The state a divergence was seen in.
+#[derive(Debug, Clone, PartialEq)]
+pub enum DivergedState {
+    /// Rapier quarantined these bodies (`A link`, ...): their state is not finite.
+    NonFinite(Vec<String>),
+    /// A body of robot `robot` is not finite or moves faster than 50 m/s.
+    Runaway {
+        /// `A` or `B`.
+        robot: String,
+        /// Its position (m), as Rapier holds it.
+        position: [f32; 3],
+        /// Its velocity (m/s).
+        velocity: [f32; 3],
+    },
+}
+
+impl std::fmt::Display for Diverged {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "the simulation diverged at t = {:.3} s", self.t_s)?;
+        match &self.state {
+            DivergedState::NonFinite(names) => write!(f, ": non-finite state of {}", names.join(", ")),
+            DivergedState::Runaway { robot, position: p, velocity: v } => write!(
+                f,
+                " (robot {robot}: position Vec3({:?}, {:?}, {:?}), velocity Vec3({:?}, {:?}, {:?}))",
+                p[0], p[1], p[2], v[0], v[1], v[2]
+            ),
+        }
+    }
+}
+
+impl std::error::Error for Diverged {}
+
 impl Cell {
     /// Builds the cell of a scene.
     pub fn new(scene: &Scene) -> Result<Cell, SimError> {
@@ -795,7 +836,7 @@ pub enum Which {
 
 impl Cell {
     /// One physics step; refuses a diverging simulation.
-    pub fn step(&mut self) -> Result<(), String> {
+    pub fn step(&mut self) -> Result<(), Diverged> {
         self.apply_motors();
         self.apply_forces();
         self.world.step();
@@ -812,11 +853,7 @@ impl Cell {
                     })
                 })
                 .collect();
-            return Err(format!(
-                "the simulation diverged at t = {:.3} s: non-finite state of {}",
-                self.time_s,
-                names.join(", ")
-            ));
+            return Err(Diverged { t_s: self.time_s, state: DivergedState::NonFinite(names) });
         }
         for robot in [&self.a, &self.b] {
             for h in robot.sim.bodies.values() {
@@ -824,10 +861,14 @@ impl Cell {
                     let v = b.linvel();
                     let p = b.translation();
                     if !(p.is_finite() && v.is_finite()) || v.length() > 50.0 {
-                        return Err(format!(
-                            "the simulation diverged at t = {:.3} s (robot {}: position {:?}, velocity {:?})",
-                            self.time_s, robot.sim.label, p, v
-                        ));
+                        return Err(Diverged {
+                            t_s: self.time_s,
+                            state: DivergedState::Runaway {
+                                robot: robot.sim.label.clone(),
+                                position: [p.x, p.y, p.z],
+                                velocity: [v.x, v.y, v.z],
+                            },
+                        });
                     }
                 }
             }

@@ -14,7 +14,7 @@ mod truth;
 
 pub use arm::{DofRef, SimArm};
 pub(crate) use cell::contact_dist_now;
-pub use cell::{Cell, ContactFrame, Finger, Robot, TOUCH_M, Which, world_diverged, world_for};
+pub use cell::{Cell, ContactFrame, Diverged, DivergedState, Finger, Robot, TOUCH_M, Which, world_diverged, world_for};
 pub use events::{Event, Judgement, NoObserver, Observer, Phase};
 pub use sequence::{ClaspFailure, ClaspRecord, FailureKind, SimRun, run_clasps, running_estimate};
 pub use truth::{ClaspTruth, SlipMeter, clasp_frame, probe_centre, probe_in_fingers};

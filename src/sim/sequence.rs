@@ -145,7 +145,7 @@ impl<O: Observer> Runner<'_, O> {
         }
         let t = self.cell.time_s;
         self.cell.set_load(self.load.map(|l| (l.on, l.force * l.scale(t), l.torque * l.scale(t))));
-        self.cell.step().map_err(|m| (FailureKind::Diverged, m))?;
+        self.cell.step().map_err(|d| (FailureKind::Diverged, d.to_string()))?;
         if let Some(meter) = &mut self.sliding {
             meter.step(self.cell);
         }

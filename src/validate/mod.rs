@@ -288,7 +288,7 @@ fn clasp_ran(r: Result<crate::sim::SimRun, crate::sim::ClaspFailure>, row: &str)
 
 /// A cell step of an experiment, refused with the experiment's name if it diverges.
 fn cell_step(cell: &mut Cell, row: &str) -> Result<(), SimError> {
-    cell.step().map_err(|message| SimError::Diverged { experiment: row.into(), message })
+    cell.step().map_err(|d| SimError::Diverged { experiment: row.into(), message: d.to_string() })
 }
 
 /// `block-slip-onset` and `block-hold-drift`: the block on the plate, friction `mu` = finger
