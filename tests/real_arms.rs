@@ -176,6 +176,13 @@ fn an_arm_without_tool0_takes_its_tool_on_the_flange_named() {
     assert!(named.status.success(), "{}", stderr(&named));
     let found = handclasp(&["fk", "--urdf", xarm, "--tool", "robots/gripper.urdf", "--q", q]);
     assert_eq!(named.stdout, found.stdout);
+    // the default is said, the named one is not
+    assert!(
+        stderr(&found).contains("the tool is mounted on `link_eef`, the arm's one moving leaf"),
+        "{}",
+        stderr(&found)
+    );
+    assert!(!stderr(&named).contains("mounted on"));
     // a link that is not there is named, with the links there are
     let o = handclasp(&["fk", "--urdf", xarm, "--tool", "robots/gripper.urdf", "--flange", "flange", "--q", q]);
     assert_eq!(o.status.code(), Some(2));

@@ -311,12 +311,19 @@ impl RobotModel {
         tool: Option<(Robot, &Path)>,
         spec: &ChainSpec,
     ) -> Result<RobotModel, KinematicsError> {
-        let (arm, notes) = without_strays(arm, arm_path);
+        let (arm, mut notes) = without_strays(arm, arm_path);
         let arm_root = single_root(&arm, arm_path)?;
         let (robot, flange, tool_root, tool_mass_kg) = match &tool {
             Some((t, p)) => {
                 let (robot, flange, tool_root) =
                     attach_tool(&arm, arm_path, t, p, spec.flange.as_deref(), spec.tool_mount.as_ref())?;
+                if spec.flange.is_none() && flange != "tool0" {
+                    notes.push(format!(
+                        "{}: the tool is mounted on `{flange}`, the arm's one moving leaf (it has no `tool0`; \
+                         name another with `flange_link` or --flange)",
+                        arm_path.display()
+                    ));
+                }
                 let mass = t.links.iter().map(|l| l.inertial.mass.value).sum();
                 (robot, Some(flange), Some(tool_root), mass)
             }
