@@ -117,8 +117,11 @@ fn is_xacro(text: &str) -> bool {
     // `${...}` anywhere but in a `<link name="...">` (a leftover a macro left unexpanded, which
     // the loader drops where it touches nothing)
     outside.match_indices("${").any(|(at, _)| {
+        // the tag up to the `${`: inside a link's name when the last `name="` is still open
         let tag = outside[..at].rfind('<').map_or("", |start| &outside[start..at]);
-        !(tag.starts_with("<link") && tag.trim_end().ends_with("name=\"") || tag.starts_with("<link name=\""))
+        let in_link_name =
+            tag.starts_with("<link") && tag.rsplit_once("name=\"").is_some_and(|(_, value)| !value.contains('"'));
+        !in_link_name
     })
 }
 

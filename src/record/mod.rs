@@ -193,7 +193,13 @@ impl Recorder {
                 .collect();
             let collision_mesh = link.collision.iter().any(|c| matches!(c.geometry, urdf_rs::Geometry::Mesh { .. }));
             if collision_mesh && !visual_meshes.is_empty() {
-                if visual_meshes.iter().all(|(_, _, p, _)| p.is_file() && shown(p)) {
+                if let Some((_, _, p, _)) = visual_meshes.iter().find(|(_, _, p, _)| !(p.is_file() && shown(p))) {
+                    not_shown.push(format!(
+                        "{} ({})",
+                        link.name,
+                        if p.is_file() { "a format Rerun cannot show" } else { "not found" }
+                    ));
+                } else {
                     for (i, origin, file, scale) in visual_meshes {
                         let path = format!("{base}/{}/visual_{i}", link.name);
                         self.try_log(|rec| {
@@ -208,12 +214,6 @@ impl Recorder {
                     }
                     continue;
                 }
-                let (_, _, p, _) = visual_meshes.iter().find(|(_, _, p, _)| !(p.is_file() && shown(p))).expect("one");
-                not_shown.push(format!(
-                    "{} ({})",
-                    link.name,
-                    if p.is_file() { "a format Rerun cannot show" } else { "not found" }
-                ));
             }
             for (i, c) in link.collision.iter().enumerate() {
                 let path = format!("{base}/{}/collision_{i}", link.name);

@@ -51,9 +51,6 @@ impl Reader<'_> {
         let text = bytes.strip_suffix(&[0]).unwrap_or(bytes);
         std::str::from_utf8(text).map_err(|_| "a string is not UTF-8".to_string())
     }
-    fn string(&mut self) -> Result<String, String> {
-        self.str().map(str::to_string)
-    }
     fn count(&mut self, what: &str) -> Result<usize, String> {
         let n = self.u32()? as usize;
         // each element takes at least 4 bytes: a count beyond the message is corrupt
@@ -111,26 +108,9 @@ pub fn decode_joint_state_into(
 
 /// Decodes a CDR-encoded `sensor_msgs/msg/JointState`.
 pub fn decode_joint_state(data: &[u8]) -> Result<JointState, String> {
-    if data.len() < 4 {
-        return Err("shorter than the CDR header".into());
-    }
-    let little = match data[1] {
-        0x01 | 0x03 => true,
-        0x00 | 0x02 => false,
-        k => return Err(format!("unknown CDR encapsulation kind {k:#04x}")),
-    };
-    let mut r = Reader { data, pos: 4, little };
-    let sec = r.u32()? as i32;
-    let nanosec = r.u32()?;
-    let _frame_id = r.string()?;
-    let n = r.count("name")?;
-    let name = (0..n).map(|_| r.string()).collect::<Result<Vec<_>, _>>()?;
-    let n = r.count("position")?;
-    let position = (0..n).map(|_| r.f64()).collect::<Result<Vec<_>, _>>()?;
-    if position.len() != name.len() {
-        return Err(format!("{} names but {} positions", name.len(), position.len()));
-    }
-    Ok(JointState { stamp_s: f64::from(sec) + f64::from(nanosec) * 1e-9, name, position })
+    let (mut name, mut position) = (Vec::new(), Vec::new());
+    let (stamp_s, _) = decode_joint_state_into(data, &mut name, &mut position)?;
+    Ok(JointState { stamp_s, name, position })
 }
 
 /// Encodes a `sensor_msgs/msg/JointState` as little-endian CDR (velocity and effort empty).
