@@ -11,6 +11,7 @@ mod events;
 mod sensors;
 mod sequence;
 mod truth;
+mod vendored;
 
 pub use arm::{DofRef, SimArm};
 pub(crate) use cell::contact_dist_now;

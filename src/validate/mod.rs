@@ -954,7 +954,7 @@ fn arm_mass_matrix(cell: &Cell) -> Option<nalgebra::DMatrix<f64>> {
     let (mb, _) = cell.world.multibody_joints.get(dofs.first()?.handle)?;
     let n = mb.ndofs();
     let lu = mb.inv_augmented_mass();
-    if lu.l().nrows() != n {
+    if lu.dim() != n {
         return None;
     }
     // Rapier keeps the LU factors of the mass matrix (plus its 0.1 N m s/rad default joint

@@ -1,0 +1,59 @@
+//! Checks of the vendored rapier3d's patches (`vendor/rapier3d/PATCH.md`) that need no
+//! simulation: the crate's own test targets are not vendored, so they live here.
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::{DMatrix, DVector, LU};
+    use rapier3d::dynamics::DenseLu;
+    use rapier3d::math::Real;
+
+    fn lcg(state: &mut u64) -> Real {
+        *state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((*state >> 33) as f64 / (1u64 << 31) as f64 - 0.5) as Real
+    }
+
+    fn bits(v: &DMatrix<Real>) -> Vec<u32> {
+        v.as_slice().iter().map(|x| x.to_bits()).collect()
+    }
+
+    /// The multibody's reused-storage LU is nalgebra's `LU` bit for bit: factors and solutions
+    /// of random matrices of sizes 1 to 12, symmetric positive definite ones (what the mass
+    /// matrices are), matrices with a zero column (a zero pivot, skipped by both) and a
+    /// factorisation reused at a new size.
+    #[test]
+    fn dense_lu_is_nalgebra_lu_bit_for_bit() {
+        let mut s = 7u64;
+        let mut ours = DenseLu::new();
+        let mut singular = 0;
+        for trial in 0..600 {
+            let n = 1 + trial % 12;
+            let mut a = DMatrix::from_fn(n, n, |_, _| lcg(&mut s));
+            if trial % 3 == 1 {
+                a = &a * a.transpose() + DMatrix::identity(n, n) * 0.01;
+            }
+            if trial % 7 == 3 && n > 2 {
+                a.column_mut(1).fill(0.0);
+            }
+            let b = DMatrix::from_fn(n, 1 + trial % 3, |_, _| lcg(&mut s));
+            let theirs = LU::new(a.clone());
+            ours.factor(a.as_view());
+            assert_eq!(ours.dim(), n);
+            assert_eq!(bits(ours.packed()), bits(theirs.lu_internal()), "factors, trial {trial}");
+            let (mut x_ours, mut x_theirs) = (b.clone(), b.clone());
+            let ok = theirs.solve_mut(&mut x_theirs);
+            assert_eq!(ours.solve_mut(&mut x_ours), ok, "trial {trial}");
+            if ok {
+                assert_eq!(bits(&x_ours), bits(&x_theirs), "solution, trial {trial}");
+                let residual = (&a * &x_ours - &b).amax();
+                assert!(residual < 1e-2, "trial {trial}: residual {residual}");
+            } else {
+                singular += 1;
+            }
+        }
+        // the zero-column cases are singular: both report it
+        assert!(singular > 10, "{singular} singular trials");
+        let v = DVector::from_element(3, 1.0);
+        ours.factor(DMatrix::<Real>::identity(3, 3).as_view());
+        assert_eq!(ours.solve(&DMatrix::from_column_slice(3, 1, v.as_slice())).unwrap()[(2, 0)], 1.0);
+    }
+}
