@@ -148,6 +148,10 @@ pub fn run_json(scene: &Scene, r: &RunResult) -> Value {
         o.insert("failed_clasps".into(), serde_json::to_value(&r.sim.failures).unwrap_or(Value::Null));
         o.insert("sim_time_s".into(), json!(r.sim.sim_time_s));
         o.insert("steps".into(), json!(r.sim.steps));
+        // simulated time per phase over the whole run (s): where a clasp's time goes
+        let phases: serde_json::Map<String, serde_json::Value> =
+            r.sim.phase_time_s.iter().map(|(p, t)| (p.name().to_string(), json!(t))).collect();
+        o.insert("phase_time_s".into(), serde_json::Value::Object(phases));
         o.insert("wall_time_s".into(), json!(r.wall_s));
     }
     doc
@@ -273,5 +277,14 @@ pub fn run_report(scene: &Scene, r: &RunResult) -> String {
         r.wall_s,
         r.sim.steps as f64 / r.wall_s.max(1e-9)
     );
+    let n = r.sim.plans.len().max(1) as f64;
+    let phases: Vec<String> = r
+        .sim
+        .phase_time_s
+        .iter()
+        .filter(|(_, t)| *t > 0.0)
+        .map(|(p, t)| format!("{} {:.3}", p.name(), t / n))
+        .collect();
+    let _ = writeln!(s, "simulated s per clasp by phase: {}", phases.join(", "));
     s
 }

@@ -38,6 +38,38 @@ pub enum Phase {
 }
 
 impl Phase {
+    /// Every phase, `Recover` last.
+    pub const ALL: [Phase; 11] = [
+        Phase::MoveA,
+        Phase::BFar,
+        Phase::StandOff,
+        Phase::Approach,
+        Phase::Close,
+        Phase::Float,
+        Phase::Disturb,
+        Phase::Resettle,
+        Phase::Read,
+        Phase::Release,
+        Phase::Recover,
+    ];
+
+    /// Its name in reports and JSON (kebab-case, as serialised).
+    pub fn name(self) -> &'static str {
+        match self {
+            Phase::MoveA => "move-a",
+            Phase::BFar => "b-far",
+            Phase::StandOff => "stand-off",
+            Phase::Approach => "approach",
+            Phase::Close => "close",
+            Phase::Float => "float",
+            Phase::Disturb => "disturb",
+            Phase::Resettle => "resettle",
+            Phase::Read => "read",
+            Phase::Release => "release",
+            Phase::Recover => "recover",
+        }
+    }
+
     /// The phases of a clasp, in order (`Recover` only after a failure).
     pub const SEQUENCE: [Phase; 10] = [
         Phase::MoveA,

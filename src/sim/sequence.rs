@@ -94,11 +94,16 @@ pub struct SimRun {
     pub sim_time_s: f64,
     /// Steps.
     pub steps: u64,
+    /// Simulated time spent in each phase over all clasps, tries and recoveries (s), in
+    /// [`Phase::ALL`] order; what the sum leaves of `sim_time_s` is the cell's first settle.
+    pub phase_time_s: [(Phase, f64); 11],
 }
 
 struct Runner<'a, O: Observer> {
     cell: &'a mut Cell,
     observer: &'a mut O,
+    /// Simulated time per phase so far (s), indexed as [`Phase::ALL`].
+    phase_time_s: [f64; 11],
     /// The load now acting (body, force, torque) and until when (s of simulated time).
     load: Option<Load>,
     /// While B floats: how far the finger-probe contacts have slid.
@@ -328,7 +333,10 @@ impl<O: Observer> Runner<'_, O> {
         };
         for phase in Phase::SEQUENCE {
             self.observer.event(self.cell, &Event::Phase { clasp: &plan.id, phase });
-            self.phase(phase, scene, plan, rng, concurrent, &mut state)?;
+            let t0 = self.cell.time_s;
+            let done = self.phase(phase, scene, plan, rng, concurrent, &mut state);
+            self.phase_time_s[phase as usize] += self.cell.time_s - t0;
+            done?;
         }
         state.record.ok_or_else(|| (FailureKind::NoContact, "the clasp was never read".into()))
     }
@@ -581,7 +589,7 @@ pub fn run_clasps<O: Observer>(
     let mut records = Vec::new();
     let mut failures = Vec::new();
     let mut done = Vec::with_capacity(plans.len());
-    let mut runner = Runner { cell, observer, load: None, sliding: None };
+    let mut runner = Runner { cell, observer, phase_time_s: [0.0; 11], load: None, sliding: None };
     // Where the floats of clasps that touched but did not settle moved B's TCP (base B, through
     // the nominal model at the encoders, as the controller sees it), summed: before any clasp
     // has been read, the aim is corrected by it.
@@ -647,7 +655,9 @@ pub fn run_clasps<O: Observer>(
                     tries += 1;
                     runner.observer.event(runner.cell, &Event::Retry { clasp: &plan.id, kind, message: &message });
                     runner.observer.event(runner.cell, &Event::Phase { clasp: &plan.id, phase: Phase::Recover });
+                    let t0 = runner.cell.time_s;
                     outcome = runner.recover(scene, &plan);
+                    runner.phase_time_s[Phase::Recover as usize] += runner.cell.time_s - t0;
                     if let (Ok(()), Some(d)) = (&outcome, floated) {
                         estimate = shifted(estimate, &d);
                         outcome = replan(runner.cell, &mut plan, &estimate, "through where the float moved B");
@@ -667,13 +677,20 @@ pub fn run_clasps<O: Observer>(
                 }
                 failures.push(failure);
                 runner.observer.event(runner.cell, &Event::Phase { clasp: &plan.id, phase: Phase::Recover });
-                runner.recover(scene, &plan).map_err(|(kind, message)| ClaspFailure {
-                    clasp: plan.id.clone(),
-                    kind,
-                    message,
-                })?;
+                let t0 = runner.cell.time_s;
+                let recovered = runner.recover(scene, &plan);
+                runner.phase_time_s[Phase::Recover as usize] += runner.cell.time_s - t0;
+                recovered.map_err(|(kind, message)| ClaspFailure { clasp: plan.id.clone(), kind, message })?;
             }
         }
     }
-    Ok(SimRun { plans: done, records, failures, sim_time_s: runner.cell.time_s, steps: runner.cell.steps })
+    let phase_time_s = Phase::ALL.map(|p| (p, runner.phase_time_s[p as usize]));
+    Ok(SimRun {
+        plans: done,
+        records,
+        failures,
+        sim_time_s: runner.cell.time_s,
+        steps: runner.cell.steps,
+        phase_time_s,
+    })
 }
