@@ -10,6 +10,7 @@ pub mod convert;
 mod events;
 mod sensors;
 mod sequence;
+mod timing;
 mod truth;
 mod vendored;
 
@@ -18,6 +19,7 @@ pub(crate) use cell::contact_dist_now;
 pub use cell::{Cell, ContactFrame, Diverged, DivergedState, Finger, Robot, TOUCH_M, Which, world_diverged, world_for};
 pub use events::{Event, Judgement, NoObserver, Observer, Phase};
 pub use sequence::{ClaspFailure, ClaspRecord, FailureKind, SimRun, run_clasps, running_estimate};
+pub use timing::StepTimer;
 pub use truth::{ClaspTruth, SlipMeter, clasp_frame, probe_centre, probe_in_fingers};
 
 /// An error of the simulator.
