@@ -13,7 +13,7 @@ export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$PWD/target}"
 cargo build --release --locked --example step_timing >/dev/null 2>&1 || cargo build --release --locked --example step_timing
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
-"$CARGO_TARGET_DIR/release/handclasp" run scenes/default.toml --out "$out/run" >/dev/null
+"$CARGO_TARGET_DIR/release/handclasp" run scenes/default.toml --out "$out/run" >/dev/null 2>"$out/run.err" || { cat "$out/run.err" >&2; exit 1; }
 ours=$("$CARGO_TARGET_DIR/release/examples/step_timing" scenes/default.toml)
 mj240=$(python3 benches/mujoco/mujoco_cell.py "$out/run/readings.csv" --dt 0.004166666666666667)
 mj2ms=$(python3 benches/mujoco/mujoco_cell.py "$out/run/readings.csv" --dt 0.002)
