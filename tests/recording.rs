@@ -50,6 +50,19 @@ fn the_default_scene_recording_has_the_cell_the_clasps_and_the_errors() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("result.json")).unwrap()).unwrap();
     let clasps = result["clasps_used"].as_u64().unwrap() as usize;
     let steps = result["steps"].as_u64().unwrap() as usize;
+    // where the simulated time went: every phase of a clasp that takes time in this cell,
+    // summing to the run's simulated time less the cell's first settle (under a second);
+    // the approach is `motion.approach_s` = 0.4 s a clasp, to a step (1/240 s) per clasp
+    let phases = result["phase_time_s"].as_object().expect("phase_time_s");
+    let sim_s = result["sim_time_s"].as_f64().expect("sim_time_s");
+    let total: f64 = phases.values().map(|v| v.as_f64().unwrap()).sum();
+    assert!(total <= sim_s + 1e-9 && sim_s - total < 1.0, "phases {total} s of {sim_s} s");
+    for p in ["move-a", "stand-off", "approach", "close", "float", "release"] {
+        assert!(phases[p].as_f64().unwrap() > 0.0, "{p}: {phases:?}");
+    }
+    let approach = phases["approach"].as_f64().unwrap();
+    assert!((approach - 0.4 * clasps as f64).abs() <= clasps as f64 / 240.0 + 1e-6, "approach {approach} s");
+    assert!(String::from_utf8_lossy(&out.stdout).contains("simulated s per clasp by phase: move-a "));
     let (rows, timelines, blueprint) = decode(&rrd);
     let find = |suffix: &str| rows.iter().find(|(k, _)| k.ends_with(suffix)).map(|(_, v)| *v);
     // link poses on the sim_time timeline, decimated from 240 Hz to 60 Hz
