@@ -9,7 +9,7 @@
 use std::path::Path;
 
 use handclasp::plan::plan_all;
-use handclasp::scene::load_scene;
+use handclasp::scene::{load_scene, parse_override};
 use handclasp::sim::{Cell, Event, Observer, run_clasps};
 
 /// Prints the probe centre in B's clasp frame (mm) at every quarter second of each float.
@@ -107,13 +107,8 @@ fn main() -> anyhow::Result<()> {
     let Some(scene_path) = args.first() else {
         anyhow::bail!("usage: float_trace SCENE.toml [KEY=VALUE]...");
     };
-    let mut overrides = Vec::new();
-    for a in &args[1..] {
-        let Some((k, v)) = a.split_once('=') else {
-            anyhow::bail!("`{a}`: expected KEY=VALUE");
-        };
-        overrides.push((k.to_string(), v.to_string()));
-    }
+    let overrides =
+        args[1..].iter().map(|a| parse_override(a)).collect::<Result<Vec<_>, _>>().map_err(anyhow::Error::msg)?;
     let scene = load_scene(Path::new(scene_path), &overrides)?;
     let mut cell = Cell::new(&scene)?;
     let plans = plan_all(&cell.a.nominal, &cell.b.nominal, &scene)?;

@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use handclasp::calib::Method;
 use handclasp::run::run_scene;
-use handclasp::scene::load_scene;
+use handclasp::scene::{load_scene, parse_override};
 use handclasp::sim::StepTimer;
 
 fn main() {
@@ -18,14 +18,10 @@ fn main() {
         eprintln!("usage: step_timing SCENE.toml [KEY=VALUE]...");
         std::process::exit(2);
     };
-    let mut overrides = Vec::new();
-    for a in &args[1..] {
-        let Some((k, v)) = a.split_once('=') else {
-            eprintln!("{a}: not KEY=VALUE");
-            std::process::exit(2);
-        };
-        overrides.push((k.to_string(), v.to_string()));
-    }
+    let overrides = args[1..].iter().map(|a| parse_override(a)).collect::<Result<Vec<_>, _>>().unwrap_or_else(|e| {
+        eprintln!("{e}");
+        std::process::exit(2);
+    });
     let scene = match load_scene(Path::new(path), &overrides) {
         Ok(s) => s,
         Err(e) => {

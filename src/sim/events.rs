@@ -10,8 +10,7 @@ use crate::calib::{Method, TransformError};
 use crate::plan::{ClaspPlan, Prediction};
 
 /// The phases of one clasp, in order (see [`super::sequence`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "kebab-case")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Phase {
     /// A moves to its clasp pose (with B's move between far stand-offs, when concurrent).
     MoveA,
@@ -38,22 +37,18 @@ pub enum Phase {
 }
 
 impl Phase {
-    /// Every phase, `Recover` last.
-    pub const ALL: [Phase; 11] = [
-        Phase::MoveA,
-        Phase::BFar,
-        Phase::StandOff,
-        Phase::Approach,
-        Phase::Close,
-        Phase::Float,
-        Phase::Disturb,
-        Phase::Resettle,
-        Phase::Read,
-        Phase::Release,
-        Phase::Recover,
-    ];
+    /// Every phase: [`Phase::SEQUENCE`], then `Recover`.
+    pub const ALL: [Phase; 11] = {
+        let mut all = [Phase::Recover; 11];
+        let mut i = 0;
+        while i < Self::SEQUENCE.len() {
+            all[i] = Self::SEQUENCE[i];
+            i += 1;
+        }
+        all
+    };
 
-    /// Its name in reports and JSON (kebab-case, as serialised).
+    /// Its name in reports and JSON (kebab-case; also what it serialises as).
     pub fn name(self) -> &'static str {
         match self {
             Phase::MoveA => "move-a",
@@ -83,6 +78,12 @@ impl Phase {
         Phase::Read,
         Phase::Release,
     ];
+}
+
+impl serde::Serialize for Phase {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
 }
 
 /// Something that happened in a run.

@@ -333,12 +333,17 @@ impl<O: Observer> Runner<'_, O> {
         };
         for phase in Phase::SEQUENCE {
             self.observer.event(self.cell, &Event::Phase { clasp: &plan.id, phase });
-            let t0 = self.cell.time_s;
-            let done = self.phase(phase, scene, plan, rng, concurrent, &mut state);
-            self.phase_time_s[phase as usize] += self.cell.time_s - t0;
-            done?;
+            self.timed(phase, |r| r.phase(phase, scene, plan, rng, concurrent, &mut state))?;
         }
         state.record.ok_or_else(|| (FailureKind::NoContact, "the clasp was never read".into()))
+    }
+
+    /// Runs `f` as (part of) `phase`, adding the simulated time it took to the phase's.
+    fn timed<T>(&mut self, phase: Phase, f: impl FnOnce(&mut Self) -> T) -> T {
+        let t0 = self.cell.time_s;
+        let out = f(self);
+        self.phase_time_s[phase as usize] += self.cell.time_s - t0;
+        out
     }
 
     /// Runs one phase of a clasp.
@@ -655,9 +660,7 @@ pub fn run_clasps<O: Observer>(
                     tries += 1;
                     runner.observer.event(runner.cell, &Event::Retry { clasp: &plan.id, kind, message: &message });
                     runner.observer.event(runner.cell, &Event::Phase { clasp: &plan.id, phase: Phase::Recover });
-                    let t0 = runner.cell.time_s;
-                    outcome = runner.recover(scene, &plan);
-                    runner.phase_time_s[Phase::Recover as usize] += runner.cell.time_s - t0;
+                    outcome = runner.timed(Phase::Recover, |r| r.recover(scene, &plan));
                     if let (Ok(()), Some(d)) = (&outcome, floated) {
                         estimate = shifted(estimate, &d);
                         outcome = replan(runner.cell, &mut plan, &estimate, "through where the float moved B");
@@ -677,10 +680,11 @@ pub fn run_clasps<O: Observer>(
                 }
                 failures.push(failure);
                 runner.observer.event(runner.cell, &Event::Phase { clasp: &plan.id, phase: Phase::Recover });
-                let t0 = runner.cell.time_s;
-                let recovered = runner.recover(scene, &plan);
-                runner.phase_time_s[Phase::Recover as usize] += runner.cell.time_s - t0;
-                recovered.map_err(|(kind, message)| ClaspFailure { clasp: plan.id.clone(), kind, message })?;
+                runner.timed(Phase::Recover, |r| r.recover(scene, &plan)).map_err(|(kind, message)| ClaspFailure {
+                    clasp: plan.id.clone(),
+                    kind,
+                    message,
+                })?;
             }
         }
     }
