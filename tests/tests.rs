@@ -1,6 +1,7 @@
 //! The integration tests: one binary, one module per stage.
 
 mod calib_bad_input;
+mod calib_cell;
 mod calib_forms;
 mod calib_identify;
 mod calib_noise_free;

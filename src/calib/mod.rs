@@ -7,6 +7,7 @@
 //! `p_in_a = base_a_from_base_b * p_in_b`. Metres and radians throughout; quaternions are
 //! `(w, x, y, z)`; rotation errors are left increments about base A's axes.
 
+pub mod cell;
 mod error;
 pub mod forms;
 mod gan_dai;
@@ -19,14 +20,15 @@ mod solve;
 mod svd;
 mod uncertainty;
 
+pub use cell::{CellCalibration, CellEdge, CellError, CellOptions, CellProblem, calibrate_cell};
 pub use error::{CalibError, Degeneracy};
 pub use forms::TransformError;
 pub use gan_dai::{gan_dai, preliminary_rotation};
 pub use horn::horn;
 pub use identify::{
     INDEPENDENT_MIN, Identification, IdentifyOptions, JointClasp, KinematicPrior, Param, ParamEstimate, ParamKind,
-    ParamSet, RESIDUAL_TEST_P, ResidualTest, Side, Unidentifiable, clasp_jacobian, determinable, determinable_at,
-    f_distribution_tail, identify, param_name, parameters,
+    ParamSet, RESIDUAL_TEST_P, ResidualTest, Side, Unidentifiable, chi_square_tail, clasp_jacobian, determinable,
+    determinable_at, f_distribution_tail, identify, param_name, parameters,
 };
 pub use problem::{
     COINCIDENT_M, ClaspPair, Conditioning, DEGENERATE_RELATIVE, MAX_REACH_M, MAX_RMS_RESIDUAL_M,

@@ -39,7 +39,7 @@ use nalgebra::{DMatrix, DVector, Isometry3, Matrix6, Point3};
 use super::refine::Loss;
 use super::{CalibError, Calibration, ClaspPair, Method, RefineOptions, Uncertainty, Warning, calibrate};
 use crate::kinematics::{Chain, JointCorrections};
-pub use ftest::f_distribution_tail;
+pub use ftest::{chi_square_tail, f_distribution_tail};
 pub use identifiability::INDEPENDENT_MIN;
 use identifiability::{Held, combination, generic_clasps, normalised, reason, select};
 use model::{Problem, State, check_clasps, linearise, robust_scale, solve_lm};

@@ -1,0 +1,813 @@
+//! Cells of two or more robots: every base frame at once from the clasps of every pair, with
+//! loop and edge checks that catch a bad pair.
+//!
+//! The clasp graph has one node per robot and one edge per pair that clasps (the gripper
+//! robot, the probe robot, its clasp point pairs). Each edge alone gives a pairwise
+//! calibration ([`calibrate`], `probe_from_gripper`). The joint solution finds every
+//! `reference_from_base` at once:
+//!
+//! 1. **Start**: a spanning tree of the graph from the reference robot (breadth first, a
+//!    robot's edges with the most clasps first), composing the pairwise closed forms.
+//! 2. **Joint fit**: one robust least-squares problem over all bases (a pose graph whose edges
+//!    are point pairs): clasp c of edge (probe p, gripper g) has the residual
+//!    `r_c = X_p p_c^p - X_g p_c^g` in the reference frame, weighted by the edge's noise
+//!    (`1 / sigma_e^2`, `sigma_e` its pairwise residual scale, or the stated sensor sigma)
+//!    and Huber's loss on `|r_c| / sigma_e`; Levenberg–Marquardt over 6 parameters per robot
+//!    but the reference (the calibration core's convention: `R <- Exp(omega) R`, `t <- t + dt`,
+//!    both in the reference frame). The covariance of all bases is the M-estimator's
+//!    sandwich; each base's 6x6 block and every cross-covariance are kept.
+//! 3. **Beside it**: the *direct* result of a robot (its pairwise calibration with the
+//!    reference, where they clasp) and the *chained* one (the pairwise results composed along
+//!    the shortest path from the reference that avoids a direct edge: pair-by-pair practice).
+//!
+//! **Loop checks**: for each fundamental cycle of the spanning tree (a cycle basis), the
+//! pairwise results composed around the loop should be the identity. Its misclosure
+//! `m = (log R, t)` (rad, m; in the loop's first robot's frame) has the first-order
+//! covariance `C = sum_e J_e C_e J_e^T` from the pairwise covariances `C_e` (plus a stated
+//! per-edge systematic term), with `J_e` by central differences; `chi2 = m^T C^-1 m` has 6
+//! degrees of freedom under the hypothesis that every pair is right; the loop is
+//! inconsistent when its p-value is below [`CellOptions::loop_alpha`].
+//!
+//! **Edge checks**: per edge, its weighted residual sum after the joint fit
+//! `ss_e = sum_c u_c |r_c|^2` against its share of the fit's redundancy
+//! `dof_e = sum_c (3 - tr H_cc)` (`H` the joint fit's hat matrix; the shares sum to
+//! `3 N - 6 (R - 1)`): with a stated sensor sigma a chi-square test, otherwise an F test of the
+//! edge's scale against the other edges' pooled one (equal noise on every pair is the
+//! hypothesis; one bad edge cannot hide in the scale it is judged by). A wrong tool centre point of a robot whose tool turns between clasps
+//! shows here, in the edge's own residuals, as well as in the loops.
+//!
+//! **Suspect edge**: when a loop or an edge fails, each edge is left out in turn and the rest
+//! checked again (loops of the remaining graph, a joint refit and its edge checks); the edge
+//! whose removal lets the rest agree is named. Where several would (a single loop has nothing
+//! left to check once one of its edges is gone), the one with the smallest edge p-value is
+//! named and the others listed as candidates.
+
+use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Matrix6, Point3, Translation3, UnitQuaternion, Vector3, Vector6};
+
+use super::refine::{HUBER_DEFAULT, Loss};
+use super::{CalibError, CalibOptions, Calibration, ClaspPair, calibrate, chi_square_tail, f_distribution_tail};
+
+/// One pair of robots that clasps: the gripper robot closes on the probe robot's probe.
+#[derive(Debug, Clone)]
+pub struct CellEdge {
+    /// Index of the gripper robot in [`CellProblem::robots`].
+    pub gripper: usize,
+    /// Index of the probe robot.
+    pub probe: usize,
+    /// The clasps: `p_in_a` in the probe robot's base, `p_in_b` in the gripper robot's (the
+    /// two-robot convention: A holds the probe, B the gripper).
+    pub pairs: Vec<ClaspPair>,
+}
+
+/// The robots of a cell and the clasps of its pairs.
+#[derive(Debug, Clone)]
+pub struct CellProblem {
+    /// Robot names, in the cell's order.
+    pub robots: Vec<String>,
+    /// The robot every base is given relative to.
+    pub reference: usize,
+    /// The pairs that clasp.
+    pub edges: Vec<CellEdge>,
+}
+
+/// How to calibrate a cell.
+#[derive(Debug, Clone, Copy)]
+pub struct CellOptions {
+    /// The pairwise calibrations (method, stated noise, plausibility bound): their estimates
+    /// start the joint fit and their covariances enter the loop checks.
+    pub pairwise: CalibOptions,
+    /// The joint fit's loss on `|r| / sigma_e`.
+    pub loss: Loss,
+    /// A loop is inconsistent when its chi-square p-value is below this.
+    pub loop_alpha: f64,
+    /// An edge is flagged when its chi-square p-value is below this.
+    pub edge_alpha: f64,
+    /// A systematic error of each pair's translation not in its noise (m, 1-sigma per axis:
+    /// for example a constant offset of the clasp centre), added to the pairwise covariances
+    /// the loop checks use. 0 by default.
+    pub edge_offset_sigma_m: f64,
+    /// Joint-fit iteration limit.
+    pub max_iterations: usize,
+}
+
+impl Default for CellOptions {
+    fn default() -> Self {
+        CellOptions {
+            pairwise: CalibOptions::default(),
+            loss: Loss::Huber(HUBER_DEFAULT),
+            loop_alpha: 0.01,
+            edge_alpha: 0.01,
+            edge_offset_sigma_m: 0.0,
+            max_iterations: 100,
+        }
+    }
+}
+
+/// An error of a cell calibration: names the robot or the pair.
+#[derive(Debug, Clone, thiserror::Error)]
+#[non_exhaustive]
+pub enum CellError {
+    /// Fewer than two robots, or the reference is not one of them.
+    #[error(
+        "a cell needs at least two robots and a reference among them ({robots} robots, reference index {reference})"
+    )]
+    TooFewRobots {
+        /// Robots given.
+        robots: usize,
+        /// The reference index given.
+        reference: usize,
+    },
+    /// An edge names a robot index that does not exist, or the same robot twice.
+    #[error("pair {edge}: {message}")]
+    BadEdge {
+        /// Edge index.
+        edge: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// Some robots are joined to the reference by no chain of pairs.
+    #[error(
+        "the clasp graph is not connected: {} reached from `{reference}` by no chain of pairs; add a pair that \
+         clasps with one of them",
+        unreached.iter().map(|r| format!("`{r}`")).collect::<Vec<_>>().join(", ")
+    )]
+    Disconnected {
+        /// The reference robot.
+        reference: String,
+        /// The robots not reached.
+        unreached: Vec<String>,
+    },
+    /// One pair's own calibration failed (too few clasps, degenerate, implausible, ...).
+    #[error("pair gripper `{gripper}` / probe `{probe}`: {source}")]
+    Pair {
+        /// The gripper robot.
+        gripper: String,
+        /// The probe robot.
+        probe: String,
+        /// Why.
+        source: CalibError,
+    },
+    /// The joint fit's normal equations are singular (should not happen after the pairwise checks).
+    #[error("the joint fit over all bases is singular: {0}")]
+    Singular(String),
+}
+
+/// One robot's base in the joint solution.
+#[derive(Debug, Clone)]
+pub struct CellBase {
+    /// `reference_from_base` (identity for the reference).
+    pub reference_from_base: Isometry3<f64>,
+    /// Its 6x6 covariance (`omega` rad, `dt` m, in the reference frame; zero for the reference).
+    pub covariance: Matrix6<f64>,
+}
+
+/// The check of one loop of the cycle basis.
+#[derive(Debug, Clone)]
+pub struct LoopCheck {
+    /// The robots around the loop, in order (the first is not repeated at the end).
+    pub robots: Vec<usize>,
+    /// The edges around the loop, in the same order.
+    pub edges: Vec<usize>,
+    /// The pairwise results composed around the loop (identity when they agree).
+    pub misclosure: Isometry3<f64>,
+    /// Its translation (mm) and rotation angle (deg).
+    pub misclosure_mm: f64,
+    /// Rotation angle of the misclosure (deg).
+    pub misclosure_deg: f64,
+    /// First-order covariance of `(log R, t)` of the misclosure (rad, m).
+    pub covariance: Matrix6<f64>,
+    /// `m^T C^-1 m`, 6 degrees of freedom.
+    pub chi2: f64,
+    /// Its p-value.
+    pub p: f64,
+    /// `p >= loop_alpha`.
+    pub consistent: bool,
+}
+
+/// The check of one edge after the joint fit.
+#[derive(Debug, Clone)]
+pub struct EdgeCheck {
+    /// Edge index.
+    pub edge: usize,
+    /// Clasps of the edge.
+    pub clasps: usize,
+    /// The edge's weighted residual sum over the scale it is judged by squared: the stated
+    /// sigma's, or the other edges' pooled scale (then `chi2 / dof` is the F statistic).
+    pub chi2: f64,
+    /// Its share of the joint fit's redundancy.
+    pub dof: f64,
+    /// Its p-value.
+    pub p: f64,
+    /// `p < edge_alpha`.
+    pub flagged: bool,
+    /// RMS residual norm of its clasps after the joint fit (m).
+    pub rms_residual_m: f64,
+}
+
+/// A calibrated cell.
+#[derive(Debug, Clone)]
+pub struct CellCalibration {
+    /// Robot names.
+    pub robots: Vec<String>,
+    /// The reference robot.
+    pub reference: usize,
+    /// The joint solution, per robot.
+    pub bases: Vec<CellBase>,
+    /// Covariance of all bases but the reference's (6 per robot in robot order, reference
+    /// left out): the cross-covariances are its off-diagonal blocks.
+    pub joint_covariance: DMatrix<f64>,
+    /// Each edge's own calibration, in edge order.
+    pub pairwise: Vec<Calibration>,
+    /// The direct result per robot (its pair with the reference), where there is one.
+    pub direct: Vec<Option<Isometry3<f64>>>,
+    /// The chained result per robot (shortest path avoiding a direct edge), where there is one.
+    pub chained: Vec<Option<Isometry3<f64>>>,
+    /// The spanning tree's edges.
+    pub tree: Vec<usize>,
+    /// The loops of the cycle basis.
+    pub loops: Vec<LoopCheck>,
+    /// The edges.
+    pub edges: Vec<EdgeCheck>,
+    /// The joint fit's residual scale over all edges (per axis, m).
+    pub pooled_scale_m: f64,
+    /// Each edge's own residual scale, which weights it in the joint fit (per axis, m).
+    pub edge_scales_m: Vec<f64>,
+    /// The edge that most likely is wrong, when a check fails.
+    pub suspect_edge: Option<usize>,
+    /// Every edge whose removal lets the rest agree (the suspect among them).
+    pub suspect_candidates: Vec<usize>,
+    /// Joint-fit iterations.
+    pub iterations: usize,
+}
+
+impl CellCalibration {
+    /// The cross-covariance of robots `i` and `j` (6x6; zero where either is the reference).
+    pub fn cross_covariance(&self, i: usize, j: usize) -> Matrix6<f64> {
+        match (self.slot(i), self.slot(j)) {
+            (Some(a), Some(b)) => self.joint_covariance.fixed_view::<6, 6>(6 * a, 6 * b).into_owned(),
+            _ => Matrix6::zeros(),
+        }
+    }
+
+    fn slot(&self, robot: usize) -> Option<usize> {
+        slot(self.reference, robot)
+    }
+
+    /// Whether every loop is consistent and no edge is flagged.
+    pub fn consistent(&self) -> bool {
+        self.loops.iter().all(|l| l.consistent) && self.edges.iter().all(|e| !e.flagged)
+    }
+}
+
+fn slot(reference: usize, robot: usize) -> Option<usize> {
+    match robot.cmp(&reference) {
+        std::cmp::Ordering::Less => Some(robot),
+        std::cmp::Ordering::Equal => None,
+        std::cmp::Ordering::Greater => Some(robot - 1),
+    }
+}
+
+/// `r_from_s` of edge `e` for the robots it joins: its pairwise `probe_from_gripper` or the inverse.
+fn step(edge: &CellEdge, x: &Isometry3<f64>, from: usize) -> Isometry3<f64> {
+    if from == edge.probe { *x } else { x.inverse() }
+}
+
+fn other(edge: &CellEdge, r: usize) -> usize {
+    if edge.probe == r { edge.gripper } else { edge.probe }
+}
+
+/// Shortest paths (edge count) from `start` over the edges `usable`, a robot's edges with the
+/// most clasps first: the parent edge of each robot reached.
+fn bfs(n: usize, edges: &[CellEdge], start: usize, usable: &dyn Fn(usize) -> bool) -> Vec<Option<usize>> {
+    let mut parent: Vec<Option<usize>> = vec![None; n];
+    let mut seen = vec![false; n];
+    seen[start] = true;
+    let mut queue = std::collections::VecDeque::from([start]);
+    while let Some(r) = queue.pop_front() {
+        let mut adjacent: Vec<usize> =
+            (0..edges.len()).filter(|&e| usable(e) && (edges[e].probe == r || edges[e].gripper == r)).collect();
+        adjacent.sort_by_key(|&e| (std::cmp::Reverse(edges[e].pairs.len()), e));
+        for e in adjacent {
+            let s = other(&edges[e], r);
+            if !seen[s] {
+                seen[s] = true;
+                parent[s] = Some(e);
+                queue.push_back(s);
+            }
+        }
+    }
+    parent
+}
+
+/// `start_from_robot` along the parent edges, or `None` when `robot` was not reached.
+fn compose(
+    edges: &[CellEdge],
+    estimates: &[Isometry3<f64>],
+    parent: &[Option<usize>],
+    start: usize,
+    robot: usize,
+) -> Option<Isometry3<f64>> {
+    let mut x = Isometry3::identity();
+    let mut r = robot;
+    while r != start {
+        let e = parent[r]?;
+        let p = other(&edges[e], r);
+        x = step(&edges[e], &estimates[e], p) * x;
+        r = p;
+    }
+    Some(x)
+}
+
+/// The robots from `start` to `robot` along parent edges: (robots, edges), start first.
+fn path(edges: &[CellEdge], parent: &[Option<usize>], start: usize, robot: usize) -> (Vec<usize>, Vec<usize>) {
+    let (mut rs, mut es) = (vec![robot], vec![]);
+    let mut r = robot;
+    while r != start {
+        let Some(e) = parent[r] else { break };
+        es.push(e);
+        r = other(&edges[e], r);
+        rs.push(r);
+    }
+    rs.reverse();
+    es.reverse();
+    (rs, es)
+}
+
+/// `(log R, t)` of a transform.
+fn log6(x: &Isometry3<f64>) -> Vector6<f64> {
+    let w = x.rotation.scaled_axis();
+    Vector6::new(w.x, w.y, w.z, x.translation.x, x.translation.y, x.translation.z)
+}
+
+/// The calibration core's perturbation: `R <- Exp(omega) R`, `t <- t + dt`.
+fn perturbed(x: &Isometry3<f64>, d: &Vector6<f64>) -> Isometry3<f64> {
+    let w = UnitQuaternion::from_scaled_axis(Vector3::new(d[0], d[1], d[2]));
+    Isometry3::from_parts(Translation3::from(x.translation.vector + Vector3::new(d[3], d[4], d[5])), w * x.rotation)
+}
+
+fn spd_inverse(a: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    a.clone().cholesky().map(|c| c.inverse())
+}
+
+/// The loop's misclosure from the estimates of its edges.
+fn misclosure(
+    edges: &[CellEdge],
+    robots: &[usize],
+    loop_edges: &[usize],
+    estimates: &[Isometry3<f64>],
+) -> Isometry3<f64> {
+    let mut x = Isometry3::identity();
+    for (k, &e) in loop_edges.iter().enumerate() {
+        x *= step(&edges[e], &estimates[e], robots[k]);
+    }
+    x
+}
+
+fn check_loop(
+    edges: &[CellEdge],
+    robots: Vec<usize>,
+    loop_edges: Vec<usize>,
+    estimates: &[Isometry3<f64>],
+    covariances: &[Matrix6<f64>],
+    alpha: f64,
+) -> LoopCheck {
+    let m = misclosure(edges, &robots, &loop_edges, estimates);
+    let m0 = log6(&m);
+    let mut c = Matrix6::zeros();
+    const H: f64 = 1e-6;
+    for &e in &loop_edges {
+        let mut j = Matrix6::zeros();
+        for k in 0..6 {
+            let mut d = Vector6::zeros();
+            d[k] = H;
+            let mut plus = estimates.to_vec();
+            plus[e] = perturbed(&estimates[e], &d);
+            let mut minus = estimates.to_vec();
+            minus[e] = perturbed(&estimates[e], &(-d));
+            let col = (log6(&misclosure(edges, &robots, &loop_edges, &plus))
+                - log6(&misclosure(edges, &robots, &loop_edges, &minus)))
+                / (2.0 * H);
+            j.set_column(k, &col);
+        }
+        c += j * covariances[e] * j.transpose();
+    }
+    let chi2 = c.cholesky().map(|ch| m0.dot(&ch.solve(&m0))).unwrap_or(f64::INFINITY);
+    let p = chi_square_tail(chi2, 6.0);
+    LoopCheck {
+        robots,
+        edges: loop_edges,
+        misclosure: m,
+        misclosure_mm: m.translation.vector.norm() * 1e3,
+        misclosure_deg: m.rotation.angle().to_degrees(),
+        covariance: c,
+        chi2,
+        p,
+        consistent: p >= alpha,
+    }
+}
+
+/// The fundamental cycles of a spanning tree over the edges `usable`.
+fn cycle_basis(
+    n: usize,
+    edges: &[CellEdge],
+    reference: usize,
+    usable: &dyn Fn(usize) -> bool,
+) -> (Vec<Option<usize>>, Vec<(Vec<usize>, Vec<usize>)>) {
+    let parent = bfs(n, edges, reference, usable);
+    let tree: Vec<usize> = parent.iter().flatten().copied().collect();
+    let mut cycles = vec![];
+    for e in (0..edges.len()).filter(|&e| usable(e) && !tree.contains(&e)) {
+        let (u, v) = (edges[e].gripper, edges[e].probe);
+        let (pu, eu) = path(edges, &parent, reference, u);
+        let (pv, ev) = path(edges, &parent, reference, v);
+        // Leave out the common prefix (down to the lowest common ancestor).
+        let mut k = 0;
+        while k + 1 < pu.len() && k + 1 < pv.len() && pu[k + 1] == pv[k + 1] {
+            k += 1;
+        }
+        // Around: lca -> ... -> u, the edge u -> v, v -> ... -> lca.
+        let mut robots: Vec<usize> = pu[k..].to_vec();
+        let mut loop_edges: Vec<usize> = eu[k..].to_vec();
+        loop_edges.push(e);
+        let back: Vec<usize> = pv[k..].iter().rev().copied().collect();
+        robots.extend(&back[..back.len() - 1]);
+        loop_edges.extend(ev[k..].iter().rev());
+        cycles.push((robots, loop_edges));
+    }
+    (parent, cycles)
+}
+
+/// The joint fit over the edges `usable` from the start `x0` (per robot).
+struct Joint {
+    x: Vec<Isometry3<f64>>,
+    covariance: DMatrix<f64>,
+    residuals: Vec<Vec<Vector3<f64>>>,
+    /// `tr H_cc` per clasp.
+    leverage: Vec<Vec<f64>>,
+    iterations: usize,
+}
+
+fn joint_fit(
+    problem: &CellProblem,
+    usable: &dyn Fn(usize) -> bool,
+    scales: &[f64],
+    x0: Vec<Isometry3<f64>>,
+    options: &CellOptions,
+) -> Result<Joint, CellError> {
+    let n = problem.robots.len();
+    let reference = problem.reference;
+    let np = 6 * (n - 1);
+    let edges = &problem.edges;
+    let residual = |x: &[Isometry3<f64>], e: &CellEdge, c: &ClaspPair| -> Vector3<f64> {
+        x[e.probe].transform_point(&c.p_in_a).coords - x[e.gripper].transform_point(&c.p_in_b).coords
+    };
+    // d r / d (omega, dt) of robot k, whose point in its base is `p`, sign +1 for the probe side.
+    let block = |x: &[Isometry3<f64>], k: usize, p: &Point3<f64>, sign: f64| -> nalgebra::Matrix3x6<f64> {
+        let q = x[k].rotation * p.coords;
+        let mut j = nalgebra::Matrix3x6::zeros();
+        j.fixed_view_mut::<3, 3>(0, 0).copy_from(&(-q.cross_matrix() * sign));
+        j.fixed_view_mut::<3, 3>(0, 3).copy_from(&(Matrix3::identity() * sign));
+        j
+    };
+    let cost = |x: &[Isometry3<f64>]| -> f64 {
+        let mut s = 0.0;
+        for (ei, e) in edges.iter().enumerate().filter(|(i, _)| usable(*i)) {
+            for c in &e.pairs {
+                s += c.weight * options.loss.rho(residual(x, e, c).norm() / scales[ei]);
+            }
+        }
+        s
+    };
+    // Normal equations: `hessian_of(r, sigma)` is the clasp's 3x3 weight.
+    let normal = |x: &[Isometry3<f64>], irls: bool| -> (DMatrix<f64>, DVector<f64>, DMatrix<f64>) {
+        let mut a = DMatrix::zeros(np, np);
+        let mut b = DMatrix::zeros(np, np);
+        let mut g = DVector::zeros(np);
+        for (ei, e) in edges.iter().enumerate().filter(|(i, _)| usable(*i)) {
+            let s2 = scales[ei] * scales[ei];
+            for c in &e.pairs {
+                if c.weight == 0.0 {
+                    continue;
+                }
+                let r = residual(x, e, c);
+                let en = r.norm() / scales[ei];
+                let (w, h) = if irls {
+                    let w = options.loss.weight(en);
+                    (w, Matrix3::identity() * w)
+                } else {
+                    (options.loss.weight(en), options.loss.residual_hessian(&r, scales[ei]))
+                };
+                let parts = [(e.probe, &c.p_in_a, 1.0), (e.gripper, &c.p_in_b, -1.0)];
+                for &(ka, pa, sa) in &parts {
+                    let Some(ia) = slot(reference, ka) else { continue };
+                    let ja = block(x, ka, pa, sa);
+                    let gi = ja.transpose() * (r * (c.weight * w / s2));
+                    for k in 0..6 {
+                        g[6 * ia + k] += gi[k];
+                    }
+                    for &(kb, pb, sb) in &parts {
+                        let Some(ib) = slot(reference, kb) else { continue };
+                        let jb = block(x, kb, pb, sb);
+                        let ab = ja.transpose() * h * jb * (c.weight / s2);
+                        let bb = ja.transpose() * jb * (c.weight * c.weight * w * w / s2);
+                        let mut va = a.view_mut((6 * ia, 6 * ib), (6, 6));
+                        va += ab;
+                        let mut vb = b.view_mut((6 * ia, 6 * ib), (6, 6));
+                        vb += bb;
+                    }
+                }
+            }
+        }
+        (a, g, b)
+    };
+    let mut x = x0;
+    let mut lambda = 1e-9;
+    let mut current = cost(&x);
+    let mut iterations = 0;
+    for _ in 0..options.max_iterations {
+        iterations += 1;
+        let (a, g, _) = normal(&x, true);
+        let mut accepted = false;
+        let mut step_norm = 0.0;
+        for _ in 0..30 {
+            let mut damped = a.clone();
+            for k in 0..np {
+                damped[(k, k)] += lambda * a[(k, k)].max(1e-12);
+            }
+            let Some(ch) = damped.cholesky() else {
+                lambda *= 10.0;
+                continue;
+            };
+            // r = X_p p - X_g p; the step d solves A d = -g with J the derivative of r.
+            let d = ch.solve(&(-&g));
+            let mut trial = x.clone();
+            for k in 0..n {
+                if let Some(i) = slot(reference, k) {
+                    let dk = Vector6::from_iterator(d.rows(6 * i, 6).iter().copied());
+                    trial[k] = perturbed(&x[k], &dk);
+                }
+            }
+            let c = cost(&trial);
+            if c <= current {
+                x = trial;
+                current = c;
+                lambda = (lambda / 10.0).max(1e-15);
+                accepted = true;
+                step_norm = d.norm();
+                break;
+            }
+            lambda *= 10.0;
+        }
+        if !accepted || step_norm < 1e-13 {
+            break;
+        }
+    }
+    let (a, _, b) = normal(&x, false);
+    let ai = spd_inverse(&a).ok_or_else(|| CellError::Singular(format!("{np} parameters")))?;
+    let covariance = &ai * b * &ai;
+    // Leverage: tr(W^1/2 J A^-1 J^T W^1/2) per clasp, with the plain weights u / sigma^2.
+    let plain = {
+        let mut a = DMatrix::zeros(np, np);
+        for (ei, e) in edges.iter().enumerate().filter(|(i, _)| usable(*i)) {
+            let s2 = scales[ei] * scales[ei];
+            for c in e.pairs.iter().filter(|c| c.weight > 0.0) {
+                let parts = [(e.probe, &c.p_in_a, 1.0), (e.gripper, &c.p_in_b, -1.0)];
+                for &(ka, pa, sa) in &parts {
+                    let Some(ia) = slot(reference, ka) else { continue };
+                    for &(kb, pb, sb) in &parts {
+                        let Some(ib) = slot(reference, kb) else { continue };
+                        let ab = block(&x, ka, pa, sa).transpose() * block(&x, kb, pb, sb) * (c.weight / s2);
+                        let mut v = a.view_mut((6 * ia, 6 * ib), (6, 6));
+                        v += ab;
+                    }
+                }
+            }
+        }
+        a
+    };
+    let plain_inv = spd_inverse(&plain).ok_or_else(|| CellError::Singular(format!("{np} parameters")))?;
+    let mut residuals = vec![vec![]; edges.len()];
+    let mut leverage = vec![vec![]; edges.len()];
+    for (ei, e) in edges.iter().enumerate().filter(|(i, _)| usable(*i)) {
+        let s2 = scales[ei] * scales[ei];
+        for c in &e.pairs {
+            residuals[ei].push(residual(&x, e, c));
+            let mut j = DMatrix::zeros(3, np);
+            for (k, p, s) in [(e.probe, &c.p_in_a, 1.0), (e.gripper, &c.p_in_b, -1.0)] {
+                if let Some(i) = slot(reference, k) {
+                    j.view_mut((0, 6 * i), (3, 6)).copy_from(&block(&x, k, p, s));
+                }
+            }
+            let h = &j * &plain_inv * j.transpose() * (c.weight / s2);
+            leverage[ei].push(h.trace());
+        }
+    }
+    Ok(Joint { x, covariance, residuals, leverage, iterations })
+}
+
+/// Each usable edge's weighted residual sum `sum_c u_c |r_c|^2` (m^2) and redundancy share.
+fn edge_sums(problem: &CellProblem, joint: &Joint, usable: &dyn Fn(usize) -> bool) -> Vec<Option<(f64, f64)>> {
+    (0..problem.edges.len())
+        .map(|e| {
+            usable(e).then(|| {
+                let pairs = &problem.edges[e].pairs;
+                let ss: f64 = pairs.iter().zip(&joint.residuals[e]).map(|(c, r)| c.weight * r.norm_squared()).sum();
+                let kept = pairs.iter().filter(|c| c.weight > 0.0).count();
+                (ss, (3 * kept) as f64 - joint.leverage[e].iter().sum::<f64>())
+            })
+        })
+        .collect()
+}
+
+/// The residual scale (per axis, m) over every usable edge: `sqrt(sum ss / sum dof)`.
+fn overall_scale(sums: &[Option<(f64, f64)>]) -> f64 {
+    let (ss, dof) = sums.iter().flatten().fold((0.0, 0.0), |(a, b), (s, d)| (a + s, b + d));
+    if dof > 0.0 { (ss / dof).sqrt() } else { 0.0 }
+}
+
+/// Each edge against the rest: with a stated residual sigma, `chi2 = ss / sigma^2` on its
+/// `dof`; without, its scale against the other edges' pooled scale, `F = (ss_e / dof_e) /
+/// (ss_rest / dof_rest)` on `(dof_e, dof_rest)`, so that one bad edge cannot hide in the
+/// scale it is judged by (a single edge has nothing to be judged against: p = 1).
+fn edge_checks(
+    problem: &CellProblem,
+    joint: &Joint,
+    usable: &dyn Fn(usize) -> bool,
+    stated: Option<f64>,
+    alpha: f64,
+) -> Vec<EdgeCheck> {
+    let sums = edge_sums(problem, joint, usable);
+    (0..problem.edges.len())
+        .filter_map(|e| {
+            let (ss, dof) = sums[e]?;
+            let (rest_ss, rest_dof) = sums
+                .iter()
+                .enumerate()
+                .filter(|(f, _)| *f != e)
+                .filter_map(|(_, s)| *s)
+                .fold((0.0, 0.0), |(a, b), (s, d)| (a + s, b + d));
+            let (chi2, p) = match stated {
+                Some(sigma) => (ss / (sigma * sigma), chi_square_tail(ss / (sigma * sigma), dof.max(1e-9))),
+                None if rest_dof > 0.0 && rest_ss > 0.0 => {
+                    let s2 = rest_ss / rest_dof;
+                    (ss / s2, f_distribution_tail((ss / dof.max(1e-9)) / s2, dof.max(1e-9), rest_dof))
+                }
+                None => (dof, 1.0),
+            };
+            let pairs = &problem.edges[e].pairs;
+            let rms =
+                (joint.residuals[e].iter().map(|r| r.norm_squared()).sum::<f64>() / pairs.len().max(1) as f64).sqrt();
+            Some(EdgeCheck { edge: e, clasps: pairs.len(), chi2, dof, p, flagged: p < alpha, rms_residual_m: rms })
+        })
+        .collect()
+}
+
+/// Calibrates every base of a cell at once; see the module documentation.
+pub fn calibrate_cell(problem: &CellProblem, options: &CellOptions) -> Result<CellCalibration, CellError> {
+    let n = problem.robots.len();
+    let reference = problem.reference;
+    if n < 2 || reference >= n {
+        return Err(CellError::TooFewRobots { robots: n, reference });
+    }
+    let edges = &problem.edges;
+    for (i, e) in edges.iter().enumerate() {
+        if e.gripper >= n || e.probe >= n {
+            return Err(CellError::BadEdge { edge: i, message: format!("robot index beyond the {n} robots") });
+        }
+        if e.gripper == e.probe {
+            return Err(CellError::BadEdge {
+                edge: i,
+                message: format!("robot `{}` cannot clasp with itself", problem.robots[e.gripper]),
+            });
+        }
+    }
+    let all = |_: usize| true;
+    let parent = bfs(n, edges, reference, &all);
+    let unreached: Vec<String> =
+        (0..n).filter(|&r| r != reference && parent[r].is_none()).map(|r| problem.robots[r].clone()).collect();
+    if !unreached.is_empty() {
+        return Err(CellError::Disconnected { reference: problem.robots[reference].clone(), unreached });
+    }
+    let pairwise: Vec<Calibration> = edges
+        .iter()
+        .map(|e| {
+            calibrate(&e.pairs, &options.pairwise).map_err(|source| CellError::Pair {
+                gripper: problem.robots[e.gripper].clone(),
+                probe: problem.robots[e.probe].clone(),
+                source,
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    let estimates: Vec<Isometry3<f64>> = pairwise.iter().map(|c| c.base_a_from_base_b).collect();
+    let mut covariances: Vec<Matrix6<f64>> = pairwise.iter().map(|c| c.uncertainty.covariance).collect();
+    let s2 = options.edge_offset_sigma_m * options.edge_offset_sigma_m;
+    for c in &mut covariances {
+        for k in 3..6 {
+            c[(k, k)] += s2;
+        }
+    }
+    // Each edge's residual scale per axis: sqrt(2) times its point sigma.
+    let scales: Vec<f64> =
+        pairwise.iter().map(|c| (c.uncertainty.sigma_point_m * std::f64::consts::SQRT_2).max(1e-15)).collect();
+    let stated = options.pairwise.sigma_point_m.map(|s| s * std::f64::consts::SQRT_2);
+
+    let (tree_parent, cycles) = cycle_basis(n, edges, reference, &all);
+    let tree: Vec<usize> = tree_parent.iter().flatten().copied().collect();
+    let x0: Vec<Isometry3<f64>> = (0..n)
+        .map(|r| compose(edges, &estimates, &tree_parent, reference, r).unwrap_or_else(Isometry3::identity))
+        .collect();
+    let joint = joint_fit(problem, &all, &scales, x0, options)?;
+    let pooled_m = overall_scale(&edge_sums(problem, &joint, &all));
+    let edge_results = edge_checks(problem, &joint, &all, stated, options.edge_alpha);
+    let loops: Vec<LoopCheck> = cycles
+        .into_iter()
+        .map(|(r, e)| check_loop(edges, r, e, &estimates, &covariances, options.loop_alpha))
+        .collect();
+
+    // Direct and chained.
+    let direct: Vec<Option<Isometry3<f64>>> = (0..n)
+        .map(|r| {
+            if r == reference {
+                return Some(Isometry3::identity());
+            }
+            let e = (0..edges.len())
+                .filter(|&e| {
+                    (edges[e].probe == reference && edges[e].gripper == r)
+                        || (edges[e].gripper == reference && edges[e].probe == r)
+                })
+                .max_by_key(|&e| (edges[e].pairs.len(), std::cmp::Reverse(e)))?;
+            Some(step(&edges[e], &estimates[e], reference))
+        })
+        .collect();
+    let chained: Vec<Option<Isometry3<f64>>> = (0..n)
+        .map(|r| {
+            if r == reference {
+                return Some(Isometry3::identity());
+            }
+            let direct_edge = |e: usize| {
+                let (g, p) = (edges[e].gripper, edges[e].probe);
+                (g == reference && p == r) || (p == reference && g == r)
+            };
+            let usable = |e: usize| !direct_edge(e);
+            let parent = bfs(n, edges, reference, &usable);
+            compose(edges, &estimates, &parent, reference, r)
+        })
+        .collect();
+
+    // The suspect edge.
+    let failing = loops.iter().any(|l| !l.consistent) || edge_results.iter().any(|e| e.flagged);
+    let mut candidates = vec![];
+    if failing {
+        for cut in 0..edges.len() {
+            let usable = |e: usize| e != cut;
+            let parent = bfs(n, edges, reference, &usable);
+            if (0..n).any(|r| r != reference && parent[r].is_none()) {
+                // A bridge: its removal leaves a robot out, and nothing to check it against.
+                continue;
+            }
+            let (_, cycles) = cycle_basis(n, edges, reference, &usable);
+            let loops_ok = cycles
+                .into_iter()
+                .all(|(r, e)| check_loop(edges, r, e, &estimates, &covariances, options.loop_alpha).consistent);
+            if !loops_ok {
+                continue;
+            }
+            let refit = joint_fit(problem, &usable, &scales, joint.x.clone(), options)?;
+            if edge_checks(problem, &refit, &usable, stated, options.edge_alpha).iter().all(|e| !e.flagged) {
+                candidates.push(cut);
+            }
+        }
+    }
+    let suspect_edge = candidates.iter().copied().min_by(|&a, &b| {
+        let pa = edge_results.iter().find(|e| e.edge == a).map_or(1.0, |e| e.p);
+        let pb = edge_results.iter().find(|e| e.edge == b).map_or(1.0, |e| e.p);
+        pa.total_cmp(&pb).then(a.cmp(&b))
+    });
+
+    let bases: Vec<CellBase> = (0..n)
+        .map(|r| CellBase {
+            reference_from_base: joint.x[r],
+            covariance: match slot(reference, r) {
+                Some(i) => joint.covariance.fixed_view::<6, 6>(6 * i, 6 * i).into_owned(),
+                None => Matrix6::zeros(),
+            },
+        })
+        .collect();
+    Ok(CellCalibration {
+        robots: problem.robots.clone(),
+        reference,
+        bases,
+        joint_covariance: joint.covariance,
+        pairwise,
+        direct,
+        chained,
+        tree,
+        loops,
+        edges: edge_results,
+        pooled_scale_m: pooled_m,
+        edge_scales_m: scales,
+        suspect_edge,
+        suspect_candidates: candidates,
+        iterations: joint.iterations,
+    })
+}
