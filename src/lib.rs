@@ -7,6 +7,7 @@
 #![warn(missing_docs)]
 
 pub mod calib;
+pub mod cell;
 pub mod cli;
 pub mod data;
 pub mod geometry;

@@ -287,6 +287,12 @@ fn every_scene_loads_and_its_clasps_are_planned() {
         if path.extension().and_then(|e| e.to_str()) != Some("toml") {
             continue;
         }
+        if handclasp::scene::cell::is_cell(&std::fs::read_to_string(&path).unwrap()) {
+            // a cell of robots: `calibrate --cell` reads it (tests/cells.rs); the testbed refuses it
+            let e = load_scene(&path, &[]).unwrap_err().to_string();
+            assert!(e.contains("calibrate --cell"), "{e}");
+            continue;
+        }
         let scene = load_scene(&path, &[]).unwrap_or_else(|e| panic!("{e}"));
         let cell = handclasp::sim::Cell::new(&scene).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         let plans =

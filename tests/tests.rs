@@ -7,6 +7,8 @@ mod calib_identify;
 mod calib_noise_free;
 mod calib_outliers;
 mod calib_statistics;
+#[cfg(feature = "sim")]
+mod cells;
 mod cli_calibrate;
 mod cli_readings;
 mod common;

@@ -145,7 +145,7 @@ pub enum CellError {
         /// The probe robot.
         probe: String,
         /// Why.
-        source: CalibError,
+        source: Box<CalibError>,
     },
     /// The joint fit's normal equations are singular (should not happen after the pairwise checks).
     #[error("the joint fit over all bases is singular: {0}")]
@@ -406,13 +406,16 @@ fn check_loop(
     }
 }
 
+/// A loop: its robots in order and the edges between them.
+type Cycle = (Vec<usize>, Vec<usize>);
+
 /// The fundamental cycles of a spanning tree over the edges `usable`.
 fn cycle_basis(
     n: usize,
     edges: &[CellEdge],
     reference: usize,
     usable: &dyn Fn(usize) -> bool,
-) -> (Vec<Option<usize>>, Vec<(Vec<usize>, Vec<usize>)>) {
+) -> (Vec<Option<usize>>, Vec<Cycle>) {
     let parent = bfs(n, edges, reference, usable);
     let tree: Vec<usize> = parent.iter().flatten().copied().collect();
     let mut cycles = vec![];
@@ -694,7 +697,7 @@ pub fn calibrate_cell(problem: &CellProblem, options: &CellOptions) -> Result<Ce
             calibrate(&e.pairs, &options.pairwise).map_err(|source| CellError::Pair {
                 gripper: problem.robots[e.gripper].clone(),
                 probe: problem.robots[e.probe].clone(),
-                source,
+                source: Box::new(source),
             })
         })
         .collect::<Result<_, _>>()?;

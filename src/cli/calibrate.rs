@@ -56,6 +56,10 @@ pub struct CalibrateArgs {
     /// every actuated joint of each chain; needs the robots (--robot-a/--robot-b).
     #[arg(long, value_name = "FILE.csv")]
     pub readings: Option<PathBuf>,
+    /// A cell of two or more robots (`[robots.<name>]`, `[[clasps.pairs]]`; a scene file
+    /// serves): every base at once from --readings with a `pair` column, with loop and edge checks.
+    #[arg(long, value_name = "CELL.toml", conflicts_with_all = ["scene", "robot_a", "robot_b", "tool_a", "tool_b", "points"])]
+    pub cell: Option<PathBuf>,
     /// Take robots A and B (arm and tool URDFs) from this scene file instead of --robot-a/--robot-b.
     #[arg(long, value_name = "SCENE.toml", conflicts_with_all = ["robot_a", "robot_b", "tool_a", "tool_b"])]
     pub scene: Option<PathBuf>,
@@ -293,7 +297,7 @@ fn load_both(args: &CalibrateArgs) -> anyhow::Result<(RobotModel, RobotModel)> {
 }
 
 /// Converts readings of `model`'s joints from `units` to radians and metres.
-fn to_si(q: &mut [f64], model: &RobotModel, units: UnitsArg) {
+pub(crate) fn to_si(q: &mut [f64], model: &RobotModel, units: UnitsArg) {
     if units == UnitsArg::Deg {
         for (v, j) in q.iter_mut().zip(model.chain.joints()) {
             *v = if j.kind == JointKind::Prismatic { *v * 1e-3 } else { v.to_radians() };
@@ -470,6 +474,9 @@ fn run_identification(args: &CalibrateArgs, readings_path: &std::path::Path) -> 
 }
 
 pub(crate) fn run(args: &CalibrateArgs) -> anyhow::Result<ExitCode> {
+    if let Some(cell) = &args.cell {
+        return super::cell::run_cell(args, cell);
+    }
     let kinematic = args.identify.is_some()
         || args.joint_stiffness_nm_per_rad.is_some()
         || args.offset_sigma_deg.is_some()

@@ -14,6 +14,7 @@ macro_rules! outln {
 }
 
 mod calibrate;
+mod cell;
 mod fk;
 mod plan;
 mod readings;
@@ -81,6 +82,8 @@ pub struct Cli {
 pub enum Command {
     /// Calibrate base_a_from_base_b from clasp point pairs or joint readings.
     Calibrate(Box<CalibrateArgs>),
+    /// A cell's clasp readings without physics (inverse kinematics on the true chains).
+    CellReadings(Box<cell::CellReadingsArgs>),
     /// Forward kinematics of one robot (check a URDF against the pendant).
     Fk(FkArgs),
     /// Plan clasps for accuracy before the robots move (candidates, collisions, design criteria).
@@ -121,6 +124,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
 fn run_command(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Calibrate(args) => calibrate::run(&args),
+        Command::CellReadings(args) => cell::run_cell_readings(&args),
         Command::Fk(args) => fk::run(&args),
         Command::Plan(args) => plan::run(&args),
         Command::Readings(args) => readings::run(&args),

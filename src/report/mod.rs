@@ -1,10 +1,12 @@
 //! What a person or a program reads of a calibration: the terminal report and the JSON file.
 
+mod cell;
 mod identify;
 mod json;
 pub mod ros;
 mod text;
 
+pub use cell::{CellJson, cell_json, cell_text};
 pub use identify::{IdentifiedJson, identification_text, identified_json};
 pub use json::{CalibrationJson, TransformJson, calibration_json};
 pub use text::{format_transform, text_report};

@@ -1,6 +1,7 @@
 //! Scene files: parsed with `deny_unknown_fields`, then validated into domain types.
 //! Every error names the file, the line and the field.
 
+pub mod cell;
 mod file;
 
 use std::path::{Path, PathBuf};
@@ -692,6 +693,17 @@ pub fn load_scene(path: &Path, overrides: &[(String, String)]) -> Result<Scene, 
         field: "(file)".into(),
         message: format!("cannot read: {e}"),
     })?;
+    if cell::is_cell(&text) {
+        return Err(SceneError {
+            path: path.into(),
+            line: cell::locate_cell(&text, "clasps.pairs"),
+            field: "clasps.pairs".into(),
+            message: "this file is a cell of robots with a clasp graph: the physics testbed runs two-robot \
+                      scenes (robots `a` and `b`) only, as yet; calibrate the cell with `handclasp calibrate --cell \
+                      FILE --readings CSV`, and make readings without physics with `handclasp cell-readings FILE`"
+                .into(),
+        });
+    }
     // A seed is any u64 (a stress trial's hash among them), more than a TOML integer holds:
     // it is set on the parsed file, not through the TOML text.
     let mut seed = None;

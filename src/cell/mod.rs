@@ -1,0 +1,192 @@
+//! A cell's readings to its calibration problem, and a cell's clasps without physics.
+//!
+//! [`problem`] turns every reading into a clasp point pair of its pair's two robots (each
+//! robot's nominal forward kinematics to the TCP of its role) and builds the clasp graph
+//! [`calibrate_cell`](crate::calib::calibrate_cell) solves. [`synthetic`] makes a cell's
+//! readings from its truth keys by inverse kinematics on the true chains (no physics: the
+//! testbed does not run cells yet): a wrongly taught probe TCP (`probe_tcp_error_mm`), a
+//! clasp's misalignment and the encoders' noise are modelled; contact mechanics are not.
+
+use nalgebra::{Isometry3, Point3, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+
+use crate::calib::{CellEdge, CellProblem, ClaspPair};
+use crate::data::CellReading;
+use crate::kinematics::{Chain, JointCorrections, reach};
+use crate::scene::cell::Cell;
+
+/// Why a cell's readings or synthetic clasps could not be made.
+#[derive(Debug, Clone, thiserror::Error)]
+#[non_exhaustive]
+pub enum CellInputError {
+    /// A reading does not fit its robot's chain (count, limits).
+    #[error("clasp `{clasp}` (line {line}), robot `{robot}`: {message}")]
+    Reading {
+        /// Clasp id.
+        clasp: String,
+        /// Line of the readings file.
+        line: usize,
+        /// The robot.
+        robot: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// Synthetic clasps need truth keys or a box the cell does not state.
+    #[error("{0}")]
+    Missing(String),
+    /// A synthetic clasp point that a robot's true chain cannot reach.
+    #[error("pair {pair}: clasp point {point_mm:?} mm (in `{probe}`'s base) is out of `{robot}`'s reach from its home")]
+    Unreachable {
+        /// The pair (`gripper/probe`).
+        pair: String,
+        /// The probe robot.
+        probe: String,
+        /// The robot that cannot reach it.
+        robot: String,
+        /// The point (mm, probe robot's base).
+        point_mm: [f64; 3],
+    },
+}
+
+/// Robot names and joint names, as the readings' columns name them.
+pub fn columns(cell: &Cell) -> Vec<(String, Vec<String>)> {
+    cell.robots.iter().map(|r| (r.name.clone(), r.joints.clone())).collect()
+}
+
+/// Each pair's (gripper, probe) robot indices.
+pub fn pair_indices(cell: &Cell) -> Vec<(usize, usize)> {
+    cell.pairs.iter().map(|p| (p.gripper, p.probe)).collect()
+}
+
+/// The cell's calibration problem from its readings.
+pub fn problem(cell: &Cell, readings: &[CellReading]) -> Result<CellProblem, CellInputError> {
+    let mut edges: Vec<CellEdge> =
+        cell.pairs.iter().map(|p| CellEdge { gripper: p.gripper, probe: p.probe, pairs: vec![] }).collect();
+    for c in readings {
+        let pair = &cell.pairs[c.pair];
+        let (g, p) = (&cell.robots[pair.gripper], &cell.robots[pair.probe]);
+        let tcp = |model: Option<&crate::kinematics::RobotModel>, q: &[f64], robot: &str| {
+            let m =
+                model.ok_or_else(|| CellInputError::Missing(format!("robot `{robot}` has no model for its role")))?;
+            m.chain.check_q(q).map_err(|e| CellInputError::Reading {
+                clasp: c.id.clone(),
+                line: c.line,
+                robot: robot.to_string(),
+                message: e.to_string(),
+            })?;
+            Ok::<_, CellInputError>(Point3::from(m.chain.base_from_tip(q).translation.vector))
+        };
+        let p_in_probe = tcp(p.probe.as_ref(), &c.q_probe, &p.name)?;
+        let p_in_gripper = tcp(g.gripper.as_ref(), &c.q_gripper, &g.name)?;
+        edges[c.pair].pairs.push(ClaspPair::new(c.id.clone(), p_in_probe, p_in_gripper));
+    }
+    Ok(CellProblem { robots: cell.robots.iter().map(|r| r.name.clone()).collect(), reference: cell.reference, edges })
+}
+
+/// What the synthetic clasps add to the true geometry.
+#[derive(Debug, Clone, Copy)]
+pub struct SyntheticNoise {
+    /// Misalignment of a clasp: the gripper's TCP off the probe's, isotropic (m, 1-sigma per axis).
+    pub misalignment_m: f64,
+    /// Encoder noise (rad, 1-sigma per joint).
+    pub encoder_rad: f64,
+    /// Whether the robots carry their stated kinematic errors.
+    pub kinematic_errors: bool,
+}
+
+impl Default for SyntheticNoise {
+    /// 10 um of misalignment (the default cell's clasp scatter is 3-11 um per axis) and half a
+    /// count of a 2^20-count encoder.
+    fn default() -> Self {
+        SyntheticNoise {
+            misalignment_m: 10e-6,
+            encoder_rad: 0.5 / 1_048_576.0 * std::f64::consts::TAU,
+            kinematic_errors: true,
+        }
+    }
+}
+
+/// The true `reference_from_base` of every robot (from the truth keys).
+pub fn true_bases(cell: &Cell) -> Result<Vec<Isometry3<f64>>, CellInputError> {
+    let world: Vec<Isometry3<f64>> = cell
+        .robots
+        .iter()
+        .map(|r| {
+            r.truth.as_ref().map(|t| t.world_from_base).ok_or_else(|| {
+                CellInputError::Missing(format!(
+                    "robot `{}` has no truth (world_from_base and home_rad) for synthetic clasps",
+                    r.name
+                ))
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    let reference = world[cell.reference];
+    Ok(world.iter().map(|w| reference.inverse() * w).collect())
+}
+
+/// A cell's readings without physics: for every pair, `count` points uniform in its box (the
+/// probe robot's base), the probe robot's true TCP (with its TCP error) put there and the
+/// gripper's true TCP put there plus the misalignment, both by position-only IK from home on
+/// the true chains, then the encoders' noise. Same cell and seed, same readings.
+pub fn synthetic(cell: &Cell, seed: u64, noise: &SyntheticNoise) -> Result<Vec<CellReading>, CellInputError> {
+    let bases = true_bases(cell)?;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0xCE11_0025);
+    let gauss = |rng: &mut ChaCha8Rng| -> f64 { StandardNormal.sample(rng) };
+    let true_chain = |r: usize, model: &crate::kinematics::RobotModel| -> Chain {
+        let t = cell.robots[r].truth.as_ref().expect("true_bases checked every robot's truth");
+        let n = model.chain.dof();
+        let c = if noise.kinematic_errors {
+            JointCorrections {
+                zero_offsets: t.zero_offsets_rad.clone(),
+                link_lengths_m: t.link_length_errors_m.clone(),
+                compliance_rad_per_nm: vec![0.0; n],
+            }
+        } else {
+            JointCorrections::zero(n)
+        };
+        model.chain.corrected(&c)
+    };
+    let mut out = vec![];
+    for (k, pair) in cell.pairs.iter().enumerate() {
+        let name = cell.pair_name(k);
+        let (Some(count), Some((lo, hi))) = (pair.count, pair.clasp_box) else {
+            return Err(CellInputError::Missing(format!(
+                "pair {name}: synthetic clasps need its `count`, `box_min_m` and `box_max_m`"
+            )));
+        };
+        let (g, p) = (&cell.robots[pair.gripper], &cell.robots[pair.probe]);
+        let (Some(gm), Some(pm)) = (g.gripper.as_ref(), p.probe.as_ref()) else {
+            return Err(CellInputError::Missing(format!("pair {name}: a robot has no model for its role")));
+        };
+        let (tg, tp) = (true_chain(pair.gripper, gm), true_chain(pair.probe, pm));
+        let (hg, hp) = (&g.truth.as_ref().expect("checked").home, &p.truth.as_ref().expect("checked").home);
+        let gripper_from_probe = bases[pair.gripper].inverse() * bases[pair.probe];
+        for c in 0..count {
+            let point = Point3::from(Vector3::from_fn(|i, _| rng.random_range(lo[i]..hi[i])));
+            let unreachable = |robot: &str| CellInputError::Unreachable {
+                pair: name.clone(),
+                probe: p.name.clone(),
+                robot: robot.to_string(),
+                point_mm: [point.x * 1e3, point.y * 1e3, point.z * 1e3],
+            };
+            // The probe's true TCP is its nominal one moved by the error in the TCP frame.
+            let e = p.probe_tcp_error_m;
+            let mut qp = reach(&tp, &point, hp).ok_or_else(|| unreachable(&p.name))?;
+            for _ in 0..5 {
+                let r = tp.base_from_tip(&qp).rotation;
+                qp = reach(&tp, &(point - r * e), &qp).ok_or_else(|| unreachable(&p.name))?;
+            }
+            let mis = Vector3::from_fn(|_, _| gauss(&mut rng)) * noise.misalignment_m;
+            let in_gripper = gripper_from_probe.transform_point(&point) + mis;
+            let qg = reach(&tg, &in_gripper, hg).ok_or_else(|| unreachable(&g.name))?;
+            let noisy = |q: Vec<f64>, rng: &mut ChaCha8Rng| -> Vec<f64> {
+                q.into_iter().map(|v| v + gauss(rng) * noise.encoder_rad).collect()
+            };
+            let (q_gripper, q_probe) = (noisy(qg, &mut rng), noisy(qp, &mut rng));
+            out.push(CellReading { id: format!("{}-{}-{c:02}", g.name, p.name), line: 0, pair: k, q_gripper, q_probe });
+        }
+    }
+    Ok(out)
+}

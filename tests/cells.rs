@@ -1,0 +1,176 @@
+//! `scenes/three_robots.toml` end to end without physics: `cell-readings` (inverse kinematics on
+//! the true chains) and `calibrate --cell`, the acceptance figures of the cells issue over 30
+//! seeds measured from the same readings, and the refusals naming file, line and pair.
+//!
+//! The readings come from IK, not from the testbed (which does not run cells yet): each
+//! clasp's misalignment is an isotropic 10 um (the default cell's clasp scatter is 3-11 um per
+//! axis) and the encoders carry half a count of noise; contact mechanics are not modelled.
+
+use std::path::Path;
+
+use handclasp::calib::{CellOptions, calibrate_cell};
+use handclasp::cell::{SyntheticNoise, problem, synthetic, true_bases};
+use handclasp::scene::cell::load_cell;
+use nalgebra::{Isometry3, Vector3};
+
+use crate::cli_calibrate::{handclasp, scratch};
+
+const CELL: &str = "scenes/three_robots.toml";
+
+fn translation_error(est: &Isometry3<f64>, truth: &Isometry3<f64>) -> f64 {
+    (est.inverse() * truth).translation.vector.norm()
+}
+
+#[test]
+fn the_three_robot_cell_meets_the_joint_and_false_alarm_figures_over_30_seeds() {
+    let cell = load_cell(Path::new(CELL)).unwrap();
+    let truth = true_bases(&cell).unwrap();
+    let noise = SyntheticNoise { kinematic_errors: false, ..Default::default() };
+    let (mut joint, mut direct, mut chained) = (0.0, 0.0, 0.0);
+    let (mut loop_alarms, mut any_alarms) = (0, 0);
+    for seed in 1..=30 {
+        let readings = synthetic(&cell, seed, &noise).unwrap();
+        let cal = calibrate_cell(&problem(&cell, &readings).unwrap(), &CellOptions::default()).unwrap();
+        for r in (0..3).filter(|&r| r != cell.reference) {
+            joint += translation_error(&cal.bases[r].reference_from_base, &truth[r]).powi(2);
+            direct += translation_error(&cal.direct[r].unwrap(), &truth[r]).powi(2);
+            chained += translation_error(&cal.chained[r].unwrap(), &truth[r]).powi(2);
+        }
+        loop_alarms += cal.loops.iter().any(|l| !l.consistent) as usize;
+        any_alarms += (!cal.consistent()) as usize;
+    }
+    let (rd, rc) = ((joint / direct).sqrt(), (joint / chained).sqrt());
+    eprintln!(
+        "three_robots, 30 seeds: joint rms {:.4} mm, direct {:.4} mm, chained {:.4} mm: ratios {rd:.3} / {rc:.3}; \
+         false alarms: loop {loop_alarms}/30, any check {any_alarms}/30",
+        (joint / 60.0).sqrt() * 1e3,
+        (direct / 60.0).sqrt() * 1e3,
+        (chained / 60.0).sqrt() * 1e3
+    );
+    assert!(rd <= 0.9, "joint / direct {rd}");
+    assert!(rc <= 0.65, "joint / chained {rc}");
+    // at loop_alpha = 0.01, at most 5% of 30 seeds (one)
+    assert!(loop_alarms <= 1, "loop false alarms {loop_alarms} of 30");
+}
+
+#[test]
+fn a_2_mm_probe_tcp_error_fails_the_loop_and_names_the_pair_over_30_seeds() {
+    let mut cell = load_cell(Path::new(CELL)).unwrap();
+    let kr6 = cell.index("kr6").unwrap();
+    let faulty = cell.pairs.iter().position(|p| p.probe == kr6).unwrap();
+    let noise = SyntheticNoise { kinematic_errors: false, ..Default::default() };
+    let (mut failed, mut named) = (0, 0);
+    for seed in 1..=30u64 {
+        // 2 mm along each TCP axis in turn
+        cell.robots[kr6].probe_tcp_error_m = Vector3::ith((seed % 3) as usize, 2e-3);
+        let readings = synthetic(&cell, seed, &noise).unwrap();
+        let cal = calibrate_cell(&problem(&cell, &readings).unwrap(), &CellOptions::default()).unwrap();
+        failed += cal.loops.iter().any(|l| !l.consistent) as usize;
+        named += (cal.suspect_edge == Some(faulty)) as usize;
+    }
+    eprintln!("2 mm TCP error on kr6's probe, 30 seeds: loop fails {failed}, ur5e_c/kr6 named {named}");
+    assert!(failed >= 29, "the loop failed in {failed} of 30 (95% asked)");
+    assert!(named >= 27, "the faulty pair was named in {named} of 30 (90% asked)");
+}
+
+#[test]
+fn a_cell_calibrates_from_the_command_line_and_a_bad_pair_exits_1_naming_it() {
+    let dir = scratch("cell");
+    let readings = dir.join("readings.csv");
+    let json = dir.join("cell.json");
+    // Kinematic errors off: with them the pairs disagree by more than their noise says (the
+    // loop check then fails; docs/cells.md), since the pairwise covariances hold no kinematic prior.
+    let out = handclasp(&[
+        "cell-readings",
+        CELL,
+        "--seed",
+        "3",
+        "--no-kinematic-errors",
+        "--out",
+        readings.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = handclasp(&[
+        "calibrate",
+        "--cell",
+        CELL,
+        "--readings",
+        readings.to_str().unwrap(),
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("ur5e > ") && stdout.contains("no pair is suspect"), "{stdout}");
+    let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(doc["reference"], "ur5e");
+    assert_eq!(doc["bases"].as_object().unwrap().len(), 3);
+    assert_eq!(doc["loops"].as_array().unwrap().len(), 1);
+    assert_eq!(doc["edges"].as_array().unwrap().len(), 3);
+    assert!(doc["suspect_edge"].is_null());
+    assert_eq!(doc["joint_covariance"].as_array().unwrap().len(), 12);
+    assert!(
+        doc["pairwise"]["ur5e_c/kr6"]["base_a_from_base_b"].is_object() || doc["pairwise"]["ur5e_c/kr6"].is_object()
+    );
+
+    // the same cell with a wrongly taught probe TCP on kr6
+    let text = std::fs::read_to_string(CELL)
+        .unwrap()
+        .replace("probe_tcp_error_mm = [0.0, 0.0, 0.0]", "probe_tcp_error_mm = [0.0, 2.0, 0.0]");
+    let faulty = Path::new("scenes").join(format!(".test-faulty-{}.toml", std::process::id()));
+    std::fs::write(&faulty, text).unwrap();
+    let bad = dir.join("bad.csv");
+    let out = handclasp(&[
+        "cell-readings",
+        faulty.to_str().unwrap(),
+        "--seed",
+        "3",
+        "--no-kinematic-errors",
+        "--out",
+        bad.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = handclasp(&["calibrate", "--cell", CELL, "--readings", bad.to_str().unwrap()]);
+    std::fs::remove_file(&faulty).unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{stdout}");
+    assert!(stdout.contains("INCONSISTENT") && stdout.contains("suspect: ur5e_c grips kr6"), "{stdout}");
+}
+
+#[test]
+fn cell_input_errors_name_the_file_line_and_pair() {
+    let dir = scratch("cell-bad");
+    // a row naming a pair the cell does not have
+    let readings = dir.join("readings.csv");
+    let out = handclasp(&["cell-readings", CELL, "--seed", "1", "--out", readings.to_str().unwrap()]);
+    assert!(out.status.success());
+    let text = std::fs::read_to_string(&readings).unwrap();
+    let swapped = text.replacen("\nkr6-ur5e-03,kr6/ur5e,", "\nkr6-ur5e-03,ur5e/kr6,", 1);
+    let bad = dir.join("swapped.csv");
+    std::fs::write(&bad, swapped).unwrap();
+    let out = handclasp(&["calibrate", "--cell", CELL, "--readings", bad.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains(":5") && stderr.contains("`ur5e/kr6` is not a pair of the cell"), "{stderr}");
+
+    // a pair naming a robot the cell does not have: file and line of the key
+    let cell_text = std::fs::read_to_string(CELL).unwrap().replacen(
+        "gripper = \"ur5e_c\"\nprobe = \"kr6\"",
+        "gripper = \"ur5e_c\"\nprobe = \"kr7\"",
+        1,
+    );
+    let bad_cell = Path::new("scenes").join(format!(".test-badcell-{}.toml", std::process::id()));
+    std::fs::write(&bad_cell, &cell_text).unwrap();
+    let out = handclasp(&["calibrate", "--cell", bad_cell.to_str().unwrap(), "--readings", readings.to_str().unwrap()]);
+    std::fs::remove_file(&bad_cell).unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let line = cell_text.lines().position(|l| l == "probe = \"kr7\"").unwrap() + 1;
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains(&format!(":{line}")) && stderr.contains("no robot `kr7`"), "{stderr}");
+
+    // the testbed refuses a cell, saying what reads it
+    let out = handclasp(&["run", CELL, "--out", dir.join("run").to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("calibrate --cell"), "{stderr}");
+}
