@@ -134,7 +134,10 @@ fn a_cell_calibrates_from_the_command_line_and_a_bad_pair_exits_1_naming_it() {
     std::fs::remove_file(&faulty).unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(1), "{stdout}");
-    assert!(stdout.contains("INCONSISTENT") && stdout.contains("suspect: ur5e_c grips kr6"), "{stdout}");
+    assert!(
+        stdout.contains("INCONSISTENT") && stdout.contains("suspect: ur5e_c grips kr6 (leaving it out"),
+        "{stdout}"
+    );
 }
 
 #[test]

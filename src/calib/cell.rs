@@ -39,8 +39,8 @@
 //! **Suspect edge**: when a loop or an edge fails, each edge is left out in turn and the rest
 //! checked again (loops of the remaining graph, a joint refit and its edge checks); the edge
 //! whose removal lets the rest agree is named. Where several would (a single loop has nothing
-//! left to check once one of its edges is gone), the one with the smallest edge p-value is
-//! named and the others listed as candidates.
+//! left to check once one of its edges is gone, and the residuals may not tell its pairs
+//! apart), none is named and the candidates are listed.
 
 use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Matrix6, Point3, Translation3, UnitQuaternion, Vector3, Vector6};
 
@@ -232,7 +232,8 @@ pub struct CellCalibration {
     pub pooled_scale_m: f64,
     /// Each edge's own residual scale, which weights it in the joint fit (per axis, m).
     pub edge_scales_m: Vec<f64>,
-    /// The edge that most likely is wrong, when a check fails.
+    /// The edge that most likely is wrong, when a check fails and leaving out that edge alone
+    /// lets the rest agree.
     pub suspect_edge: Option<usize>,
     /// Every edge whose removal lets the rest agree (the suspect among them).
     pub suspect_candidates: Vec<usize>,
@@ -781,11 +782,12 @@ pub fn calibrate_cell(problem: &CellProblem, options: &CellOptions) -> Result<Ce
             }
         }
     }
-    let suspect_edge = candidates.iter().copied().min_by(|&a, &b| {
-        let pa = edge_results.iter().find(|e| e.edge == a).map_or(1.0, |e| e.p);
-        let pb = edge_results.iter().find(|e| e.edge == b).map_or(1.0, |e| e.p);
-        pa.total_cmp(&pb).then(a.cmp(&b))
-    });
+    // Named only when one pair alone explains the failure: where several would (a single
+    // loop with nothing in its residuals to tell its pairs apart), none is named.
+    let suspect_edge = match candidates.as_slice() {
+        [one] => Some(*one),
+        _ => None,
+    };
 
     let bases: Vec<CellBase> = (0..n)
         .map(|r| CellBase {

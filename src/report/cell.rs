@@ -89,7 +89,7 @@ pub struct CellJson {
     pub loops: Vec<LoopJson>,
     /// Edge checks.
     pub edges: Vec<EdgeJson>,
-    /// The edge most likely wrong, when a check fails.
+    /// The edge most likely wrong: when a check fails and leaving out that pair alone lets the rest agree.
     pub suspect_edge: Option<PairNameJson>,
     /// Every edge whose removal lets the rest agree.
     pub suspect_candidates: Vec<PairNameJson>,
@@ -259,30 +259,33 @@ pub fn cell_text(c: &CellCalibration, pairs: &[(usize, usize)]) -> String {
             if e.flagged { "FLAGGED" } else { "ok" }
         );
     }
-    match c.suspect_edge {
-        Some(e) => {
-            let (g, p) = pairs[e];
-            let others: Vec<String> = c
-                .suspect_candidates
-                .iter()
-                .filter(|&&k| k != e)
-                .map(|&k| format!("{} grips {}", name(pairs[k].0), name(pairs[k].1)))
-                .collect();
+    let pair = |k: usize| format!("{} grips {}", name(pairs[k].0), name(pairs[k].1));
+    match (c.suspect_edge, c.suspect_candidates.as_slice()) {
+        (Some(e), _) => {
             let _ = writeln!(
                 s,
-                "\nsuspect: {} grips {} (leaving it out lets the rest agree{}); check that pair's TCPs and readings",
-                name(g),
-                name(p),
-                if others.is_empty() { String::new() } else { format!("; so would leaving out {}", others.join(", ")) }
+                "\nsuspect: {} (leaving it out, and no other pair, lets the rest agree); check that pair's TCPs and readings",
+                pair(e)
             );
         }
-        None if !c.consistent() => {
+        (None, []) if !c.consistent() => {
             let _ = writeln!(
                 s,
-                "\nsuspect: none found: leaving out any one pair does not let the rest agree (more than one is wrong?)"
+                "\nsuspect: none: leaving out any one pair does not let the rest agree (more than one is wrong, or \
+                 the robots' kinematic errors exceed the clasp noise)"
             );
         }
-        None => {
+        (None, many) if !many.is_empty() => {
+            let list: Vec<String> = many.iter().map(|&k| pair(k)).collect();
+            let _ = writeln!(
+                s,
+                "\nsuspect: cannot tell: leaving out any of {} lets the rest agree, and their residuals do not single \
+                 one out (a wrong TCP shows in its pair's residuals; kinematic errors of the robots, which the pairwise \
+                 covariances do not include, show in every loop)",
+                list.join(", ")
+            );
+        }
+        _ => {
             let _ = writeln!(s, "\nevery loop closes and every edge fits: no pair is suspect");
         }
     }
