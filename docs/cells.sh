@@ -11,7 +11,8 @@ H="$CARGO_TARGET_DIR/release/handclasp"
 O=out/cells
 mkdir -p "$O"
 sed 's/probe_tcp_error_mm = \[0.0, 0.0, 0.0\]/probe_tcp_error_mm = [0.0, 2.0, 0.0]/' scenes/three_robots.toml > scenes/.cells-faulty.toml
-trap 'rm -f scenes/.cells-faulty.toml' EXIT
+sed '/^\[calibration\]/,$d' scenes/three_robots.toml > scenes/.cells-noprior.toml
+trap 'rm -f scenes/.cells-faulty.toml scenes/.cells-noprior.toml' EXIT
 show() { # command...: the command line and its stdout (and exit code when not 0)
   echo '```'
   echo "\$ ${*/#$H/handclasp}"
@@ -103,20 +104,29 @@ echo
 show "$H" calibrate --cell scenes/three_robots.toml --readings $O/faulty.csv
 cat <<'MD'
 
-## Kinematic errors: the loop sees them too
+## Kinematic errors and the kinematic prior
 
 With the robots' stated kinematic errors on (zero offsets 0.01-0.02 deg, link lengths
-0.05-0.2 mm: the `cell-readings` default), each pair's result is biased by them beyond what its
-noise-only covariance says, and the loop check fails in 25 of 30 seeds although no TCP is
-wrong (measured: `cell-readings --seed N` then `calibrate --cell`, N = 1..30). The pairwise
-covariances carry no kinematic prior yet (the two-robot `calibrate --offset-sigma-deg
---link-sigma-mm` does); until they do, a failing loop on a cell with uncalibrated robots says
-"the pairs disagree by more than their noise", of which a wrong TCP is one cause:
+0.05-0.2 mm: the `cell-readings` default), each pair's result is biased by them beyond what
+its noise alone says. The cell file's `[calibration]` prior (`joint_offset_sigma_deg`,
+`link_length_sigma_mm`; or `--offset-sigma-deg` / `--link-sigma-mm`) puts their share into
+the bases' and the loops' covariances: every robot's zero offsets and link lengths swung by
+one sigma through every pairwise and the joint solution (a robot in two pairs moves both
+alike, so the loop sees the correlation). `scenes/three_robots.toml` states 0.015 deg and
+0.12 mm:
 
 MD
 show "$H" cell-readings scenes/three_robots.toml --seed 3 --out $O/kinematic.csv
 echo
 show "$H" calibrate --cell scenes/three_robots.toml --readings $O/kinematic.csv
+cat <<'MD'
+
+Without the prior (the same file with its `[calibration]` table removed) the same readings
+fail the loop, as they do in 25 of 30 seeds: a failing loop then says "the pairs disagree by
+more than their noise", of which a wrong TCP is only one cause.
+
+MD
+show "$H" calibrate --cell scenes/.cells-noprior.toml --readings $O/kinematic.csv
 cat <<'MD'
 
 ## Figures
@@ -127,6 +137,8 @@ cells -- --nocapture` prints them):
 | | joint / direct rms | joint / chained rms | loop false alarms | 2 mm TCP error: loop fails | ... names the pair |
 |---|---|---|---|---|---|
 | `three_robots.toml`, 30 seeds, kinematic errors off | 0.730 | 0.472 | 0 / 30 | 30 / 30 | 30 / 30 |
+| the same, kinematic errors on, the file's prior | | | 0 / 30 | 30 / 30 | 28 / 30 |
+| the same, kinematic errors on, no prior | | | 25 / 30 | | |
 | point-level triangle, 300 trials (`calib_cell`) | 0.692 | 0.357 | 2.0 % (any check 4.7 %) | 60 / 60 | 58 / 60 |
 
 The joint solution's covariance predicts its error: rms over predicted 1.02 (300 trials). A

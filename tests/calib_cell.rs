@@ -96,7 +96,9 @@ fn a_noise_free_four_robot_cell_with_two_loops_is_recovered_exactly() {
         .iter()
         .map(|&(g, p)| edge(&mut rng, &world, g, p, 6, 0.0, None))
         .collect();
-    let cell = calibrate_cell(&CellProblem { robots: names(4), reference: 0, edges }, &CellOptions::default()).unwrap();
+    let cell =
+        calibrate_cell(&CellProblem { robots: names(4), reference: 0, edges, prior: None }, &CellOptions::default())
+            .unwrap();
     assert_eq!(cell.loops.len(), 2, "5 edges over 4 robots: 2 independent loops");
     for r in 1..4 {
         let truth = world[0].inverse() * world[r];
@@ -124,7 +126,7 @@ fn triangle(rng: &mut ChaCha8Rng, world: &[Isometry3<f64>], clasps: usize, fault
         edge(rng, world, 2, 1, clasps, SIGMA, fault),
         edge(rng, world, 2, 0, clasps, SIGMA, None),
     ];
-    CellProblem { robots: names(3), reference: 0, edges }
+    CellProblem { robots: names(3), reference: 0, edges, prior: None }
 }
 
 #[test]
@@ -197,12 +199,14 @@ fn a_disconnected_graph_and_a_pair_with_too_few_clasps_are_refused_naming_them()
     let world = bases(&mut rng, 4);
     let edges = vec![edge(&mut rng, &world, 1, 0, 6, SIGMA, None), edge(&mut rng, &world, 3, 2, 6, SIGMA, None)];
     let err =
-        calibrate_cell(&CellProblem { robots: names(4), reference: 0, edges }, &CellOptions::default()).unwrap_err();
+        calibrate_cell(&CellProblem { robots: names(4), reference: 0, edges, prior: None }, &CellOptions::default())
+            .unwrap_err();
     let msg = err.to_string();
     assert!(msg.contains("not connected") && msg.contains("`r2`") && msg.contains("`r3`"), "{msg}");
     let edges = vec![edge(&mut rng, &world, 1, 0, 6, SIGMA, None), edge(&mut rng, &world, 2, 1, 2, SIGMA, None)];
-    let msg = calibrate_cell(&CellProblem { robots: names(3), reference: 0, edges }, &CellOptions::default())
-        .unwrap_err()
-        .to_string();
+    let msg =
+        calibrate_cell(&CellProblem { robots: names(3), reference: 0, edges, prior: None }, &CellOptions::default())
+            .unwrap_err()
+            .to_string();
     assert!(msg.contains("gripper `r2` / probe `r1`") && msg.contains("at least"), "{msg}");
 }

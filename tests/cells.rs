@@ -8,7 +8,7 @@
 
 use std::path::Path;
 
-use handclasp::calib::{CellOptions, calibrate_cell};
+use handclasp::calib::{CellOptions, KinematicPrior, calibrate_cell};
 use handclasp::cell::{SyntheticNoise, problem, synthetic, true_bases};
 use handclasp::scene::cell::load_cell;
 use nalgebra::{Isometry3, Vector3};
@@ -30,7 +30,7 @@ fn the_three_robot_cell_meets_the_joint_and_false_alarm_figures_over_30_seeds() 
     let (mut loop_alarms, mut any_alarms) = (0, 0);
     for seed in 1..=30 {
         let readings = synthetic(&cell, seed, &noise).unwrap();
-        let cal = calibrate_cell(&problem(&cell, &readings).unwrap(), &CellOptions::default()).unwrap();
+        let cal = calibrate_cell(&problem(&cell, &readings, None).unwrap(), &CellOptions::default()).unwrap();
         for r in (0..3).filter(|&r| r != cell.reference) {
             joint += translation_error(&cal.bases[r].reference_from_base, &truth[r]).powi(2);
             direct += translation_error(&cal.direct[r].unwrap(), &truth[r]).powi(2);
@@ -64,13 +64,44 @@ fn a_2_mm_probe_tcp_error_fails_the_loop_and_names_the_pair_over_30_seeds() {
         // 2 mm along each TCP axis in turn
         cell.robots[kr6].probe_tcp_error_m = Vector3::ith((seed % 3) as usize, 2e-3);
         let readings = synthetic(&cell, seed, &noise).unwrap();
-        let cal = calibrate_cell(&problem(&cell, &readings).unwrap(), &CellOptions::default()).unwrap();
+        let cal = calibrate_cell(&problem(&cell, &readings, None).unwrap(), &CellOptions::default()).unwrap();
         failed += cal.loops.iter().any(|l| !l.consistent) as usize;
         named += (cal.suspect_edge == Some(faulty)) as usize;
     }
     eprintln!("2 mm TCP error on kr6's probe, 30 seeds: loop fails {failed}, ur5e_c/kr6 named {named}");
     assert!(failed >= 29, "the loop failed in {failed} of 30 (95% asked)");
     assert!(named >= 27, "the faulty pair was named in {named} of 30 (90% asked)");
+}
+
+#[test]
+fn with_kinematic_errors_and_the_stated_prior_the_checks_hold_and_still_catch_a_wrong_tcp() {
+    // The cell's stated kinematic errors on, its [calibration] prior (0.015 deg, 0.12 mm) in
+    // the covariances: no false alarm should come from the kinematic errors themselves.
+    let mut cell = load_cell(Path::new(CELL)).unwrap();
+    let (offset, link) = cell.prior.expect("three_robots.toml states a prior");
+    let prior =
+        KinematicPrior { zero_offset_sigma_rad: offset, link_length_sigma_m: link, compliance_sigma_rad_per_nm: None };
+    let kr6 = cell.index("kr6").unwrap();
+    let faulty = cell.pairs.iter().position(|p| p.probe == kr6).unwrap();
+    let noise = SyntheticNoise::default();
+    let (mut alarms, mut failed, mut named) = (0, 0, 0);
+    for seed in 1..=30u64 {
+        cell.robots[kr6].probe_tcp_error_m = Vector3::zeros();
+        let readings = synthetic(&cell, seed, &noise).unwrap();
+        let cal = calibrate_cell(&problem(&cell, &readings, Some(&prior)).unwrap(), &CellOptions::default()).unwrap();
+        alarms += cal.loops.iter().any(|l| !l.consistent) as usize;
+        cell.robots[kr6].probe_tcp_error_m = Vector3::ith((seed % 3) as usize, 2e-3);
+        let readings = synthetic(&cell, seed, &noise).unwrap();
+        let cal = calibrate_cell(&problem(&cell, &readings, Some(&prior)).unwrap(), &CellOptions::default()).unwrap();
+        failed += cal.loops.iter().any(|l| !l.consistent) as usize;
+        named += (cal.suspect_edge == Some(faulty)) as usize;
+    }
+    eprintln!(
+        "kinematic errors on, prior stated, 30 seeds: loop false alarms {alarms}; 2 mm TCP error: loop fails {failed}, named {named}"
+    );
+    assert!(alarms <= 1, "loop false alarms {alarms} of 30");
+    assert!(failed >= 29, "the loop failed in {failed} of 30");
+    assert!(named >= 27, "named in {named} of 30");
 }
 
 #[test]

@@ -45,7 +45,9 @@
 use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Matrix6, Point3, Translation3, UnitQuaternion, Vector3, Vector6};
 
 use super::refine::{HUBER_DEFAULT, Loss};
-use super::{CalibError, CalibOptions, Calibration, ClaspPair, calibrate, chi_square_tail, f_distribution_tail};
+use super::{
+    CalibError, CalibOptions, Calibration, ClaspPair, calibrate, chi_square_tail, estimate, f_distribution_tail,
+};
 
 /// One pair of robots that clasps: the gripper robot closes on the probe robot's probe.
 #[derive(Debug, Clone)]
@@ -68,6 +70,61 @@ pub struct CellProblem {
     pub reference: usize,
     /// The pairs that clasp.
     pub edges: Vec<CellEdge>,
+    /// What the robots' unestimated kinematic errors do to the clasp points, when a prior is
+    /// stated: its share then enters every loop's and base's covariance.
+    pub prior: Option<CellPrior>,
+}
+
+/// A kinematic prior over every robot's parameters, as the clasp points see it.
+#[derive(Debug, Clone, Default)]
+pub struct CellPrior {
+    /// 1-sigma of each parameter (a global index over all robots' parameters).
+    pub sigma: Vec<f64>,
+    /// Per edge, per clasp: the derivatives of its probe point (probe base) and of its gripper
+    /// point (gripper base) with respect to the parameters that move them (index, m per unit).
+    pub derivatives: Vec<Vec<ClaspDerivatives>>,
+}
+
+/// The derivatives of one clasp's two points with respect to kinematic parameters.
+#[derive(Debug, Clone, Default)]
+pub struct ClaspDerivatives {
+    /// `d p_in_a / d theta_j` for the probe robot's parameters `j`.
+    pub probe: Vec<(usize, Vector3<f64>)>,
+    /// `d p_in_b / d theta_j` for the gripper robot's parameters `j`.
+    pub gripper: Vec<(usize, Vector3<f64>)>,
+}
+
+impl CellPrior {
+    /// The problem's points moved by `scale` sigmas of parameter `j`.
+    fn moved(&self, problem: &CellProblem, j: usize, scale: f64) -> Vec<CellEdge> {
+        let step = self.sigma[j] * scale;
+        problem
+            .edges
+            .iter()
+            .enumerate()
+            .map(|(e, edge)| {
+                let mut edge = edge.clone();
+                for (c, d) in edge.pairs.iter_mut().zip(&self.derivatives[e]) {
+                    for (k, v) in &d.probe {
+                        if *k == j {
+                            c.p_in_a += v * step;
+                        }
+                    }
+                    for (k, v) in &d.gripper {
+                        if *k == j {
+                            c.p_in_b += v * step;
+                        }
+                    }
+                }
+                edge
+            })
+            .collect()
+    }
+
+    /// Whether parameter `j` moves any point of edge `e`.
+    fn touches(&self, e: usize, j: usize) -> bool {
+        self.derivatives[e].iter().any(|d| d.probe.iter().chain(&d.gripper).any(|(k, _)| *k == j))
+    }
 }
 
 /// How to calibrate a cell.
@@ -214,8 +271,11 @@ pub struct CellCalibration {
     /// The joint solution, per robot.
     pub bases: Vec<CellBase>,
     /// Covariance of all bases but the reference's (6 per robot in robot order, reference
-    /// left out): the cross-covariances are its off-diagonal blocks.
+    /// left out): the cross-covariances are its off-diagonal blocks. With a prior it includes
+    /// the prior's share, [`CellCalibration::model_covariance`].
     pub joint_covariance: DMatrix<f64>,
+    /// The kinematic prior's share of `joint_covariance` (zero without a prior).
+    pub model_covariance: DMatrix<f64>,
     /// Each edge's own calibration, in edge order.
     pub pairwise: Vec<Calibration>,
     /// The direct result per robot (its pair with the reference), where there is one.
@@ -364,17 +424,28 @@ fn misclosure(
     x
 }
 
+/// The pairwise estimates with one kinematic parameter moved by +1 and -1 sigma.
+type Swing = (Vec<Isometry3<f64>>, Vec<Isometry3<f64>>);
+
 fn check_loop(
     edges: &[CellEdge],
     robots: Vec<usize>,
     loop_edges: Vec<usize>,
     estimates: &[Isometry3<f64>],
     covariances: &[Matrix6<f64>],
+    swings: &[Swing],
     alpha: f64,
 ) -> LoopCheck {
     let m = misclosure(edges, &robots, &loop_edges, estimates);
     let m0 = log6(&m);
     let mut c = Matrix6::zeros();
+    // The kinematic prior's share: each parameter's 1-sigma swing of the misclosure.
+    for (plus, minus) in swings {
+        let d = (log6(&misclosure(edges, &robots, &loop_edges, plus))
+            - log6(&misclosure(edges, &robots, &loop_edges, minus)))
+            / 2.0;
+        c += d * d.transpose();
+    }
     const H: f64 = 1e-6;
     for &e in &loop_edges {
         let mut j = Matrix6::zeros();
@@ -715,17 +786,67 @@ pub fn calibrate_cell(problem: &CellProblem, options: &CellOptions) -> Result<Ce
         pairwise.iter().map(|c| (c.uncertainty.sigma_point_m * std::f64::consts::SQRT_2).max(1e-15)).collect();
     let stated = options.pairwise.sigma_point_m.map(|s| s * std::f64::consts::SQRT_2);
 
+    // The kinematic prior: every parameter swung by +-1 sigma through each pairwise estimate
+    // (a pair it does not touch keeps its estimate).
+    let mut swings: Vec<Swing> = vec![];
+    let mut moved_problems: Vec<(Vec<CellEdge>, Vec<CellEdge>)> = vec![];
+    if let Some(prior) = &problem.prior {
+        for j in (0..prior.sigma.len()).filter(|&j| prior.sigma[j] > 0.0) {
+            let (plus, minus) = (prior.moved(problem, j, 1.0), prior.moved(problem, j, -1.0));
+            let solve = |moved: &[CellEdge]| -> Result<Vec<Isometry3<f64>>, CellError> {
+                (0..edges.len())
+                    .map(|e| {
+                        if !prior.touches(e, j) {
+                            return Ok(estimates[e]);
+                        }
+                        estimate(&moved[e].pairs, &options.pairwise).map_err(|source| CellError::Pair {
+                            gripper: problem.robots[edges[e].gripper].clone(),
+                            probe: problem.robots[edges[e].probe].clone(),
+                            source: Box::new(source),
+                        })
+                    })
+                    .collect()
+            };
+            swings.push((solve(&plus)?, solve(&minus)?));
+            moved_problems.push((plus, minus));
+        }
+    }
     let (tree_parent, cycles) = cycle_basis(n, edges, reference, &all);
     let tree: Vec<usize> = tree_parent.iter().flatten().copied().collect();
     let x0: Vec<Isometry3<f64>> = (0..n)
         .map(|r| compose(edges, &estimates, &tree_parent, reference, r).unwrap_or_else(Isometry3::identity))
         .collect();
-    let joint = joint_fit(problem, &all, &scales, x0, options)?;
+    let mut joint = joint_fit(problem, &all, &scales, x0, options)?;
+    // The prior's share of the joint covariance: each parameter's 1-sigma swing of the joint fit.
+    let np = 6 * (n - 1);
+    let mut model_covariance = DMatrix::zeros(np, np);
+    for (plus, minus) in &moved_problems {
+        let refit = |moved: &[CellEdge]| -> Result<Vec<Isometry3<f64>>, CellError> {
+            let p = CellProblem { robots: problem.robots.clone(), reference, edges: moved.to_vec(), prior: None };
+            Ok(joint_fit(&p, &all, &scales, joint.x.clone(), options)?.x)
+        };
+        let (xp, xm) = (refit(plus)?, refit(minus)?);
+        let mut d = DVector::zeros(np);
+        for k in 0..n {
+            if let Some(i) = slot(reference, k) {
+                let w = (xp[k].rotation * xm[k].rotation.inverse()).scaled_axis() / 2.0;
+                let t = (xp[k].translation.vector - xm[k].translation.vector) / 2.0;
+                for a in 0..3 {
+                    d[6 * i + a] = w[a];
+                    d[6 * i + 3 + a] = t[a];
+                }
+            }
+        }
+        model_covariance += &d * d.transpose();
+    }
+    if problem.prior.is_some() {
+        joint.covariance += &model_covariance;
+    }
     let pooled_m = overall_scale(&edge_sums(problem, &joint, &all));
     let edge_results = edge_checks(problem, &joint, &all, stated, options.edge_alpha);
     let loops: Vec<LoopCheck> = cycles
         .into_iter()
-        .map(|(r, e)| check_loop(edges, r, e, &estimates, &covariances, options.loop_alpha))
+        .map(|(r, e)| check_loop(edges, r, e, &estimates, &covariances, &swings, options.loop_alpha))
         .collect();
 
     // Direct and chained.
@@ -770,9 +891,9 @@ pub fn calibrate_cell(problem: &CellProblem, options: &CellOptions) -> Result<Ce
                 continue;
             }
             let (_, cycles) = cycle_basis(n, edges, reference, &usable);
-            let loops_ok = cycles
-                .into_iter()
-                .all(|(r, e)| check_loop(edges, r, e, &estimates, &covariances, options.loop_alpha).consistent);
+            let loops_ok = cycles.into_iter().all(|(r, e)| {
+                check_loop(edges, r, e, &estimates, &covariances, &swings, options.loop_alpha).consistent
+            });
             if !loops_ok {
                 continue;
             }
@@ -803,6 +924,7 @@ pub fn calibrate_cell(problem: &CellProblem, options: &CellOptions) -> Result<Ce
         reference,
         bases,
         joint_covariance: joint.covariance,
+        model_covariance,
         pairwise,
         direct,
         chained,

@@ -20,7 +20,9 @@ mod solve;
 mod svd;
 mod uncertainty;
 
-pub use cell::{CellCalibration, CellEdge, CellError, CellOptions, CellProblem, calibrate_cell};
+pub use cell::{
+    CellCalibration, CellEdge, CellError, CellOptions, CellPrior, CellProblem, ClaspDerivatives, calibrate_cell,
+};
 pub use error::{CalibError, Degeneracy};
 pub use forms::TransformError;
 pub use gan_dai::{gan_dai, preliminary_rotation};

@@ -12,9 +12,10 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
-use crate::calib::{CellEdge, CellProblem, ClaspPair};
+use crate::calib::cell::{CellPrior, ClaspDerivatives};
+use crate::calib::{CellEdge, CellProblem, ClaspPair, KinematicPrior};
 use crate::data::CellReading;
-use crate::kinematics::{Chain, JointCorrections, reach};
+use crate::kinematics::{Chain, JointCorrections, JointKind, reach};
 use crate::scene::cell::Cell;
 
 /// Why a cell's readings or synthetic clasps could not be made.
@@ -60,8 +61,41 @@ pub fn pair_indices(cell: &Cell) -> Vec<(usize, usize)> {
     cell.pairs.iter().map(|p| (p.gripper, p.probe)).collect()
 }
 
-/// The cell's calibration problem from its readings.
-pub fn problem(cell: &Cell, readings: &[CellReading]) -> Result<CellProblem, CellInputError> {
+/// Each robot's first parameter index: robot r's joint zero offsets at `first[r] + i`, its
+/// link lengths at `first[r] + dof + i`.
+fn parameter_index(cell: &Cell) -> Vec<usize> {
+    let mut first = vec![];
+    let mut k = 0;
+    for r in &cell.robots {
+        first.push(k);
+        k += 2 * r.joints.len();
+    }
+    first
+}
+
+/// The prior's 1-sigma per parameter: zero offsets of revolute joints, every joint origin's
+/// length (a prismatic joint's zero offset, in metres, is left at 0: the prior is in radians).
+fn prior_sigma(cell: &Cell, prior: &KinematicPrior) -> Vec<f64> {
+    let mut sigma = vec![];
+    for r in &cell.robots {
+        let model = r.probe.as_ref().or(r.gripper.as_ref()).expect("load_cell gives every robot a model");
+        for j in model.chain.joints() {
+            sigma.push(if j.kind == JointKind::Prismatic { 0.0 } else { prior.zero_offset_sigma_rad });
+        }
+        sigma.extend(std::iter::repeat_n(prior.link_length_sigma_m, r.joints.len()));
+    }
+    sigma
+}
+
+/// The cell's calibration problem from its readings; with a kinematic prior, the clasp points'
+/// derivatives with respect to every robot's zero offsets and link lengths come with it.
+pub fn problem(
+    cell: &Cell,
+    readings: &[CellReading],
+    prior: Option<&KinematicPrior>,
+) -> Result<CellProblem, CellInputError> {
+    let first = parameter_index(cell);
+    let mut derivatives: Vec<Vec<ClaspDerivatives>> = vec![vec![]; cell.pairs.len()];
     let mut edges: Vec<CellEdge> =
         cell.pairs.iter().map(|p| CellEdge { gripper: p.gripper, probe: p.probe, pairs: vec![] }).collect();
     for c in readings {
@@ -81,8 +115,28 @@ pub fn problem(cell: &Cell, readings: &[CellReading]) -> Result<CellProblem, Cel
         let p_in_probe = tcp(p.probe.as_ref(), &c.q_probe, &p.name)?;
         let p_in_gripper = tcp(g.gripper.as_ref(), &c.q_gripper, &g.name)?;
         edges[c.pair].pairs.push(ClaspPair::new(c.id.clone(), p_in_probe, p_in_gripper));
+        if prior.is_some() {
+            let of =
+                |model: Option<&crate::kinematics::RobotModel>, q: &[f64], r: usize| -> Vec<(usize, Vector3<f64>)> {
+                    let Some(m) = model else { return vec![] };
+                    let (_, d_offset, d_length) = m.chain.tip_parameter_derivatives(q);
+                    let n = d_offset.len();
+                    let offsets = d_offset.into_iter().enumerate().map(|(i, d)| (first[r] + i, d));
+                    offsets.chain(d_length.into_iter().enumerate().map(|(i, d)| (first[r] + n + i, d))).collect()
+                };
+            derivatives[c.pair].push(ClaspDerivatives {
+                probe: of(p.probe.as_ref(), &c.q_probe, pair.probe),
+                gripper: of(g.gripper.as_ref(), &c.q_gripper, pair.gripper),
+            });
+        }
     }
-    Ok(CellProblem { robots: cell.robots.iter().map(|r| r.name.clone()).collect(), reference: cell.reference, edges })
+    let prior = prior.map(|k| CellPrior { sigma: prior_sigma(cell, k), derivatives });
+    Ok(CellProblem {
+        robots: cell.robots.iter().map(|r| r.name.clone()).collect(),
+        reference: cell.reference,
+        edges,
+        prior,
+    })
 }
 
 /// What the synthetic clasps add to the true geometry.

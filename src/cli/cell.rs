@@ -8,7 +8,7 @@ use anyhow::Context as _;
 use clap::Args;
 
 use super::CalibrateArgs;
-use crate::calib::{CellOptions, calibrate_cell};
+use crate::calib::{CellOptions, KinematicPrior, calibrate_cell};
 use crate::cell::{SyntheticNoise, columns, pair_indices, problem, synthetic};
 use crate::data::{parse_cell_readings, write_cell_readings};
 use crate::scene::cell::{Cell, load_cell};
@@ -41,7 +41,24 @@ pub(crate) fn run_cell(args: &CalibrateArgs, cell_path: &Path) -> anyhow::Result
             }
         }
     }
-    let problem = problem(&cell, &readings)?;
+    // The kinematic prior: the flags, else the cell file's [calibration] sigmas.
+    let prior = match args.prior()? {
+        Some(p) => Some(p),
+        None => cell.prior.map(|(offset, link)| KinematicPrior {
+            zero_offset_sigma_rad: offset,
+            link_length_sigma_m: link,
+            compliance_sigma_rad_per_nm: None,
+        }),
+    };
+    if let Some(p) = &prior {
+        outln!(
+            "kinematic prior: zero offsets {:.4} deg, link lengths {:.3} mm (1-sigma, every joint): its share enters \
+             the bases' and the loops' covariances",
+            p.zero_offset_sigma_rad.to_degrees(),
+            p.link_length_sigma_m * 1e3
+        );
+    }
+    let problem = problem(&cell, &readings, prior.as_ref())?;
     let mut options = CellOptions::default();
     options.pairwise = args.options()?;
     let cal = calibrate_cell(&problem, &options).with_context(|| format!("{}", readings_path.display()))?;

@@ -280,8 +280,8 @@ pub fn cell_text(c: &CellCalibration, pairs: &[(usize, usize)]) -> String {
             let _ = writeln!(
                 s,
                 "\nsuspect: cannot tell: leaving out any of {} lets the rest agree, and their residuals do not single \
-                 one out (a wrong TCP shows in its pair's residuals; kinematic errors of the robots, which the pairwise \
-                 covariances do not include, show in every loop)",
+                 one out (a wrong TCP shows in its pair's residuals; the robots' kinematic errors beyond the stated prior \
+                 (or without one) show in every loop)",
                 list.join(", ")
             );
         }

@@ -100,12 +100,23 @@ struct CellTable {
     reference: Option<String>,
 }
 
+/// The kinematic prior of a scene's `[calibration]` table (its other keys are the testbed's).
+#[derive(Debug, Clone, Deserialize)]
+struct CellPriorFile {
+    #[serde(default)]
+    joint_offset_sigma_deg: Option<f64>,
+    #[serde(default)]
+    link_length_sigma_mm: Option<f64>,
+}
+
 #[derive(Debug, Clone, Deserialize)]
 struct CellFile {
     robots: OrderedRobots,
     clasps: CellClaspsFile,
     #[serde(default)]
     cell: CellTable,
+    #[serde(default)]
+    calibration: Option<CellPriorFile>,
 }
 
 /// A robot's truth, for synthetic clasps.
@@ -162,6 +173,9 @@ pub struct Cell {
     pub reference: usize,
     /// The pairs.
     pub pairs: Vec<CellPair>,
+    /// The kinematic prior `[calibration]` states: 1-sigma of every joint's zero offset (rad)
+    /// and of every joint origin's length (m), when either is given.
+    pub prior: Option<(f64, f64)>,
 }
 
 impl Cell {
@@ -347,7 +361,23 @@ pub fn load_cell(path: &Path) -> Result<Cell, SceneError> {
             probe_tcp_error_m: Vector3::from(e) * 1e-3,
         });
     }
-    Ok(Cell { path: path.into(), robots, reference, pairs })
+    let prior = match &file.calibration {
+        Some(CellPriorFile { joint_offset_sigma_deg: None, link_length_sigma_mm: None }) | None => None,
+        Some(c) => {
+            let check = |k: &str, v: Option<f64>| -> Result<f64, SceneError> {
+                match v {
+                    None => Ok(0.0),
+                    Some(v) if v.is_finite() && v >= 0.0 => Ok(v),
+                    Some(v) => Err(err(&format!("calibration.{k}"), format!("must be a finite number >= 0, got {v}"))),
+                }
+            };
+            Some((
+                check("joint_offset_sigma_deg", c.joint_offset_sigma_deg)?.to_radians(),
+                check("link_length_sigma_mm", c.link_length_sigma_mm)? * 1e-3,
+            ))
+        }
+    };
+    Ok(Cell { path: path.into(), robots, reference, pairs, prior })
 }
 
 /// The line of a cell field: `clasps.pairs[i].key` in the i-th `[[clasps.pairs]]` table (its
