@@ -33,7 +33,8 @@
 //! `dof_e = sum_c (3 - tr H_cc)` (`H` the joint fit's hat matrix; the shares sum to
 //! `3 N - 6 (R - 1)`): with a stated sensor sigma a chi-square test, otherwise an F test of the
 //! edge's scale against the other edges' pooled one (equal noise on every pair is the
-//! hypothesis; one bad edge cannot hide in the scale it is judged by). A wrong tool centre point of a robot whose tool turns between clasps
+//! hypothesis; one bad edge cannot hide in the scale it is judged by), flagged only where its
+//! scale is also [`EDGE_SCALE_RATIO`] times the others'. A wrong tool centre point of a robot whose tool turns between clasps
 //! shows here, in the edge's own residuals, as well as in the loops.
 //!
 //! **Suspect edge**: when a loop or an edge fails, each edge is left out in turn and the rest
@@ -159,6 +160,13 @@ impl Default for CellOptions {
         }
     }
 }
+
+/// How many times the other edges' residual scale an edge's must be to be flagged (besides its
+/// F test), when no sensor sigma is stated. Pairs of robots with uncalibrated kinematic errors
+/// leave residual scales that differ by up to about 2x from pair to pair (`three_robots.toml`
+/// in the testbed: 0.076-0.160 mm rms), so the F test alone flags clean pairs; a 2 mm TCP
+/// error with the tool turning between clasps leaves 5-150x (`tests/cells.rs`).
+pub const EDGE_SCALE_RATIO: f64 = 3.0;
 
 /// An error of a cell calibration: names the robot or the pair.
 #[derive(Debug, Clone, thiserror::Error)]
@@ -732,7 +740,12 @@ fn edge_checks(
             let pairs = &problem.edges[e].pairs;
             let rms =
                 (joint.residuals[e].iter().map(|r| r.norm_squared()).sum::<f64>() / pairs.len().max(1) as f64).sqrt();
-            Some(EdgeCheck { edge: e, clasps: pairs.len(), chi2, dof, p, flagged: p < alpha, rms_residual_m: rms })
+            // judged against the other edges, an edge is flagged only when its residual scale is
+            // also EDGE_SCALE_RATIO times theirs: pairs of robots with kinematic errors differ
+            // by less, a wrong TCP leaves far more (see the constant)
+            let ratio = if stated.is_none() && dof > 0.0 { (chi2 / dof).max(0.0).sqrt() } else { f64::INFINITY };
+            let flagged = p < alpha && ratio >= EDGE_SCALE_RATIO;
+            Some(EdgeCheck { edge: e, clasps: pairs.len(), chi2, dof, p, flagged, rms_residual_m: rms })
         })
         .collect()
 }

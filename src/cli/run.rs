@@ -70,6 +70,9 @@ impl Observer for Progress {
 }
 
 pub(crate) fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
+    if std::fs::read_to_string(&args.scene).is_ok_and(|t| crate::scene::cell::is_cell(&t)) {
+        return run_cell(args);
+    }
     let mut overrides = Vec::new();
     if let Some(seed) = args.seed {
         overrides.push(("seed".to_string(), seed.to_string()));
@@ -155,4 +158,31 @@ pub(crate) fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     }
     outln!("wrote {}/readings.csv, truth.csv, result.json", out.display());
     Ok(if result.within_tolerance { ExitCode::SUCCESS } else { ExitCode::from(super::EXIT_TOLERANCE) })
+}
+
+/// `handclasp run CELL.toml`: every pair of a cell in the testbed, then every base at once.
+fn run_cell(args: &RunArgs) -> anyhow::Result<ExitCode> {
+    if args.rrd.is_some() || args.spawn || args.bag.is_some() {
+        anyhow::bail!(
+            "{}: --rrd, --spawn and --bag are not built for cells yet (run a pair's two-robot scene for them)",
+            args.scene.display()
+        );
+    }
+    if args.seed.is_some() || !args.set.is_empty() || !args.package_path.is_empty() {
+        anyhow::bail!(
+            "{}: --seed, --set and --package-path are not built for cells yet (edit the cell file)",
+            args.scene.display()
+        );
+    }
+    let mut progress = Progress { terminal: std::io::stderr().is_terminal() };
+    let r = crate::run::run_cell(&args.scene, args.method, &mut progress)?;
+    if progress.terminal {
+        eprintln!();
+    }
+    let name = r.pairs[0].0.name.rsplitn(3, '-').last().unwrap_or("cell").to_string();
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(name));
+    crate::run::write_cell_outputs(&out, &r)?;
+    out!("{}", crate::run::cell_run_report(&r));
+    outln!("wrote {}/readings.csv, truth.csv, result.json", out.display());
+    Ok(if r.passed() { ExitCode::SUCCESS } else { ExitCode::from(super::EXIT_TOLERANCE) })
 }

@@ -104,6 +104,16 @@ impl RobotGeometry {
         Ok(RobotGeometry { label: label.into(), links, dof: model.chain.dof() })
     }
 
+    /// Every collision shape's pose in the base frame at arm joints `q` with the fingers at
+    /// `finger` (m), with the shape: a robot standing still as its shapes (a cell's bystander).
+    pub fn shapes_at(&self, q: &[f64], finger: f64) -> Vec<(Isometry3<f64>, SharedShape)> {
+        self.links
+            .iter()
+            .zip(self.poses(q, finger))
+            .flat_map(|(l, x)| l.shapes.iter().map(move |s| (x * s.link_from_shape, s.shape.clone())))
+            .collect()
+    }
+
     /// Every link's pose in the base frame at arm joints `q` (main-chain order) with the
     /// tool's prismatic joints (fingers) at `finger` (m).
     fn poses(&self, q: &[f64], finger: f64) -> Vec<Isometry3<f64>> {

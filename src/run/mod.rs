@@ -5,6 +5,7 @@
 //! estimate here, in the report.
 
 mod bag;
+mod cell;
 mod coordination;
 mod outputs;
 
@@ -22,6 +23,7 @@ use crate::scene::Scene;
 use crate::sim::{Cell, Observer, SimRun, run_clasps};
 
 pub use bag::{JOINT_STATE_RATE_HZ, JointStateLog, Tee};
+pub use cell::{CellRun, SOLUTIONS, cell_run_json, cell_run_report, cell_truth_csv, run_cell, write_cell_outputs};
 pub use coordination::{CellModel, CoordinationError, TrueRobot, WindUp, coordination_error, held_out_points};
 pub use outputs::{run_json, run_report, truth_csv, write_outputs};
 
@@ -87,6 +89,14 @@ pub enum RunError {
     /// A clasp failed and the scene says to stop.
     #[error("clasp {}: {}: {}", .0.clasp, .0.kind, .0.message)]
     Clasp(crate::sim::ClaspFailure),
+    /// One pair of a cell failed.
+    #[error("pair {pair}: {source}")]
+    Pair {
+        /// The pair (`gripper/probe`).
+        pair: String,
+        /// Why.
+        source: Box<RunError>,
+    },
     /// The calibration refused the readings (too few or degenerate clasps survived).
     #[error("calibration from the simulated readings: {message}; {}", survivors(*.clasps, .failures))]
     Calib {
@@ -126,6 +136,7 @@ impl RunError {
             RunError::Scene(_) | RunError::Plan(_) | RunError::Sim(_) => RunFailure::BadInput,
             RunError::Clasp(f) if f.kind == crate::sim::FailureKind::Diverged => RunFailure::Simulation,
             RunError::Clasp(_) | RunError::Calib { .. } => RunFailure::Outcome,
+            RunError::Pair { source, .. } => source.kind(),
         }
     }
 }

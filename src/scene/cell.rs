@@ -424,3 +424,97 @@ pub fn is_cell(text: &str) -> bool {
         .and_then(|t| t.get("clasps").and_then(|c| c.get("pairs")).map(|p| p.is_array()))
         .unwrap_or(false)
 }
+
+/// The keys a cell's robot table has that a two-robot scene's does not.
+const CELL_ROBOT_KEYS: [&str; 3] = ["probe_tip", "gripper_tip", "probe_tcp_error_mm"];
+
+/// The testbed's two-robot scene of pair `k` of a cell file: the probe robot as `a` (its
+/// `probe_tip`, its `probe_tcp_error_mm`), the gripper robot as `b` (its `gripper_tip`), every
+/// other robot as a bystander standing at its home, the pair's `count` and box as the clasps,
+/// the seed moved by the pair's index; every other table as the cell file states it. An
+/// error names the cell file's key and line.
+pub fn pair_scene(cell: &Cell, text: &str, k: usize) -> Result<super::Scene, SceneError> {
+    let path = &cell.path;
+    let err = |field: &str, message: String| SceneError {
+        path: path.clone(),
+        line: locate_cell(text, field),
+        field: field.into(),
+        message,
+    };
+    let mut doc: toml::Table = toml::from_str(text).map_err(|e| err("(cell)", e.message().trim().to_string()))?;
+    let pair = &cell.pairs[k];
+    let (gripper, probe) = (&cell.robots[pair.gripper].name, &cell.robots[pair.probe].name);
+    let pf = |key: &str| format!("clasps.pairs[{k}].{key}");
+    let (Some(count), Some((lo, hi))) = (pair.count, pair.clasp_box) else {
+        return Err(err(
+            &pf("count"),
+            format!("pair {gripper}/{probe}: the testbed needs its `count`, `box_min_m` and `box_max_m`"),
+        ));
+    };
+    let robots = doc.remove("robots").and_then(|r| r.as_table().cloned()).unwrap_or_default();
+    let table = |name: &str, tip_key: &str, error_key: Option<&str>| -> toml::Table {
+        let mut t = robots.get(name).and_then(|r| r.as_table().cloned()).unwrap_or_default();
+        let tip =
+            t.get(tip_key).cloned().or_else(|| t.get("probe_tip").cloned()).or_else(|| t.get("gripper_tip").cloned());
+        let tcp_error = error_key.and_then(|e| t.get(e).cloned());
+        for key in CELL_ROBOT_KEYS {
+            t.remove(key);
+        }
+        if let Some(tip) = tip {
+            t.insert("tcp_link".into(), tip);
+        }
+        if let Some(e) = tcp_error {
+            t.insert("tcp_error_mm".into(), e);
+        }
+        t
+    };
+    let mut two = toml::Table::new();
+    two.insert("a".into(), toml::Value::Table(table(probe, "probe_tip", Some("probe_tcp_error_mm"))));
+    two.insert("b".into(), toml::Value::Table(table(gripper, "gripper_tip", None)));
+    doc.insert("robots".into(), toml::Value::Table(two));
+    let mut bystanders = toml::Table::new();
+    for (r, robot) in cell.robots.iter().enumerate() {
+        if r != pair.gripper && r != pair.probe {
+            bystanders.insert(robot.name.clone(), toml::Value::Table(table(&robot.name, "probe_tip", None)));
+        }
+    }
+    doc.insert("bystanders".into(), toml::Value::Table(bystanders));
+    doc.remove("cell");
+    let clasps = doc.entry("clasps").or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    if let Some(c) = clasps.as_table_mut() {
+        c.remove("pairs");
+        c.insert("count".into(), toml::Value::Integer(count as i64));
+        let arr = |p: Point3<f64>| toml::Value::Array(vec![p.x.into(), p.y.into(), p.z.into()]);
+        c.insert("box_min_m".into(), arr(lo));
+        c.insert("box_max_m".into(), arr(hi));
+    }
+    let name = doc.get("name").and_then(|n| n.as_str()).unwrap_or("cell").to_string();
+    doc.insert("name".into(), toml::Value::String(format!("{name}-{gripper}-{probe}")));
+    if let Some(seed) = doc.get("seed").and_then(|s| s.as_integer()) {
+        doc.insert("seed".into(), toml::Value::Integer(seed.wrapping_add(k as i64)));
+    }
+    let merged = toml::to_string(&doc).map_err(|e| err("(cell)", e.to_string()))?;
+    super::parse_scene(&merged, path).map_err(|mut e| {
+        // name the cell file's key: robots.a -> the probe's table, robots.b -> the gripper's
+        let field = if let Some(rest) = e.field.strip_prefix("robots.a.") {
+            format!(
+                "robots.{probe}.{}",
+                rest.replace("tcp_link", "probe_tip").replace("tcp_error_mm", "probe_tcp_error_mm")
+            )
+        } else if let Some(rest) = e.field.strip_prefix("robots.b.") {
+            format!("robots.{gripper}.{}", rest.replace("tcp_link", "gripper_tip"))
+        } else if let Some(rest) = e.field.strip_prefix("bystanders.") {
+            format!("robots.{rest}")
+        } else if let Some(key) =
+            ["clasps.count", "clasps.box_min_m", "clasps.box_max_m"].iter().find(|f| e.field == **f)
+        {
+            pf(&key["clasps.".len()..])
+        } else {
+            e.field.clone()
+        };
+        e.line = locate_cell(text, &field);
+        e.message = format!("{} (pair {gripper}/{probe})", e.message);
+        e.field = field;
+        e
+    })
+}

@@ -46,6 +46,13 @@ pub struct RobotFile {
     /// The tool's root in the flange frame (default: identity).
     #[serde(default)]
     pub tool_mount: Option<PoseFile>,
+    /// The TCP link (default: the tool's one fixed leaf; a dual tool has two and names one).
+    #[serde(default)]
+    pub tcp_link: Option<String>,
+    /// The true TCP minus the nominal one, in the TCP frame (mm): a wrongly taught TCP. The
+    /// simulated tool is the true one; the calibration sees the nominal one.
+    #[serde(default)]
+    pub tcp_error_mm: Option<[f64; 3]>,
 }
 
 /// Both robots.
@@ -117,6 +124,7 @@ pub struct ClaspsFile {
     /// Candidates a designed plan draws in the box.
     #[serde(default)]
     pub plan_candidates: Option<usize>,
+
     /// A clasp's misalignment 1-sigma along B's clasp axes x, y, z (mm), for the design.
     #[serde(default)]
     pub clasp_sigma_mm: Option<[f64; 3]>,
@@ -416,6 +424,10 @@ pub struct SceneFile {
     pub method: Option<String>,
     /// Robots.
     pub robots: RobotsFile,
+    /// Other robots standing in the cell, held still at `home_rad` (their collision shapes at
+    /// that pose, fixed): `[bystanders.<name>]`, as a robot table.
+    #[serde(default)]
+    pub bystanders: std::collections::BTreeMap<String, RobotFile>,
     /// Approach error.
     pub approach: ApproachFile,
     /// Targets.

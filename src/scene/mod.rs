@@ -46,8 +46,11 @@ pub struct RobotSpec {
     pub link_length_errors_m: Vec<f64>,
     /// Whether the arm's links collide.
     pub collision: crate::geometry::Collision,
-    /// The chain's base link, the tool's flange and mount (`tip` stays the tool's TCP).
+    /// The chain's base link, the tool's flange and mount, and the TCP (`tcp_link`, else the
+    /// tool's one fixed leaf).
     pub chain: crate::kinematics::ChainSpec,
+    /// The true TCP minus the nominal one, in the TCP frame (m).
+    pub tcp_error_m: Vector3<f64>,
 }
 
 impl RobotSpec {
@@ -318,6 +321,8 @@ pub struct Scene {
     pub a: RobotSpec,
     /// Robot B (gripper).
     pub b: RobotSpec,
+    /// Other robots of the cell, standing still at their home (`[bystanders.<name>]`).
+    pub bystanders: Vec<(String, RobotSpec)>,
     /// The nominal `base_a_from_base_b` that B uses to find A's probe.
     pub nominal_base_a_from_base_b: Isometry3<f64>,
     /// How B aims at the probe (nominal guess or running estimate).
@@ -587,14 +592,14 @@ impl Checker<'_> {
         }
     }
     fn robot(&self, who: &str, r: &RobotFile) -> Result<RobotSpec, SceneError> {
-        let f = |k: &str| format!("robots.{who}.{k}");
+        let f = |k: &str| format!("{who}.{k}");
         self.finite(&f("world_from_base"), &[r.world_from_base.xyz_m, r.world_from_base.rpy_deg].concat())?;
         self.finite(&f("home_rad"), &r.home_rad)?;
         let (arm, tool) = (self.file(&f("arm"), &r.arm)?, self.file(&f("tool"), &r.tool)?);
         // the chain the testbed builds: its joint count and limits judge the joint lists
         let chain = crate::kinematics::ChainSpec {
             base: r.base_link.clone(),
-            tip: None,
+            tip: r.tcp_link.clone(),
             flange: r.flange_link.clone(),
             tool_mount: r.tool_mount.as_ref().map(pose),
         };
@@ -612,6 +617,11 @@ impl Checker<'_> {
                     if r.base_link.as_deref() == Some(link.as_str()) =>
                 {
                     "base_link"
+                }
+                crate::kinematics::KinematicsError::UnknownLink { link, .. }
+                    if r.tcp_link.as_deref() == Some(link.as_str()) =>
+                {
+                    "tcp_link"
                 }
                 _ => "arm",
             };
@@ -662,6 +672,11 @@ impl Checker<'_> {
             link_length_errors_m: links.iter().map(|mm| mm * 1e-3).collect(),
             collision: r.collision.unwrap_or_default(),
             chain,
+            tcp_error_m: {
+                let e = r.tcp_error_mm.unwrap_or([0.0; 3]);
+                self.finite(&f("tcp_error_mm"), &e)?;
+                Vector3::from(e) * 1e-3
+            },
         })
     }
 }
@@ -842,8 +857,13 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
         Some(m) => m.parse::<Method>().map_err(|e| c.err("method", e))?,
         None => Method::Refined,
     };
-    let a = c.robot("a", &f.robots.a)?;
-    let b = c.robot("b", &f.robots.b)?;
+    let a = c.robot("robots.a", &f.robots.a)?;
+    let b = c.robot("robots.b", &f.robots.b)?;
+    let bystanders = f
+        .bystanders
+        .iter()
+        .map(|(name, r)| Ok((name.clone(), c.robot(&format!("bystanders.{name}"), r)?)))
+        .collect::<Result<Vec<_>, SceneError>>()?;
     let truth = a.world_from_base.inverse() * b.world_from_base;
     let nominal = match &f.approach.nominal_base_a_from_base_b {
         Some(p) => pose(p),
@@ -1205,6 +1225,7 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
         package_dirs.push(p);
     }
     Ok(Scene {
+        bystanders,
         disturbance,
         path: path.into(),
         text: text.into(),

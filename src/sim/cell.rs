@@ -134,6 +134,9 @@ pub struct Cell {
     /// The fingers' mean stroke on a seated ball (m), from the gripper's and the probe's
     /// collision geometry ([`crate::plan::seated_stroke_m`]): the controller's seat check.
     pub seated_stroke_m: f64,
+    /// The cell's other robots, standing still at their home: their collision shapes at that
+    /// pose as fixed colliders (a braked robot), by name.
+    pub bystanders: Vec<(String, Vec<ColliderHandle>)>,
 }
 
 /// The true robot: each chain joint's origin lengthened by its error (along the origin).
@@ -266,7 +269,27 @@ impl Robot {
         let on = scene.sensors.kinematic_errors;
         let errors: Vec<f64> = if on { spec.link_length_errors_m.clone() } else { vec![0.0; spec.home.len()] };
         let zero_offsets = if on { spec.zero_offsets_rad.clone() } else { vec![0.0; spec.home.len()] };
-        let true_robot = perturbed(&nominal, &errors);
+        let mut true_robot = perturbed(&nominal, &errors);
+        if spec.tcp_error_m != Vector3::zeros() {
+            // a wrongly taught TCP: the real tool's centre is off the nominal one, in the TCP frame
+            let tip = nominal.chain.tip();
+            let Some(j) = true_robot.joints.iter_mut().find(|j| j.child.link == tip) else {
+                return Err(SimError::Model {
+                    robot: label.into(),
+                    message: format!("tcp_error_mm: the TCP `{tip}` has no parent joint to move"),
+                });
+            };
+            if !matches!(j.joint_type, urdf_rs::JointType::Fixed) {
+                return Err(SimError::Model {
+                    robot: label.into(),
+                    message: format!("tcp_error_mm: the TCP `{tip}` hangs on a moving joint `{}`", j.name),
+                });
+            }
+            let origin = crate::kinematics::origin_isometry(j.origin.xyz.0, j.origin.rpy.0);
+            let moved = origin.translation.vector + origin.rotation * spec.tcp_error_m;
+            j.origin.xyz.0 = [moved.x, moved.y, moved.z];
+        }
+        let true_robot = true_robot;
         let truth = RobotModel {
             chain: Chain::new(&true_robot, nominal.chain.base(), nominal.chain.tip()).map_err(model_err)?,
             robot: true_robot,
@@ -502,6 +525,32 @@ impl std::fmt::Display for Diverged {
 
 impl std::error::Error for Diverged {}
 
+/// A robot standing still at its home: its collision shapes there, fixed in the world.
+fn bystander(
+    world: &mut PhysicsWorld,
+    spec: &RobotSpec,
+    scene: &Scene,
+    name: &str,
+) -> Result<Vec<ColliderHandle>, SimError> {
+    let model = spec.model().map_err(|e| SimError::Model { robot: name.into(), message: e.to_string() })?;
+    let geometry = crate::plan::RobotGeometry::new(name, &model, &scene.packages, spec.collision)
+        .map_err(|e| SimError::Model { robot: name.into(), message: e.to_string() })?;
+    let q: Vec<f64> = if scene.sensors.kinematic_errors {
+        spec.home.iter().zip(&spec.zero_offsets_rad).map(|(q, o)| q - o).collect()
+    } else {
+        spec.home.clone()
+    };
+    Ok(geometry
+        .shapes_at(&q, 0.0)
+        .into_iter()
+        .map(|(x, shape)| {
+            let c =
+                ColliderBuilder::new(shape).position(super::convert::pose_to_glam(&(spec.world_from_base * x))).build();
+            world.insert_collider(c, None)
+        })
+        .collect())
+}
+
 impl Cell {
     /// Builds the cell of a scene.
     pub fn new(scene: &Scene) -> Result<Cell, SimError> {
@@ -582,7 +631,12 @@ impl Cell {
             colliders_b,
             load: None,
             seated_stroke_m,
+            bystanders: Vec::new(),
         };
+        for (name, spec) in &scene.bystanders {
+            let colliders = bystander(&mut cell.world, spec, scene, name)?;
+            cell.bystanders.push((name.clone(), colliders));
+        }
         if scene.controller.gravity_compensation == GravityCompensation::Always {
             cell.a.gravity_ff = true;
             cell.b.gravity_ff = true;
@@ -890,14 +944,65 @@ impl Cell {
         })
     }
 
-    /// Contacts between A and B other than finger-probe ones (a collision).
+    /// Contacts between A and B other than finger-probe ones, or of A or B with a bystander
+    /// (a collision).
     pub fn arm_collision(&self) -> bool {
-        self.world.narrow_phase.contact_pairs().any(|p| {
-            let ab = (self.colliders_a.contains(&p.collider1) && self.colliders_b.contains(&p.collider2))
-                || (self.colliders_a.contains(&p.collider2) && self.colliders_b.contains(&p.collider1));
+        self.bystander_collision().is_some()
+            || self.world.narrow_phase.contact_pairs().any(|p| {
+                let ab = (self.colliders_a.contains(&p.collider1) && self.colliders_b.contains(&p.collider2))
+                    || (self.colliders_a.contains(&p.collider2) && self.colliders_b.contains(&p.collider1));
+                let grip = (self.finger_colliders.contains(&p.collider1)
+                    || self.finger_colliders.contains(&p.collider2))
+                    && (self.probe_colliders.contains(&p.collider1) || self.probe_colliders.contains(&p.collider2));
+                ab && !grip && touching(&self.world.colliders, p)
+            })
+    }
+
+    /// The links of A and B that touch now other than at the grip (`None` when none do), for
+    /// a collision's message.
+    pub fn touching_links(&self) -> Option<(String, String)> {
+        let link_of = |robot: &Robot, h: ColliderHandle| -> Option<String> {
+            let body = self.world.colliders.get(h)?.parent()?;
+            robot.sim.bodies.iter().find(|(_, b)| **b == body).map(|(n, _)| n.clone())
+        };
+        self.world.narrow_phase.contact_pairs().find_map(|p| {
+            if !touching(&self.world.colliders, p) {
+                return None;
+            }
             let grip = (self.finger_colliders.contains(&p.collider1) || self.finger_colliders.contains(&p.collider2))
                 && (self.probe_colliders.contains(&p.collider1) || self.probe_colliders.contains(&p.collider2));
-            ab && !grip && touching(&self.world.colliders, p)
+            if grip {
+                return None;
+            }
+            let (a, b) = if self.colliders_a.contains(&p.collider1) && self.colliders_b.contains(&p.collider2) {
+                (p.collider1, p.collider2)
+            } else if self.colliders_a.contains(&p.collider2) && self.colliders_b.contains(&p.collider1) {
+                (p.collider2, p.collider1)
+            } else {
+                return None;
+            };
+            Some((link_of(&self.a, a)?, link_of(&self.b, b)?))
+        })
+    }
+
+    /// The bystander that A or B touches now, if any.
+    pub fn bystander_collision(&self) -> Option<&str> {
+        if self.bystanders.is_empty() {
+            return None;
+        }
+        self.world.narrow_phase.contact_pairs().find_map(|p| {
+            let ours = |h: &ColliderHandle| self.colliders_a.contains(h) || self.colliders_b.contains(h);
+            let (other, mine) = (p.collider1, p.collider2);
+            let hit =
+                |by: &ColliderHandle| self.bystanders.iter().find(|(_, cs)| cs.contains(by)).map(|(n, _)| n.as_str());
+            let name = if ours(&mine) {
+                hit(&other)
+            } else if ours(&other) {
+                hit(&mine)
+            } else {
+                None
+            }?;
+            touching(&self.world.colliders, p).then_some(name)
         })
     }
 

@@ -179,10 +179,7 @@ impl<O: Observer> Runner<'_, O> {
             }
             self.step()?;
             if check_collision && self.cell.arm_collision() {
-                return Err((
-                    FailureKind::Collision,
-                    format!("A and B touch during a move at t = {:.2} s", self.cell.time_s),
-                ));
+                return Err((FailureKind::Collision, self.collision_message("a move")));
             }
         }
         for which in [Which::A, Which::B] {
@@ -215,14 +212,26 @@ impl<O: Observer> Runner<'_, O> {
             self.cell.robot_mut(Which::B).command_joints(q, v);
             self.step()?;
             if check_collision && self.cell.arm_collision() {
-                return Err((
-                    FailureKind::Collision,
-                    format!("A and B touch during the approach at t = {:.2} s", self.cell.time_s),
-                ));
+                return Err((FailureKind::Collision, self.collision_message("the approach")));
             }
         }
         self.cell.b.stop_joints();
         Ok(())
+    }
+
+    /// What touched what during `during`, for a collision's failure.
+    fn collision_message(&self, during: &str) -> String {
+        match self.cell.bystander_collision() {
+            Some(name) => {
+                format!("A or B touches the standing robot `{name}` during {during} at t = {:.2} s", self.cell.time_s)
+            }
+            None => match self.cell.touching_links() {
+                Some((a, b)) => {
+                    format!("A and B touch during {during} at t = {:.2} s (A's `{a}`, B's `{b}`)", self.cell.time_s)
+                }
+                None => format!("A and B touch during {during} at t = {:.2} s", self.cell.time_s),
+            },
+        }
     }
 
     fn hold(&mut self, duration: f64) -> Result<(), (FailureKind, String)> {

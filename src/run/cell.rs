@@ -1,0 +1,241 @@
+//! A cell of robots in the testbed: its pairs clasp in turn, every base is calibrated at once
+//! from all their readings, and the result is judged against the truth.
+//!
+//! Each pair runs the two-robot phase machine, seat check and retries as a scene does
+//! ([`run_scene`] on [`pair_scene`]): the pair's two robots are simulated, and every other
+//! robot of the cell stands in the same Rapier world at its home, as its collision shapes
+//! fixed there (a robot held on its brakes, which the pair must not touch: a touch fails the
+//! clasp). The world is built anew for each pair, the robots back at home. The readings of all
+//! pairs then go to [`calibrate_cell`] as a real cell's would, through the nominal models.
+
+use std::path::Path;
+use std::time::Instant;
+
+use nalgebra::Isometry3;
+use serde_json::{Value, json};
+
+use super::{RunError, RunResult, TruthError, run_scene};
+use crate::calib::{CellCalibration, CellOptions, KinematicPrior, Method, calibrate_cell};
+use crate::cell::{columns, pair_indices, problem, true_bases};
+use crate::data::{CellReading, write_cell_readings};
+use crate::scene::cell::{Cell, load_cell, pair_scene};
+use crate::sim::Observer;
+
+/// What a cell run produced.
+pub struct CellRun {
+    /// The cell.
+    pub cell: Cell,
+    /// Each pair's scene and run, in the cell's pair order.
+    pub pairs: Vec<(crate::scene::Scene, RunResult)>,
+    /// Every pair's readings.
+    pub readings: Vec<CellReading>,
+    /// The joint calibration, with the direct and chained results and the checks.
+    pub calibration: CellCalibration,
+    /// The true `reference_from_base` of every robot.
+    pub truth: Vec<Isometry3<f64>>,
+    /// Wall time of the whole cell (s).
+    pub wall_s: f64,
+}
+
+/// The three solutions a robot's base has.
+pub const SOLUTIONS: [&str; 3] = ["joint", "direct", "chained"];
+
+impl CellRun {
+    /// Each solution's error per robot (but the reference) against the truth, where it exists.
+    pub fn errors(&self, solution: &str) -> Vec<(usize, TruthError)> {
+        let c = &self.calibration;
+        (0..self.truth.len())
+            .filter(|&r| r != c.reference)
+            .filter_map(|r| {
+                let x = match solution {
+                    "joint" => Some(c.bases[r].reference_from_base),
+                    "direct" => c.direct[r],
+                    _ => c.chained[r],
+                }?;
+                Some((r, TruthError::of(&x, &self.truth[r])))
+            })
+            .collect()
+    }
+
+    /// Whether every robot's joint solution is within the cell's tolerance and every check passed.
+    pub fn passed(&self) -> bool {
+        let tol = &self.pairs[0].0;
+        self.calibration.consistent()
+            && self
+                .errors("joint")
+                .iter()
+                .all(|(_, e)| e.translation_mm <= tol.tolerance_mm && e.rotation_deg <= tol.tolerance_deg)
+    }
+}
+
+/// Runs every pair of the cell file at `path` and calibrates the cell.
+pub fn run_cell<O: Observer>(path: &Path, method: Option<Method>, observer: &mut O) -> Result<CellRun, RunError> {
+    let start = Instant::now();
+    let cell = load_cell(path)?;
+    let text = std::fs::read_to_string(path).map_err(|e| crate::scene::SceneError {
+        path: path.into(),
+        line: 1,
+        field: "(file)".into(),
+        message: format!("cannot read: {e}"),
+    })?;
+    let truth = true_bases(&cell).map_err(|e| crate::scene::SceneError {
+        path: path.into(),
+        line: 1,
+        field: "robots".into(),
+        message: format!("the testbed needs every robot's truth: {e}"),
+    })?;
+    let mut pairs = vec![];
+    let mut readings = vec![];
+    for k in 0..cell.pairs.len() {
+        let scene = pair_scene(&cell, &text, k)?;
+        let r = run_scene(&scene, method.unwrap_or(scene.method), observer)
+            .map_err(|e| RunError::Pair { pair: cell.pair_name(k), source: Box::new(e) })?;
+        let name = cell.pair_name(k).replace('/', "-");
+        readings.extend(r.readings.clasps.iter().map(|c| CellReading {
+            id: format!("{name}-{}", c.id),
+            line: 0,
+            pair: k,
+            q_gripper: c.q_b.clone(),
+            q_probe: c.q_a.clone(),
+        }));
+        pairs.push((scene, r));
+    }
+    let prior = cell.prior.map(|(offset, link)| KinematicPrior {
+        zero_offset_sigma_rad: offset,
+        link_length_sigma_m: link,
+        compliance_sigma_rad_per_nm: None,
+    });
+    let calib_error = |message: String| RunError::Calib { message, clasps: readings.len(), failures: vec![] };
+    let problem = problem(&cell, &readings, prior.as_ref()).map_err(|e| calib_error(e.to_string()))?;
+    let calibration = calibrate_cell(&problem, &CellOptions::default()).map_err(|e| calib_error(e.to_string()))?;
+    Ok(CellRun { cell, pairs, readings, calibration, truth, wall_s: start.elapsed().as_secs_f64() })
+}
+
+/// `result.json` of a cell run.
+pub fn cell_run_json(r: &CellRun) -> Value {
+    let c = &r.calibration;
+    let pairs = pair_indices(&r.cell);
+    let name = |i: usize| r.cell.robots[i].name.clone();
+    let mut by_solution = serde_json::Map::new();
+    for s in SOLUTIONS {
+        let mut m = serde_json::Map::new();
+        for (robot, e) in r.errors(s) {
+            m.insert(name(robot), json!({"translation_mm": e.translation_mm, "rotation_deg": e.rotation_deg}));
+        }
+        by_solution.insert(s.into(), Value::Object(m));
+    }
+    let report = crate::report::cell_json(c, &pairs);
+    let per_pair: Vec<Value> = r
+        .pairs
+        .iter()
+        .enumerate()
+        .map(|(k, (_, run))| {
+            let coordination: serde_json::Map<String, Value> =
+                run.coordination.iter().map(|(m, e)| ((*m).to_string(), json!(e.rms_mm))).collect();
+            json!({
+                "gripper": name(pairs[k].0),
+                "probe": name(pairs[k].1),
+                "clasps": run.readings.clasps.len(),
+                "failed_clasps": run.sim.failures.len(),
+                "pairwise_error": {"translation_mm": run.error.translation_mm, "rotation_deg": run.error.rotation_deg},
+                "coordination_error_mm": coordination,
+                "wall_time_s": run.wall_s,
+                "sim_time_s": run.sim.sim_time_s,
+            })
+        })
+        .collect();
+    json!({
+        "cell": r.cell.path.display().to_string(),
+        "reference": name(c.reference),
+        "errors_by_solution": by_solution,
+        "bases": report.bases,
+        "loops": report.loops,
+        "edges": report.edges,
+        "suspect_edge": report.suspect_edge,
+        "suspect_candidates": report.suspect_candidates,
+        "consistent": report.consistent,
+        "pairs": per_pair,
+        "passed": r.passed(),
+        "wall_time_s": r.wall_s,
+    })
+}
+
+/// The truth per clasp of every pair (each pair's `truth.csv` with a `pair` column first).
+pub fn cell_truth_csv(r: &CellRun) -> String {
+    let mut out = String::new();
+    for (k, (_, run)) in r.pairs.iter().enumerate() {
+        let text = super::truth_csv(run);
+        let mut lines = text.lines();
+        let header = lines.next().unwrap_or_default();
+        if k == 0 {
+            out.push_str(&format!("pair,{header}\n"));
+        }
+        for l in lines {
+            out.push_str(&format!("{},{l}\n", r.cell.pair_name(k)));
+        }
+    }
+    out
+}
+
+/// Writes `readings.csv` (the cell format), `truth.csv` and `result.json` into `dir`.
+pub fn write_cell_outputs(dir: &Path, r: &CellRun) -> Result<(), crate::output::OutputError> {
+    let readings = write_cell_readings(&r.readings, &columns(&r.cell), &pair_indices(&r.cell));
+    let truth = cell_truth_csv(r);
+    let result = crate::output::json_text(&dir.join("result.json"), &cell_run_json(r))?;
+    crate::output::write_set(
+        dir,
+        &[("readings.csv", readings.as_bytes()), ("truth.csv", truth.as_bytes()), ("result.json", result.as_bytes())],
+    )
+}
+
+/// The terminal report of a cell run.
+pub fn cell_run_report(r: &CellRun) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::new();
+    let pairs = pair_indices(&r.cell);
+    for (k, (scene, run)) in r.pairs.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "pair {}: {} clasps, {} failed; its own calibration {:.4} mm / {:.5} deg; coordination {}; {:.1} s simulated, {:.2} s wall",
+            r.cell.pair_name(k),
+            run.readings.clasps.len(),
+            run.sim.failures.len(),
+            run.error.translation_mm,
+            run.error.rotation_deg,
+            run.coordination.iter().map(|(m, e)| format!("{m} rms {:.4} mm", e.rms_mm)).collect::<Vec<_>>().join(", "),
+            run.sim.sim_time_s,
+            run.wall_s
+        );
+        let _ = scene;
+    }
+    let _ = writeln!(s);
+    s.push_str(&crate::report::cell_text(&r.calibration, &pairs));
+    let _ = writeln!(s, "\nerrors against the truth (translation mm, rotation deg):");
+    for solution in SOLUTIONS {
+        let e: Vec<String> = r
+            .errors(solution)
+            .iter()
+            .map(|(robot, e)| format!("{} {:.4} / {:.5}", r.cell.robots[*robot].name, e.translation_mm, e.rotation_deg))
+            .collect();
+        let _ = writeln!(s, "  {solution:<8} {}", e.join("   "));
+    }
+    let tol = &r.pairs[0].0;
+    let _ = writeln!(
+        s,
+        "{}: joint solution {} (tolerance {} mm / {} deg){}",
+        if r.passed() { "PASS" } else { "FAIL" },
+        r.errors("joint")
+            .iter()
+            .map(|(robot, e)| format!(
+                "{} {:.4} mm / {:.5} deg",
+                r.cell.robots[*robot].name, e.translation_mm, e.rotation_deg
+            ))
+            .collect::<Vec<_>>()
+            .join(", "),
+        tol.tolerance_mm,
+        tol.tolerance_deg,
+        if r.calibration.consistent() { "" } else { "; a loop or an edge check failed" }
+    );
+    let _ = writeln!(s, "wall time {:.2} s for {} clasps", r.wall_s, r.readings.len());
+    s
+}
