@@ -202,9 +202,84 @@ fn cell_input_errors_name_the_file_line_and_pair() {
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains(&format!(":{line}")) && stderr.contains("no robot `kr7`"), "{stderr}");
 
-    // the testbed refuses a cell, saying what reads it
-    let out = handclasp(&["run", CELL, "--out", dir.join("run").to_str().unwrap()]);
+    // what is not built for cells says so (exit 2), naming what reads a cell
+    let out = handclasp(&["run", CELL, "--seed", "3", "--out", dir.join("run").to_str().unwrap()]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
-    assert!(stderr.contains("calibrate --cell"), "{stderr}");
+    assert!(stderr.contains("not built for cells yet"), "{stderr}");
+    let out = handclasp(&["plan", CELL, "--out", dir.join("plan.csv").to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("handclasp run FILE") && stderr.contains("calibrate --cell"), "{stderr}");
+}
+
+/// A copy of the shipped cell with 4 clasps a pair (the shipped 12 take three times as long).
+fn short_cell(tag: &str) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(CELL).unwrap().replace("count = 12", "count = 4");
+    let path = Path::new("scenes").join(format!(".test-{tag}-{}.toml", std::process::id()));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn the_testbed_runs_a_cell_and_judges_every_base_against_the_truth() {
+    let dir = scratch("cell-run");
+    let cell = short_cell("cellrun");
+    let out = handclasp(&["run", cell.to_str().unwrap(), "--out", dir.to_str().unwrap()]);
+    std::fs::remove_file(&cell).unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("PASS: joint solution kr6 ") && stdout.contains("pair ur5e_c/kr6: 4 clasps"), "{stdout}");
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("result.json")).unwrap()).unwrap();
+    for solution in ["joint", "direct", "chained"] {
+        for robot in ["kr6", "ur5e_c"] {
+            let e = doc["errors_by_solution"][solution][robot]["translation_mm"].as_f64().unwrap();
+            // the tolerance: the testbed's pairs err by 0.3-0.9 mm with the scene's kinematic errors
+            assert!(e > 0.0 && e < 2.0, "{solution} {robot}: {e} mm");
+        }
+    }
+    assert!(doc["errors_by_solution"]["joint"]["ur5e"].is_null(), "the reference has no error");
+    assert_eq!(doc["loops"].as_array().unwrap().len(), 1);
+    assert_eq!(doc["loops"][0]["robots"].as_array().unwrap().len(), 3);
+    assert_eq!(doc["edges"].as_array().unwrap().len(), 3);
+    assert!(doc["suspect_edge"].is_null() && doc["consistent"] == true, "{doc}");
+    let pairs = doc["pairs"].as_array().unwrap();
+    assert_eq!(pairs.len(), 3);
+    for p in pairs {
+        assert_eq!(p["clasps"], 4, "{p}");
+        assert!(p["coordination_error_mm"]["base-only"].as_f64().unwrap() > 0.0, "{p}");
+    }
+    let readings = std::fs::read_to_string(dir.join("readings.csv")).unwrap();
+    assert!(readings.starts_with("clasp,pair,ur5e.shoulder_pan_joint,"), "{readings}");
+    assert_eq!(readings.lines().count(), 13);
+    assert_eq!(readings.lines().filter(|l| l.contains(",ur5e_c/kr6,")).count(), 4);
+    let truth = std::fs::read_to_string(dir.join("truth.csv")).unwrap();
+    assert!(truth.starts_with("pair,clasp,") && truth.lines().count() == 13, "{truth}");
+    // the run's readings calibrate as a real cell's would, to the same joint solution
+    let again = handclasp(&["calibrate", "--cell", CELL, "--readings", dir.join("readings.csv").to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&again.stdout);
+    let kr6 = doc["bases"]["kr6"]["reference_from_base"]["translation_m"][0].as_f64().unwrap();
+    assert!(text.contains(&format!("{:.3}", kr6 * 1e3)), "{text}");
+}
+
+#[test]
+fn a_robot_standing_in_the_way_fails_the_clasps_naming_it() {
+    let dir = scratch("bystander");
+    let text = std::fs::read_to_string("scenes/default.toml").unwrap().replace("count = 12", "count = 4")
+        + r#"
+[bystanders.obstacle]
+arm = "../robots/ur5e.urdf"
+tool = "../robots/probe.urdf"
+world_from_base = { xyz_m = [0.6, 0.0, -0.6], rpy_deg = [0.0, 0.0, 0.0] }
+home_rad = [0.0, -1.5707963, 0.0, -1.5707963, 0.0, 0.0]
+"#;
+    // a UR5e standing upright under the clasp box, its wrist in the box
+    let path = Path::new("scenes").join(format!(".test-bystander-{}.toml", std::process::id()));
+    std::fs::write(&path, text).unwrap();
+    let out = handclasp(&["run", path.to_str().unwrap(), "--out", dir.to_str().unwrap()]);
+    std::fs::remove_file(&path).unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("touches the standing robot `obstacle`"), "{stderr}");
 }

@@ -288,7 +288,7 @@ fn every_scene_loads_and_its_clasps_are_planned() {
             continue;
         }
         if handclasp::scene::cell::is_cell(&std::fs::read_to_string(&path).unwrap()) {
-            // a cell of robots: `calibrate --cell` reads it (tests/cells.rs); the testbed refuses it
+            // a cell of robots: `run` and `calibrate --cell` read it (tests/cells.rs), not load_scene
             let e = load_scene(&path, &[]).unwrap_err().to_string();
             assert!(e.contains("calibrate --cell"), "{e}");
             continue;

@@ -218,7 +218,8 @@ pub fn ridge_for(rows: &[Rows]) -> f64 {
 }
 
 /// Chooses `n` of `rows` (indices), starting from the clasps already made (`made`), so that
-/// chosen points keep apart (`apart(i, j)`): greedy, then exchange passes; the exchange is
+/// chosen points keep apart (`apart(i, j)`; `apart(i, i)` says whether `i` may be chosen at
+/// all): greedy, then exchange passes; the exchange is
 /// repeated from [`RESTARTS`] seeded random starts too (single swaps can stall in a local
 /// optimum) and the best set is kept. Fewer than `n` when the pool runs out.
 pub fn select(
@@ -239,7 +240,9 @@ pub fn select(
     while chosen.len() < n {
         let mut best: Option<(usize, f64)> = None;
         for (k, row) in rows.iter().enumerate() {
-            if !allowed(k, &chosen, None) {
+            // `apart(k, k)`: whether k may be chosen at all (the first pick is checked against
+            // nothing else; an excluded candidate picked first blocked every other)
+            if !allowed(k, &chosen, None) || (chosen.is_empty() && !apart(k, k)) {
                 continue;
             }
             sums.add(row);

@@ -624,7 +624,9 @@ pub fn design_clasps(
     loop {
         let allowed = |i: usize, j: usize| apart(i, j) && !excluded.contains(&i) && !excluded.contains(&j);
         let n_max = settings.count;
-        let mut chosen = design::select(&rows, &made_sums, n_max, settings.criterion, &|i, j| allowed(i, j));
+        // (i, i): whether i may be chosen at all
+        let usable = |i: usize, j: usize| if i == j { !excluded.contains(&i) } else { allowed(i, j) };
+        let mut chosen = design::select(&rows, &made_sums, n_max, settings.criterion, &usable);
         chosen.retain(|k| !excluded.contains(k));
         // with a target: the shortest prefix of the greedy order that meets it
         let mut progression = Vec::new();

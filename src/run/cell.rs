@@ -89,7 +89,7 @@ pub fn run_cell<O: Observer>(path: &Path, method: Option<Method>, observer: &mut
     for k in 0..cell.pairs.len() {
         let scene = pair_scene(&cell, &text, k)?;
         let r = run_scene(&scene, method.unwrap_or(scene.method), observer)
-            .map_err(|e| RunError::Pair { pair: cell.pair_name(k), source: Box::new(e) })?;
+            .map_err(|e| RunError::Pair { pair: cell.pair_name(k), error: Box::new(e) })?;
         let name = cell.pair_name(k).replace('/', "-");
         readings.extend(r.readings.clasps.iter().map(|c| CellReading {
             id: format!("{name}-{}", c.id),

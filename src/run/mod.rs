@@ -90,12 +90,12 @@ pub enum RunError {
     #[error("clasp {}: {}: {}", .0.clasp, .0.kind, .0.message)]
     Clasp(crate::sim::ClaspFailure),
     /// One pair of a cell failed.
-    #[error("pair {pair}: {source}")]
+    #[error("pair {pair}: {error}")]
     Pair {
         /// The pair (`gripper/probe`).
         pair: String,
         /// Why.
-        source: Box<RunError>,
+        error: Box<RunError>,
     },
     /// The calibration refused the readings (too few or degenerate clasps survived).
     #[error("calibration from the simulated readings: {message}; {}", survivors(*.clasps, .failures))]
@@ -136,7 +136,7 @@ impl RunError {
             RunError::Scene(_) | RunError::Plan(_) | RunError::Sim(_) => RunFailure::BadInput,
             RunError::Clasp(f) if f.kind == crate::sim::FailureKind::Diverged => RunFailure::Simulation,
             RunError::Clasp(_) | RunError::Calib { .. } => RunFailure::Outcome,
-            RunError::Pair { source, .. } => source.kind(),
+            RunError::Pair { error, .. } => error.kind(),
         }
     }
 }

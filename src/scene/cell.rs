@@ -494,27 +494,28 @@ pub fn pair_scene(cell: &Cell, text: &str, k: usize) -> Result<super::Scene, Sce
         doc.insert("seed".into(), toml::Value::Integer(seed.wrapping_add(k as i64)));
     }
     let merged = toml::to_string(&doc).map_err(|e| err("(cell)", e.to_string()))?;
-    super::parse_scene(&merged, path).map_err(|mut e| {
-        // name the cell file's key: robots.a -> the probe's table, robots.b -> the gripper's
-        let field = if let Some(rest) = e.field.strip_prefix("robots.a.") {
-            format!(
-                "robots.{probe}.{}",
-                rest.replace("tcp_link", "probe_tip").replace("tcp_error_mm", "probe_tcp_error_mm")
-            )
-        } else if let Some(rest) = e.field.strip_prefix("robots.b.") {
-            format!("robots.{gripper}.{}", rest.replace("tcp_link", "gripper_tip"))
-        } else if let Some(rest) = e.field.strip_prefix("bystanders.") {
-            format!("robots.{rest}")
-        } else if let Some(key) =
-            ["clasps.count", "clasps.box_min_m", "clasps.box_max_m"].iter().find(|f| e.field == **f)
-        {
-            pf(&key["clasps.".len()..])
-        } else {
-            e.field.clone()
-        };
-        e.line = locate_cell(text, &field);
+    // the pair scene's keys as the cell file names them (its errors, now and later, point there)
+    let field_map: Vec<(String, String)> = vec![
+        ("robots.a.tcp_link".into(), format!("robots.{probe}.probe_tip")),
+        ("robots.a.tcp_error_mm".into(), format!("robots.{probe}.probe_tcp_error_mm")),
+        ("robots.b.tcp_link".into(), format!("robots.{gripper}.gripper_tip")),
+        ("robots.a.".into(), format!("robots.{probe}.")),
+        ("robots.b.".into(), format!("robots.{gripper}.")),
+        ("bystanders.".into(), "robots.".into()),
+        ("clasps.count".into(), pf("count")),
+        ("clasps.box_min_m".into(), pf("box_min_m")),
+        ("clasps.box_max_m".into(), pf("box_max_m")),
+    ];
+    let relocate = |mut e: SceneError| {
+        if let Some((from, to)) = field_map.iter().find(|(from, _)| e.field.starts_with(from.as_str())) {
+            e.field = format!("{to}{}", &e.field[from.len()..]);
+        }
+        e.line = locate_cell(text, &e.field);
         e.message = format!("{} (pair {gripper}/{probe})", e.message);
-        e.field = field;
         e
-    })
+    };
+    let mut scene = super::parse_scene(&merged, path).map_err(relocate)?;
+    scene.text = text.to_string();
+    scene.field_map = field_map;
+    Ok(scene)
 }

@@ -323,6 +323,9 @@ pub struct Scene {
     pub b: RobotSpec,
     /// Other robots of the cell, standing still at their home (`[bystanders.<name>]`).
     pub bystanders: Vec<(String, RobotSpec)>,
+    /// For a cell's pair scene: how its keys are named in the cell file (prefix to prefix),
+    /// which `text` then holds; empty for a scene file.
+    pub field_map: Vec<(String, String)>,
     /// The nominal `base_a_from_base_b` that B uses to find A's probe.
     pub nominal_base_a_from_base_b: Isometry3<f64>,
     /// How B aims at the probe (nominal guess or running estimate).
@@ -437,7 +440,12 @@ impl Scene {
     /// An error at a dotted field of this scene (saying so where an override set its value).
     pub fn error(&self, field: &str, message: impl Into<String>) -> SceneError {
         let message = with_override_note(&self.overrides, field, message.into());
-        SceneError { path: self.path.clone(), line: locate(&self.text, field), field: field.into(), message }
+        // a cell's pair scene: the key as the cell file names it
+        let field = match self.field_map.iter().find(|(from, _)| field.starts_with(from.as_str())) {
+            Some((from, to)) => format!("{to}{}", &field[from.len()..]),
+            None => field.to_string(),
+        };
+        SceneError { path: self.path.clone(), line: cell::locate_cell(&self.text, &field), field, message }
     }
 }
 
@@ -713,9 +721,9 @@ pub fn load_scene(path: &Path, overrides: &[(String, String)]) -> Result<Scene, 
             path: path.into(),
             line: cell::locate_cell(&text, "clasps.pairs"),
             field: "clasps.pairs".into(),
-            message: "this file is a cell of robots with a clasp graph: the physics testbed runs two-robot \
-                      scenes (robots `a` and `b`) only, as yet; calibrate the cell with `handclasp calibrate --cell \
-                      FILE --readings CSV`, and make readings without physics with `handclasp cell-readings FILE`"
+            message: "this file is a cell of robots with a clasp graph: `handclasp run FILE` runs its pairs in the \
+                      testbed and `handclasp calibrate --cell FILE --readings CSV` calibrates it; this command takes \
+                      two-robot scenes (robots `a` and `b`) only, as yet"
                 .into(),
         });
     }
@@ -1226,6 +1234,7 @@ fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, SceneError> 
     }
     Ok(Scene {
         bystanders,
+        field_map: Vec::new(),
         disturbance,
         path: path.into(),
         text: text.into(),
