@@ -6,14 +6,16 @@
 //! with STL collision meshes, simulated as convex hulls), for the cost of real descriptions
 //! against the default cell's primitives; `meshes/real_arms` is the part of it that loads
 //! both robots' meshes and builds their hulls (once per run, for the testbed; the planner
-//! loads them again).
+//! loads them again). `cell/three_robots` is `run scenes/three_robots.toml`: three pairs of 12
+//! clasps each (designed plans), every other robot standing in the world, and the joint
+//! calibration of the cell; the cells issue asks it within 3.5 times `scene/default`.
 
 use std::path::Path;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use handclasp::calib::Method;
 use handclasp::geometry::collision_shapes;
-use handclasp::run::run_scene;
+use handclasp::run::{run_cell, run_scene};
 use handclasp::scene::load_scene;
 use handclasp::sim::NoObserver;
 
@@ -26,6 +28,12 @@ fn bench(c: &mut Criterion) {
         g.throughput(Throughput::Elements(steps));
         g.bench_function(name, |b| b.iter(|| run_scene(&scene, Method::Refined, &mut NoObserver).expect("run")));
     }
+    g.finish();
+    let mut g = c.benchmark_group("cell");
+    g.sample_size(10);
+    g.bench_function("three_robots", |b| {
+        b.iter(|| run_cell(Path::new("scenes/three_robots.toml"), None, &mut NoObserver).expect("cell run"))
+    });
     g.finish();
     let scene = load_scene(Path::new("scenes/real_arms.toml"), &[]).expect("scene");
     let (a, b) = (scene.a.model().unwrap(), scene.b.model().unwrap());

@@ -86,6 +86,12 @@ struct PairFile {
     box_min_m: Option<[f64; 3]>,
     #[serde(default)]
     box_max_m: Option<[f64; 3]>,
+    /// The testbed's plan for this pair (as `clasps.plan`), over the cell's.
+    #[serde(default)]
+    plan: Option<toml::Value>,
+    /// Candidates of a designed plan for this pair (as `clasps.plan_candidates`), over the cell's.
+    #[serde(default)]
+    plan_candidates: Option<toml::Value>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -253,6 +259,12 @@ pub fn load_cell(path: &Path) -> Result<Cell, SceneError> {
             (None, None) => None,
             _ => return Err(err(&f("box_min_m"), "box_min_m and box_max_m go together".into())),
         };
+        if p.plan.as_ref().is_some_and(|v| !v.is_str()) {
+            return Err(err(&f("plan"), "a plan name, as `clasps.plan`: \"random\", \"d-optimal\", ...".into()));
+        }
+        if p.plan_candidates.as_ref().is_some_and(|v| !v.is_integer()) {
+            return Err(err(&f("plan_candidates"), "a whole number of candidates".into()));
+        }
         pairs.push(CellPair { gripper, probe, count: p.count, clasp_box });
     }
     if pairs.is_empty() {
@@ -442,6 +454,8 @@ pub fn pair_scene(cell: &Cell, text: &str, k: usize) -> Result<super::Scene, Sce
         message,
     };
     let mut doc: toml::Table = toml::from_str(text).map_err(|e| err("(cell)", e.message().trim().to_string()))?;
+    let doc_pairs: Vec<toml::Value> =
+        doc.get("clasps").and_then(|c| c.get("pairs")).and_then(|p| p.as_array()).cloned().unwrap_or_default();
     let pair = &cell.pairs[k];
     let (gripper, probe) = (&cell.robots[pair.gripper].name, &cell.robots[pair.probe].name);
     let pf = |key: &str| format!("clasps.pairs[{k}].{key}");
@@ -487,6 +501,13 @@ pub fn pair_scene(cell: &Cell, text: &str, k: usize) -> Result<super::Scene, Sce
         let arr = |p: Point3<f64>| toml::Value::Array(vec![p.x.into(), p.y.into(), p.z.into()]);
         c.insert("box_min_m".into(), arr(lo));
         c.insert("box_max_m".into(), arr(hi));
+        // the pair's own plan settings, as written (the scene's checks judge them)
+        let written = doc_pairs.get(k).and_then(|p| p.as_table());
+        for key in ["plan", "plan_candidates"] {
+            if let Some(v) = written.and_then(|p| p.get(key)) {
+                c.insert(key.into(), v.clone());
+            }
+        }
     }
     let name = doc.get("name").and_then(|n| n.as_str()).unwrap_or("cell").to_string();
     doc.insert("name".into(), toml::Value::String(format!("{name}-{gripper}-{probe}")));
@@ -506,6 +527,13 @@ pub fn pair_scene(cell: &Cell, text: &str, k: usize) -> Result<super::Scene, Sce
         ("clasps.box_min_m".into(), pf("box_min_m")),
         ("clasps.box_max_m".into(), pf("box_max_m")),
     ];
+    // a pair's own plan keys are named at the pair
+    let mut field_map = field_map;
+    for key in ["plan_candidates", "plan"] {
+        if doc_pairs.get(k).and_then(|p| p.get(key)).is_some() {
+            field_map.insert(0, (format!("clasps.{key}"), pf(key)));
+        }
+    }
     let relocate = |mut e: SceneError| {
         if let Some((from, to)) = field_map.iter().find(|(from, _)| e.field.starts_with(from.as_str())) {
             e.field = format!("{to}{}", &e.field[from.len()..]);
