@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
-# Writes docs/cells.md: a cell of three robots calibrated jointly, with its loop check, clean
-# and with a wrongly taught probe TCP. Real outputs of the commands shown.
+# Writes docs/cells.md: a cell of three robots in the testbed and from readings, calibrated
+# jointly, with its loop check, clean and with a wrongly taught probe TCP. Every block is the
+# real output of the command shown; the campaign table is docs/cells_table.py's over the
+# campaign docs/cells_campaign.sh leaves in out/cells_campaign (run that first: ~25 minutes).
 #
 #   bash docs/cells.sh
 set -euo pipefail
@@ -11,8 +13,10 @@ H="$CARGO_TARGET_DIR/release/handclasp"
 O=out/cells
 mkdir -p "$O"
 sed 's/probe_tcp_error_mm = \[0.0, 0.0, 0.0\]/probe_tcp_error_mm = [0.0, 2.0, 0.0]/' scenes/three_robots.toml > scenes/.cells-faulty.toml
-sed '/^\[calibration\]/,$d' scenes/three_robots.toml > scenes/.cells-noprior.toml
-trap 'rm -f scenes/.cells-faulty.toml scenes/.cells-noprior.toml' EXIT
+sed 's/^kinematic_errors = true/kinematic_errors = false/; s/^joint_stiffness = 200000.0/joint_stiffness = 0.0/' \
+  scenes/.cells-faulty.toml > scenes/.cells-faulty-noise-only.toml
+sed '/^\[calibration\]/,/^$/d' scenes/three_robots.toml > scenes/.cells-noprior.toml
+trap 'rm -f scenes/.cells-faulty.toml scenes/.cells-faulty-noise-only.toml scenes/.cells-noprior.toml' EXIT
 show() { # command...: the command line and its stdout (and exit code when not 0)
   echo '```'
   echo "\$ ${*/#$H/handclasp}"
@@ -30,129 +34,171 @@ cat <<'MD'
 *Written by `bash docs/cells.sh`: every block below is that script's real output.*
 
 A cell file names any number of robots, `[robots.<name>]`, and the clasp graph, one
-`[[clasps.pairs]]` per pair that clasps: the gripper robot, the probe robot, and (for
-synthetic clasps) a count and a box in the probe robot's base. A robot's tool may carry a probe,
-a gripper or both (a dual tool, `robots/dual_tool.urdf`, which names its two TCPs with
-`probe_tip` and `gripper_tip`), so that three robots can form a loop. The reference robot is
-`[cell] reference`, else the first table. A scene file serves: `calibrate --cell` reads the
-robot tables and the pairs and ignores the rest, and the truth keys too.
+`[[clasps.pairs]]` per pair that clasps: the gripper robot, the probe robot, a count and a box
+in the probe robot's base (and, optionally, the pair's own `plan` and `plan_candidates`). A
+robot's tool may carry a probe, a gripper or both (a dual tool, `robots/dual_tool.urdf`, which
+names its two TCPs with `probe_tip` and `gripper_tip`), so that three robots can form a loop.
+The reference robot is `[cell] reference`, else the first table. `probe_tcp_error_mm` makes a
+robot's true probe TCP differ from its nominal one (a wrongly taught TCP): the simulated tool
+is the true one, the calibration sees the nominal one.
 
-`scenes/three_robots.toml` is a triangle: a UR5e with the probe (the reference), a KR 6 with the
-dual tool (grips the UR5e, offers its probe to the third) and a second UR5e with the gripper.
+`scenes/three_robots.toml` is a triangle: a UR5e with the probe (the reference), a KR 6 with
+the dual tool (grips the UR5e, offers its probe to the third) and a second UR5e with the
+gripper. Its other tables are the default cell's.
 
-**What is and is not built.** The calibration of a cell, its checks, the readings format and
-its refusals are real and tested (`tests/calib_cell.rs`, `tests/cells.rs`). The physics testbed
-does not run cells yet (`handclasp run` refuses a cell file, saying so): the readings below
-come from `handclasp cell-readings`, inverse kinematics on the true chains with a clasp's
-misalignment (10 um per axis) and encoder noise (half a count), without contact mechanics.
-`plan`, `stress` and recordings of cells, and identification of a robot's kinematics from all
-its pairs, are not built either.
+| command | what it does with a cell |
+|---|---|
+| `handclasp run CELL` | each pair clasps in the testbed, then every base is calibrated at once and judged against the truth |
+| `handclasp calibrate --cell CELL --readings CSV` | every base from a real cell's readings (the truth keys ignored) |
+| `handclasp cell-readings CELL --out CSV` | a cell's readings without physics (inverse kinematics on the true chains) |
 
-## The method
+**Not built for cells yet**: `plan`, `stress`, `validate` (they refuse a cell file, naming what
+reads it), `run --rrd/--bag/--seed/--set`, and identification of a robot's kinematics from
+all the pairs it takes part in (`[calibration] identify` identifies per pair).
+
+## How the testbed runs a cell
+
+Each pair runs as a two-robot scene does (the same phase machine, seat check and retries): the
+probe robot as A, the gripper robot as B, the pair's count, box and plan. Every other robot of
+the cell stands in the same Rapier world at its home, as its collision shapes fixed there (a
+robot held on its brakes, not simulated as a multibody): touching one fails the clasp, naming
+it. The world is built anew for each pair, the robots back at home. The readings of all pairs
+then go to the calibration below as a real cell's would, through the nominal models.
+
+## The calibration
 
 1. Each pair alone: its own calibration (`probe_from_gripper`, the refined method).
 2. A spanning tree from the reference (a robot's pairs with most clasps first) composes the
    pairwise results into a start for every base.
 3. One robust least-squares problem over all bases at once: every clasp of every pair is a
-   point-pair edge between two bases, weighted by its pair's residual scale, Huber's loss;
-   the covariance of all bases (each base's 6x6 block and the cross-covariances) is the
-   M-estimator's sandwich.
+   point-pair edge between two bases, weighted by its pair's residual scale, Huber's loss; the
+   covariance of all bases (each base's 6x6 block and the cross-covariances) is the
+   M-estimator's sandwich, plus the kinematic prior's share (below).
 4. Beside it, *direct* (a robot's own pair with the reference) and *chained* (the pairwise
    results along the shortest path from the reference that avoids the direct pair).
-5. **Loops**: for each loop of a cycle basis, the pairwise results composed around it should
-   be the identity; its misclosure's covariance comes from the pairwise covariances, and
-   `chi2 = m^T C^-1 m` (6 dof) fails the loop below p = 0.01.
-6. **Edges**: each pair's residuals after the joint fit against the other pairs' (an F test
-   on its share of the fit's redundancy); flagged below p = 0.01.
-7. **Suspect**: when a check fails, each pair is left out in turn; the one whose removal lets
-   the rest agree (loops and edges) is named, with any others that would do as well.
+5. **Loops**: for each loop of a cycle basis, the pairwise results composed around it should be
+   the identity; its misclosure's covariance comes from the pairwise covariances and the prior,
+   and `chi2 = m^T C^-1 m` (6 dof) fails the loop below p = 0.01.
+6. **Edges**: each pair's residuals after the joint fit against the other pairs' (an F test on
+   its share of the fit's redundancy, p < 0.01), flagged only where its residual scale is also 3
+   times theirs (pairs of robots with kinematic errors differ by up to about 2x).
+7. **Suspect**: when a check fails, each pair is left out in turn; the one pair whose removal
+   lets the rest agree (loops and edges) is named. Where several would, none is: a single loop
+   cannot say which of its pairs is wrong unless that pair's residuals show it.
 
-## A clean cell
+The kinematic prior (`[calibration] joint_offset_sigma_deg`, `link_length_sigma_mm`, or
+`calibrate --offset-sigma-deg --link-sigma-mm`) swings every robot's zero offsets and link
+lengths by one sigma through every pairwise and the joint solution (a robot in two pairs moves
+both alike, so the loop sees the correlation). Without it, the robots' kinematic errors fail
+the loop check although every pair is right (below).
 
-Readings with the robots' kinematic errors off (see below why):
+## A cell in the testbed
 
 MD
-show "$H" cell-readings scenes/three_robots.toml --seed 3 --no-kinematic-errors --out $O/readings.csv
-echo
-show "$H" calibrate --cell scenes/three_robots.toml --readings $O/readings.csv --json $O/cell.json
+show "$H" run scenes/three_robots.toml --out $O/run
 cat <<'MD'
 
-The readings CSV: `clasp`, `pair` (`<gripper>/<probe>`), then every robot's joints as
-`<robot>.<joint>`; a row fills its pair's two robots, the other columns stay empty:
+`result.json` holds `errors_by_solution` (`joint`, `direct`, `chained`: per robot but the
+reference, `translation_mm` and `rotation_deg`), `bases`, `loops`, `edges`, `suspect_edge`,
+`suspect_candidates`, `consistent`, and per pair its clasps, failed clasps, its own calibration's
+error and `coordination_error_mm` (per model); `readings.csv` is the cell readings format below,
+`truth.csv` each pair's truth per clasp with a `pair` column.
+
+## A wrongly taught probe TCP
+
+The KR 6's probe TCP taught 2 mm off (`probe_tcp_error_mm = [0.0, 2.0, 0.0]`): each pair's own
+fit moves that pair's base to absorb most of it, but the loop does not close. With every error
+of the cell on, the pairs' residuals do not tell which pair it is:
 
 MD
+show "$H" run scenes/.cells-faulty.toml --out $O/faulty
+cat <<'MD'
+
+With misalignment and sensor noise only (kinematic errors off, `sensors.joint_stiffness = 0`:
+no gearbox wind-up), the faulty pair's residuals stand out and it is named:
+
+MD
+show "$H" run scenes/.cells-faulty-noise-only.toml --out $O/faulty-noise-only
+cat <<'MD'
+
+## Calibrating a real cell
+
+The readings CSV: `clasp`, `pair` (`<gripper>/<probe>`), then every robot's joints as
+`<robot>.<joint>` (rad; `--units deg`); a row fills its pair's two robots, the other columns
+stay empty. The testbed's run above wrote one; `cell-readings` makes one without physics:
+
+MD
+show "$H" cell-readings scenes/three_robots.toml --seed 3 --out $O/readings.csv
+echo
 echo '```'
-head -3 $O/readings.csv | cut -c1-160 | sed 's/$/ .../'
+head -3 $O/readings.csv | cut -c1-150 | sed 's/$/ .../'
 echo '```'
+echo
+show "$H" calibrate --cell scenes/three_robots.toml --readings $O/readings.csv --json $O/cell.json
 cat <<'MD'
 
 The JSON (`--json`) holds `bases` (each `reference_from_base` in every controller form, its
 1-sigma and 6x6 covariance), `direct`, `chained`, `joint_covariance` (with
 `covariance_robots`), `loops`, `edges`, `suspect_edge`, `suspect_candidates`, every pair's own
-calibration under `pairwise`, and `consistent`.
+calibration under `pairwise`, and `consistent`. Exit 1 when a loop or an edge check fails (the
+bases are still written), 2 for bad input.
 
-## A wrongly taught probe TCP
-
-The same cell with the KR 6's probe TCP taught 2 mm off (`probe_tcp_error_mm = [0.0, 2.0, 0.0]`
-in a copy of the file, which only the readings use): no single pair can see it, since the
-pair's own fit moves the base to absorb most of it, but the loop does not close, and leaving
-out the pair in which the KR 6 offers its probe lets the rest agree.
+Without the prior (the same file with its `[calibration]` table removed), the same readings
+fail the loop although no TCP is wrong; without a prior they do in 25 of 30 seeds:
 
 MD
-show "$H" cell-readings scenes/.cells-faulty.toml --seed 3 --no-kinematic-errors --out $O/faulty.csv
-echo
-show "$H" calibrate --cell scenes/three_robots.toml --readings $O/faulty.csv
-cat <<'MD'
-
-## Kinematic errors and the kinematic prior
-
-With the robots' stated kinematic errors on (zero offsets 0.01-0.02 deg, link lengths
-0.05-0.2 mm: the `cell-readings` default), each pair's result is biased by them beyond what
-its noise alone says. The cell file's `[calibration]` prior (`joint_offset_sigma_deg`,
-`link_length_sigma_mm`; or `--offset-sigma-deg` / `--link-sigma-mm`) puts their share into
-the bases' and the loops' covariances: every robot's zero offsets and link lengths swung by
-one sigma through every pairwise and the joint solution (a robot in two pairs moves both
-alike, so the loop sees the correlation). `scenes/three_robots.toml` states 0.015 deg and
-0.12 mm:
-
-MD
-show "$H" cell-readings scenes/three_robots.toml --seed 3 --out $O/kinematic.csv
-echo
-show "$H" calibrate --cell scenes/three_robots.toml --readings $O/kinematic.csv
-cat <<'MD'
-
-Without the prior (the same file with its `[calibration]` table removed) the same readings
-fail the loop, as they do in 25 of 30 seeds: a failing loop then says "the pairs disagree by
-more than their noise", of which a wrong TCP is only one cause.
-
-MD
-show "$H" calibrate --cell scenes/.cells-noprior.toml --readings $O/kinematic.csv
+show "$H" calibrate --cell scenes/.cells-noprior.toml --readings $O/readings.csv
 cat <<'MD'
 
 ## Figures
 
-Measured from the same readings (`tests/cells.rs`, `tests/calib_cell.rs`; `cargo test --release
-cells -- --nocapture` prints them):
+**In the testbed**, `bash docs/cells_campaign.sh` (30 seeds of `handclasp run`, seven variants;
+the joint, direct and chained errors are the same runs' readings):
+
+MD
+if [ -d out/cells_campaign ]; then python3 docs/cells_table.py out/cells_campaign 30; else echo "(run bash docs/cells_campaign.sh first)"; fi
+cat <<'MD'
+
+- With misalignment and sensor noise only (v6) the joint solution's rms error is 0.71 of the
+  direct pairs' and 0.56 of the chained ones' (the cells issue asks at most 0.9 and 0.65). With
+  kinematic errors off but the gearboxes' wind-up under gravity left on (v1: what
+  `sensors.kinematic_errors = false` alone does), each pair carries its own systematic error
+  the noise covariances do not know, and the joint solution is *worse* than the direct pair:
+  combining biased pairs by their noise does not average the biases.
+- The loop check fails for a 2 mm TCP error in every seed of every variant (v2, v4, v7) and
+  never without one (v1, v3, v6). The faulty pair is named whenever the robots' kinematic
+  errors are off (v2, v7); with them on (v4) its residuals do not stand out of the others'
+  and none is named (a triangle has one loop: the loop alone cannot say which pair).
+- Identifying each pair's joint offsets and link lengths (v5) brings every pair's
+  coordination error to at most the table's figure (the issue asks at most 0.15 mm).
+
+**Without physics** (`tests/cells.rs`, `tests/calib_cell.rs`; `cargo test --release cell --
+--nocapture` prints them):
 
 | | joint / direct rms | joint / chained rms | loop false alarms | 2 mm TCP error: loop fails | ... names the pair |
 |---|---|---|---|---|---|
-| `three_robots.toml`, 30 seeds, kinematic errors off | 0.730 | 0.472 | 0 / 30 | 30 / 30 | 30 / 30 |
+| `three_robots.toml`, `cell-readings`, 30 seeds, kinematic errors off | 0.730 | 0.472 | 0 / 30 | 30 / 30 | 30 / 30 |
 | the same, kinematic errors on, the file's prior | | | 0 / 30 | 30 / 30 | 28 / 30 |
 | the same, kinematic errors on, no prior | | | 25 / 30 | | |
 | point-level triangle, 300 trials (`calib_cell`) | 0.692 | 0.357 | 2.0 % (any check 4.7 %) | 60 / 60 | 58 / 60 |
 
-The joint solution's covariance predicts its error: rms over predicted 1.02 (300 trials). A
-noise-free four-robot cell with two loops is recovered to 1e-9 with zero misclosures.
-Were each pair's error the same 6-vector in one frame, the ratios would be sqrt(2/3) = 0.82 and
+The joint solution's covariance predicts its error (rms over predicted 1.02, 300 trials); a
+noise-free four-robot cell with two loops is recovered to 1e-9 with zero misclosures. Were each
+pair's error the same 6-vector in one frame, the ratios would be sqrt(2/3) = 0.82 and
 sqrt(1/3) = 0.58; at the base origins, metres from the clasps, the rotation errors' lever arms
-add to the translation, more along a chain, so the joint solution gains more.
+add to the translation, more along a chain.
+
+**Wall time**: `cargo bench --bench scene` (`cell/three_robots` against `scene/default`): see
+docs/benchmarks.md. The dual tool's pair is designed (the planner's candidates cost about a
+second); the two others draw random clasps.
 
 ## Refusals
 
-A pair naming a robot the cell does not have, a robot cannot clasp with itself, a pair of
-fewer than 4 clasps, a disconnected clasp graph, and a dual tool without `probe_tip` /
-`gripper_tip` are refused at the cell file's line (exit 2); a readings row naming a pair the
-cell does not have, a missing joint column or a bad number at the CSV's line (exit 2).
+A pair naming a robot the cell does not have, a robot clasping with itself, a pair of fewer than
+4 clasps, a disconnected clasp graph, a dual tool without `probe_tip` / `gripper_tip`, and a
+testbed key a pair's scene refuses are named at the cell file's line (exit 2); a readings row
+naming a pair the cell does not have, a missing joint column or a bad number at the CSV's line
+(exit 2).
 MD
 } > docs/cells.md
 echo "wrote docs/cells.md" >&2

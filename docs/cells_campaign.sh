@@ -16,9 +16,11 @@ cd "$(dirname "$0")/.."
 N=${1:-30}
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$HOME/.cache/handclasp/target}" CARGO_INCREMENTAL=0
 cargo build --release --locked --bins >&2
-H="$CARGO_TARGET_DIR/release/handclasp"
 O=out/cells_campaign
 mkdir -p "$O"
+# a copy: a rebuild during the campaign does not change the binary half way
+cp "$CARGO_TARGET_DIR/release/handclasp" "$O/handclasp"
+H="$O/handclasp"
 for v in v1 v2 v3 v4 v5 v6 v7; do
   for s in $(seq 1 "$N"); do
     t=scenes/.campaign-$v-$s.toml

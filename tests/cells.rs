@@ -17,6 +17,16 @@ use crate::cli_calibrate::{handclasp, scratch};
 
 const CELL: &str = "scenes/three_robots.toml";
 
+/// A copy of a shipped scene's text written into a scratch folder (not `scenes/`, which other
+/// tests read as they run), its `../robots/` paths made absolute.
+fn scratch_scene(tag: &str, text: &str) -> std::path::PathBuf {
+    let robots = std::env::current_dir().unwrap().join("robots");
+    let text = text.replace("\"../robots/", &format!("\"{}/", robots.display()));
+    let path = scratch(tag).join("scene.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
 fn translation_error(est: &Isometry3<f64>, truth: &Isometry3<f64>) -> f64 {
     (est.inverse() * truth).translation.vector.norm()
 }
@@ -148,8 +158,7 @@ fn a_cell_calibrates_from_the_command_line_and_a_bad_pair_exits_1_naming_it() {
     let text = std::fs::read_to_string(CELL)
         .unwrap()
         .replace("probe_tcp_error_mm = [0.0, 0.0, 0.0]", "probe_tcp_error_mm = [0.0, 2.0, 0.0]");
-    let faulty = Path::new("scenes").join(format!(".test-faulty-{}.toml", std::process::id()));
-    std::fs::write(&faulty, text).unwrap();
+    let faulty = scratch_scene("faulty", &text);
     let bad = dir.join("bad.csv");
     let out = handclasp(&[
         "cell-readings",
@@ -193,8 +202,7 @@ fn cell_input_errors_name_the_file_line_and_pair() {
         "gripper = \"ur5e_c\"\nprobe = \"kr7\"",
         1,
     );
-    let bad_cell = Path::new("scenes").join(format!(".test-badcell-{}.toml", std::process::id()));
-    std::fs::write(&bad_cell, &cell_text).unwrap();
+    let bad_cell = scratch_scene("badcell", &cell_text);
     let out = handclasp(&["calibrate", "--cell", bad_cell.to_str().unwrap(), "--readings", readings.to_str().unwrap()]);
     std::fs::remove_file(&bad_cell).unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
@@ -216,9 +224,7 @@ fn cell_input_errors_name_the_file_line_and_pair() {
 /// A copy of the shipped cell with 4 clasps a pair (the shipped 12 take three times as long).
 fn short_cell(tag: &str) -> std::path::PathBuf {
     let text = std::fs::read_to_string(CELL).unwrap().replace("count = 12", "count = 4");
-    let path = Path::new("scenes").join(format!(".test-{tag}-{}.toml", std::process::id()));
-    std::fs::write(&path, text).unwrap();
-    path
+    scratch_scene(tag, &text)
 }
 
 #[test]
@@ -275,8 +281,7 @@ world_from_base = { xyz_m = [0.6, 0.0, -0.6], rpy_deg = [0.0, 0.0, 0.0] }
 home_rad = [0.0, -1.5707963, 0.0, -1.5707963, 0.0, 0.0]
 "#;
     // a UR5e standing upright under the clasp box, its wrist in the box
-    let path = Path::new("scenes").join(format!(".test-bystander-{}.toml", std::process::id()));
-    std::fs::write(&path, text).unwrap();
+    let path = scratch_scene("bystander-scene", &text);
     let out = handclasp(&["run", path.to_str().unwrap(), "--out", dir.to_str().unwrap()]);
     std::fs::remove_file(&path).unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);

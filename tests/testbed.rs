@@ -284,7 +284,9 @@ fn every_scene_loads_and_its_clasps_are_planned() {
     let mut n = 0;
     for entry in std::fs::read_dir("scenes").unwrap() {
         let path = entry.unwrap().path();
-        if path.extension().and_then(|e| e.to_str()) != Some("toml") {
+        // hidden files are others' scratch copies (the docs' scripts write them)
+        let hidden = path.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with('.'));
+        if path.extension().and_then(|e| e.to_str()) != Some("toml") || hidden {
             continue;
         }
         if handclasp::scene::cell::is_cell(&std::fs::read_to_string(&path).unwrap()) {
