@@ -159,18 +159,22 @@ MD
 if [ -d out/cells_campaign ]; then python3 docs/cells_table.py out/cells_campaign 30; else echo "(run bash docs/cells_campaign.sh first)"; fi
 cat <<'MD'
 
-- With misalignment and sensor noise only (v6) the joint solution's rms error is 0.71 of the
-  direct pairs' and 0.56 of the chained ones' (the cells issue asks at most 0.9 and 0.65). With
+- With misalignment and sensor noise only (v6) the joint solution's rms error is 0.74 of the
+  direct pairs' and 0.59 of the chained ones' (the cells issue asks at most 0.9 and 0.65). With
   kinematic errors off but the gearboxes' wind-up under gravity left on (v1: what
   `sensors.kinematic_errors = false` alone does), each pair carries its own systematic error
-  the noise covariances do not know, and the joint solution is *worse* than the direct pair:
-  combining biased pairs by their noise does not average the biases.
+  the noise covariances do not know, and the joint solution is *worse* than the direct pair
+  (1.17): combining biased pairs by their noise does not average the biases. With every error
+  on (v3) the joint solution is about as good as the direct pair (0.93).
 - The loop check fails for a 2 mm TCP error in every seed of every variant (v2, v4, v7) and
-  never without one (v1, v3, v6). The faulty pair is named whenever the robots' kinematic
-  errors are off (v2, v7); with them on (v4) its residuals do not stand out of the others'
-  and none is named (a triangle has one loop: the loop alone cannot say which pair).
-- Identifying each pair's joint offsets and link lengths (v5) brings every pair's
-  coordination error to at most the table's figure (the issue asks at most 0.15 mm).
+  never without one (v1, v3, v5, v6). The faulty pair is named in every seed where the robots'
+  kinematic errors are off (v2, v7); with them on (v4) its residuals rarely stand out of the
+  others' and it is named in 8 of 30 (a triangle has one loop: the loop alone cannot say which
+  pair). A faulty pair pulls the joint solution with it (v7: 5.4 times the direct pairs'
+  error): leave the suspect pair out of the readings and calibrate again.
+- Identifying each pair's joint offsets and link lengths (v5) brings every pair's coordination
+  error to at most 0.081 mm (the issue asks at most 0.15 mm); the bases themselves are the
+  base-only joint solution's (identification across pairs is not built).
 
 **Without physics** (`tests/cells.rs`, `tests/calib_cell.rs`; `cargo test --release cell --
 --nocapture` prints them):
