@@ -16,7 +16,7 @@ use crate::calib::cell::{CellPrior, ClaspDerivatives};
 use crate::calib::{CellEdge, CellProblem, ClaspPair, KinematicPrior};
 use crate::data::CellReading;
 use crate::kinematics::{Chain, JointCorrections, JointKind, reach};
-use crate::scene::cell::Cell;
+use crate::scene::cell::{Cell, CellRobotTruth};
 
 /// Why a cell's readings or synthetic clasps could not be made.
 #[derive(Debug, Clone, thiserror::Error)]
@@ -78,10 +78,11 @@ fn parameter_index(cell: &Cell) -> Vec<usize> {
 fn prior_sigma(cell: &Cell, prior: &KinematicPrior) -> Vec<f64> {
     let mut sigma = vec![];
     for r in &cell.robots {
-        let model = r.probe.as_ref().or(r.gripper.as_ref()).expect("load_cell gives every robot a model");
-        for j in model.chain.joints() {
-            sigma.push(if j.kind == JointKind::Prismatic { 0.0 } else { prior.zero_offset_sigma_rad });
-        }
+        let prismatic: Vec<bool> = match r.probe.as_ref().or(r.gripper.as_ref()) {
+            Some(m) => m.chain.joints().iter().map(|j| j.kind == JointKind::Prismatic).collect(),
+            None => vec![false; r.joints.len()],
+        };
+        sigma.extend(prismatic.iter().map(|&p| if p { 0.0 } else { prior.zero_offset_sigma_rad }));
         sigma.extend(std::iter::repeat_n(prior.link_length_sigma_m, r.joints.len()));
     }
     sigma
@@ -164,20 +165,24 @@ impl Default for SyntheticNoise {
 
 /// The true `reference_from_base` of every robot (from the truth keys).
 pub fn true_bases(cell: &Cell) -> Result<Vec<Isometry3<f64>>, CellInputError> {
-    let world: Vec<Isometry3<f64>> = cell
-        .robots
+    let world: Vec<Isometry3<f64>> = truths(cell)?.iter().map(|t| t.world_from_base).collect();
+    let reference = world[cell.reference];
+    Ok(world.iter().map(|w| reference.inverse() * w).collect())
+}
+
+/// Every robot's truth, in robot order; an error names the first robot without one.
+fn truths(cell: &Cell) -> Result<Vec<&CellRobotTruth>, CellInputError> {
+    cell.robots
         .iter()
         .map(|r| {
-            r.truth.as_ref().map(|t| t.world_from_base).ok_or_else(|| {
+            r.truth.as_ref().ok_or_else(|| {
                 CellInputError::Missing(format!(
                     "robot `{}` has no truth (world_from_base and home_rad) for synthetic clasps",
                     r.name
                 ))
             })
         })
-        .collect::<Result<_, _>>()?;
-    let reference = world[cell.reference];
-    Ok(world.iter().map(|w| reference.inverse() * w).collect())
+        .collect()
 }
 
 /// A cell's readings without physics: for every pair, `count` points uniform in its box (the
@@ -186,10 +191,11 @@ pub fn true_bases(cell: &Cell) -> Result<Vec<Isometry3<f64>>, CellInputError> {
 /// the true chains, then the encoders' noise. Same cell and seed, same readings.
 pub fn synthetic(cell: &Cell, seed: u64, noise: &SyntheticNoise) -> Result<Vec<CellReading>, CellInputError> {
     let bases = true_bases(cell)?;
+    let truths = truths(cell)?;
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0xCE11_0025);
     let gauss = |rng: &mut ChaCha8Rng| -> f64 { StandardNormal.sample(rng) };
     let true_chain = |r: usize, model: &crate::kinematics::RobotModel| -> Chain {
-        let t = cell.robots[r].truth.as_ref().expect("true_bases checked every robot's truth");
+        let t = truths[r];
         let n = model.chain.dof();
         let c = if noise.kinematic_errors {
             JointCorrections {
@@ -215,7 +221,7 @@ pub fn synthetic(cell: &Cell, seed: u64, noise: &SyntheticNoise) -> Result<Vec<C
             return Err(CellInputError::Missing(format!("pair {name}: a robot has no model for its role")));
         };
         let (tg, tp) = (true_chain(pair.gripper, gm), true_chain(pair.probe, pm));
-        let (hg, hp) = (&g.truth.as_ref().expect("checked").home, &p.truth.as_ref().expect("checked").home);
+        let (hg, hp) = (&truths[pair.gripper].home, &truths[pair.probe].home);
         let gripper_from_probe = bases[pair.gripper].inverse() * bases[pair.probe];
         for c in 0..count {
             let point = Point3::from(Vector3::from_fn(|i, _| rng.random_range(lo[i]..hi[i])));

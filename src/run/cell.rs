@@ -72,12 +72,6 @@ impl CellRun {
 pub fn run_cell<O: Observer>(path: &Path, method: Option<Method>, observer: &mut O) -> Result<CellRun, RunError> {
     let start = Instant::now();
     let cell = load_cell(path)?;
-    let text = std::fs::read_to_string(path).map_err(|e| crate::scene::SceneError {
-        path: path.into(),
-        line: 1,
-        field: "(file)".into(),
-        message: format!("cannot read: {e}"),
-    })?;
     let truth = true_bases(&cell).map_err(|e| crate::scene::SceneError {
         path: path.into(),
         line: 1,
@@ -87,7 +81,7 @@ pub fn run_cell<O: Observer>(path: &Path, method: Option<Method>, observer: &mut
     let mut pairs = vec![];
     let mut readings = vec![];
     for k in 0..cell.pairs.len() {
-        let scene = pair_scene(&cell, &text, k)?;
+        let scene = pair_scene(&cell, k)?;
         let r = run_scene(&scene, method.unwrap_or(scene.method), observer)
             .map_err(|e| RunError::Pair { pair: cell.pair_name(k), error: Box::new(e) })?;
         let name = cell.pair_name(k).replace('/', "-");
@@ -193,7 +187,7 @@ pub fn cell_run_report(r: &CellRun) -> String {
     use std::fmt::Write as _;
     let mut s = String::new();
     let pairs = pair_indices(&r.cell);
-    for (k, (scene, run)) in r.pairs.iter().enumerate() {
+    for (k, (_, run)) in r.pairs.iter().enumerate() {
         let _ = writeln!(
             s,
             "pair {}: {} clasps, {} failed; its own calibration {:.4} mm / {:.5} deg; coordination {}; {:.1} s simulated, {:.2} s wall",
@@ -206,7 +200,6 @@ pub fn cell_run_report(r: &CellRun) -> String {
             run.sim.sim_time_s,
             run.wall_s
         );
-        let _ = scene;
     }
     let _ = writeln!(s);
     s.push_str(&crate::report::cell_text(&r.calibration, &pairs));

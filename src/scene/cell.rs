@@ -43,8 +43,9 @@ struct CellRobotFile {
     zero_offsets_deg: Option<Vec<f64>>,
     #[serde(default)]
     link_length_errors_mm: Option<Vec<f64>>,
-    #[serde(default)]
-    collision: Option<crate::geometry::Collision>,
+    /// The testbed's (each pair's scene takes it from the file's text and checks it there).
+    #[serde(default, rename = "collision")]
+    _collision: Option<crate::geometry::Collision>,
     /// The true probe TCP minus the nominal one, in the probe TCP's frame (mm): a wrongly
     /// taught TCP.
     #[serde(default)]
@@ -173,6 +174,8 @@ pub struct CellPair {
 pub struct Cell {
     /// The file.
     pub path: PathBuf,
+    /// Its text (for each pair's testbed scene and the line numbers of later errors).
+    pub text: String,
     /// Robots in file order.
     pub robots: Vec<CellRobot>,
     /// The reference robot (`[cell] reference`, else the first).
@@ -363,7 +366,6 @@ pub fn load_cell(path: &Path) -> Result<Cell, SceneError> {
         if e.iter().any(|v| !v.is_finite()) {
             return Err(err(&f("probe_tcp_error_mm"), format!("{e:?} is not finite")));
         }
-        let _ = &rf.collision;
         robots.push(CellRobot {
             name: name.clone(),
             probe,
@@ -389,7 +391,7 @@ pub fn load_cell(path: &Path) -> Result<Cell, SceneError> {
             ))
         }
     };
-    Ok(Cell { path: path.into(), robots, reference, pairs, prior })
+    Ok(Cell { path: path.into(), text, robots, reference, pairs, prior })
 }
 
 /// The line of a cell field: `clasps.pairs[i].key` in the i-th `[[clasps.pairs]]` table (its
@@ -445,8 +447,8 @@ const CELL_ROBOT_KEYS: [&str; 3] = ["probe_tip", "gripper_tip", "probe_tcp_error
 /// other robot as a bystander standing at its home, the pair's `count` and box as the clasps,
 /// the seed moved by the pair's index; every other table as the cell file states it. An
 /// error names the cell file's key and line.
-pub fn pair_scene(cell: &Cell, text: &str, k: usize) -> Result<super::Scene, SceneError> {
-    let path = &cell.path;
+pub fn pair_scene(cell: &Cell, k: usize) -> Result<super::Scene, SceneError> {
+    let (path, text) = (&cell.path, cell.text.as_str());
     let err = |field: &str, message: String| SceneError {
         path: path.clone(),
         line: locate_cell(text, field),

@@ -83,11 +83,14 @@ pub(super) fn joint_fit(
                         let Some(ib) = slot(reference, kb) else { continue };
                         let jb = block(x, kb, pb, sb);
                         let ab = ja.transpose() * h * jb * (c.weight / s2);
-                        let bb = ja.transpose() * jb * (c.weight * c.weight * w * w / s2);
                         let mut va = a.view_mut((6 * ia, 6 * ib), (6, 6));
                         va += ab;
-                        let mut vb = b.view_mut((6 * ia, 6 * ib), (6, 6));
-                        vb += bb;
+                        // the sandwich's middle, for the covariance only (not the IRLS steps)
+                        if !irls {
+                            let bb = ja.transpose() * jb * (c.weight * c.weight * w * w / s2);
+                            let mut vb = b.view_mut((6 * ia, 6 * ib), (6, 6));
+                            vb += bb;
+                        }
                     }
                 }
             }

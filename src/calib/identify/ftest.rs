@@ -8,27 +8,6 @@ pub(super) fn incomplete_beta(x: f64, a: f64, b: f64) -> f64 {
     if x >= 1.0 {
         return 1.0;
     }
-    let ln_gamma = |z: f64| -> f64 {
-        // Lanczos (g = 7, n = 9)
-        const C: [f64; 9] = [
-            0.999_999_999_999_809_9,
-            676.520_368_121_885_1,
-            -1_259.139_216_722_402_8,
-            771.323_428_777_653_1,
-            -176.615_029_162_140_6,
-            12.507_343_278_686_905,
-            -0.138_571_095_265_720_12,
-            9.984_369_578_019_572e-6,
-            1.505_632_735_149_311_6e-7,
-        ];
-        let z = z - 1.0;
-        let mut s = C[0];
-        for (i, c) in C.iter().enumerate().skip(1) {
-            s += c / (z + i as f64);
-        }
-        let t = z + 7.5;
-        0.5 * (2.0 * std::f64::consts::PI).ln() + (z + 0.5) * t.ln() - t + s.ln()
-    };
     let front = (ln_gamma(a + b) - ln_gamma(a) - ln_gamma(b) + a * x.ln() + b * (1.0 - x).ln()).exp();
     let cf = |x: f64, a: f64, b: f64| -> f64 {
         let (qab, qap, qam) = (a + b, a + 1.0, a - 1.0);
