@@ -15,7 +15,7 @@ use std::path::Path;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use handclasp::calib::Method;
 use handclasp::geometry::collision_shapes;
-use handclasp::run::{run_cell, run_scene};
+use handclasp::run::{run_cell_file, run_scene};
 use handclasp::scene::load_scene;
 use handclasp::sim::NoObserver;
 
@@ -32,7 +32,7 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("cell");
     g.sample_size(10);
     g.bench_function("three_robots", |b| {
-        b.iter(|| run_cell(Path::new("scenes/three_robots.toml"), None, &mut NoObserver).expect("cell run"))
+        b.iter(|| run_cell_file(Path::new("scenes/three_robots.toml"), None, &mut NoObserver).expect("cell run"))
     });
     g.finish();
     let scene = load_scene(Path::new("scenes/real_arms.toml"), &[]).expect("scene");

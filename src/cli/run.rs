@@ -168,19 +168,21 @@ fn run_cell(args: &RunArgs) -> anyhow::Result<ExitCode> {
             args.scene.display()
         );
     }
-    if args.seed.is_some() || !args.set.is_empty() || !args.package_path.is_empty() {
-        anyhow::bail!(
-            "{}: --seed, --set and --package-path are not built for cells yet (edit the cell file)",
-            args.scene.display()
-        );
+    let mut overrides = Vec::new();
+    if let Some(seed) = args.seed {
+        overrides.push(("seed".to_string(), seed.to_string()));
+    }
+    overrides.extend(args.set.iter().cloned());
+    let cell = crate::scene::cell::load_cell_with(&args.scene, &overrides)?;
+    if let Some(d) = args.package_path.iter().find(|d| !d.is_dir()) {
+        anyhow::bail!("--package-path {}: not a folder", d.display());
     }
     let mut progress = Progress { terminal: std::io::stderr().is_terminal() };
-    let r = crate::run::run_cell(&args.scene, args.method, &mut progress)?;
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&cell.name));
+    let r = crate::run::run_cell(cell, &args.package_path, args.method, &mut progress)?;
     if progress.terminal {
         eprintln!();
     }
-    let name = r.pairs[0].0.name.rsplitn(3, '-').last().unwrap_or("cell").to_string();
-    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(name));
     crate::run::write_cell_outputs(&out, &r)?;
     out!("{}", crate::run::cell_run_report(&r));
     outln!("wrote {}/readings.csv, truth.csv, result.json", out.display());

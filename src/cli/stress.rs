@@ -92,6 +92,9 @@ fn parse_shard(s: &str) -> anyhow::Result<(usize, usize)> {
 /// The campaign the flags and the scene's [stress] table describe.
 pub fn campaign(args: &StressArgs) -> anyhow::Result<Campaign> {
     let scene_path = args.scene.clone().context("a scene file is required")?;
+    if std::fs::read_to_string(&scene_path).is_ok_and(|t| crate::scene::cell::is_cell(&t)) {
+        return cell_campaign(args, &scene_path);
+    }
     let scene = load_scene(&scene_path, &[])?;
     let table: StressTable = scene.stress.clone().unwrap_or_default();
     // no sweep at all is a campaign over seeds alone: one grid point
@@ -125,6 +128,34 @@ pub fn campaign(args: &StressArgs) -> anyhow::Result<Campaign> {
     let files = scene.files();
     Campaign::define(&scene_path, scene.name, scene.seed, &files, fixed, sweeps, trials)
         .with_context(|| format!("{}: cannot read the scene's files", scene_path.display()))
+}
+
+/// A cell's campaign: trials over seeds (`--trials`) and `--sweep` grids of the cell file's
+/// keys; a cell file has no `[stress]` table.
+fn cell_campaign(args: &StressArgs, path: &std::path::Path) -> anyhow::Result<Campaign> {
+    let cell = crate::scene::cell::load_cell(path)?;
+    let sweeps = args
+        .sweep
+        .iter()
+        .map(|s| Sweep::parse(s).map_err(|e| anyhow::anyhow!("--sweep {e}")))
+        .collect::<Result<Vec<_>, _>>()?;
+    let trials = args.trials.with_context(|| format!("{}: a cell campaign needs --trials N", path.display()))?;
+    if trials == 0 {
+        anyhow::bail!("--trials must be at least 1");
+    }
+    let grid: usize =
+        sweeps.iter().map(|s| s.values.len()).try_fold(1usize, |a, n| a.checked_mul(n)).unwrap_or(usize::MAX);
+    if grid.saturating_mul(trials) > crate::stress::MAX_TRIALS {
+        anyhow::bail!(
+            "--trials {trials} x {grid} grid points: at most {} trials in a campaign",
+            crate::stress::MAX_TRIALS
+        );
+    }
+    let mut c =
+        Campaign::define(path, cell.name.clone(), cell.file_seed, &cell.files(), args.set.clone(), sweeps, trials)
+            .with_context(|| format!("{}: cannot read the cell's files", path.display()))?;
+    c.cell = true;
+    Ok(c)
 }
 
 pub(crate) fn run(args: &StressArgs) -> anyhow::Result<ExitCode> {

@@ -69,11 +69,22 @@ impl CellRun {
 }
 
 /// Runs every pair of the cell file at `path` and calibrates the cell.
-pub fn run_cell<O: Observer>(path: &Path, method: Option<Method>, observer: &mut O) -> Result<CellRun, RunError> {
+pub fn run_cell_file<O: Observer>(path: &Path, method: Option<Method>, observer: &mut O) -> Result<CellRun, RunError> {
+    run_cell(load_cell(path)?, &[], method, observer)
+}
+
+/// Runs every pair of `cell` (`package_paths` searched first for `package://` meshes) and
+/// calibrates the cell.
+pub fn run_cell<O: Observer>(
+    cell: Cell,
+    package_paths: &[std::path::PathBuf],
+    method: Option<Method>,
+    observer: &mut O,
+) -> Result<CellRun, RunError> {
     let start = Instant::now();
-    let cell = load_cell(path)?;
+    let path = &cell.path;
     let truth = true_bases(&cell).map_err(|e| crate::scene::SceneError {
-        path: path.into(),
+        path: path.clone(),
         line: 1,
         field: "robots".into(),
         message: format!("the testbed needs every robot's truth: {e}"),
@@ -81,7 +92,10 @@ pub fn run_cell<O: Observer>(path: &Path, method: Option<Method>, observer: &mut
     let mut pairs = vec![];
     let mut readings = vec![];
     for k in 0..cell.pairs.len() {
-        let scene = pair_scene(&cell, k)?;
+        let mut scene = pair_scene(&cell, k)?;
+        crate::geometry::packages::prepend(&mut scene.packages, package_paths).map_err(|message| {
+            crate::scene::SceneError { path: path.clone(), line: 1, field: "package_paths".into(), message }
+        })?;
         let r = run_scene(&scene, method.unwrap_or(scene.method), observer)
             .map_err(|e| RunError::Pair { pair: cell.pair_name(k), error: Box::new(e) })?;
         let name = cell.pair_name(k).replace('/', "-");

@@ -118,6 +118,10 @@ struct CellPriorFile {
 
 #[derive(Debug, Clone, Deserialize)]
 struct CellFile {
+    #[serde(default)]
+    name: Option<String>,
+    #[serde(default)]
+    seed: Option<u64>,
     robots: OrderedRobots,
     clasps: CellClaspsFile,
     #[serde(default)]
@@ -174,8 +178,17 @@ pub struct CellPair {
 pub struct Cell {
     /// The file.
     pub path: PathBuf,
-    /// Its text (for each pair's testbed scene and the line numbers of later errors).
+    /// Its `name` (else the file's stem): the output folder's and a campaign's.
+    pub name: String,
+    /// Its `seed` (0 when it states none).
+    pub file_seed: u64,
+    /// Its text with the overrides applied (each pair's testbed scene is made from it).
     pub text: String,
+    /// The text as written (the line numbers of every error).
+    pub source: String,
+    /// The seed given instead of the file's (`--seed`, a campaign trial's): pair `k` runs at
+    /// this seed plus `k`, as it runs at the file's seed plus `k`.
+    pub seed: Option<u64>,
     /// Robots in file order.
     pub robots: Vec<CellRobot>,
     /// The reference robot (`[cell] reference`, else the first).
@@ -188,6 +201,26 @@ pub struct Cell {
 }
 
 impl Cell {
+    /// The seed pair `k` runs at minus `k`: the override's, else the file's.
+    pub fn seed(&self) -> u64 {
+        self.seed.unwrap_or(self.file_seed)
+    }
+
+    /// Every file the cell names, by its field (`robots.<name>.arm`, `.tool`): a campaign's
+    /// inputs.
+    pub fn files(&self) -> Vec<(String, PathBuf)> {
+        let mut out = vec![];
+        for r in &self.robots {
+            if let Some(m) = r.probe.as_ref().or(r.gripper.as_ref()) {
+                out.push((format!("robots.{}.arm", r.name), m.arm_path.clone()));
+                if let Some(t) = &m.tool_path {
+                    out.push((format!("robots.{}.tool", r.name), t.clone()));
+                }
+            }
+        }
+        out
+    }
+
     /// The index of the robot named `name`.
     pub fn index(&self, name: &str) -> Option<usize> {
         self.robots.iter().position(|r| r.name == name)
@@ -201,20 +234,67 @@ impl Cell {
 
 /// Loads a cell file; errors name file, line and field.
 pub fn load_cell(path: &Path) -> Result<Cell, SceneError> {
-    let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+    load_cell_with(path, &[])
+}
+
+/// Loads a cell file with overrides (dotted key, TOML value text) as `--set` gives them, and
+/// `seed` among them as `--seed` does; errors name the line of the file as written.
+pub fn load_cell_with(path: &Path, overrides: &[(String, String)]) -> Result<Cell, SceneError> {
+    let source = std::fs::read_to_string(path).map_err(|e| SceneError {
         path: path.into(),
         line: 0,
         field: "(file)".into(),
         message: e.to_string(),
     })?;
+    let mut seed = None;
+    let mut rest = vec![];
+    for (key, value) in overrides {
+        if key == "seed" {
+            seed = Some(value.trim().parse::<u64>().map_err(|e| SceneError {
+                path: path.into(),
+                line: locate(&source, "seed"),
+                field: "seed".into(),
+                message: format!("`{value}` is not a seed (an integer from 0 to 2^64 - 1): {e}"),
+            })?);
+        } else {
+            rest.push((key.clone(), value.clone()));
+        }
+    }
+    let text = if rest.is_empty() {
+        source.clone()
+    } else {
+        let mut doc: toml::Table = toml::from_str(&source).map_err(|e| {
+            let line = e.span().map_or(1, |s| source[..s.start.min(source.len())].matches('\n').count() + 1);
+            SceneError { path: path.into(), line, field: "(cell)".into(), message: e.message().trim().to_string() }
+        })?;
+        for (key, value) in &rest {
+            super::set_dotted(&mut doc, key, value).map_err(|message| SceneError {
+                path: path.into(),
+                line: locate_cell(&source, key),
+                field: key.clone(),
+                message: format!("{message} (in the override `{key}={value}`)"),
+            })?;
+        }
+        toml::to_string(&doc).map_err(|e| SceneError {
+            path: path.into(),
+            line: 1,
+            field: "(overrides)".into(),
+            message: e.to_string(),
+        })?
+    };
+    let noted = |field: &str, message: String| match rest.iter().find(|(k, _)| k == field) {
+        Some((k, v)) => format!("{message} (the value in effect is the override `{k}={v}`)"),
+        None => message,
+    };
     let err = |field: &str, message: String| SceneError {
         path: path.into(),
-        line: locate_cell(&text, field),
+        line: locate_cell(&source, field),
         field: field.into(),
-        message,
+        message: noted(field, message),
     };
     let file: CellFile = toml::from_str(&text).map_err(|e| {
         let line = e.span().map_or(1, |s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+        let line = if rest.is_empty() { line } else { 1 };
         SceneError { path: path.into(), line, field: "(cell)".into(), message: e.message().trim().to_string() }
     })?;
     let names: Vec<String> = file.robots.0.iter().map(|(n, _)| n.clone()).collect();
@@ -391,7 +471,22 @@ pub fn load_cell(path: &Path) -> Result<Cell, SceneError> {
             ))
         }
     };
-    Ok(Cell { path: path.into(), text, robots, reference, pairs, prior })
+    let name = file
+        .name
+        .clone()
+        .unwrap_or_else(|| path.file_stem().map_or("cell".into(), |s| s.to_string_lossy().into_owned()));
+    Ok(Cell {
+        path: path.into(),
+        name,
+        file_seed: file.seed.unwrap_or(0),
+        text,
+        source,
+        seed,
+        robots,
+        reference,
+        pairs,
+        prior,
+    })
 }
 
 /// The line of a cell field: `clasps.pairs[i].key` in the i-th `[[clasps.pairs]]` table (its
@@ -448,10 +543,10 @@ const CELL_ROBOT_KEYS: [&str; 3] = ["probe_tip", "gripper_tip", "probe_tcp_error
 /// the seed moved by the pair's index; every other table as the cell file states it. An
 /// error names the cell file's key and line.
 pub fn pair_scene(cell: &Cell, k: usize) -> Result<super::Scene, SceneError> {
-    let (path, text) = (&cell.path, cell.text.as_str());
+    let (path, text, source) = (&cell.path, cell.text.as_str(), cell.source.as_str());
     let err = |field: &str, message: String| SceneError {
         path: path.clone(),
-        line: locate_cell(text, field),
+        line: locate_cell(source, field),
         field: field.into(),
         message,
     };
@@ -540,12 +635,15 @@ pub fn pair_scene(cell: &Cell, k: usize) -> Result<super::Scene, SceneError> {
         if let Some((from, to)) = field_map.iter().find(|(from, _)| e.field.starts_with(from.as_str())) {
             e.field = format!("{to}{}", &e.field[from.len()..]);
         }
-        e.line = locate_cell(text, &e.field);
+        e.line = locate_cell(source, &e.field);
         e.message = format!("{} (pair {gripper}/{probe})", e.message);
         e
     };
     let mut scene = super::parse_scene(&merged, path).map_err(relocate)?;
-    scene.text = text.to_string();
+    if let Some(seed) = cell.seed {
+        scene.seed = seed.wrapping_add(k as u64);
+    }
+    scene.text = source.to_string();
     scene.field_map = field_map;
     Ok(scene)
 }

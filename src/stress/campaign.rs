@@ -84,6 +84,10 @@ pub struct Campaign {
     /// The files behind `inputs` (this run's paths; not stored, not part of the identity).
     #[serde(skip)]
     pub input_files: Vec<(String, PathBuf)>,
+    /// Whether the scene is a cell of robots (its trials run every pair; the scene's
+    /// contents are in the identity already).
+    #[serde(default)]
+    pub cell: bool,
 }
 
 /// The hash of one file's bytes, hex.
@@ -142,6 +146,7 @@ impl Campaign {
             inputs,
             fingerprint: String::new(),
             input_files,
+            cell: false,
         };
         c.fingerprint = c.compute_fingerprint();
         Ok(c)
@@ -288,6 +293,7 @@ mod tests {
             inputs: Default::default(),
             fingerprint: String::new(),
             input_files: Vec::new(),
+            cell: false,
         };
         assert_eq!(c.grid_len(), 8);
         assert_eq!(c.grid_point(1)[1].1, 8.0);

@@ -2,6 +2,7 @@
 //! parallel, resumable after any interruption, shardable over machines, summarised.
 
 mod campaign;
+mod cell;
 mod plot;
 
 mod store;
@@ -16,6 +17,7 @@ use std::time::Instant;
 use crate::output::OutputError;
 
 pub use campaign::{Campaign, MAX_SWEEP_POINTS, MAX_TRIALS, Sweep, TrialSpec};
+pub use cell::{CellTrial, LoopTrial, PairTrial, cell_error_series, cell_summary_csv, cell_summary_md};
 pub use plot::{bands, compare_cdf, key_values};
 pub use store::{SolverError, Stat, Store, TrialResult, check_trials, read_manifest, read_trials};
 pub use summary::{Row, SOLVERS, percentile, summarize, summary_csv, summary_md, write_summary};
@@ -79,7 +81,11 @@ pub fn run_trial(c: &Campaign, t: &TrialSpec) -> TrialResult {
         predicted_translation_mm: None,
         coordination_mm: None,
         fingerprint: c.fingerprint.clone(),
+        cell: None,
     };
+    if c.cell {
+        return cell::run_cell_trial(c, t, out);
+    }
     let scene = match load_scene(&c.scene, &trial_overrides(c, t)) {
         Ok(s) => s,
         Err(e) => {
@@ -177,7 +183,25 @@ pub fn run_campaign(
     let all = c.trials(shard);
     // a bad key or value must stop the campaign before it starts, not fail every trial:
     // the first trial's overrides, then every value of every sweep
-    if let Some(first) = all.first() {
+    if let Some(first) = all.first()
+        && c.cell
+    {
+        let check = |o: &[(String, String)]| -> Result<(), StressError> {
+            let cell = crate::scene::cell::load_cell_with(&c.scene, o)?;
+            for k in 0..cell.pairs.len() {
+                crate::scene::cell::pair_scene(&cell, k)?;
+            }
+            Ok(())
+        };
+        check(&trial_overrides(c, first))?;
+        for s in &c.sweeps {
+            for v in &s.values {
+                let mut o = c.fixed.clone();
+                o.push((s.key.clone(), format!("{v:?}")));
+                check(&o)?;
+            }
+        }
+    } else if let Some(first) = all.first() {
         load_scene(&c.scene, &trial_overrides(c, first))?;
         for s in &c.sweeps {
             for v in &s.values {

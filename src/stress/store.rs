@@ -94,6 +94,9 @@ pub struct TrialResult {
     /// The fingerprint of the campaign that ran it ([`Campaign::fingerprint`]).
     #[serde(default)]
     pub fingerprint: String,
+    /// A cell campaign's trial: every base, loop and pair (absent in a two-robot campaign's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cell: Option<super::cell::CellTrial>,
 }
 
 /// The campaign folder.

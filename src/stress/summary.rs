@@ -211,6 +211,13 @@ pub fn summary_md(rows: &[Row], title: &str) -> String {
 
 /// Writes `summary.csv`, `summary.md` and one plot per swept key into `dir`.
 pub fn write_summary(dir: &Path, trials: &[TrialResult], title: &str) -> Result<Vec<std::path::PathBuf>, OutputError> {
+    if trials.iter().any(|t| t.cell.is_some()) {
+        crate::output::write_atomic(&dir.join("summary.csv"), super::cell_summary_csv(trials))?;
+        crate::output::write_atomic(&dir.join("summary.md"), super::cell_summary_md(trials, title))?;
+        let path = dir.join("error_cdf.png");
+        super::plot::compare_cdf(&path, &super::cell_error_series(trials))?;
+        return Ok(vec![path]);
+    }
     let rows = summarize(trials);
     let w = |name: &str, text: String| {
         let p = dir.join(name);

@@ -1,0 +1,322 @@
+//! Campaigns over a cell of robots: each trial runs every pair in the testbed and calibrates
+//! all bases at once ([`crate::run::run_cell`]); its record keeps every robot's error per
+//! solution (joint, direct, chained), every loop check and every edge flag, and the summary
+//! gives per-base and per-loop columns.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+use serde::{Deserialize, Serialize};
+
+use super::{Campaign, SolverError, TrialResult, TrialSpec, percentile};
+use crate::run::{SOLUTIONS, run_cell};
+use crate::scene::cell::load_cell_with;
+use crate::sim::NoObserver;
+
+/// One loop check of a trial.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LoopTrial {
+    /// The robots around the loop, by name.
+    pub robots: Vec<String>,
+    /// Misclosure (mm).
+    pub misclosure_mm: f64,
+    /// Misclosure (deg).
+    pub misclosure_deg: f64,
+    /// Chi-square statistic (6 dof).
+    pub chi2: f64,
+    /// Its p-value.
+    pub p: f64,
+    /// Whether the loop closed within its covariance.
+    pub consistent: bool,
+}
+
+/// One pair of a trial.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PairTrial {
+    /// `gripper/probe`.
+    pub pair: String,
+    /// Clasps read.
+    pub clasps: usize,
+    /// Clasps that failed, with the reason.
+    pub failed_clasps: Vec<String>,
+    /// The pair's coordination error on held-out points (rms, mm), per model.
+    pub coordination_mm: BTreeMap<String, f64>,
+    /// Whether its edge check flagged it.
+    pub flagged: bool,
+}
+
+/// What a cell trial adds to a [`TrialResult`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CellTrial {
+    /// The reference robot.
+    pub reference: String,
+    /// Per robot (but the reference), per solution, the error against the truth.
+    pub bases: BTreeMap<String, BTreeMap<String, SolverError>>,
+    /// The loops of the cycle basis.
+    pub loops: Vec<LoopTrial>,
+    /// The pairs, in the cell's order.
+    pub pairs: Vec<PairTrial>,
+    /// The pair named as the likely wrong one, if any.
+    pub suspect_edge: Option<String>,
+    /// Every loop and edge check passed.
+    pub consistent: bool,
+}
+
+/// Runs one trial of a cell campaign.
+pub fn run_cell_trial(c: &Campaign, t: &TrialSpec, mut out: TrialResult) -> TrialResult {
+    let cell = match load_cell_with(&c.scene, &super::trial_overrides(c, t)) {
+        Ok(cell) => cell,
+        Err(e) => {
+            out.error = Some(e.to_string());
+            return out;
+        }
+    };
+    let r = match run_cell(cell, &[], None, &mut NoObserver) {
+        Ok(r) => r,
+        Err(e) => {
+            out.error = Some(e.to_string());
+            return out;
+        }
+    };
+    let name = |i: usize| r.cell.robots[i].name.clone();
+    let mut bases: BTreeMap<String, BTreeMap<String, SolverError>> = BTreeMap::new();
+    for s in SOLUTIONS {
+        for (robot, e) in r.errors(s) {
+            bases.entry(name(robot)).or_default().insert(s.to_string(), e);
+        }
+    }
+    let c_ = &r.calibration;
+    let loops = c_
+        .loops
+        .iter()
+        .map(|l| LoopTrial {
+            robots: l.robots.iter().map(|&i| name(i)).collect(),
+            misclosure_mm: l.misclosure_mm,
+            misclosure_deg: l.misclosure_deg,
+            chi2: l.chi2,
+            p: l.p,
+            consistent: l.consistent,
+        })
+        .collect();
+    let pairs: Vec<PairTrial> = r
+        .pairs
+        .iter()
+        .enumerate()
+        .map(|(k, (_, run))| PairTrial {
+            pair: r.cell.pair_name(k),
+            clasps: run.readings.clasps.len(),
+            failed_clasps: run.sim.failures.iter().map(|f| format!("{}: {}", f.clasp, f.kind)).collect(),
+            coordination_mm: run.coordination.iter().map(|(m, e)| ((*m).to_string(), e.rms_mm)).collect(),
+            flagged: c_.edges.iter().any(|e| e.edge == k && e.flagged),
+        })
+        .collect();
+    out.clasps = r.pairs.iter().map(|(_, run)| run.sim.plans.len()).sum();
+    out.failed_clasps =
+        pairs.iter().flat_map(|p| p.failed_clasps.iter().map(move |f| format!("{} {f}", p.pair))).collect();
+    out.within_tolerance = r.passed();
+    let tol = &r.pairs[0].0;
+    out.tolerance = Some((tol.tolerance_mm, tol.tolerance_deg));
+    out.cell = Some(CellTrial {
+        reference: name(c_.reference),
+        bases,
+        loops,
+        suspect_edge: c_.suspect_edge.map(|k| r.cell.pair_name(k)),
+        consistent: c_.consistent(),
+        pairs,
+    });
+    out
+}
+
+fn stats(v: &mut [f64]) -> [f64; 3] {
+    v.sort_by(f64::total_cmp);
+    if v.is_empty() {
+        return [f64::NAN; 3];
+    }
+    [percentile(v, 0.5), percentile(v, 0.95), v[v.len() - 1]]
+}
+
+fn rms(v: &[f64]) -> f64 {
+    (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt()
+}
+
+/// `summary.md` of a cell campaign: per grid point, a table per base and solution, per loop
+/// and per pair.
+pub fn cell_summary_md(trials: &[TrialResult], title: &str) -> String {
+    let mut s = format!("# {title}\n\n");
+    for (point, group) in by_grid_point(trials) {
+        let cells: Vec<&CellTrial> = group.iter().filter_map(|t| t.cell.as_ref()).collect();
+        let failed = group.len() - cells.len();
+        if !point.is_empty() {
+            let _ = writeln!(s, "## {point}\n");
+        }
+        let _ = writeln!(
+            s,
+            "{} trials, {failed} without a calibration; {} passed (every base within tolerance and every check consistent)\n",
+            group.len(),
+            group.iter().filter(|t| t.within_tolerance).count()
+        );
+        let _ = writeln!(
+            s,
+            "| robot | solution | translation mm (rms / median / p95 / max) | rotation deg (median / p95 / max) |"
+        );
+        let _ = writeln!(s, "|---|---|---|---|");
+        let robots: Vec<String> = cells.first().map(|c| c.bases.keys().cloned().collect()).unwrap_or_default();
+        for robot in &robots {
+            for sol in SOLUTIONS {
+                let e: Vec<&SolverError> = cells.iter().filter_map(|c| c.bases.get(robot)?.get(sol)).collect();
+                if e.is_empty() {
+                    continue;
+                }
+                let mut tr: Vec<f64> = e.iter().map(|e| e.translation_mm).collect();
+                let mut rot: Vec<f64> = e.iter().map(|e| e.rotation_deg).collect();
+                let r = rms(&tr);
+                let [t50, t95, tmax] = stats(&mut tr);
+                let [r50, r95, rmax] = stats(&mut rot);
+                let _ = writeln!(
+                    s,
+                    "| {robot} | {sol} | {r:.3} / {t50:.3} / {t95:.3} / {tmax:.3} | {r50:.4} / {r95:.4} / {rmax:.4} |"
+                );
+            }
+        }
+        // every base's rms error over robots and trials, per solution, and the ratios the
+        // joint fit is judged by
+        let pooled = |sol: &str| {
+            let v: Vec<f64> = cells
+                .iter()
+                .flat_map(|c| c.bases.values().filter_map(move |b| b.get(sol)))
+                .map(|e| e.translation_mm)
+                .collect();
+            rms(&v)
+        };
+        let (j, d, ch) = (pooled("joint"), pooled("direct"), pooled("chained"));
+        let _ = writeln!(
+            s,
+            "\nbase-frame rms over robots and trials: joint {j:.3} mm, direct {d:.3} mm, chained {ch:.3} mm \
+             (joint/direct {:.3}, joint/chained {:.3})\n",
+            j / d,
+            j / ch
+        );
+        let _ = writeln!(
+            s,
+            "| loop | failed | misclosure mm (median / p95) | misclosure deg (median / p95) | chi2 median |"
+        );
+        let _ = writeln!(s, "|---|---|---|---|---|");
+        let loops: Vec<String> =
+            cells.first().map(|c| c.loops.iter().map(|l| l.robots.join("-")).collect()).unwrap_or_default();
+        for (i, name) in loops.iter().enumerate() {
+            let l: Vec<&LoopTrial> = cells.iter().filter_map(|c| c.loops.get(i)).collect();
+            let mut mm: Vec<f64> = l.iter().map(|l| l.misclosure_mm).collect();
+            let mut deg: Vec<f64> = l.iter().map(|l| l.misclosure_deg).collect();
+            let mut chi: Vec<f64> = l.iter().map(|l| l.chi2).collect();
+            let [m50, m95, _] = stats(&mut mm);
+            let [d50, d95, _] = stats(&mut deg);
+            let [c50, _, _] = stats(&mut chi);
+            let _ = writeln!(
+                s,
+                "| {name} | {} of {} | {m50:.3} / {m95:.3} | {d50:.4} / {d95:.4} | {c50:.2} |",
+                l.iter().filter(|l| !l.consistent).count(),
+                l.len()
+            );
+        }
+        let _ = writeln!(
+            s,
+            "\n| pair | flagged | named suspect | failed clasps | coordination rms mm (median / max), per model |"
+        );
+        let _ = writeln!(s, "|---|---|---|---|---|");
+        let pairs: Vec<String> =
+            cells.first().map(|c| c.pairs.iter().map(|p| p.pair.clone()).collect()).unwrap_or_default();
+        for (k, pair) in pairs.iter().enumerate() {
+            let p: Vec<&PairTrial> = cells.iter().filter_map(|c| c.pairs.get(k)).collect();
+            let models: Vec<String> =
+                p.first().map(|p| p.coordination_mm.keys().cloned().collect()).unwrap_or_default();
+            let coordination: Vec<String> = models
+                .iter()
+                .map(|m| {
+                    let mut v: Vec<f64> = p.iter().filter_map(|p| p.coordination_mm.get(m).copied()).collect();
+                    let [m50, _, max] = stats(&mut v);
+                    format!("{m} {m50:.3} / {max:.3}")
+                })
+                .collect();
+            let _ = writeln!(
+                s,
+                "| {pair} | {} | {} | {} | {} |",
+                p.iter().filter(|p| p.flagged).count(),
+                cells.iter().filter(|c| c.suspect_edge.as_deref() == Some(pair.as_str())).count(),
+                p.iter().map(|p| p.failed_clasps.len()).sum::<usize>(),
+                coordination.join(", ")
+            );
+        }
+        let _ = writeln!(
+            s,
+            "\nany check failed in {} of {} trials; a pair named in {}\n",
+            cells.iter().filter(|c| !c.consistent).count(),
+            cells.len(),
+            cells.iter().filter(|c| c.suspect_edge.is_some()).count()
+        );
+    }
+    s
+}
+
+/// `summary.csv` of a cell campaign: a row per grid point, robot and solution.
+pub fn cell_summary_csv(trials: &[TrialResult]) -> String {
+    let mut s = String::from(
+        "grid_point,robot,solution,trials,translation_rms_mm,translation_median_mm,translation_p95_mm,translation_max_mm,\
+         rotation_median_deg,rotation_p95_deg,loops_failed,checks_failed,suspect_named\n",
+    );
+    for (point, group) in by_grid_point(trials) {
+        let cells: Vec<&CellTrial> = group.iter().filter_map(|t| t.cell.as_ref()).collect();
+        let loops_failed = cells.iter().filter(|c| c.loops.iter().any(|l| !l.consistent)).count();
+        let checks_failed = cells.iter().filter(|c| !c.consistent).count();
+        let named = cells.iter().filter(|c| c.suspect_edge.is_some()).count();
+        let robots: Vec<String> = cells.first().map(|c| c.bases.keys().cloned().collect()).unwrap_or_default();
+        for robot in &robots {
+            for sol in SOLUTIONS {
+                let e: Vec<&SolverError> = cells.iter().filter_map(|c| c.bases.get(robot)?.get(sol)).collect();
+                if e.is_empty() {
+                    continue;
+                }
+                let mut tr: Vec<f64> = e.iter().map(|e| e.translation_mm).collect();
+                let mut rot: Vec<f64> = e.iter().map(|e| e.rotation_deg).collect();
+                let r = rms(&tr);
+                let [t50, t95, tmax] = stats(&mut tr);
+                let [r50, r95, _] = stats(&mut rot);
+                let _ = writeln!(
+                    s,
+                    "\"{point}\",{robot},{sol},{},{r:.6},{t50:.6},{t95:.6},{tmax:.6},{r50:.6},{r95:.6},{loops_failed},{checks_failed},{named}",
+                    e.len()
+                );
+            }
+        }
+    }
+    s
+}
+
+/// The trials grouped by grid point (in grid order), each labelled `key=value, ...`.
+fn by_grid_point(trials: &[TrialResult]) -> Vec<(String, Vec<&TrialResult>)> {
+    let mut groups: BTreeMap<usize, Vec<&TrialResult>> = BTreeMap::new();
+    for t in trials {
+        groups.entry(t.grid_index).or_default().push(t);
+    }
+    groups
+        .into_values()
+        .map(|g| {
+            let label = g[0].grid_point.iter().map(|(k, v)| format!("{k}={v}")).collect::<Vec<_>>().join(", ");
+            (label, g)
+        })
+        .collect()
+}
+
+/// Each robot's joint-solution translation errors (mm) over the trials, for the CDF plot.
+pub fn cell_error_series(trials: &[TrialResult]) -> Vec<(String, Vec<f64>)> {
+    let mut series: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+    for c in trials.iter().filter_map(|t| t.cell.as_ref()) {
+        for (robot, by) in &c.bases {
+            for sol in SOLUTIONS {
+                if let Some(e) = by.get(sol) {
+                    series.entry(format!("{robot} {sol}")).or_default().push(e.translation_mm);
+                }
+            }
+        }
+    }
+    series.into_iter().collect()
+}
