@@ -162,9 +162,10 @@ pub(crate) fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
 
 /// `handclasp run CELL.toml`: every pair of a cell in the testbed, then every base at once.
 fn run_cell(args: &RunArgs) -> anyhow::Result<ExitCode> {
-    if args.rrd.is_some() || args.spawn || args.bag.is_some() {
+    if args.bag.is_some() {
         anyhow::bail!(
-            "{}: --rrd, --spawn and --bag are not built for cells yet (run a pair's two-robot scene for them)",
+            "{}: --bag is not built for cells yet (a bag of every robot's joint states; run a pair's two-robot \
+             scene for one)",
             args.scene.display()
         );
     }
@@ -177,14 +178,85 @@ fn run_cell(args: &RunArgs) -> anyhow::Result<ExitCode> {
     if let Some(d) = args.package_path.iter().find(|d| !d.is_dir()) {
         anyhow::bail!("--package-path {}: not a folder", d.display());
     }
-    let mut progress = Progress { terminal: std::io::stderr().is_terminal() };
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&cell.name));
-    let r = crate::run::run_cell(cell, &args.package_path, args.method, &mut progress)?;
-    if progress.terminal {
+    let sink = match (&args.rrd, args.spawn) {
+        (Some(p), _) => Some(crate::record::Sink::File(p.clone())),
+        (None, true) => Some(crate::record::Sink::Spawn),
+        (None, false) => None,
+    };
+    let recorder = match &sink {
+        Some(sink) => Some(crate::record::CellRecorder::new(
+            crate::record::open(sink)?,
+            matches!(sink, crate::record::Sink::Spawn),
+            &cell,
+        )),
+        None => None,
+    };
+    let mut observers = CellObservers { progress: Progress { terminal: std::io::stderr().is_terminal() }, recorder };
+    let discard = |observers: CellObservers| {
+        if let Some(sink) = &sink {
+            drop(observers);
+            crate::record::discard(sink);
+        }
+    };
+    let r = match crate::run::run_cell(cell, &args.package_path, args.method, &mut observers) {
+        Ok(r) => r,
+        Err(e) => {
+            discard(observers);
+            return Err(e.into());
+        }
+    };
+    if observers.progress.terminal {
         eprintln!();
     }
-    crate::run::write_cell_outputs(&out, &r)?;
-    out!("{}", crate::run::cell_run_report(&r));
+    let report = crate::run::cell_run_report(&r);
+    if let Err(e) = crate::run::write_cell_outputs(&out, &r) {
+        discard(observers);
+        return Err(e.into());
+    }
+    if let (Some(recorder), Some(sink)) = (observers.recorder, &sink) {
+        if let Some(e) = recorder.finish(&r.cell, &r.calibration, &r.truth, &report) {
+            crate::record::discard(sink);
+            anyhow::bail!("recording: {e}");
+        }
+        crate::record::commit(sink)?;
+    }
+    out!("{report}");
+    if let Some(p) = &args.rrd {
+        outln!("wrote {}", p.display());
+    }
     outln!("wrote {}/readings.csv, truth.csv, result.json", out.display());
     Ok(if r.passed() { ExitCode::SUCCESS } else { ExitCode::from(super::EXIT_TOLERANCE) })
+}
+
+/// A cell run's observers: progress lines, and the recording when one is asked for.
+struct CellObservers {
+    progress: Progress,
+    recorder: Option<crate::record::CellRecorder>,
+}
+
+impl Observer for CellObservers {
+    fn step(&mut self, cell: &Cell) {
+        if let Some(r) = self.recorder.as_mut() {
+            r.step(cell);
+        }
+    }
+    fn event(&mut self, cell: &Cell, event: &Event) {
+        self.progress.event(cell, event);
+        if let Some(r) = self.recorder.as_mut() {
+            r.event(cell, event);
+        }
+    }
+    fn wants_judgement(&self) -> bool {
+        self.recorder.as_ref().is_some_and(|r| r.wants_judgement())
+    }
+}
+
+impl crate::run::PairObserver for CellObservers {
+    fn pair(&mut self, cell: &crate::scene::cell::Cell, k: usize, scene: &crate::scene::Scene) {
+        eprintln!("{}pair {}", if self.progress.terminal { "\r" } else { "" }, cell.pair_name(k));
+        if let Some(r) = self.recorder.as_mut() {
+            r.pair(cell, k, scene);
+        }
+    }
 }

@@ -114,6 +114,12 @@ impl RobotGeometry {
             .collect()
     }
 
+    /// Every link with a collision shape, by name, with its pose in the base frame at arm
+    /// joints `q` and fingers at `finger` (m): a still robot's links, as a recording draws them.
+    pub fn link_poses(&self, q: &[f64], finger: f64) -> Vec<(String, Isometry3<f64>)> {
+        self.links.iter().zip(self.poses(q, finger)).map(|(l, x)| (l.name.clone(), x)).collect()
+    }
+
     /// Every link's pose in the base frame at arm joints `q` (main-chain order) with the
     /// tool's prismatic joints (fingers) at `finger` (m).
     fn poses(&self, q: &[f64], finger: f64) -> Vec<Isometry3<f64>> {

@@ -12,6 +12,7 @@
 //! importer needs the heavy `importers` feature and a file per robot, while our robots are
 //! built by attaching tools in memory.)
 
+mod cell;
 mod paths;
 
 use std::path::Path;
@@ -22,6 +23,7 @@ use rerun::RecordingStream;
 use crate::output::OutputError;
 use crate::plan::{ClaspPlan, Prediction};
 use crate::sim::{Cell, ClaspFailure, ClaspRecord, Event, FailureKind, Judgement, Observer, Which};
+pub use cell::CellRecorder;
 pub use paths::*;
 
 fn v3(p: &Vector3<f64>) -> [f32; 3] {
@@ -36,11 +38,60 @@ fn transform(x: &Isometry3<f64>) -> rerun::Transform3D {
     )
 }
 
-fn robot_path(which: Which) -> &'static str {
-    match which {
-        Which::A => ROBOT_A,
-        Which::B => ROBOT_B,
+/// Where one pair's entities go: a two-robot scene's fixed paths, or a cell's by robot name.
+#[derive(Debug, Clone)]
+pub struct Layout {
+    /// A's and B's link entities.
+    pub robots: [String; 2],
+    /// A's and B's true base frames.
+    pub truth: [String; 2],
+    /// A's and B's labels in the log.
+    pub labels: [String; 2],
+    /// A's and B's colours (RGB).
+    pub colors: [[u8; 3]; 2],
+    /// Each method's running estimate of B's base.
+    pub estimate: String,
+    /// The calibration error series.
+    pub errors: String,
+    /// Added to the pair's simulated time on the `sim_time` timeline (s).
+    pub offset_s: f64,
+    /// The planned probe centres and B's predicted base uncertainty.
+    pub plan: [String; 2],
+}
+
+impl Default for Layout {
+    fn default() -> Layout {
+        Layout {
+            robots: [ROBOT_A.into(), ROBOT_B.into()],
+            truth: [format!("{TRUTH}/base_a"), format!("{TRUTH}/base_b")],
+            labels: ["A".into(), "B".into()],
+            colors: [[80, 130, 210], [235, 120, 40]],
+            estimate: ESTIMATE.into(),
+            errors: ERRORS.into(),
+            offset_s: 0.0,
+            plan: [PLAN_TARGETS.into(), PLAN_ELLIPSOID.into()],
+        }
     }
+}
+
+fn side(which: Which) -> usize {
+    match which {
+        Which::A => 0,
+        Which::B => 1,
+    }
+}
+
+/// How one robot is drawn: its link entities, its true base frame's entity, its label in the
+/// log and its colour.
+pub struct RobotDrawing<'a> {
+    /// Its link entities' root.
+    pub path: &'a str,
+    /// Its true base frame's entity.
+    pub truth: &'a str,
+    /// Its label in the log.
+    pub label: &'a str,
+    /// Its colour (RGB).
+    pub color: [u8; 3],
 }
 
 /// A link's visual mesh: its index, origin, file and scale.
@@ -66,6 +117,14 @@ pub struct Recorder {
     had_contacts: bool,
     /// Simulated time of the first clasp's readings (s), where the viewer opens.
     first_clasp_s: Option<f64>,
+    /// Where this pair's entities go.
+    layout: Layout,
+    /// Robot entities whose geometry is logged (a cell's robot takes part in several pairs).
+    drawn: std::collections::HashSet<String>,
+    /// The last logged time on `sim_time` (s).
+    last_s: f64,
+    /// What the close-up view shows (entity path queries).
+    close_up: Vec<String>,
 }
 
 impl Recorder {
@@ -82,7 +141,57 @@ impl Recorder {
             points: Default::default(),
             had_contacts: false,
             first_clasp_s: None,
+            layout: Layout::default(),
+            drawn: Default::default(),
+            last_s: 0.0,
+            close_up: [
+                "/world/b/gripper_mount/**",
+                "/world/b/finger_1/**",
+                "/world/b/finger_2/**",
+                "/world/a/probe_tcp/**",
+                "/world/a/probe_mount/**",
+                "/world/contacts/**",
+                "/world/clasps/**",
+            ]
+            .map(String::from)
+            .to_vec(),
         }
+    }
+
+    /// The next pair of a cell goes to `layout`: its robots' geometry is logged at its first
+    /// step (where not logged before), its time runs on from `layout.offset_s`.
+    pub fn next_pair(&mut self, layout: Layout) {
+        self.send_buffered();
+        self.every = 0;
+        self.had_contacts = false;
+        self.layout = layout;
+    }
+
+    /// What the close-up view of the clasp shows (entity path queries).
+    pub fn set_close_up(&mut self, contents: Vec<String>) {
+        self.close_up = contents;
+    }
+
+    /// The last time logged on `sim_time`, the pair's offset included (s).
+    pub fn last_time_s(&self) -> f64 {
+        self.last_s
+    }
+
+    /// The recording stream (a cell's own entities are logged beside the pairs').
+    pub fn stream(&self) -> &RecordingStream {
+        &self.rec
+    }
+
+    /// Notes a logging error (the first is kept).
+    pub fn note_error(&mut self, e: impl std::fmt::Display) {
+        if self.error.is_none() {
+            self.error = Some(e.to_string());
+        }
+    }
+
+    /// Whether the geometry at robot entity `path` is logged, and from now on it is.
+    pub fn mark_drawn(&mut self, path: &str) -> bool {
+        !self.drawn.insert(path.to_string())
     }
 
     fn send_buffered(&mut self) {
@@ -128,7 +237,13 @@ impl Recorder {
             Ok(())
         });
         for which in [Which::A, Which::B] {
-            self.log_geometry(cell, which);
+            if !self.mark_drawn(&self.layout.robots[side(which)].clone()) {
+                self.log_geometry(cell, which);
+            } else {
+                let x = cell.robot(which).sim.world_from_base;
+                let path = self.layout.truth[side(which)].clone();
+                self.try_log(|rec| Ok(rec.log_static(path.as_str(), &transform(&x))?));
+            }
         }
     }
 
@@ -147,18 +262,37 @@ impl Recorder {
 
     fn log_geometry(&mut self, cell: &Cell, which: Which) {
         let robot = cell.robot(which);
-        let base = robot_path(which);
-        let color = match which {
-            Which::A => rerun::Color::from_rgb(80, 130, 210),
-            Which::B => rerun::Color::from_rgb(235, 120, 40),
-        };
-        let tools = crate::geometry::tool_links(&robot.truth);
-        let (arm_path, tool_path) = (robot.truth.arm_path.clone(), robot.truth.tool_path.clone());
-        let links: Vec<urdf_rs::Link> = robot.truth.robot.links.clone();
-        let truth_base = robot.sim.world_from_base;
-        let bodies = robot.sim.bodies.clone();
+        let i = side(which);
+        let (path, truth, label) =
+            (self.layout.robots[i].clone(), self.layout.truth[i].clone(), self.layout.labels[i].clone());
+        let bodies: std::collections::HashSet<String> = robot.sim.bodies.keys().cloned().collect();
         let packages = cell.packages.clone();
-        let label = if which == Which::A { "A" } else { "B" };
+        self.log_robot_geometry(
+            &RobotDrawing { path: &path, truth: &truth, label: &label, color: self.layout.colors[i] },
+            &robot.truth,
+            Some(&bodies),
+            &packages,
+            &robot.sim.world_from_base,
+        );
+    }
+
+    /// Logs a robot's geometry (static, a child of each link's entity under `d.path`) and its
+    /// true base frame; `bodies`, when given, limits it to the links the testbed simulates.
+    pub fn log_robot_geometry(
+        &mut self,
+        d: &RobotDrawing<'_>,
+        model: &crate::kinematics::RobotModel,
+        bodies: Option<&std::collections::HashSet<String>>,
+        packages: &crate::geometry::PackagePaths,
+        truth_base: &Isometry3<f64>,
+    ) {
+        let base = d.path;
+        let color = rerun::Color::from_rgb(d.color[0], d.color[1], d.color[2]);
+        let tools = crate::geometry::tool_links(model);
+        let (arm_path, tool_path) = (model.arm_path.clone(), model.tool_path.clone());
+        let links: Vec<urdf_rs::Link> = model.robot.links.clone();
+        let truth_base = *truth_base;
+        let label = d.label;
         // formats Rerun's Asset3D shows
         let shown = |p: &Path| {
             p.extension()
@@ -167,7 +301,7 @@ impl Recorder {
         };
         let mut not_shown: Vec<String> = Vec::new();
         for link in links {
-            if !bodies.contains_key(&link.name) {
+            if bodies.is_some_and(|b| !b.contains(&link.name)) {
                 continue;
             }
             let urdf = if tools.contains(&link.name) {
@@ -280,27 +414,36 @@ impl Recorder {
                 Ok(())
             });
         }
+        let truth = d.truth.to_string();
         self.try_log(|rec| {
-            rec.log_static(
-                format!("{TRUTH}/base_{}", if which == Which::A { "a" } else { "b" }),
-                &transform(&truth_base),
-            )?;
-            rec.log_static(
-                format!("{TRUTH}/base_{}/axes", if which == Which::A { "a" } else { "b" }),
-                &rerun::TransformAxes3D::new(0.2),
-            )?;
+            rec.log_static(truth.as_str(), &transform(&truth_base))?;
+            rec.log_static(format!("{truth}/axes"), &rerun::TransformAxes3D::new(0.2))?;
+            Ok(())
+        });
+    }
+
+    /// Logs link poses of a robot standing still (a cell's bystander) at the pair's start.
+    pub fn log_still(&mut self, path: &str, links: &[(String, Isometry3<f64>)]) {
+        let t = self.layout.offset_s;
+        let poses: Vec<(String, Isometry3<f64>)> = links.iter().map(|(n, x)| (format!("{path}/{n}"), *x)).collect();
+        self.try_log(|rec| {
+            rec.set_duration_secs("sim_time", t);
+            for (p, x) in &poses {
+                rec.log(p.as_str(), &transform(x))?;
+            }
             Ok(())
         });
     }
 
     fn log_cell(&mut self, cell: &Cell) {
-        let t = cell.time_s;
+        let t = cell.time_s + self.layout.offset_s;
+        self.last_s = t;
         let mut poses = Vec::new();
         for which in [Which::A, Which::B] {
             let robot = cell.robot(which);
             for name in robot.sim.bodies.keys() {
                 if let Some(x) = robot.sim.link_pose(&cell.world, name) {
-                    poses.push((format!("{}/{name}", robot_path(which)), x));
+                    poses.push((format!("{}/{name}", self.layout.robots[side(which)]), x));
                 }
             }
         }
@@ -388,19 +531,13 @@ impl Recorder {
     /// misalignment arrows), the per-clasp results as a table (with the report text in a tab),
     /// and the calibration error and finger series. The viewer opens playing the half second
     /// before the first clasp's readings, looped, so the first thing a reviewer sees is a clasp.
-    fn blueprint(first_clasp_s: Option<f64>) -> rerun::blueprint::Blueprint {
+    fn blueprint(first_clasp_s: Option<f64>, close_up: &[String]) -> rerun::blueprint::Blueprint {
         use rerun::blueprint::{
             DataframeView, Horizontal, Spatial3DView, Tabs, TextDocumentView, TextLogView, TimeSeriesView, Vertical,
         };
-        let close_up = Spatial3DView::new("clasp up close").with_origin(CLASP_FOLLOW).with_contents([
-            "/world/b/gripper_mount/**",
-            "/world/b/finger_1/**",
-            "/world/b/finger_2/**",
-            "/world/a/probe_tcp/**",
-            "/world/a/probe_mount/**",
-            "/world/contacts/**",
-            "/world/clasps/**",
-        ]);
+        let close_up = Spatial3DView::new("clasp up close")
+            .with_origin(CLASP_FOLLOW)
+            .with_contents(close_up.iter().map(String::as_str));
         let collapsed = rerun::blueprint::components::PanelState::Collapsed;
         let mut time = rerun::blueprint::TimePanel::new().with_timeline("sim_time").with_state(collapsed);
         if let Some(t) = first_clasp_s {
@@ -442,10 +579,11 @@ impl Recorder {
     pub fn finish(mut self, report: &str) -> Option<String> {
         self.send_buffered();
         let first_clasp_s = self.first_clasp_s;
+        let close_up = std::mem::take(&mut self.close_up);
         let report = report.to_string();
         self.try_log(|rec| {
             rec.log_static(REPORT, &rerun::TextDocument::from_markdown(format!("```\n{report}\n```")))?;
-            Self::blueprint(first_clasp_s).send(rec, rerun::blueprint::BlueprintActivation::default())?;
+            Self::blueprint(first_clasp_s, &close_up).send(rec, rerun::blueprint::BlueprintActivation::default())?;
             rec.flush_blocking()?;
             Ok(())
         });
@@ -462,8 +600,9 @@ impl Recorder {
         let points: Vec<[f32; 3]> = plans.iter().map(|p| v3(&(world_from_a * p.target_in_a).coords)).collect();
         let labels: Vec<String> = plans.iter().map(|p| p.id.clone()).collect();
         let centre = world_from_a * Point3::from(nominal.translation.vector);
+        let [targets, ellipsoid] = self.layout.plan.clone();
         self.try_log(|rec| {
-            rec.log_static(PLAN_TARGETS, &rerun::Points3D::new(points).with_radii([0.006]).with_labels(labels))?;
+            rec.log_static(targets.as_str(), &rerun::Points3D::new(points).with_radii([0.006]).with_labels(labels))?;
             if let Some(p) = prediction {
                 let c = p.noise + p.clasp_offset + p.model_error;
                 let t = world_from_a.rotation.to_rotation_matrix().into_inner()
@@ -479,7 +618,7 @@ impl Recorder {
                     std::array::from_fn(|i| (e.eigenvalues[i].max(0.0).sqrt() * ELLIPSOID_SCALE) as f32);
                 let s = p.total_1sigma();
                 rec.log_static(
-                    PLAN_ELLIPSOID,
+                    ellipsoid.as_str(),
                     &rerun::Ellipsoids3D::from_centers_and_half_sizes([v3(&centre.coords)], [half])
                         .with_quaternions([rerun::Quaternion::from_xyzw([
                             q.i as f32, q.j as f32, q.k as f32, q.w as f32,
@@ -498,7 +637,7 @@ impl Recorder {
         // hand the buffered columns to the sink clasp by clasp, so its encoder thread works
         // while the simulation goes on instead of all at the end
         self.send_buffered();
-        self.first_clasp_s.get_or_insert(cell.time_s);
+        self.first_clasp_s.get_or_insert(cell.time_s + self.layout.offset_s);
         self.clasps.push(record.clone());
         let k = self.clasps.len() as i64;
         let probes: Vec<[f32; 3]> = self.clasps.iter().map(|c| v3(&c.truth.probe_world.coords)).collect();
@@ -532,6 +671,7 @@ impl Recorder {
     /// nominal models, and each method's estimate of B's base with its error.
     fn judged(&mut self, j: &Judgement) {
         let k = j.clasps as i64;
+        let (estimate, errors) = (self.layout.estimate.clone(), self.layout.errors.clone());
         self.try_log(|rec| {
             rec.set_time_sequence("clasp", k);
             rec.log(
@@ -543,10 +683,10 @@ impl Recorder {
                 &rerun::Points3D::new(j.nominal_points_world.iter().map(|p| v3(&p.1.coords))).with_radii([0.0025]),
             )?;
             for (m, x, e) in &j.estimates {
-                rec.log(format!("{ESTIMATE}/{}", m.name()), &transform(x))?;
-                rec.log(format!("{ESTIMATE}/{}/axes", m.name()), &rerun::TransformAxes3D::new(0.15))?;
-                rec.log(format!("{ERRORS}/translation_mm/{}", m.name()), &rerun::Scalars::single(e.translation_mm))?;
-                rec.log(format!("{ERRORS}/rotation_deg/{}", m.name()), &rerun::Scalars::single(e.rotation_deg))?;
+                rec.log(format!("{estimate}/{}", m.name()), &transform(x))?;
+                rec.log(format!("{estimate}/{}/axes", m.name()), &rerun::TransformAxes3D::new(0.15))?;
+                rec.log(format!("{errors}/translation_mm/{}", m.name()), &rerun::Scalars::single(e.translation_mm))?;
+                rec.log(format!("{errors}/rotation_deg/{}", m.name()), &rerun::Scalars::single(e.rotation_deg))?;
             }
             rec.disable_timeline("clasp");
             Ok(())

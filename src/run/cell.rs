@@ -68,14 +68,26 @@ impl CellRun {
     }
 }
 
+/// An observer of a cell run: told as each pair begins, then the pair's observer.
+pub trait PairObserver: Observer {
+    /// Pair `k` of `cell` begins, in the testbed `scene`.
+    fn pair(&mut self, _cell: &Cell, _k: usize, _scene: &crate::scene::Scene) {}
+}
+
+impl PairObserver for crate::sim::NoObserver {}
+
 /// Runs every pair of the cell file at `path` and calibrates the cell.
-pub fn run_cell_file<O: Observer>(path: &Path, method: Option<Method>, observer: &mut O) -> Result<CellRun, RunError> {
+pub fn run_cell_file<O: PairObserver>(
+    path: &Path,
+    method: Option<Method>,
+    observer: &mut O,
+) -> Result<CellRun, RunError> {
     run_cell(load_cell(path)?, &[], method, observer)
 }
 
 /// Runs every pair of `cell` (`package_paths` searched first for `package://` meshes) and
 /// calibrates the cell.
-pub fn run_cell<O: Observer>(
+pub fn run_cell<O: PairObserver>(
     cell: Cell,
     package_paths: &[std::path::PathBuf],
     method: Option<Method>,
@@ -96,6 +108,7 @@ pub fn run_cell<O: Observer>(
         crate::geometry::packages::prepend(&mut scene.packages, package_paths).map_err(|message| {
             crate::scene::SceneError { path: path.clone(), line: 1, field: "package_paths".into(), message }
         })?;
+        observer.pair(&cell, k, &scene);
         let r = run_scene(&scene, method.unwrap_or(scene.method), observer)
             .map_err(|e| RunError::Pair { pair: cell.pair_name(k), error: Box::new(e) })?;
         let name = cell.pair_name(k).replace('/', "-");

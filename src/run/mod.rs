@@ -24,7 +24,8 @@ use crate::sim::{Cell, Observer, SimRun, run_clasps};
 
 pub use bag::{JOINT_STATE_RATE_HZ, JointStateLog, Tee};
 pub use cell::{
-    CellRun, SOLUTIONS, cell_run_json, cell_run_report, cell_truth_csv, run_cell, run_cell_file, write_cell_outputs,
+    CellRun, PairObserver, SOLUTIONS, cell_run_json, cell_run_report, cell_truth_csv, run_cell, run_cell_file,
+    write_cell_outputs,
 };
 pub use coordination::{CellModel, CoordinationError, TrueRobot, WindUp, coordination_error, held_out_points};
 pub use outputs::{run_json, run_report, truth_csv, write_outputs};

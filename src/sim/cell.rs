@@ -525,6 +525,15 @@ impl std::fmt::Display for Diverged {
 
 impl std::error::Error for Diverged {}
 
+/// A bystander's true joint values at its home (its encoders read `home_rad`).
+pub fn bystander_joints(spec: &RobotSpec, scene: &Scene) -> Vec<f64> {
+    if scene.sensors.kinematic_errors {
+        spec.home.iter().zip(&spec.zero_offsets_rad).map(|(q, o)| q - o).collect()
+    } else {
+        spec.home.clone()
+    }
+}
+
 /// A robot standing still at its home: its collision shapes there, fixed in the world.
 fn bystander(
     world: &mut PhysicsWorld,
@@ -535,11 +544,7 @@ fn bystander(
     let model = spec.model().map_err(|e| SimError::Model { robot: name.into(), message: e.to_string() })?;
     let geometry = crate::plan::RobotGeometry::new(name, &model, &scene.packages, spec.collision)
         .map_err(|e| SimError::Model { robot: name.into(), message: e.to_string() })?;
-    let q: Vec<f64> = if scene.sensors.kinematic_errors {
-        spec.home.iter().zip(&spec.zero_offsets_rad).map(|(q, o)| q - o).collect()
-    } else {
-        spec.home.clone()
-    };
+    let q = bystander_joints(spec, scene);
     Ok(geometry
         .shapes_at(&q, 0.0)
         .into_iter()

@@ -16,7 +16,10 @@ mod vendored;
 
 pub use arm::{DofRef, SimArm};
 pub(crate) use cell::contact_dist_now;
-pub use cell::{Cell, ContactFrame, Diverged, DivergedState, Finger, Robot, TOUCH_M, Which, world_diverged, world_for};
+pub use cell::{
+    Cell, ContactFrame, Diverged, DivergedState, Finger, Robot, TOUCH_M, Which, bystander_joints, world_diverged,
+    world_for,
+};
 pub use events::{Event, Judgement, NoObserver, Observer, Phase};
 pub use sequence::{ClaspFailure, ClaspRecord, FailureKind, SimRun, run_clasps, running_estimate};
 pub use timing::StepTimer;
