@@ -17,6 +17,7 @@ mod calibrate;
 mod cell;
 mod fk;
 mod plan;
+mod plan_cell;
 mod readings;
 #[cfg(feature = "sim")]
 mod run;

@@ -21,7 +21,8 @@ use crate::scene::{ClaspChoice, ClaspTargets, load_scene};
   handclasp plan scenes/default.toml --out out/plan.csv
   handclasp plan scenes/default.toml --criterion a --count 8 --out out/plan.csv --json out/plan.json
   handclasp plan scenes/default.toml --until 0.05,0.005 --out out/plan.csv
-  handclasp plan scenes/default.toml --after out/default/readings.csv --count 4 --out out/next.csv")]
+  handclasp plan scenes/default.toml --after out/default/readings.csv --count 4 --out out/next.csv
+  handclasp plan scenes/three_robots.toml --out out/cell_plan.csv      (a cell: each pair designed)")]
 pub struct PlanArgs {
     /// Scene file (robots, box, margins, tolerances, prior).
     #[arg(default_value = "scenes/default.toml")]
@@ -95,7 +96,7 @@ struct ClaspJson {
     q_b: Vec<f64>,
 }
 
-fn parse_until(s: &str) -> anyhow::Result<(f64, f64)> {
+pub(crate) fn parse_until(s: &str) -> anyhow::Result<(f64, f64)> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     let bad = || anyhow::anyhow!("--until {s}: expected TRANS_MM,ROT_DEG (two positive numbers)");
     if parts.len() != 2 {
@@ -109,7 +110,7 @@ fn parse_until(s: &str) -> anyhow::Result<(f64, f64)> {
     Ok((t, r))
 }
 
-fn sigma_line(label: &str, s: &Sigma) -> String {
+pub(crate) fn sigma_line(label: &str, s: &Sigma) -> String {
     format!(
         "  {label:<20} translation {:.4} mm (x {:.4}, y {:.4}, z {:.4})   rotation {:.5} deg (x {:.5}, y {:.5}, z {:.5})\n",
         s.translation_rss_mm,
@@ -146,7 +147,36 @@ fn plan_csv(design: &Design, a: &RobotModel, b: &RobotModel) -> String {
     out
 }
 
+/// `--count` within bounds.
+pub(crate) fn check_count(count: usize) -> anyhow::Result<()> {
+    if count == 0 {
+        anyhow::bail!("--count 0: plan at least one clasp");
+    }
+    if count > crate::scene::MAX_CLASPS {
+        anyhow::bail!("--count {count}: at most {} clasps (a real cell makes tens)", crate::scene::MAX_CLASPS);
+    }
+    Ok(())
+}
+
+/// `--candidates` within bounds.
+pub(crate) fn check_candidates(m: usize) -> anyhow::Result<()> {
+    if m == 0 {
+        anyhow::bail!("--candidates 0: draw at least one");
+    }
+    if m > crate::scene::MAX_PLAN_CANDIDATES {
+        anyhow::bail!(
+            "--candidates {m}: at most {} (each candidate is an IK solve and collision checks; the designs \
+             converge from a few thousand)",
+            crate::scene::MAX_PLAN_CANDIDATES
+        );
+    }
+    Ok(())
+}
+
 pub(crate) fn run(args: &PlanArgs) -> anyhow::Result<ExitCode> {
+    if std::fs::read_to_string(&args.scene).is_ok_and(|t| crate::scene::cell::is_cell(&t)) {
+        return super::plan_cell::run(args);
+    }
     let mut overrides = Vec::new();
     if let Some(seed) = args.seed {
         overrides.push(("seed".to_string(), seed.to_string()));
@@ -163,24 +193,10 @@ pub(crate) fn run(args: &PlanArgs) -> anyhow::Result<ExitCode> {
         ClaspChoice::Random => Criterion::D,
     });
     let count = args.count.unwrap_or(if until.is_some() { 40 } else { *scene_count });
-    if count == 0 {
-        anyhow::bail!("--count 0: plan at least one clasp");
-    }
-    if count > crate::scene::MAX_CLASPS {
-        anyhow::bail!("--count {count}: at most {} clasps (a real cell makes tens)", crate::scene::MAX_CLASPS);
-    }
+    check_count(count)?;
     let mut settings = DesignSettings::from_scene(&scene, criterion, count);
     if let Some(m) = args.candidates {
-        if m == 0 {
-            anyhow::bail!("--candidates 0: draw at least one");
-        }
-        if m > crate::scene::MAX_PLAN_CANDIDATES {
-            anyhow::bail!(
-                "--candidates {m}: at most {} (each candidate is an IK solve and collision checks; the designs \
-                 converge from a few thousand)",
-                crate::scene::MAX_PLAN_CANDIDATES
-            );
-        }
+        check_candidates(m)?;
         settings.candidates = m;
     }
     if let Some(set) = args.identify {
