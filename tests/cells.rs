@@ -211,11 +211,11 @@ fn cell_input_errors_name_the_file_line_and_pair() {
     assert!(stderr.contains(&format!(":{line}")) && stderr.contains("no robot `kr7`"), "{stderr}");
 
     // what is not built for cells says so (exit 2), naming what reads a cell
-    let out = handclasp(&["run", CELL, "--seed", "3", "--out", dir.join("run").to_str().unwrap()]);
+    let out = handclasp(&["run", CELL, "--bag", dir.join("b.mcap").to_str().unwrap(), "--out", dir.to_str().unwrap()]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
-    assert!(stderr.contains("not built for cells yet"), "{stderr}");
-    let out = handclasp(&["plan", CELL, "--out", dir.join("plan.csv").to_str().unwrap()]);
+    assert!(stderr.contains("--bag is not built for cells yet"), "{stderr}");
+    let out = handclasp(&["validate", CELL]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("handclasp run FILE") && stderr.contains("calibrate --cell"), "{stderr}");
@@ -287,4 +287,109 @@ home_rad = [0.0, -1.5707963, 0.0, -1.5707963, 0.0, 0.0]
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("touches the standing robot `obstacle`"), "{stderr}");
+}
+
+#[test]
+fn a_cell_run_replays_its_seed_and_records_every_robot() {
+    let cell = short_cell("cellseed");
+    let c = cell.to_str().unwrap();
+    let (d1, d2, d3) = (scratch("cell-seed-1"), scratch("cell-seed-2"), scratch("cell-seed-3"));
+    let rrd = d1.join("cell.rrd");
+    let run = |dir: &Path, extra: &[&str]| {
+        let mut args = vec!["run", c, "--out", dir.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let out = handclasp(&args);
+        assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+        std::fs::read_to_string(dir.join("readings.csv")).unwrap()
+    };
+    let first = run(&d1, &["--seed", "7", "--rrd", rrd.to_str().unwrap()]);
+    let again = run(&d2, &["--seed", "7", "--set", "tolerance.translation_mm=3.0"]);
+    let other = run(&d3, &["--seed", "8"]);
+    std::fs::remove_file(&cell).unwrap();
+    assert_eq!(first, again, "the same seed gives the same readings (a recording and a tolerance change nothing)");
+    assert_ne!(first, other, "another seed, other readings");
+    // the recording is whole (written under a temporary name and put in place): a Rerun file
+    let bytes = std::fs::read(&rrd).unwrap();
+    assert!(bytes.len() > 100_000 && bytes.starts_with(b"RRF2"), "{} bytes", bytes.len());
+    let names = ["world/ur5e/", "world/kr6/", "world/ur5e_c/", "world/cell/graph/", "world/cell/loops/"];
+    for n in names {
+        assert!(bytes.windows(n.len()).any(|w| w == n.as_bytes()), "the recording names {n}");
+    }
+    // a key the cell does not have is bad input naming it
+    let out = handclasp(&["run", CELL, "--set", "physics.no_such_key=1", "--out", d3.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("physics.no_such_key") && stderr.contains("three_robots.toml:"), "{stderr}");
+}
+
+#[test]
+fn a_cell_campaign_has_per_base_and_loop_columns_and_resumes() {
+    let cell = short_cell("cellstress");
+    let dir = scratch("cell-stress");
+    let args = ["stress", cell.to_str().unwrap(), "--trials", "2", "--jobs", "2", "--out", dir.to_str().unwrap()];
+    let out = handclasp(&args);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    let trials = std::fs::read_to_string(dir.join("trials.jsonl")).unwrap();
+    assert_eq!(trials.lines().count(), 2);
+    for line in trials.lines() {
+        let t: serde_json::Value = serde_json::from_str(line).unwrap();
+        assert_eq!(t["clasps"], 12, "{t}");
+        for robot in ["kr6", "ur5e_c"] {
+            for s in ["joint", "direct", "chained"] {
+                assert!(t["cell"]["bases"][robot][s]["translation_mm"].as_f64().unwrap() > 0.0, "{t}");
+            }
+        }
+        assert_eq!(t["cell"]["loops"][0]["robots"].as_array().unwrap().len(), 3, "{t}");
+        assert_eq!(t["cell"]["pairs"].as_array().unwrap().len(), 3, "{t}");
+    }
+    let md = std::fs::read_to_string(dir.join("summary.md")).unwrap();
+    for needle in ["| kr6 | joint |", "| ur5e_c | chained |", "| ur5e-ur5e_c-kr6 | ", "| ur5e_c/kr6 | ", "joint/direct"]
+    {
+        assert!(md.contains(needle), "{needle}: {md}");
+    }
+    let csv = std::fs::read_to_string(dir.join("summary.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 2 * 3, "{csv}");
+    assert!(dir.join("error_cdf.png").is_file());
+    // a second run finds every trial done and runs none
+    let again = handclasp(&args);
+    std::fs::remove_file(&cell).unwrap();
+    assert_eq!(again.status.code(), Some(0));
+    assert_eq!(std::fs::read_to_string(dir.join("trials.jsonl")).unwrap(), trials);
+}
+
+#[test]
+fn a_cell_plan_designs_every_pair_in_the_readings_format() {
+    let cell = short_cell("cellplan");
+    let dir = scratch("cell-plan");
+    let (csv, json) = (dir.join("plan.csv"), dir.join("plan.json"));
+    let out = handclasp(&[
+        "plan",
+        cell.to_str().unwrap(),
+        "--candidates",
+        "300",
+        "--out",
+        csv.to_str().unwrap(),
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    std::fs::remove_file(&cell).unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("each pair's clasps designed for its own base transform"), "{stdout}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert!(text.starts_with("clasp,pair,ur5e.shoulder_pan_joint,"), "{text}");
+    assert_eq!(text.lines().count(), 1 + 3 * 4, "{text}");
+    for pair in ["kr6/ur5e", "ur5e_c/ur5e", "ur5e_c/kr6"] {
+        assert_eq!(text.lines().filter(|l| l.contains(&format!(",{pair},"))).count(), 4, "{pair}: {text}");
+    }
+    let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(doc["design"], "per pair");
+    for p in doc["pairs"].as_array().unwrap() {
+        assert_eq!(p["clasps"].as_array().unwrap().len(), 4, "{p}");
+        assert!(p["predicted_1sigma"]["translation_rss_mm"].as_f64().unwrap() > 0.0, "{p}");
+    }
+    // the plan's rows read back as the cell's readings
+    let back = handclasp(&["calibrate", "--cell", CELL, "--readings", csv.to_str().unwrap()]);
+    assert!(back.status.code().is_some_and(|c| c <= 1), "{}", String::from_utf8_lossy(&back.stderr));
 }

@@ -297,6 +297,19 @@ pub fn load_cell_with(path: &Path, overrides: &[(String, String)]) -> Result<Cel
         let line = if rest.is_empty() { line } else { 1 };
         SceneError { path: path.into(), line, field: "(cell)".into(), message: e.message().trim().to_string() }
     })?;
+    // the overrides' text is re-serialised with its tables' keys sorted: the robots keep the
+    // order the file gives them
+    let mut file = file;
+    if !rest.is_empty() {
+        #[derive(Deserialize)]
+        struct Order {
+            robots: OrderedRobots,
+        }
+        if let Ok(order) = toml::from_str::<Order>(&source) {
+            let rank = |n: &str| order.robots.0.iter().position(|(m, _)| m == n).unwrap_or(usize::MAX);
+            file.robots.0.sort_by_key(|(n, _)| rank(n));
+        }
+    }
     let names: Vec<String> = file.robots.0.iter().map(|(n, _)| n.clone()).collect();
     if names.len() < 2 {
         return Err(err("robots", format!("{} robot(s): a cell has at least two", names.len())));

@@ -722,8 +722,9 @@ pub fn load_scene(path: &Path, overrides: &[(String, String)]) -> Result<Scene, 
             line: cell::locate_cell(&text, "clasps.pairs"),
             field: "clasps.pairs".into(),
             message: "this file is a cell of robots with a clasp graph: `handclasp run FILE` runs its pairs in the \
-                      testbed and `handclasp calibrate --cell FILE --readings CSV` calibrates it; this command takes \
-                      two-robot scenes (robots `a` and `b`) only, as yet"
+                      testbed, `plan FILE` designs them, `stress FILE` runs campaigns of them and `handclasp \
+                      calibrate --cell FILE --readings CSV` calibrates it; this command takes two-robot scenes \
+                      (robots `a` and `b`) only, as yet"
                 .into(),
         });
     }
