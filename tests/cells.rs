@@ -393,3 +393,102 @@ fn a_cell_plan_designs_every_pair_in_the_readings_format() {
     let back = handclasp(&["calibrate", "--cell", CELL, "--readings", csv.to_str().unwrap()]);
     assert!(back.status.code().is_some_and(|c| c <= 1), "{}", String::from_utf8_lossy(&back.stderr));
 }
+
+/// The coordination a cell's model gives between two robots of a synthetic cell (no physics,
+/// no wind-up): both robots sent through `chain_probe` / `chain_gripper` and `probe_from_gripper`
+/// to held-out points of the pair's box; the gap between their true TCPs (rms, m).
+fn coordination_rms(
+    cell: &handclasp::scene::cell::Cell,
+    k: usize,
+    chain_probe: &handclasp::kinematics::Chain,
+    chain_gripper: &handclasp::kinematics::Chain,
+    probe_from_gripper: &Isometry3<f64>,
+) -> f64 {
+    use handclasp::kinematics::{JointCorrections, reach};
+    let truth = true_bases(cell).unwrap();
+    let pair = &cell.pairs[k];
+    let true_chain = |r: usize, model: &handclasp::kinematics::RobotModel| {
+        let t = cell.robots[r].truth.as_ref().unwrap();
+        model.chain.corrected(&JointCorrections {
+            zero_offsets: t.zero_offsets_rad.clone(),
+            link_lengths_m: t.link_length_errors_m.clone(),
+            compliance_rad_per_nm: vec![0.0; model.chain.dof()],
+        })
+    };
+    let (p, g) = (&cell.robots[pair.probe], &cell.robots[pair.gripper]);
+    let (tp, tg) =
+        (true_chain(pair.probe, p.probe.as_ref().unwrap()), true_chain(pair.gripper, g.gripper.as_ref().unwrap()));
+    let true_pfg = truth[pair.probe].inverse() * truth[pair.gripper];
+    let (lo, hi) = pair.clasp_box.unwrap();
+    let mut sum = 0.0;
+    let mut n = 0;
+    for i in 0..5 {
+        for j in 0..5 {
+            let f = |a: f64, b: f64, t: f64| a + (b - a) * t;
+            let point =
+                nalgebra::Point3::new(f(lo.x, hi.x, i as f64 / 4.0), f(lo.y, hi.y, j as f64 / 4.0), f(lo.z, hi.z, 0.5));
+            let home_p = &p.truth.as_ref().unwrap().home;
+            let home_g = &g.truth.as_ref().unwrap().home;
+            let (Some(qp), Some(qg)) = (
+                reach(chain_probe, &point, home_p),
+                reach(chain_gripper, &probe_from_gripper.inverse().transform_point(&point), home_g),
+            ) else {
+                continue;
+            };
+            // encoders at q: the true links at q minus the true zero offsets, as `corrected` models
+            let a = tp.base_from_tip(&qp).translation.vector;
+            let b = true_pfg.transform_point(&nalgebra::Point3::from(tg.base_from_tip(&qg).translation.vector));
+            sum += (a - b.coords).norm_squared();
+            n += 1;
+        }
+    }
+    assert!(n >= 10, "pair {k}: {n} held-out points reached");
+    (sum / n as f64).sqrt()
+}
+
+#[test]
+fn identification_across_the_pairs_explains_noise_free_clasps_and_coordinates_every_pair() {
+    use handclasp::calib::ParamSet;
+    use handclasp::cell::identify_cell;
+    let cell = load_cell(Path::new(CELL)).unwrap();
+    let set = ParamSet { zero_offsets: true, link_lengths: true, compliance: false };
+    // noise-free with the stated kinematic errors: the identified model explains every clasp
+    let exact = SyntheticNoise { misalignment_m: 0.0, encoder_rad: 0.0, kinematic_errors: true };
+    let readings = synthetic(&cell, 3, &exact).unwrap();
+    let cal = calibrate_cell(&problem(&cell, &readings, None).unwrap(), &CellOptions::default()).unwrap();
+    let x0: Vec<Isometry3<f64>> = cal.bases.iter().map(|b| b.reference_from_base).collect();
+    let id = identify_cell(&cell, &readings, set, &x0).unwrap();
+    eprintln!(
+        "noise-free: base-only scale {:.3e} m, identified {:.3e} m, {} estimated, {} held, {} passes",
+        cal.pooled_scale_m,
+        id.scale_m,
+        id.estimated.len(),
+        id.held.len(),
+        id.passes
+    );
+    assert!(cal.pooled_scale_m > 1e-5, "the kinematic errors show without identification");
+    assert!(id.scale_m < 1e-9 && id.pair_rms_m.iter().all(|r| *r < 1e-8), "{:?}", id.pair_rms_m);
+    // every robot's first joint is held (its base absorbs it), the reference's too
+    for r in 0..3 {
+        let first = &cell.robots[r].joints[0];
+        assert!(id.held.iter().any(|p| p.robot == r && &p.joint == first), "robot {r}: {:?}", id.held);
+    }
+    // every pair coordinates through the identified chains and bases: noise-free, to 1 um
+    for (k, pair) in cell.pairs.iter().enumerate() {
+        let (p, g) = (pair.probe, pair.gripper);
+        let cp = id.chain(&cell, p, cell.robots[p].probe.as_ref().unwrap());
+        let cg = id.chain(&cell, g, cell.robots[g].gripper.as_ref().unwrap());
+        let pfg = id.bases[p].inverse() * id.bases[g];
+        let e = coordination_rms(&cell, k, &cp, &cg, &pfg);
+        let nominal = coordination_rms(
+            &cell,
+            k,
+            &cell.robots[p].probe.as_ref().unwrap().chain,
+            &cell.robots[g].gripper.as_ref().unwrap().chain,
+            &(cal.bases[p].reference_from_base.inverse() * cal.bases[g].reference_from_base),
+        );
+        eprintln!("pair {k}: coordination identified {:.4} mm, base-only {:.4} mm", e * 1e3, nominal * 1e3);
+        assert!(e < 1e-6, "pair {k}: {e} m");
+        assert!(nominal > 1e-5, "pair {k}: base-only {nominal} m");
+    }
+}

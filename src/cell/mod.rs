@@ -95,48 +95,225 @@ pub fn problem(
     readings: &[CellReading],
     prior: Option<&KinematicPrior>,
 ) -> Result<CellProblem, CellInputError> {
+    let (mut p, derivatives) = problem_through(cell, readings, &vec![0.0; parameter_count(cell)], prior.is_some())?;
+    p.prior = prior.map(|k| CellPrior { sigma: prior_sigma(cell, k), derivatives });
+    Ok(p)
+}
+
+/// How many kinematic parameters the cell's robots have (two per joint).
+pub fn parameter_count(cell: &Cell) -> usize {
+    cell.robots.iter().map(|r| 2 * r.joints.len()).sum()
+}
+
+/// The robot's chain for its role, corrected by `theta` (the global parameter vector).
+fn corrected_chain(
+    cell: &Cell,
+    r: usize,
+    model: &crate::kinematics::RobotModel,
+    theta: &[f64],
+) -> crate::kinematics::Chain {
+    let first = parameter_index(cell)[r];
+    let n = model.chain.dof();
+    if theta[first..first + 2 * n].iter().all(|v| *v == 0.0) {
+        return model.chain.clone();
+    }
+    model.chain.corrected(&JointCorrections {
+        zero_offsets: theta[first..first + n].to_vec(),
+        link_lengths_m: theta[first + n..first + 2 * n].to_vec(),
+        compliance_rad_per_nm: vec![0.0; n],
+    })
+}
+
+/// The problem's points through chains corrected by `theta`, and with `derivatives` their
+/// derivatives with respect to every parameter there.
+fn problem_through(
+    cell: &Cell,
+    readings: &[CellReading],
+    theta: &[f64],
+    with_derivatives: bool,
+) -> Result<(CellProblem, Vec<Vec<ClaspDerivatives>>), CellInputError> {
     let first = parameter_index(cell);
+    let chains: Vec<(Option<crate::kinematics::Chain>, Option<crate::kinematics::Chain>)> = cell
+        .robots
+        .iter()
+        .enumerate()
+        .map(|(r, robot)| {
+            (
+                robot.probe.as_ref().map(|m| corrected_chain(cell, r, m, theta)),
+                robot.gripper.as_ref().map(|m| corrected_chain(cell, r, m, theta)),
+            )
+        })
+        .collect();
     let mut derivatives: Vec<Vec<ClaspDerivatives>> = vec![vec![]; cell.pairs.len()];
     let mut edges: Vec<CellEdge> =
         cell.pairs.iter().map(|p| CellEdge { gripper: p.gripper, probe: p.probe, pairs: vec![] }).collect();
     for c in readings {
         let pair = &cell.pairs[c.pair];
         let (g, p) = (&cell.robots[pair.gripper], &cell.robots[pair.probe]);
-        let tcp = |model: Option<&crate::kinematics::RobotModel>, q: &[f64], robot: &str| {
+        let tcp = |chain: Option<&crate::kinematics::Chain>, q: &[f64], robot: &str| {
             let m =
-                model.ok_or_else(|| CellInputError::Missing(format!("robot `{robot}` has no model for its role")))?;
-            m.chain.check_q(q).map_err(|e| CellInputError::Reading {
+                chain.ok_or_else(|| CellInputError::Missing(format!("robot `{robot}` has no model for its role")))?;
+            m.check_q(q).map_err(|e| CellInputError::Reading {
                 clasp: c.id.clone(),
                 line: c.line,
                 robot: robot.to_string(),
                 message: e.to_string(),
             })?;
-            Ok::<_, CellInputError>(Point3::from(m.chain.base_from_tip(q).translation.vector))
+            Ok::<_, CellInputError>(Point3::from(m.base_from_tip(q).translation.vector))
         };
-        let p_in_probe = tcp(p.probe.as_ref(), &c.q_probe, &p.name)?;
-        let p_in_gripper = tcp(g.gripper.as_ref(), &c.q_gripper, &g.name)?;
+        let (probe_chain, gripper_chain) = (chains[pair.probe].0.as_ref(), chains[pair.gripper].1.as_ref());
+        let p_in_probe = tcp(probe_chain, &c.q_probe, &p.name)?;
+        let p_in_gripper = tcp(gripper_chain, &c.q_gripper, &g.name)?;
         edges[c.pair].pairs.push(ClaspPair::new(c.id.clone(), p_in_probe, p_in_gripper));
-        if prior.is_some() {
-            let of =
-                |model: Option<&crate::kinematics::RobotModel>, q: &[f64], r: usize| -> Vec<(usize, Vector3<f64>)> {
-                    let Some(m) = model else { return vec![] };
-                    let (_, d_offset, d_length) = m.chain.tip_parameter_derivatives(q);
-                    let n = d_offset.len();
-                    let offsets = d_offset.into_iter().enumerate().map(|(i, d)| (first[r] + i, d));
-                    offsets.chain(d_length.into_iter().enumerate().map(|(i, d)| (first[r] + n + i, d))).collect()
-                };
+        if with_derivatives {
+            let of = |chain: Option<&crate::kinematics::Chain>, q: &[f64], r: usize| -> Vec<(usize, Vector3<f64>)> {
+                let Some(m) = chain else { return vec![] };
+                let (_, d_offset, d_length) = m.tip_parameter_derivatives(q);
+                let n = d_offset.len();
+                let offsets = d_offset.into_iter().enumerate().map(|(i, d)| (first[r] + i, d));
+                offsets.chain(d_length.into_iter().enumerate().map(|(i, d)| (first[r] + n + i, d))).collect()
+            };
             derivatives[c.pair].push(ClaspDerivatives {
-                probe: of(p.probe.as_ref(), &c.q_probe, pair.probe),
-                gripper: of(g.gripper.as_ref(), &c.q_gripper, pair.gripper),
+                probe: of(probe_chain, &c.q_probe, pair.probe),
+                gripper: of(gripper_chain, &c.q_gripper, pair.gripper),
             });
         }
     }
-    let prior = prior.map(|k| CellPrior { sigma: prior_sigma(cell, k), derivatives });
-    Ok(CellProblem {
+    let problem = CellProblem {
         robots: cell.robots.iter().map(|r| r.name.clone()).collect(),
         reference: cell.reference,
         edges,
-        prior,
+        prior: None,
+    };
+    Ok((problem, derivatives))
+}
+
+/// A cell's kinematic identification across its pairs.
+#[derive(Debug, Clone)]
+pub struct CellIdentification {
+    /// Every robot's `reference_from_base` through the corrected chains.
+    pub bases: Vec<Isometry3<f64>>,
+    /// Every parameter's value (global index: robot r's zero offsets at its first index, then
+    /// its link lengths; zero where held or not chosen).
+    pub theta: Vec<f64>,
+    /// The estimated parameters: (robot, kind, joint, value, 1-sigma), in rad and m.
+    pub estimated: Vec<CellParam>,
+    /// The chosen parameters held at zero: (robot, kind, joint).
+    pub held: Vec<CellParam>,
+    /// The residual scale after the fit (m, per axis).
+    pub scale_m: f64,
+    /// RMS residual norm per pair after the fit (m).
+    pub pair_rms_m: Vec<f64>,
+    /// Covariance of the bases (6 per robot but the reference).
+    pub base_covariance: nalgebra::DMatrix<f64>,
+    /// Re-linearisations.
+    pub passes: usize,
+}
+
+/// One kinematic parameter of a cell's robot.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CellParam {
+    /// Robot index.
+    pub robot: usize,
+    /// `"joint-offset"` or `"link-length"`.
+    pub kind: crate::calib::ParamKind,
+    /// The joint's name.
+    pub joint: String,
+    /// Its value (rad, or m), 0 when held.
+    pub value: f64,
+    /// Its 1-sigma (0 when held).
+    pub sigma: f64,
+}
+
+impl CellIdentification {
+    /// The corrected chain of robot `r` in the role `model` is the chain of.
+    pub fn chain(&self, cell: &Cell, r: usize, model: &crate::kinematics::RobotModel) -> crate::kinematics::Chain {
+        corrected_chain(cell, r, model, &self.theta)
+    }
+}
+
+/// Identifies every robot's chosen parameters (`set`: joint offsets and/or link lengths) and
+/// every base at once from all pairs' readings, starting from the bases `x0` (the joint
+/// fit's): linearised steps ([`crate::calib::identify_step`]), each through the chains the
+/// previous one corrected, until the parameters move by less than 1e-12.
+pub fn identify_cell(
+    cell: &Cell,
+    readings: &[CellReading],
+    set: crate::calib::ParamSet,
+    x0: &[Isometry3<f64>],
+) -> Result<CellIdentification, crate::calib::CellError> {
+    let bad = |e: CellInputError| crate::calib::CellError::Singular(e.to_string());
+    let first = parameter_index(cell);
+    let mut candidates = vec![];
+    for (r, robot) in cell.robots.iter().enumerate() {
+        let n = robot.joints.len();
+        if set.zero_offsets {
+            candidates.extend((0..n).map(|i| first[r] + i));
+        }
+        if set.link_lengths {
+            candidates.extend((0..n).map(|i| first[r] + n + i));
+        }
+    }
+    let mut theta = vec![0.0; parameter_count(cell)];
+    let mut x = x0.to_vec();
+    let mut last = None;
+    let mut held_first: Vec<usize> = vec![];
+    let mut passes = 0;
+    let mut chosen: Option<Vec<usize>> = None;
+    for _ in 0..6 {
+        passes += 1;
+        let (problem, derivatives) = problem_through(cell, readings, &theta, true).map_err(bad)?;
+        // the parameters are chosen once, at the first linearisation; later passes keep them
+        let cands = chosen.clone().unwrap_or_else(|| candidates.clone());
+        let s = crate::calib::identify_step(
+            &problem,
+            &derivatives,
+            &cands,
+            &x,
+            crate::calib::Loss::Huber(crate::calib::HUBER_DEFAULT),
+            20,
+        )?;
+        if chosen.is_none() {
+            chosen = Some(s.estimated.iter().map(|(j, _)| *j).collect());
+            held_first = s.held.clone();
+        }
+        let moved = s.estimated.iter().map(|(_, v)| v.abs()).fold(0.0, f64::max);
+        for (j, v) in &s.estimated {
+            theta[*j] += v;
+        }
+        x = s.bases.clone();
+        last = Some(s);
+        if moved < 1e-12 {
+            break;
+        }
+    }
+    let Some(s) = last else { unreachable!("at least one pass") };
+    let describe = |j: usize, value: f64, sigma: f64| -> CellParam {
+        let r = (0..cell.robots.len()).rev().find(|&r| first[r] <= j).unwrap_or(0);
+        let n = cell.robots[r].joints.len();
+        let (kind, i) = if j - first[r] < n {
+            (crate::calib::ParamKind::ZeroOffset, j - first[r])
+        } else {
+            (crate::calib::ParamKind::LinkLength, j - first[r] - n)
+        };
+        CellParam { robot: r, kind, joint: cell.robots[r].joints[i].clone(), value, sigma }
+    };
+    let estimated = s
+        .estimated
+        .iter()
+        .enumerate()
+        .map(|(i, (j, _))| describe(*j, theta[*j], s.covariance[(i, i)].max(0.0).sqrt()))
+        .collect();
+    let held = held_first.into_iter().map(|j| describe(j, 0.0, 0.0)).collect();
+    Ok(CellIdentification {
+        bases: s.bases,
+        theta,
+        estimated,
+        held,
+        scale_m: s.scale_m,
+        pair_rms_m: s.edge_rms_m,
+        base_covariance: s.base_covariance,
+        passes,
     })
 }
 

@@ -33,11 +33,18 @@ pub struct CellRun {
     pub calibration: CellCalibration,
     /// The true `reference_from_base` of every robot.
     pub truth: Vec<Isometry3<f64>>,
+    /// The kinematic identification across the pairs, when `[calibration] identify` asks.
+    pub identification: Option<crate::cell::CellIdentification>,
+    /// Per pair, the coordination error of each model on the pair's held-out points: the
+    /// pair's own (`base-only`, and `identified` when it identifies), the joint solution's
+    /// bases through the nominal chains (`joint`), and the identification across the pairs
+    /// (`joint-identified`).
+    pub coordination: Vec<Vec<(String, super::CoordinationError)>>,
     /// Wall time of the whole cell (s).
     pub wall_s: f64,
 }
 
-/// The three solutions a robot's base has.
+/// The three solutions a robot's base has (and `identified` with an identification).
 pub const SOLUTIONS: [&str; 3] = ["joint", "direct", "chained"];
 
 impl CellRun {
@@ -50,11 +57,21 @@ impl CellRun {
                 let x = match solution {
                     "joint" => Some(c.bases[r].reference_from_base),
                     "direct" => c.direct[r],
+                    "identified" => self.identification.as_ref().map(|i| i.bases[r]),
                     _ => c.chained[r],
                 }?;
                 Some((r, TruthError::of(&x, &self.truth[r])))
             })
             .collect()
+    }
+
+    /// The solutions this run has: [`SOLUTIONS`], and `identified` with an identification.
+    pub fn solutions(&self) -> Vec<&'static str> {
+        let mut s = SOLUTIONS.to_vec();
+        if self.identification.is_some() {
+            s.push("identified");
+        }
+        s
     }
 
     /// Whether every robot's joint solution is within the cell's tolerance and every check passed.
@@ -129,7 +146,46 @@ pub fn run_cell<O: PairObserver>(
     let calib_error = |message: String| RunError::Calib { message, clasps: readings.len(), failures: vec![] };
     let problem = problem(&cell, &readings, prior.as_ref()).map_err(|e| calib_error(e.to_string()))?;
     let calibration = calibrate_cell(&problem, &CellOptions::default()).map_err(|e| calib_error(e.to_string()))?;
-    Ok(CellRun { cell, pairs, readings, calibration, truth, wall_s: start.elapsed().as_secs_f64() })
+    let bases: Vec<Isometry3<f64>> = calibration.bases.iter().map(|b| b.reference_from_base).collect();
+    let identification = if cell.identify.is_empty() {
+        None
+    } else {
+        Some(
+            crate::cell::identify_cell(&cell, &readings, cell.identify, &bases)
+                .map_err(|e| calib_error(format!("identification across the pairs: {e}")))?,
+        )
+    };
+    let coordination = pairs
+        .iter()
+        .enumerate()
+        .map(|(k, (_, run))| {
+            let pair = &cell.pairs[k];
+            let (p, g) = (pair.probe, pair.gripper);
+            let mut out: Vec<(String, super::CoordinationError)> =
+                run.coordination.iter().map(|(m, e)| ((*m).to_string(), *e)).collect();
+            let (pm, gm) = (cell.robots[p].probe.as_ref(), cell.robots[g].gripper.as_ref());
+            if let (Some(pm), Some(gm)) = (pm, gm) {
+                let x = bases[p].inverse() * bases[g];
+                out.push(("joint".into(), run.pair_truth.coordination(&pm.chain, &gm.chain, &x)));
+                if let Some(id) = &identification {
+                    let x = id.bases[p].inverse() * id.bases[g];
+                    let (cp, cg) = (id.chain(&cell, p, pm), id.chain(&cell, g, gm));
+                    out.push(("joint-identified".into(), run.pair_truth.coordination(&cp, &cg, &x)));
+                }
+            }
+            out
+        })
+        .collect();
+    Ok(CellRun {
+        cell,
+        pairs,
+        readings,
+        calibration,
+        truth,
+        identification,
+        coordination,
+        wall_s: start.elapsed().as_secs_f64(),
+    })
 }
 
 /// `result.json` of a cell run.
@@ -138,7 +194,7 @@ pub fn cell_run_json(r: &CellRun) -> Value {
     let pairs = pair_indices(&r.cell);
     let name = |i: usize| r.cell.robots[i].name.clone();
     let mut by_solution = serde_json::Map::new();
-    for s in SOLUTIONS {
+    for s in r.solutions() {
         let mut m = serde_json::Map::new();
         for (robot, e) in r.errors(s) {
             m.insert(name(robot), json!({"translation_mm": e.translation_mm, "rotation_deg": e.rotation_deg}));
@@ -152,7 +208,7 @@ pub fn cell_run_json(r: &CellRun) -> Value {
         .enumerate()
         .map(|(k, (_, run))| {
             let coordination: serde_json::Map<String, Value> =
-                run.coordination.iter().map(|(m, e)| ((*m).to_string(), json!(e.rms_mm))).collect();
+                r.coordination[k].iter().map(|(m, e)| (m.clone(), json!(e.rms_mm))).collect();
             json!({
                 "gripper": name(pairs[k].0),
                 "probe": name(pairs[k].1),
@@ -176,6 +232,7 @@ pub fn cell_run_json(r: &CellRun) -> Value {
         "suspect_candidates": report.suspect_candidates,
         "consistent": report.consistent,
         "pairs": per_pair,
+        "identification": r.identification.as_ref().map(|id| identification_json(&r.cell, id)),
         "passed": r.passed(),
         "wall_time_s": r.wall_s,
     })
@@ -223,15 +280,19 @@ pub fn cell_run_report(r: &CellRun) -> String {
             run.sim.failures.len(),
             run.error.translation_mm,
             run.error.rotation_deg,
-            run.coordination.iter().map(|(m, e)| format!("{m} rms {:.4} mm", e.rms_mm)).collect::<Vec<_>>().join(", "),
+            r.coordination[k].iter().map(|(m, e)| format!("{m} rms {:.4} mm", e.rms_mm)).collect::<Vec<_>>().join(", "),
             run.sim.sim_time_s,
             run.wall_s
         );
     }
     let _ = writeln!(s);
     s.push_str(&crate::report::cell_text(&r.calibration, &pairs));
+    if let Some(id) = &r.identification {
+        s.push('\n');
+        s.push_str(&identification_text(&r.cell, id));
+    }
     let _ = writeln!(s, "\nerrors against the truth (translation mm, rotation deg):");
-    for solution in SOLUTIONS {
+    for solution in r.solutions() {
         let e: Vec<String> = r
             .errors(solution)
             .iter()
@@ -257,5 +318,87 @@ pub fn cell_run_report(r: &CellRun) -> String {
         if r.calibration.consistent() { "" } else { "; a loop or an edge check failed" }
     );
     let _ = writeln!(s, "wall time {:.2} s for {} clasps", r.wall_s, r.readings.len());
+    s
+}
+
+/// The identification across the pairs as JSON: per robot its estimated and held parameters.
+pub fn identification_json(cell: &Cell, id: &crate::cell::CellIdentification) -> Value {
+    let mut robots = serde_json::Map::new();
+    for (r, robot) in cell.robots.iter().enumerate() {
+        let est: Vec<Value> = id
+            .estimated
+            .iter()
+            .filter(|p| p.robot == r)
+            .map(|p| {
+                let (v, s, unit) = param_value(p);
+                json!({"joint": p.joint, "kind": kind_name(p.kind), "value": v, "sigma": s, "unit": unit})
+            })
+            .collect();
+        let held: Vec<Value> = id
+            .held
+            .iter()
+            .filter(|p| p.robot == r)
+            .map(|p| json!({"joint": p.joint, "kind": kind_name(p.kind)}))
+            .collect();
+        robots.insert(robot.name.clone(), json!({"estimated": est, "held": held}));
+    }
+    json!({
+        "robots": robots,
+        "residual_scale_mm": id.scale_m * 1e3,
+        "pair_rms_mm": id.pair_rms_m.iter().map(|v| v * 1e3).collect::<Vec<_>>(),
+        "passes": id.passes,
+    })
+}
+
+fn kind_name(k: crate::calib::ParamKind) -> &'static str {
+    match k {
+        crate::calib::ParamKind::ZeroOffset => "joint-offset",
+        crate::calib::ParamKind::LinkLength => "link-length",
+        crate::calib::ParamKind::Compliance => "joint-compliance",
+    }
+}
+
+/// A parameter's value and 1-sigma in the units a report shows (deg, mm).
+fn param_value(p: &crate::cell::CellParam) -> (f64, f64, &'static str) {
+    match p.kind {
+        crate::calib::ParamKind::ZeroOffset => (p.value.to_degrees(), p.sigma.to_degrees(), "deg"),
+        _ => (p.value * 1e3, p.sigma * 1e3, "mm"),
+    }
+}
+
+/// The identification across the pairs as text: a table per robot.
+pub fn identification_text(cell: &Cell, id: &crate::cell::CellIdentification) -> String {
+    use std::fmt::Write as _;
+    let mut s = format!(
+        "identification across the pairs: {} parameters estimated, {} held; residual scale {:.4} mm (per axis), {} passes\n",
+        id.estimated.len(),
+        id.held.len(),
+        id.scale_m * 1e3,
+        id.passes
+    );
+    for (r, robot) in cell.robots.iter().enumerate() {
+        let est: Vec<String> = id
+            .estimated
+            .iter()
+            .filter(|p| p.robot == r)
+            .map(|p| {
+                let (v, sg, unit) = param_value(p);
+                format!("{} {} {v:+.4} +- {sg:.4} {unit}", p.joint, kind_name(p.kind))
+            })
+            .collect();
+        let held: Vec<String> =
+            id.held.iter().filter(|p| p.robot == r).map(|p| format!("{} {}", p.joint, kind_name(p.kind))).collect();
+        let _ = writeln!(s, "  {}:", robot.name);
+        for e in est {
+            let _ = writeln!(s, "    {e}");
+        }
+        if !held.is_empty() {
+            let _ = writeln!(
+                s,
+                "    held (the bases absorb them, or these clasps do not tell them apart): {}",
+                held.join(", ")
+            );
+        }
+    }
     s
 }

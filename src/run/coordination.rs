@@ -146,3 +146,59 @@ pub fn coordination_error(
         points: d.len(),
     }
 }
+
+/// One robot's truth, owned: what [`TrueRobot`] borrows, kept past the run.
+#[derive(Debug, Clone)]
+pub struct OwnedTrueRobot {
+    /// The true chain (true link lengths) in physical joint values.
+    pub chain: Chain,
+    /// Encoder reading minus physical joint value.
+    pub zero_offsets: Vec<f64>,
+    /// Home configuration (encoder values).
+    pub home: Vec<f64>,
+    /// The true masses.
+    pub gravity: crate::kinematics::GravityModel,
+    /// Gravity in its base.
+    pub gravity_in_base: Vector3<f64>,
+    /// Joint (gearbox) stiffness (N m/rad; 0: rigid).
+    pub joint_stiffness: f64,
+}
+
+/// A pair's truth for coordination errors after the run: both robots, the true
+/// `base_a_from_base_b` and the held-out poses (base A).
+#[derive(Debug, Clone)]
+pub struct PairTruth {
+    /// Robot A's truth.
+    pub a: OwnedTrueRobot,
+    /// Robot B's.
+    pub b: OwnedTrueRobot,
+    /// The true `base_a_from_base_b`.
+    pub base_a_from_base_b: Isometry3<f64>,
+    /// The held-out poses.
+    pub poses: Vec<Isometry3<f64>>,
+}
+
+impl PairTruth {
+    /// The coordination error of a model without wind-up compensation: chains and
+    /// `base_a_from_base_b`.
+    pub fn coordination(&self, a: &Chain, b: &Chain, base_a_from_base_b: &Isometry3<f64>) -> CoordinationError {
+        let hold_a = |q: &[f64]| self.a.gravity.holding_torques(q, &self.a.gravity_in_base);
+        let hold_b = |q: &[f64]| self.b.gravity.holding_torques(q, &self.b.gravity_in_base);
+        let ta = TrueRobot {
+            chain: &self.a.chain,
+            zero_offsets: &self.a.zero_offsets,
+            home: &self.a.home,
+            holding_torque: &hold_a,
+            joint_stiffness: self.a.joint_stiffness,
+        };
+        let tb = TrueRobot {
+            chain: &self.b.chain,
+            zero_offsets: &self.b.zero_offsets,
+            home: &self.b.home,
+            holding_torque: &hold_b,
+            joint_stiffness: self.b.joint_stiffness,
+        };
+        let model = CellModel { a, b, base_a_from_base_b, wind_a: None, wind_b: None };
+        coordination_error(model, ta, tb, &self.base_a_from_base_b, &self.poses)
+    }
+}

@@ -27,7 +27,9 @@ pub use cell::{
     CellRun, PairObserver, SOLUTIONS, cell_run_json, cell_run_report, cell_truth_csv, run_cell, run_cell_file,
     write_cell_outputs,
 };
-pub use coordination::{CellModel, CoordinationError, TrueRobot, WindUp, coordination_error, held_out_points};
+pub use coordination::{
+    CellModel, CoordinationError, OwnedTrueRobot, PairTruth, TrueRobot, WindUp, coordination_error, held_out_points,
+};
 pub use outputs::{run_json, run_report, truth_csv, write_outputs};
 
 /// Errors of one estimate against the truth.
@@ -72,6 +74,8 @@ pub struct RunResult {
     pub coordination: Vec<(&'static str, CoordinationError)>,
     /// Held-out points drawn.
     pub held_out_points: usize,
+    /// The pair's truth for coordination errors of other models (a cell's joint ones).
+    pub pair_truth: PairTruth,
     /// The design model's prediction for the clasps made ([`crate::plan::predict`]): what
     /// `handclasp plan` would have promised for them.
     pub predicted: Option<crate::plan::Prediction>,
@@ -303,6 +307,20 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
         .ok()
         .map(|c| TruthError::of(&c.base_a_from_base_b, &truth));
     let within_tolerance = error.translation_mm <= scene.tolerance_mm && error.rotation_deg <= scene.tolerance_deg;
+    let owned = |robot: &crate::sim::Robot, home: &[f64], g: &nalgebra::Vector3<f64>| OwnedTrueRobot {
+        chain: robot.truth.chain.clone(),
+        zero_offsets: robot.zero_offsets.clone(),
+        home: home.to_vec(),
+        gravity: robot.true_gravity().clone(),
+        gravity_in_base: *g,
+        joint_stiffness: k_joint,
+    };
+    let pair_truth = PairTruth {
+        a: owned(&cell.a, &scene.a.home, &g_a),
+        b: owned(&cell.b, &scene.b.home, &g_b),
+        base_a_from_base_b: truth,
+        poses: points.clone(),
+    };
     let made: Vec<(Vec<f64>, Vec<f64>)> = sim.records.iter().map(|r| (r.q_a.clone(), r.q_b.clone())).collect();
     let predicted = crate::plan::predict(&cell.a.nominal, &cell.b.nominal, scene, &made);
     Ok(RunResult {
@@ -330,6 +348,7 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
         error_by_model,
         coordination,
         held_out_points: points.len(),
+        pair_truth,
         predicted,
     })
 }

@@ -110,6 +110,9 @@ struct CellTable {
 /// The kinematic prior of a scene's `[calibration]` table (its other keys are the testbed's).
 #[derive(Debug, Clone, Deserialize)]
 struct CellPriorFile {
+    /// The kinematic parameters identified across the pairs (`joint-offsets`, `link-lengths`).
+    #[serde(default)]
+    identify: Option<Vec<String>>,
     #[serde(default)]
     joint_offset_sigma_deg: Option<f64>,
     #[serde(default)]
@@ -195,6 +198,8 @@ pub struct Cell {
     pub reference: usize,
     /// The pairs.
     pub pairs: Vec<CellPair>,
+    /// The parameters `[calibration] identify` names, identified across the pairs.
+    pub identify: crate::calib::ParamSet,
     /// The kinematic prior `[calibration]` states: 1-sigma of every joint's zero offset (rad)
     /// and of every joint origin's length (m), when either is given.
     pub prior: Option<(f64, f64)>,
@@ -469,7 +474,7 @@ pub fn load_cell_with(path: &Path, overrides: &[(String, String)]) -> Result<Cel
         });
     }
     let prior = match &file.calibration {
-        Some(CellPriorFile { joint_offset_sigma_deg: None, link_length_sigma_mm: None }) | None => None,
+        Some(CellPriorFile { joint_offset_sigma_deg: None, link_length_sigma_mm: None, .. }) | None => None,
         Some(c) => {
             let check = |k: &str, v: Option<f64>| -> Result<f64, SceneError> {
                 match v {
@@ -484,6 +489,16 @@ pub fn load_cell_with(path: &Path, overrides: &[(String, String)]) -> Result<Cel
             ))
         }
     };
+    let identify: crate::calib::ParamSet = match file.calibration.as_ref().and_then(|c| c.identify.as_ref()) {
+        None => Default::default(),
+        Some(words) => words.join(",").parse().map_err(|e: String| err("calibration.identify", e))?,
+    };
+    if identify.compliance {
+        return Err(err(
+            "calibration.identify",
+            "joint-compliance is not identified across a cell's pairs (joint-offsets and link-lengths are)".into(),
+        ));
+    }
     let name = file
         .name
         .clone()
@@ -498,6 +513,7 @@ pub fn load_cell_with(path: &Path, overrides: &[(String, String)]) -> Result<Cel
         robots,
         reference,
         pairs,
+        identify,
         prior,
     })
 }

@@ -431,6 +431,11 @@ impl Robot {
         self.gravity_model.holding_torques(q, gravity_in_base)
     }
 
+    /// The true robot's masses (its holding torques wind the gearboxes up).
+    pub fn true_gravity(&self) -> &GravityModel {
+        &self.true_gravity
+    }
+
     /// Gravity holding torques of the true robot at physical joint values `q` (N m): what its
     /// joints carry at rest, which winds their gearboxes up (the encoders' model).
     pub fn true_gravity_torques(&self, q: &[f64], gravity_in_base: &Vector3<f64>) -> Vec<f64> {

@@ -9,7 +9,10 @@ use std::fmt::Write as _;
 use serde::{Deserialize, Serialize};
 
 use super::{Campaign, SolverError, TrialResult, TrialSpec, percentile};
-use crate::run::{SOLUTIONS, run_cell};
+use crate::run::run_cell;
+
+/// Every solution a cell trial may hold, in the order the tables show them.
+const SOLUTIONS: [&str; 4] = ["joint", "direct", "chained", "identified"];
 use crate::scene::cell::load_cell_with;
 use crate::sim::NoObserver;
 
@@ -80,7 +83,7 @@ pub fn run_cell_trial(c: &Campaign, t: &TrialSpec, mut out: TrialResult) -> Tria
     };
     let name = |i: usize| r.cell.robots[i].name.clone();
     let mut bases: BTreeMap<String, BTreeMap<String, SolverError>> = BTreeMap::new();
-    for s in SOLUTIONS {
+    for s in r.solutions() {
         for (robot, e) in r.errors(s) {
             bases.entry(name(robot)).or_default().insert(s.to_string(), e);
         }
@@ -106,7 +109,7 @@ pub fn run_cell_trial(c: &Campaign, t: &TrialSpec, mut out: TrialResult) -> Tria
             pair: r.cell.pair_name(k),
             clasps: run.readings.clasps.len(),
             failed_clasps: run.sim.failures.iter().map(|f| format!("{}: {}", f.clasp, f.kind)).collect(),
-            coordination_mm: run.coordination.iter().map(|(m, e)| ((*m).to_string(), e.rms_mm)).collect(),
+            coordination_mm: r.coordination[k].iter().map(|(m, e)| (m.clone(), e.rms_mm)).collect(),
             flagged: c_.edges.iter().any(|e| e.edge == k && e.flagged),
         })
         .collect();

@@ -47,10 +47,12 @@ use nalgebra::{DMatrix, DVector, Isometry3, Matrix6, Vector3};
 
 mod checks;
 mod graph;
+mod identify;
 mod joint;
 
 use checks::{Swing, check_loop, edge_checks, edge_sums, overall_scale};
 use graph::{bfs, compose, cycle_basis, slot, step};
+pub use identify::{CellIdentifyStep, identify_step};
 use joint::joint_fit;
 
 use super::refine::{HUBER_DEFAULT, Loss};
