@@ -1,16 +1,17 @@
 #!/usr/bin/env bash
-# The cells issue's figures in the testbed: scenes/three_robots.toml at seeds 1..N (default 30)
-# in seven variants, each seed a whole `handclasp run` (three pairs of 12 clasps), then the
-# table docs/cells.md shows. About 5 s a run: 7 x 30 runs take about 20 minutes on 2 cores.
+# The cells issue's figures in the testbed: `handclasp stress scenes/three_robots.toml` in seven
+# variants of 30 trials (each trial a whole cell run: three pairs of 12 clasps, its own seed),
+# then the table docs/cells.md shows. About 5 s a trial on one core: 210 trials take about
+# 10 minutes on 2 cores.
 #
-#   bash docs/cells_campaign.sh [N]
+#   bash docs/cells_campaign.sh [N]      (N trials a variant, default 30)
 #
 # v1 kinematic errors off            v2 v1 + a 2 mm probe TCP error on kr6
 # v3 every error (the scene as shipped, its [calibration] prior)
-# v4 v3 + the TCP error              v5 v3 + identify joint-offsets, link-lengths per pair
+# v4 v3 + the TCP error              v5 v3 + identify joint-offsets, link-lengths
 # v6 misalignment and sensor noise only (kinematic errors off, joint_stiffness = 0: no wind-up)
 # v7 v6 + the TCP error
-# The TCP error is 2 mm along the probe TCP's x, y, z axis in turn (seed mod 3).
+# The TCP error is 2 mm along the probe TCP's x, y and z axis, a third of the trials each.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 N=${1:-30}
@@ -21,25 +22,30 @@ mkdir -p "$O"
 # a copy: a rebuild during the campaign does not change the binary half way
 cp "$CARGO_TARGET_DIR/release/handclasp" "$O/handclasp"
 H="$O/handclasp"
-for v in v1 v2 v3 v4 v5 v6 v7; do
-  for s in $(seq 1 "$N"); do
-    t=scenes/.campaign-$v-$s.toml
-    sed "s/^seed = 2025/seed = $s/" scenes/three_robots.toml > "$t"
-    case $v in
-      v1|v2) sed -i 's/^kinematic_errors = true/kinematic_errors = false/' "$t" ;;
-      v6|v7) sed -i 's/^kinematic_errors = true/kinematic_errors = false/; s/^joint_stiffness = 200000.0/joint_stiffness = 0.0/' "$t" ;;
-      v5) sed -i 's/^\[calibration\]/[calibration]\nidentify = ["joint-offsets", "link-lengths"]/' "$t" ;;
-    esac
-    case $v in
-      v2|v4|v7)
-        e=("[2.0, 0.0, 0.0]" "[0.0, 2.0, 0.0]" "[0.0, 0.0, 2.0]")
-        sed -i "s/probe_tcp_error_mm = \[0.0, 0.0, 0.0\]/probe_tcp_error_mm = ${e[$((s % 3))]}/" "$t" ;;
-    esac
-    set +e
-    "$H" run "$t" --out "$O/$v-$s" > "$O/$v-$s.txt" 2> "$O/$v-$s.err"
-    echo "$v seed $s: exit $?" >&2
-    set -e
-    rm -f "$t"
+C=scenes/three_robots.toml
+off=(--set sensors.kinematic_errors=false)
+quiet=(--set sensors.kinematic_errors=false --set sensors.joint_stiffness=0.0)
+ident=(--set 'calibration.identify=["joint-offsets", "link-lengths"]')
+campaign() { # name trials args...
+  local name=$1 n=$2
+  shift 2
+  "$H" stress "$C" --trials "$n" --jobs 2 --out "$O/$name" "$@" > "$O/$name.txt" 2> "$O/$name.err"
+  echo "$name: $(head -1 "$O/$name.txt")" >&2
+}
+faulty() { # name args...: the TCP error along x, y, z, a third of N each
+  local name=$1
+  shift
+  local axis=0
+  for e in "[2.0, 0.0, 0.0]" "[0.0, 2.0, 0.0]" "[0.0, 0.0, 2.0]"; do
+    campaign "$name-$axis" $((N / 3)) "$@" --set "robots.kr6.probe_tcp_error_mm=$e"
+    axis=$((axis + 1))
   done
-done
-python3 docs/cells_table.py "$O" "$N"
+}
+campaign v1 "$N" "${off[@]}"
+faulty v2 "${off[@]}"
+campaign v3 "$N"
+faulty v4
+campaign v5 "$N" "${ident[@]}"
+campaign v6 "$N" "${quiet[@]}"
+faulty v7 "${quiet[@]}"
+python3 docs/cells_table.py "$O"
