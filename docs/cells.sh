@@ -48,13 +48,15 @@ gripper. Its other tables are the default cell's.
 
 | command | what it does with a cell |
 |---|---|
-| `handclasp run CELL` | each pair clasps in the testbed, then every base is calibrated at once and judged against the truth |
+| `handclasp run CELL` | each pair clasps in the testbed, then every base is calibrated at once and judged against the truth (`--seed`, `--set`, `--rrd`, `--spawn` as for a scene) |
+| `handclasp plan CELL --out PLAN.csv` | every pair's clasps designed for its own base (the plan in the cell's readings format) |
+| `handclasp stress CELL --trials N --out DIR` | a campaign of cell runs, with per-base, per-loop and per-pair columns |
 | `handclasp calibrate --cell CELL --readings CSV` | every base from a real cell's readings (the truth keys ignored) |
 | `handclasp cell-readings CELL --out CSV` | a cell's readings without physics (inverse kinematics on the true chains) |
 
-**Not built for cells yet**: `plan`, `stress`, `validate` (they refuse a cell file, naming what
-reads it), `run --rrd/--bag/--seed/--set`, and identification of a robot's kinematics from
-all the pairs it takes part in (`[calibration] identify` identifies per pair).
+**Not built for cells yet**: `validate` (it refuses a cell file, naming what reads it),
+`run --bag`, `plan --after`, and a design of all pairs' clasps jointly over every base (each
+pair is designed for its own base transform).
 
 ## How the testbed runs a cell
 
@@ -86,6 +88,14 @@ then go to the calibration below as a real cell's would, through the nominal mod
    lets the rest agree (loops and edges) is named. Where several would, none is: a single loop
    cannot say which of its pairs is wrong unless that pair's residuals show it.
 
+8. **Identification across the pairs** (`[calibration] identify = ["joint-offsets",
+   "link-lengths"]`): every robot's joint zero offsets and link lengths with every base at once,
+   from all pairs' clasps (a robot in two pairs has one set of parameters, seen by both). The
+   parameters the clasps cannot tell from the bases (every robot's first joint, for one) are
+   held and listed; a Huber Gauss-Newton, re-linearised through the corrected chains until the
+   parameters stand still. Its bases are the `identified` solution; each pair's coordination
+   error through it is `joint-identified`.
+
 The kinematic prior (`[calibration] joint_offset_sigma_deg`, `link_length_sigma_mm`, or
 `calibrate --offset-sigma-deg --link-sigma-mm`) swings every robot's zero offsets and link
 lengths by one sigma through every pairwise and the joint solution (a robot in two pairs moves
@@ -103,6 +113,48 @@ reference, `translation_mm` and `rotation_deg`), `bases`, `loops`, `edges`, `sus
 `suspect_candidates`, `consistent`, and per pair its clasps, failed clasps, its own calibration's
 error and `coordination_error_mm` (per model); `readings.csv` is the cell readings format below,
 `truth.csv` each pair's truth per clasp with a `pair` column.
+
+With `--rrd` the run is recorded: every robot under `world/<name>` in its own colour, the pairs
+one after another on `sim_time` (the robots that stand by drawn still at their homes), and at
+the end the clasp graph (a pair's edge red when its check flags it), each loop labelled with
+its misclosure, chi-square and verdict, and the joint solution's bases:
+
+```
+$ handclasp run scenes/three_robots.toml --rrd out/cells/three_robots.rrd
+```
+
+![the three-robot cell's recording in the Rerun viewer](three_robots_recording.png)
+
+(The screenshot as docs/recordings.md takes one, headless, 14 s after the viewer opened.)
+
+## Identification across the pairs
+
+The same cell with `[calibration] identify` set (here by `--set`): each pair's own
+identification (`identified`, per pair) and the identification across the pairs
+(`joint-identified`), with every robot's parameters:
+
+MD
+show "$H" run scenes/three_robots.toml --set 'calibration.identify=["joint-offsets", "link-lengths"]' --out $O/identify
+cat <<'MD'
+
+## Plans and campaigns
+
+`plan` designs each pair's clasps for that pair's own base transform (its criterion, box and
+candidates; the other robots standing at their homes as obstacles), and writes them in the
+cell's readings format, the targets to teach:
+
+MD
+show "$H" plan scenes/three_robots.toml --candidates 400 --out $O/plan.csv
+cat <<'MD'
+
+`stress` runs campaigns of whole cell runs (`--trials`, `--sweep`, `--set`, `--jobs`,
+`--shard`, resumable like any campaign); `summary.md` has a table per base and solution, per
+loop and per pair, `summary.csv` a row per robot and solution, `error_cdf.png` every robot's
+error distribution per solution:
+
+MD
+show "$H" stress scenes/three_robots.toml --trials 4 --jobs 2 --out $O/stress
+cat <<'MD'
 
 ## A wrongly taught probe TCP
 
@@ -152,11 +204,12 @@ cat <<'MD'
 
 ## Figures
 
-**In the testbed**, `bash docs/cells_campaign.sh` (30 seeds of `handclasp run`, seven variants;
-the joint, direct and chained errors are the same runs' readings):
+**In the testbed**, `bash docs/cells_campaign.sh` (`handclasp stress`, 30 trials a variant,
+seven variants; the joint, direct and chained errors are the same trials' readings; a trial's
+seed is in its `trials.jsonl` and `handclasp run --seed` replays it):
 
 MD
-if [ -d out/cells_campaign ]; then python3 docs/cells_table.py out/cells_campaign 30; else echo "(run bash docs/cells_campaign.sh first)"; fi
+if [ -d out/cells_campaign ]; then python3 docs/cells_table.py out/cells_campaign; else echo "(run bash docs/cells_campaign.sh first)"; fi
 cat <<'MD'
 
 - With misalignment and sensor noise only (v6) the joint solution's rms error is 0.74 of the

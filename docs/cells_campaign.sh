@@ -10,7 +10,7 @@
 # v3 every error (the scene as shipped, its [calibration] prior)
 # v4 v3 + the TCP error              v5 v3 + identify joint-offsets, link-lengths
 # v6 misalignment and sensor noise only (kinematic errors off, joint_stiffness = 0: no wind-up)
-# v7 v6 + the TCP error
+# v7 v6 + the TCP error              v8 v4 + identify joint-offsets, link-lengths
 # The TCP error is 2 mm along the probe TCP's x, y and z axis, a third of the trials each.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -48,4 +48,5 @@ faulty v4
 campaign v5 "$N" "${ident[@]}"
 campaign v6 "$N" "${quiet[@]}"
 faulty v7 "${quiet[@]}"
+faulty v8 "${ident[@]}"
 python3 docs/cells_table.py "$O"

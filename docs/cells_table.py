@@ -5,7 +5,7 @@ import glob, json, math, os, sys
 out = sys.argv[1]
 names = {"v1": "kinematic errors off", "v2": "v1 + 2 mm TCP error", "v3": "every error, the prior",
          "v4": "v3 + 2 mm TCP error", "v5": "v3, identify across the pairs", "v6": "misalignment and noise only",
-         "v7": "v6 + 2 mm TCP error"}
+         "v7": "v6 + 2 mm TCP error", "v8": "v4, identify across the pairs"}
 FAULTY = "ur5e_c/kr6"  # the pair where kr6's probe is gripped
 print("| variant | trials | joint / direct | joint / chained | loop fails | faulty pair named | any check fails | "
       "coordination rms, worst pair: joint bases / identified |")

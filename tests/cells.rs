@@ -492,3 +492,27 @@ fn identification_across_the_pairs_explains_noise_free_clasps_and_coordinates_ev
         assert!(nominal > 1e-5, "pair {k}: base-only {nominal} m");
     }
 }
+
+#[test]
+fn identification_across_the_pairs_flags_no_clean_pair_and_brings_every_pair_to_the_clasp_noise() {
+    use handclasp::calib::ParamSet;
+    use handclasp::cell::identify_cell;
+    let cell = load_cell(Path::new(CELL)).unwrap();
+    let set = ParamSet { zero_offsets: true, link_lengths: true, compliance: false };
+    let noise = SyntheticNoise::default();
+    let (mut flagged, mut worst) = (0, 0.0f64);
+    for seed in 1..=10 {
+        let readings = synthetic(&cell, seed, &noise).unwrap();
+        let cal = calibrate_cell(&problem(&cell, &readings, None).unwrap(), &CellOptions::default()).unwrap();
+        let x0: Vec<Isometry3<f64>> = cal.bases.iter().map(|b| b.reference_from_base).collect();
+        let id = identify_cell(&cell, &readings, set, &x0).unwrap();
+        flagged += id.pair_checks.iter().filter(|c| c.flagged).count();
+        assert!(id.suspect_pair.is_none());
+        // 10 um of misalignment per axis and the encoders' noise: the scale comes down to them
+        worst = worst.max(id.scale_m);
+    }
+    eprintln!("10 seeds: {flagged} of 30 clean pairs flagged after identification, worst scale {:.4} mm", worst * 1e3);
+    assert_eq!(flagged, 0);
+    // the per-axis scale of the clasps' 10 um misalignment with the encoders' half count
+    assert!(worst < 15e-6, "{worst}");
+}

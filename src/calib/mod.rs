@@ -21,7 +21,7 @@ mod svd;
 mod uncertainty;
 
 pub use cell::{
-    CellCalibration, CellEdge, CellError, CellIdentifyStep, CellOptions, CellPrior, CellProblem, ClaspDerivatives,
+    CellCalibration, CellEdge, CellError, CellIdentifyStep, CellOptions, IdentifiedEdge, CellPrior, CellProblem, ClaspDerivatives,
     calibrate_cell, identify_step,
 };
 pub use error::{CalibError, Degeneracy};

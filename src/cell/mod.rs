@@ -204,6 +204,10 @@ pub struct CellIdentification {
     pub scale_m: f64,
     /// RMS residual norm per pair after the fit (m).
     pub pair_rms_m: Vec<f64>,
+    /// Each pair's residuals against the others' after the fit.
+    pub pair_checks: Vec<crate::calib::IdentifiedEdge>,
+    /// The pair whose residuals alone stand out (exactly one flagged), if any.
+    pub suspect_pair: Option<usize>,
     /// Covariance of the bases (6 per robot but the reference).
     pub base_covariance: nalgebra::DMatrix<f64>,
     /// Re-linearisations.
@@ -272,6 +276,7 @@ pub fn identify_cell(
             &x,
             crate::calib::Loss::Huber(crate::calib::HUBER_DEFAULT),
             20,
+            crate::calib::CellOptions::default().edge_alpha,
         )?;
         if chosen.is_none() {
             chosen = Some(s.estimated.iter().map(|(j, _)| *j).collect());
@@ -312,6 +317,11 @@ pub fn identify_cell(
         held,
         scale_m: s.scale_m,
         pair_rms_m: s.edge_rms_m,
+        suspect_pair: {
+            let flagged: Vec<usize> = (0..s.edges.len()).filter(|&k| s.edges[k].flagged).collect();
+            (flagged.len() == 1).then(|| flagged[0])
+        },
+        pair_checks: s.edges,
         base_covariance: s.base_covariance,
         passes,
     })

@@ -74,10 +74,25 @@ impl CellRun {
         s
     }
 
+    /// Whether every loop and edge check passed (the identification's pair checks too).
+    pub fn consistent(&self) -> bool {
+        self.calibration.consistent()
+            && self.identification.as_ref().is_none_or(|i| i.pair_checks.iter().all(|c| !c.flagged))
+    }
+
+    /// The pair named as the likely wrong one: by the joint fit's checks, else by the
+    /// identification's pair checks; and which named it.
+    pub fn suspect(&self) -> Option<(usize, &'static str)> {
+        self.calibration
+            .suspect_edge
+            .map(|k| (k, "joint fit"))
+            .or_else(|| self.identification.as_ref().and_then(|i| i.suspect_pair).map(|k| (k, "identification")))
+    }
+
     /// Whether every robot's joint solution is within the cell's tolerance and every check passed.
     pub fn passed(&self) -> bool {
         let tol = &self.pairs[0].0;
-        self.calibration.consistent()
+        self.consistent()
             && self
                 .errors("joint")
                 .iter()
@@ -228,11 +243,13 @@ pub fn cell_run_json(r: &CellRun) -> Value {
         "bases": report.bases,
         "loops": report.loops,
         "edges": report.edges,
-        "suspect_edge": report.suspect_edge,
+        "suspect_edge": r.suspect().map(|(k, _)| json!({"gripper": name(pairs[k].0), "probe": name(pairs[k].1)})),
+        "suspect_by": r.suspect().map(|(_, by)| by),
         "suspect_candidates": report.suspect_candidates,
-        "consistent": report.consistent,
+        "consistent": r.consistent(),
         "pairs": per_pair,
         "identification": r.identification.as_ref().map(|id| identification_json(&r.cell, id)),
+        "joint_fit_consistent": report.consistent,
         "passed": r.passed(),
         "wall_time_s": r.wall_s,
     })
@@ -315,7 +332,7 @@ pub fn cell_run_report(r: &CellRun) -> String {
             .join(", "),
         tol.tolerance_mm,
         tol.tolerance_deg,
-        if r.calibration.consistent() { "" } else { "; a loop or an edge check failed" }
+        if r.consistent() { "" } else { "; a loop or an edge check failed" }
     );
     let _ = writeln!(s, "wall time {:.2} s for {} clasps", r.wall_s, r.readings.len());
     s
@@ -342,8 +359,19 @@ pub fn identification_json(cell: &Cell, id: &crate::cell::CellIdentification) ->
             .collect();
         robots.insert(robot.name.clone(), json!({"estimated": est, "held": held}));
     }
+    let pairs: Vec<Value> = id
+        .pair_checks
+        .iter()
+        .enumerate()
+        .map(|(k, c)| {
+            json!({"pair": cell.pair_name(k), "clasps": c.clasps, "rms_mm": id.pair_rms_m[k] * 1e3, "f": c.f,
+                   "dof": c.dof, "dof_others": c.dof_others, "p": c.p, "flagged": c.flagged})
+        })
+        .collect();
     json!({
         "robots": robots,
+        "pairs": pairs,
+        "suspect_edge": id.suspect_pair.map(|k| cell.pair_name(k)),
         "residual_scale_mm": id.scale_m * 1e3,
         "pair_rms_mm": id.pair_rms_m.iter().map(|v| v * 1e3).collect::<Vec<_>>(),
         "passes": id.passes,
@@ -399,6 +427,34 @@ pub fn identification_text(cell: &Cell, id: &crate::cell::CellIdentification) ->
                 held.join(", ")
             );
         }
+    }
+    let _ = writeln!(s, "  pairs after the identification (each against the others, one scale for all):");
+    for (k, c) in id.pair_checks.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "    {:<16} {:>3} clasps  rms {:.4} mm  F {:>8.2} on {:.1} / {:.1} dof  p {:.3e}  {}",
+            cell.pair_name(k),
+            c.clasps,
+            id.pair_rms_m[k] * 1e3,
+            c.f,
+            c.dof,
+            c.dof_others,
+            c.p,
+            if c.flagged { "FLAGGED" } else { "ok" }
+        );
+    }
+    match id.suspect_pair {
+        Some(k) => {
+            let _ = writeln!(
+                s,
+                "  suspect: pair {} (its residuals alone stand out once the kinematics are identified)",
+                cell.pair_name(k)
+            );
+        }
+        None if id.pair_checks.iter().any(|c| c.flagged) => {
+            let _ = writeln!(s, "  suspect: cannot tell: more than one pair stands out");
+        }
+        None => {}
     }
     s
 }

@@ -110,7 +110,8 @@ pub fn run_cell_trial(c: &Campaign, t: &TrialSpec, mut out: TrialResult) -> Tria
             clasps: run.readings.clasps.len(),
             failed_clasps: run.sim.failures.iter().map(|f| format!("{}: {}", f.clasp, f.kind)).collect(),
             coordination_mm: r.coordination[k].iter().map(|(m, e)| (m.clone(), e.rms_mm)).collect(),
-            flagged: c_.edges.iter().any(|e| e.edge == k && e.flagged),
+            flagged: c_.edges.iter().any(|e| e.edge == k && e.flagged)
+                || r.identification.as_ref().is_some_and(|i| i.pair_checks[k].flagged),
         })
         .collect();
     out.clasps = r.pairs.iter().map(|(_, run)| run.sim.plans.len()).sum();
@@ -123,8 +124,8 @@ pub fn run_cell_trial(c: &Campaign, t: &TrialSpec, mut out: TrialResult) -> Tria
         reference: name(c_.reference),
         bases,
         loops,
-        suspect_edge: c_.suspect_edge.map(|k| r.cell.pair_name(k)),
-        consistent: c_.consistent(),
+        suspect_edge: r.suspect().map(|(k, _)| r.cell.pair_name(k)),
+        consistent: r.consistent(),
         pairs,
     });
     out

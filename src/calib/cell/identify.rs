@@ -43,8 +43,28 @@ pub struct CellIdentifyStep {
     pub scale_m: f64,
     /// RMS residual norm per edge after the fit (m).
     pub edge_rms_m: Vec<f64>,
+    /// Per edge, the check of its residuals against the other edges' after the fit.
+    pub edges: Vec<IdentifiedEdge>,
     /// Gauss–Newton iterations.
     pub iterations: usize,
+}
+
+/// One edge's residuals after the identification, against the other edges'.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IdentifiedEdge {
+    /// Clasps of the edge.
+    pub clasps: usize,
+    /// Its residual sum of squares over its share of the redundancy, over the others' (the F
+    /// statistic: one scale for every edge is the hypothesis).
+    pub f: f64,
+    /// Its share of the redundancy (`3 N_e` of `3 N - parameters`, in proportion).
+    pub dof: f64,
+    /// The others' share.
+    pub dof_others: f64,
+    /// The F test's p-value.
+    pub p: f64,
+    /// `p < alpha` and its residual scale more than [`super::EDGE_SCALE_RATIO`] times the others'.
+    pub flagged: bool,
 }
 
 /// The residual scale per axis from residual norms: the median norm of an isotropic 3D
@@ -61,7 +81,8 @@ fn robust_scale(norms: &[f64]) -> f64 {
 }
 
 /// One identification step from the bases `x0`, with the candidate parameters `candidates`
-/// (global indices into the derivatives) and the clasps' derivatives per edge and clasp.
+/// (global indices into the derivatives) and the clasps' derivatives per edge and clasp; an
+/// edge is flagged at the F test's p below `alpha`.
 pub fn identify_step(
     problem: &CellProblem,
     derivatives: &[Vec<ClaspDerivatives>],
@@ -69,6 +90,7 @@ pub fn identify_step(
     x0: &[Isometry3<f64>],
     loss: Loss,
     max_iterations: usize,
+    alpha: f64,
 ) -> Result<CellIdentifyStep, CellError> {
     let n = problem.robots.len();
     let reference = problem.reference;
@@ -237,6 +259,24 @@ pub fn identify_step(
         sums[*ei].0 += res.norm_squared();
         sums[*ei].1 += 1;
     }
+    let (total_ss, total_n): (f64, usize) = sums.iter().fold((0.0, 0), |a, s| (a.0 + s.0, a.1 + s.1));
+    let redundancy = (3 * total_n) as f64 - dim as f64;
+    let checks = sums
+        .iter()
+        .map(|&(ss, k)| {
+            let dof = redundancy * (3 * k) as f64 / (3 * total_n).max(1) as f64;
+            let dof_others = redundancy - dof;
+            let others = total_ss - ss;
+            let f = if others > 0.0 && dof > 0.0 && dof_others > 0.0 {
+                (ss / dof) / (others / dof_others)
+            } else {
+                f64::NAN
+            };
+            let p = if f.is_finite() { crate::calib::f_distribution_tail(f, dof, dof_others) } else { 1.0 };
+            let flagged = p < alpha && f.sqrt() > super::EDGE_SCALE_RATIO;
+            IdentifiedEdge { clasps: k, f, dof, dof_others, p, flagged }
+        })
+        .collect();
     Ok(CellIdentifyStep {
         bases: x,
         estimated: estimated_params.iter().enumerate().map(|(i, &j)| (j, theta[i])).collect(),
@@ -245,6 +285,7 @@ pub fn identify_step(
         base_covariance: cov.view((0, 0), (nb, nb)).into_owned(),
         scale_m: scale,
         edge_rms_m: sums.iter().map(|(s, k)| (s / (*k).max(1) as f64).sqrt()).collect(),
+        edges: checks,
         iterations,
     })
 }

@@ -52,7 +52,7 @@ mod joint;
 
 use checks::{Swing, check_loop, edge_checks, edge_sums, overall_scale};
 use graph::{bfs, compose, cycle_basis, slot, step};
-pub use identify::{CellIdentifyStep, identify_step};
+pub use identify::{CellIdentifyStep, IdentifiedEdge, identify_step};
 use joint::joint_fit;
 
 use super::refine::{HUBER_DEFAULT, Loss};
