@@ -353,6 +353,15 @@ impl Comparison {
                 message: "no trials (is it a campaign folder?)".into(),
             });
         }
+        if trials.iter().any(|t| t.cell.is_some()) {
+            return Err(OutputError::Content {
+                path,
+                line: None,
+                message: "a cell campaign: `stress compare` takes two-robot campaigns (a cell's summary.md has its \
+                          per-base, loop and pair tables)"
+                    .into(),
+            });
+        }
         let errors_mm: Vec<f64> =
             trials.iter().filter_map(|t| t.solvers.get(&Method::Refined).map(|e| e.translation_mm)).collect();
         let with: Vec<&TrialResult> = trials.iter().filter(|t| t.solvers.contains_key(&Method::Refined)).collect();
