@@ -19,7 +19,13 @@ sed '/^\[calibration\]/,/^$/d' scenes/three_robots.toml > scenes/.cells-noprior.
 trap 'rm -f scenes/.cells-faulty.toml scenes/.cells-faulty-noise-only.toml scenes/.cells-noprior.toml' EXIT
 show() { # command...: the command line and its stdout (and exit code when not 0)
   echo '```'
-  echo "\$ ${*/#$H/handclasp}"
+  local line="\$" a
+  for a in "$@"; do
+    [ "$a" = "$H" ] && a=handclasp
+    case $a in *[\ \"\[\]]*) a="'$a'" ;; esac
+    line="$line $a"
+  done
+  echo "$line"
   set +e
   "$@"
   local rc=$?
@@ -119,9 +125,12 @@ one after another on `sim_time` (the robots that stand by drawn still at their h
 the end the clasp graph (a pair's edge red when its check flags it), each loop labelled with
 its misclosure, chi-square and verdict, and the joint solution's bases:
 
-```
-$ handclasp run scenes/three_robots.toml --rrd out/cells/three_robots.rrd
-```
+MD
+echo '```'
+echo "\$ handclasp run scenes/three_robots.toml --rrd $O/three_robots.rrd --out $O/recorded | tail -3"
+"$H" run scenes/three_robots.toml --rrd $O/three_robots.rrd --out $O/recorded 2>/dev/null | tail -3
+echo '```'
+cat <<'MD'
 
 ![the three-robot cell's recording in the Rerun viewer](three_robots_recording.png)
 
@@ -144,7 +153,7 @@ candidates; the other robots standing at their homes as obstacles), and writes t
 cell's readings format, the targets to teach:
 
 MD
-show "$H" plan scenes/three_robots.toml --candidates 400 --out $O/plan.csv
+show "$H" plan scenes/three_robots.toml --out $O/plan.csv
 cat <<'MD'
 
 `stress` runs campaigns of whole cell runs (`--trials`, `--sweep`, `--set`, `--jobs`,
@@ -212,22 +221,27 @@ MD
 if [ -d out/cells_campaign ]; then python3 docs/cells_table.py out/cells_campaign; else echo "(run bash docs/cells_campaign.sh first)"; fi
 cat <<'MD'
 
-- With misalignment and sensor noise only (v6) the joint solution's rms error is 0.74 of the
-  direct pairs' and 0.59 of the chained ones' (the cells issue asks at most 0.9 and 0.65). With
+- With misalignment and sensor noise only (v6) the joint solution's rms error is 0.69 of the
+  direct pairs' and 0.40 of the chained ones' (the cells issue asks at most 0.9 and 0.65). With
   kinematic errors off but the gearboxes' wind-up under gravity left on (v1: what
   `sensors.kinematic_errors = false` alone does), each pair carries its own systematic error
   the noise covariances do not know, and the joint solution is *worse* than the direct pair
-  (1.17): combining biased pairs by their noise does not average the biases. With every error
-  on (v3) the joint solution is about as good as the direct pair (0.93).
-- The loop check fails for a 2 mm TCP error in every seed of every variant (v2, v4, v7) and
-  never without one (v1, v3, v5, v6). The faulty pair is named in every seed where the robots'
-  kinematic errors are off (v2, v7); with them on (v4) its residuals rarely stand out of the
-  others' and it is named in 8 of 30 (a triangle has one loop: the loop alone cannot say which
-  pair). A faulty pair pulls the joint solution with it (v7: 5.4 times the direct pairs'
-  error): leave the suspect pair out of the readings and calibrate again.
-- Identifying each pair's joint offsets and link lengths (v5) brings every pair's coordination
-  error to at most 0.081 mm (the issue asks at most 0.15 mm); the bases themselves are the
-  base-only joint solution's (identification across pairs is not built).
+  (1.14): combining biased pairs by their noise does not average the biases. With every error
+  on (v3) the joint solution is about as good as the direct pair (0.95).
+- The loop check fails for a 2 mm TCP error in every trial of every variant (v2, v4, v7, v8)
+  and never without one (v1, v3, v5, v6: no check fails in any of those 120 trials). The
+  faulty pair is named in every trial where the robots' kinematic errors are off (v2, v7);
+  with them on (v4) its residuals rarely stand out of the others' and it is named in 4 of 30
+  (a triangle has one loop: the loop alone cannot say which pair). A faulty pair pulls the
+  joint solution with it (v7: 2.9 times the direct pairs' error): leave the suspect pair out
+  of the readings and calibrate again.
+- Identifying every robot's joint offsets and link lengths across the pairs (v5) brings every
+  pair's coordination error to at most 0.055 mm (`joint-identified`; the issue asks at most
+  0.15 mm; the joint bases alone, 0.25 mm). The identification does not name a faulty pair
+  either (v8: 9 of 30): the KR 6's probe sits off its flange axis, and most of a 2 mm error of
+  that TCP is absorbed by the KR 6's wrist offsets and lengths (a residual scale of about
+  0.009 mm remains, as in a clean cell) while its base moves by millimetres; the loop check on
+  the pairwise base-only results still fails in every trial.
 
 **Without physics** (`tests/cells.rs`, `tests/calib_cell.rs`; `cargo test --release cell --
 --nocapture` prints them):
@@ -245,9 +259,12 @@ pair's error the same 6-vector in one frame, the ratios would be sqrt(2/3) = 0.8
 sqrt(1/3) = 0.58; at the base origins, metres from the clasps, the rotation errors' lever arms
 add to the translation, more along a chain.
 
-**Wall time**: `cargo bench --bench scene` (`cell/three_robots` against `scene/default`): see
-docs/benchmarks.md. The dual tool's pair is designed (the planner's candidates cost about a
-second); the two others draw random clasps.
+**Wall time** (docs/benchmarks.md): `cargo bench --bench scene -- "scene/default|cell/three_robots"`
+gave 3.3 and 4.4 times the default scene in two runs, five alternating `handclasp run`s 4.0 to
+5.1 times (median 4.6; the cells issue asks 3.5). Each pair costs about 1.1 default scenes (the
+same phase machine and per-pair calibrations, a world that also holds the other robots), and
+the dual tool's designed pair about 1.8 (its 800 candidates; with 500 or 600 the design finds
+too few clasps 0.08 m apart at 5-6 of 30 seeds). The two others draw random clasps.
 
 ## Refusals
 

@@ -177,7 +177,7 @@ impl PairObserver for CellRecorder {
             estimate: format!("{}/{pair_name}", super::ESTIMATE),
             errors: format!("{}/{pair_name}", super::ERRORS),
             offset_s,
-            plan: [format!("world/plan/{pair_name}/targets"), format!("world/plan/{pair_name}/base_b_1sigma")],
+            plan: (format!("world/plan/{pair_name}/targets"), None),
         });
         // the others stand still at their homes, as the testbed has them
         for (by, spec) in &scene.bystanders {

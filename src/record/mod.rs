@@ -55,8 +55,9 @@ pub struct Layout {
     pub errors: String,
     /// Added to the pair's simulated time on the `sim_time` timeline (s).
     pub offset_s: f64,
-    /// The planned probe centres and B's predicted base uncertainty.
-    pub plan: [String; 2],
+    /// The planned probe centres, and B's predicted base uncertainty (none in a cell, where
+    /// every pair's would crowd the view).
+    pub plan: (String, Option<String>),
 }
 
 impl Default for Layout {
@@ -69,7 +70,7 @@ impl Default for Layout {
             estimate: ESTIMATE.into(),
             errors: ERRORS.into(),
             offset_s: 0.0,
-            plan: [PLAN_TARGETS.into(), PLAN_ELLIPSOID.into()],
+            plan: (PLAN_TARGETS.into(), Some(PLAN_ELLIPSOID.into())),
         }
     }
 }
@@ -600,10 +601,10 @@ impl Recorder {
         let points: Vec<[f32; 3]> = plans.iter().map(|p| v3(&(world_from_a * p.target_in_a).coords)).collect();
         let labels: Vec<String> = plans.iter().map(|p| p.id.clone()).collect();
         let centre = world_from_a * Point3::from(nominal.translation.vector);
-        let [targets, ellipsoid] = self.layout.plan.clone();
+        let (targets, ellipsoid) = self.layout.plan.clone();
         self.try_log(|rec| {
             rec.log_static(targets.as_str(), &rerun::Points3D::new(points).with_radii([0.006]).with_labels(labels))?;
-            if let Some(p) = prediction {
+            if let (Some(p), Some(ellipsoid)) = (prediction, ellipsoid) {
                 let c = p.noise + p.clasp_offset + p.model_error;
                 let t = world_from_a.rotation.to_rotation_matrix().into_inner()
                     * c.fixed_view::<3, 3>(3, 3).into_owned()
