@@ -21,8 +21,8 @@ mod svd;
 mod uncertainty;
 
 pub use cell::{
-    CellCalibration, CellEdge, CellError, CellIdentifyStep, CellOptions, IdentifiedEdge, CellPrior, CellProblem, ClaspDerivatives,
-    calibrate_cell, identify_step,
+    CellCalibration, CellEdge, CellError, CellIdentifyStep, CellOptions, CellPrior, CellProblem, ClaspDerivatives,
+    IdentifiedEdge, calibrate_cell, identify_step,
 };
 pub use error::{CalibError, Degeneracy};
 pub use forms::TransformError;

@@ -230,10 +230,10 @@ pub fn identify_step(
             return Err(CellError::Singular(format!("{dim} parameters of the identification")));
         };
         let d = ch.solve(&(-&g));
-        for k in 0..n {
+        for (k, xk) in x.iter_mut().enumerate() {
             if let Some(s) = slot(reference, k) {
                 let dk = Vector6::from_iterator(d.rows(6 * s, 6).iter().copied());
-                x[k] = perturbed(&x[k], &dk);
+                *xk = perturbed(xk, &dk);
             }
         }
         for i in 0..np {
