@@ -31,9 +31,15 @@ fn bench(c: &mut Criterion) {
     g.finish();
     let mut g = c.benchmark_group("cell");
     g.sample_size(10);
-    g.bench_function("three_robots", |b| {
-        b.iter(|| run_cell_file(Path::new("scenes/three_robots.toml"), None, &mut NoObserver).expect("cell run"))
-    });
+    // the pairs in turn, and at once on every core (`handclasp run`'s default)
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    for (name, jobs) in [("three_robots", 1), ("three_robots_parallel", cores)] {
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                run_cell_file(Path::new("scenes/three_robots.toml"), None, &mut NoObserver, jobs).expect("cell run")
+            })
+        });
+    }
     g.finish();
     let scene = load_scene(Path::new("scenes/real_arms.toml"), &[]).expect("scene");
     let (a, b) = (scene.a.model().unwrap(), scene.b.model().unwrap());

@@ -302,9 +302,12 @@ fn a_cell_run_replays_its_seed_and_records_every_robot() {
         assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
         std::fs::read_to_string(dir.join("readings.csv")).unwrap()
     };
+    // a recording hears the pairs in turn; without one they run at once: the same readings
     let first = run(&d1, &["--seed", "7", "--rrd", rrd.to_str().unwrap()]);
     let again = run(&d2, &["--seed", "7", "--set", "tolerance.translation_mm=3.0"]);
-    let other = run(&d3, &["--seed", "8"]);
+    let other = run(&d2, &["--seed", "8"]);
+    let parallel = run(&d3, &["--seed", "7", "--jobs", "3"]);
+    assert_eq!(first, parallel, "the pairs at once give the same readings as in turn");
     std::fs::remove_file(&cell).unwrap();
     assert_eq!(first, again, "the same seed gives the same readings (a recording and a tolerance change nothing)");
     assert_ne!(first, other, "another seed, other readings");
@@ -315,6 +318,8 @@ fn a_cell_run_replays_its_seed_and_records_every_robot() {
     for n in names {
         assert!(bytes.windows(n.len()).any(|w| w == n.as_bytes()), "the recording names {n}");
     }
+    let out = handclasp(&["run", "scenes/default.toml", "--jobs", "2", "--out", d3.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2), "--jobs is a cell's");
     // a key the cell does not have is bad input naming it
     let out = handclasp(&["run", CELL, "--set", "physics.no_such_key=1", "--out", d3.to_str().unwrap()]);
     let stderr = String::from_utf8_lossy(&out.stderr);

@@ -43,6 +43,9 @@ pub struct RunArgs {
     /// Stream the recording to a Rerun viewer started now (for a person watching live).
     #[arg(long, conflicts_with = "rrd")]
     pub spawn: bool,
+    /// A cell's pairs at once on this many threads (default: all cores; 1 with a recording).
+    #[arg(long)]
+    pub jobs: Option<usize>,
     /// Write both robots' joint states for the whole run as a ROS 2 bag (MCAP):
     /// sensor_msgs/msg/JointState on /robot_a/joint_states and /robot_b/joint_states at 250 Hz,
     /// the encoders' readings with B's fingers (`handclasp readings` finds the clasps in it).
@@ -72,6 +75,9 @@ impl Observer for Progress {
 pub(crate) fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     if std::fs::read_to_string(&args.scene).is_ok_and(|t| crate::scene::cell::is_cell(&t)) {
         return run_cell(args);
+    }
+    if args.jobs.is_some() {
+        anyhow::bail!("--jobs runs a cell's pairs at once: {} is a two-robot scene", args.scene.display());
     }
     let mut overrides = Vec::new();
     if let Some(seed) = args.seed {
@@ -199,7 +205,13 @@ fn run_cell(args: &RunArgs) -> anyhow::Result<ExitCode> {
             crate::record::discard(sink);
         }
     };
-    let r = match crate::run::run_cell(cell, &args.package_path, args.method, &mut observers) {
+    // the pairs run at once unless a recording must hear them in turn
+    let jobs = match (&observers.recorder, args.jobs) {
+        (Some(_), _) => 1,
+        (None, Some(j)) => j.max(1),
+        (None, None) => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    let r = match crate::run::run_cell(cell, &args.package_path, args.method, &mut observers, jobs) {
         Ok(r) => r,
         Err(e) => {
             discard(observers);
@@ -253,6 +265,9 @@ impl Observer for CellObservers {
 }
 
 impl crate::run::PairObserver for CellObservers {
+    fn parallel(&mut self, cell: &crate::scene::cell::Cell, threads: usize) {
+        eprintln!("{} pairs on {threads} threads", cell.pairs.len());
+    }
     fn pair(&mut self, cell: &crate::scene::cell::Cell, k: usize, scene: &crate::scene::Scene) {
         eprintln!("{}pair {}", if self.progress.terminal { "\r" } else { "" }, cell.pair_name(k));
         if let Some(r) = self.recorder.as_mut() {

@@ -104,26 +104,32 @@ impl CellRun {
 pub trait PairObserver: Observer {
     /// Pair `k` of `cell` begins, in the testbed `scene`.
     fn pair(&mut self, _cell: &Cell, _k: usize, _scene: &crate::scene::Scene) {}
+    /// The pairs run at once on `threads` threads: this observer hears no pair, step or event.
+    fn parallel(&mut self, _cell: &Cell, _threads: usize) {}
 }
 
 impl PairObserver for crate::sim::NoObserver {}
 
-/// Runs every pair of the cell file at `path` and calibrates the cell.
+/// Runs every pair of the cell file at `path` (on `jobs` threads) and calibrates the cell.
 pub fn run_cell_file<O: PairObserver>(
     path: &Path,
     method: Option<Method>,
     observer: &mut O,
+    jobs: usize,
 ) -> Result<CellRun, RunError> {
-    run_cell(load_cell(path)?, &[], method, observer)
+    run_cell(load_cell(path)?, &[], method, observer, jobs)
 }
 
 /// Runs every pair of `cell` (`package_paths` searched first for `package://` meshes) and
-/// calibrates the cell.
+/// calibrates the cell. With `jobs` above 1 the pairs run at once on that many threads (the
+/// same readings and results: each pair's world and seed are its own), and `observer` hears
+/// only [`PairObserver::parallel`].
 pub fn run_cell<O: PairObserver>(
     cell: Cell,
     package_paths: &[std::path::PathBuf],
     method: Option<Method>,
     observer: &mut O,
+    jobs: usize,
 ) -> Result<CellRun, RunError> {
     let start = Instant::now();
     let path = &cell.path;
@@ -133,16 +139,57 @@ pub fn run_cell<O: PairObserver>(
         field: "robots".into(),
         message: format!("the testbed needs every robot's truth: {e}"),
     })?;
-    let mut pairs = vec![];
-    let mut readings = vec![];
+    let mut scenes = vec![];
     for k in 0..cell.pairs.len() {
         let mut scene = pair_scene(&cell, k)?;
         crate::geometry::packages::prepend(&mut scene.packages, package_paths).map_err(|message| {
             crate::scene::SceneError { path: path.clone(), line: 1, field: "package_paths".into(), message }
         })?;
-        observer.pair(&cell, k, &scene);
-        let r = run_scene(&scene, method.unwrap_or(scene.method), observer)
-            .map_err(|e| RunError::Pair { pair: cell.pair_name(k), error: Box::new(e) })?;
+        scenes.push(scene);
+    }
+    let pair_error = |k: usize, e: RunError| RunError::Pair { pair: cell.pair_name(k), error: Box::new(e) };
+    let runs: Vec<RunResult> = if jobs <= 1 || scenes.len() == 1 {
+        let mut runs = vec![];
+        for (k, scene) in scenes.iter().enumerate() {
+            observer.pair(&cell, k, scene);
+            runs.push(run_scene(scene, method.unwrap_or(scene.method), observer).map_err(|e| pair_error(k, e))?);
+        }
+        runs
+    } else {
+        // Each pair's world is its own and its seed fixed: the pairs may run at once, with the
+        // same results in any order. The observer hears only that they start.
+        observer.parallel(&cell, jobs.min(scenes.len()));
+        let next = std::sync::atomic::AtomicUsize::new(0);
+        let results: std::sync::Mutex<Vec<Option<Result<RunResult, RunError>>>> =
+            std::sync::Mutex::new((0..scenes.len()).map(|_| None).collect());
+        // the longest first: a designed pair plans from its candidates before it clasps
+        let mut order: Vec<usize> = (0..scenes.len()).collect();
+        order.sort_by_key(|&k| matches!(scenes[k].design.choice, crate::scene::ClaspChoice::Random));
+        std::thread::scope(|s| {
+            for _ in 0..jobs.min(scenes.len()) {
+                s.spawn(|| {
+                    loop {
+                        let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        let Some(&k) = order.get(i) else { break };
+                        let scene = &scenes[k];
+                        let r = run_scene(scene, method.unwrap_or(scene.method), &mut crate::sim::NoObserver);
+                        results.lock().unwrap_or_else(|p| p.into_inner())[k] = Some(r);
+                    }
+                });
+            }
+        });
+        let mut runs = vec![];
+        for (k, r) in results.into_inner().unwrap_or_else(|p| p.into_inner()).into_iter().enumerate() {
+            match r {
+                Some(r) => runs.push(r.map_err(|e| pair_error(k, e))?),
+                None => unreachable!("every pair ran"),
+            }
+        }
+        runs
+    };
+    let mut pairs = vec![];
+    let mut readings = vec![];
+    for (k, (scene, r)) in scenes.into_iter().zip(runs).enumerate() {
         let name = cell.pair_name(k).replace('/', "-");
         readings.extend(r.readings.clasps.iter().map(|c| CellReading {
             id: format!("{name}-{}", c.id),

@@ -74,7 +74,8 @@ pub fn run_cell_trial(c: &Campaign, t: &TrialSpec, mut out: TrialResult) -> Tria
             return out;
         }
     };
-    let r = match run_cell(cell, &[], None, &mut NoObserver) {
+    // one thread: the campaign runs its trials at once
+    let r = match run_cell(cell, &[], None, &mut NoObserver, 1) {
         Ok(r) => r,
         Err(e) => {
             out.error = Some(e.to_string());
