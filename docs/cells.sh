@@ -54,7 +54,7 @@ gripper. Its other tables are the default cell's.
 
 | command | what it does with a cell |
 |---|---|
-| `handclasp run CELL` | each pair clasps in the testbed, then every base is calibrated at once and judged against the truth (`--seed`, `--set`, `--rrd`, `--spawn` as for a scene) |
+| `handclasp run CELL` | each pair clasps in the testbed (the pairs at once on every core, `--jobs`), then every base is calibrated at once and judged against the truth (`--seed`, `--set`, `--rrd`, `--spawn` as for a scene) |
 | `handclasp plan CELL --out PLAN.csv` | every pair's clasps designed for its own base (the plan in the cell's readings format) |
 | `handclasp stress CELL --trials N --out DIR` | a campaign of cell runs, with per-base, per-loop and per-pair columns |
 | `handclasp calibrate --cell CELL --readings CSV` | every base from a real cell's readings (the truth keys ignored) |
@@ -259,12 +259,17 @@ pair's error the same 6-vector in one frame, the ratios would be sqrt(2/3) = 0.8
 sqrt(1/3) = 0.58; at the base origins, metres from the clasps, the rotation errors' lever arms
 add to the translation, more along a chain.
 
-**Wall time** (docs/benchmarks.md): `cargo bench --bench scene -- "scene/default|cell/three_robots"`
-gave 3.3 and 4.4 times the default scene in two runs, five alternating `handclasp run`s 4.0 to
-5.1 times (median 4.6; the cells issue asks 3.5). Each pair costs about 1.1 default scenes (the
-same phase machine and per-pair calibrations, a world that also holds the other robots), and
-the dual tool's designed pair about 1.8 (its 800 candidates; with 500 or 600 the design finds
-too few clasps 0.08 m apart at 5-6 of 30 seeds). The two others draw random clasps.
+**Wall time** (docs/benchmarks.md): `handclasp run` runs a cell's pairs at once on every core
+(`--jobs`; each pair's world and seed are its own, so the readings and results are the same as
+in turn: a test compares them; a recording hears the pairs in turn). In one criterion run
+(`cargo bench --bench scene -- "scene/default|cell/three_robots"`) the cell took 3.39 s at
+once and 4.06 s in turn against the default scene's 0.94 s: 3.6 and 4.3 times (the cells issue
+asks 3.5); five alternating `handclasp run`s gave 2.4 to 3.6 times at once (median 3.1). On
+this machine's two cores each pair runs about 35 % slower while the other core works (1.2 s
+alone, 1.75 s beside another), so two cores give 1.3 times, not 2. In turn, each pair costs
+about 1.1 default scenes and the dual tool's designed pair about 1.8 (its 800 candidates; with
+500 or 600 the design finds too few clasps 0.08 m apart at 5-6 of 30 seeds). The two others
+draw random clasps.
 
 ## Refusals
 
