@@ -12,10 +12,11 @@
 //! importer needs the heavy `importers` feature and a file per robot, while our robots are
 //! built by attaching tools in memory.)
 
+mod blueprint;
+mod campaign;
 mod cell;
+mod geometry;
 mod paths;
-
-use std::path::Path;
 
 use nalgebra::{Isometry3, Point3, Vector3};
 use rerun::RecordingStream;
@@ -23,6 +24,7 @@ use rerun::RecordingStream;
 use crate::output::OutputError;
 use crate::plan::{ClaspPlan, Prediction};
 use crate::sim::{Cell, ClaspFailure, ClaspRecord, Event, FailureKind, Judgement, Observer, Which};
+pub use campaign::record_campaign;
 pub use cell::CellRecorder;
 pub use paths::*;
 
@@ -277,152 +279,6 @@ impl Recorder {
         );
     }
 
-    /// Logs a robot's geometry (static, a child of each link's entity under `d.path`) and its
-    /// true base frame; `bodies`, when given, limits it to the links the testbed simulates.
-    pub fn log_robot_geometry(
-        &mut self,
-        d: &RobotDrawing<'_>,
-        model: &crate::kinematics::RobotModel,
-        bodies: Option<&std::collections::HashSet<String>>,
-        packages: &crate::geometry::PackagePaths,
-        truth_base: &Isometry3<f64>,
-    ) {
-        let base = d.path;
-        let color = rerun::Color::from_rgb(d.color[0], d.color[1], d.color[2]);
-        let tools = crate::geometry::tool_links(model);
-        let (arm_path, tool_path) = (model.arm_path.clone(), model.tool_path.clone());
-        let links: Vec<urdf_rs::Link> = model.robot.links.clone();
-        let truth_base = *truth_base;
-        let label = d.label;
-        // formats Rerun's Asset3D shows
-        let shown = |p: &Path| {
-            p.extension()
-                .and_then(|e| e.to_str())
-                .is_some_and(|e| matches!(e.to_ascii_lowercase().as_str(), "stl" | "obj" | "glb" | "gltf"))
-        };
-        let mut not_shown: Vec<String> = Vec::new();
-        for link in links {
-            if bodies.is_some_and(|b| !b.contains(&link.name)) {
-                continue;
-            }
-            let urdf = if tools.contains(&link.name) {
-                tool_path.clone().unwrap_or(arm_path.clone())
-            } else {
-                arm_path.clone()
-            };
-            // a mesh link is drawn by its visual meshes where Rerun shows them all; else by its
-            // collision shapes (said once per robot)
-            let visual_meshes: Vec<VisualMesh> = link
-                .visual
-                .iter()
-                .enumerate()
-                .filter_map(|(i, v)| match &v.geometry {
-                    urdf_rs::Geometry::Mesh { filename, scale } => Some((
-                        i,
-                        crate::kinematics::origin_isometry(v.origin.xyz.0, v.origin.rpy.0),
-                        packages.resolve(filename, &urdf).unwrap_or_else(|_| std::path::PathBuf::from(filename)),
-                        scale.map(|s| s.0),
-                    )),
-                    _ => None,
-                })
-                .collect();
-            let collision_mesh = link.collision.iter().any(|c| matches!(c.geometry, urdf_rs::Geometry::Mesh { .. }));
-            if collision_mesh && !visual_meshes.is_empty() {
-                if let Some((_, _, p, _)) = visual_meshes.iter().find(|(_, _, p, _)| !(p.is_file() && shown(p))) {
-                    not_shown.push(format!(
-                        "{} ({})",
-                        link.name,
-                        if p.is_file() { "a format Rerun cannot show" } else { "not found" }
-                    ));
-                } else {
-                    for (i, origin, file, scale) in visual_meshes {
-                        let path = format!("{base}/{}/visual_{i}", link.name);
-                        self.try_log(|rec| {
-                            let mut t = transform(&origin);
-                            if let Some(s) = scale {
-                                t = t.with_scale([s[0] as f32, s[1] as f32, s[2] as f32]);
-                            }
-                            rec.log_static(path.as_str(), &t)?;
-                            rec.log_static(path.as_str(), &rerun::Asset3D::from_file_path(&file)?)?;
-                            Ok(())
-                        });
-                    }
-                    continue;
-                }
-            }
-            for (i, c) in link.collision.iter().enumerate() {
-                let path = format!("{base}/{}/collision_{i}", link.name);
-                let origin = crate::kinematics::origin_isometry(c.origin.xyz.0, c.origin.rpy.0);
-                let geometry = c.geometry.clone();
-                let mesh_file = match &geometry {
-                    urdf_rs::Geometry::Mesh { filename, .. } => Some(packages.resolve(filename, &urdf)),
-                    _ => None,
-                };
-                self.try_log(|rec| {
-                    rec.log_static(path.as_str(), &transform(&origin))?;
-                    let logged: rerun::RecordingStreamResult<()> = match geometry {
-                        urdf_rs::Geometry::Box { size } => rec.log_static(
-                            path.as_str(),
-                            &rerun::Boxes3D::from_half_sizes([[
-                                size[0] as f32 / 2.0,
-                                size[1] as f32 / 2.0,
-                                size[2] as f32 / 2.0,
-                            ]])
-                            .with_colors([color])
-                            .with_fill_mode(rerun::FillMode::Solid),
-                        ),
-                        urdf_rs::Geometry::Cylinder { radius, length } => rec.log_static(
-                            path.as_str(),
-                            &rerun::Cylinders3D::from_lengths_and_radii([length as f32], [radius as f32])
-                                .with_colors([color])
-                                .with_fill_mode(rerun::FillMode::Solid),
-                        ),
-                        urdf_rs::Geometry::Capsule { radius, length } => rec.log_static(
-                            path.as_str(),
-                            &rerun::Capsules3D::from_lengths_and_radii([length as f32], [radius as f32])
-                                .with_colors([color]),
-                        ),
-                        urdf_rs::Geometry::Sphere { radius } => rec.log_static(
-                            path.as_str(),
-                            &rerun::Ellipsoids3D::from_radii([radius as f32])
-                                .with_colors([color])
-                                .with_fill_mode(rerun::FillMode::Solid),
-                        ),
-                        urdf_rs::Geometry::Mesh { filename, .. } => match mesh_file {
-                            // the testbed loaded it (or refused the run): the file is there
-                            Some(Ok(p)) if shown(&p) => rec.log_static(path.as_str(), &rerun::Asset3D::from_file_path(&p)?),
-                            _ => rec.log_static(
-                                LOG,
-                                &rerun::TextLog::new(format!(
-                                    "collision mesh `{filename}` of link {} is in a format Rerun cannot show: not drawn",
-                                    link.name
-                                ))
-                                .with_level(rerun::TextLogLevel::WARN),
-                            ),
-                        },
-                    };
-                    Ok(logged?)
-                });
-            }
-        }
-        if !not_shown.is_empty() {
-            let text = format!(
-                "robot {label}: visual meshes not drawn, its collision meshes instead: {}",
-                not_shown.join(", ")
-            );
-            self.try_log(|rec| {
-                rec.log_static(LOG, &rerun::TextLog::new(text).with_level(rerun::TextLogLevel::INFO))?;
-                Ok(())
-            });
-        }
-        let truth = d.truth.to_string();
-        self.try_log(|rec| {
-            rec.log_static(truth.as_str(), &transform(&truth_base))?;
-            rec.log_static(format!("{truth}/axes"), &rerun::TransformAxes3D::new(0.2))?;
-            Ok(())
-        });
-    }
-
     /// Logs link poses of a robot standing still (a cell's bystander) at the pair's start.
     pub fn log_still(&mut self, path: &str, links: &[(String, Isometry3<f64>)]) {
         let t = self.layout.offset_s;
@@ -527,55 +383,6 @@ impl Recorder {
         }
     }
 
-    /// The default layout: the whole cell on the left; on the right a view that follows the clasp
-    /// up close (B's gripper and fingers, A's probe, the contacts with their forces, the
-    /// misalignment arrows), the per-clasp results as a table (with the report text in a tab),
-    /// and the calibration error and finger series. The viewer opens playing the half second
-    /// before the first clasp's readings, looped, so the first thing a reviewer sees is a clasp.
-    fn blueprint(first_clasp_s: Option<f64>, close_up: &[String]) -> rerun::blueprint::Blueprint {
-        use rerun::blueprint::{
-            DataframeView, Horizontal, Spatial3DView, Tabs, TextDocumentView, TextLogView, TimeSeriesView, Vertical,
-        };
-        let close_up = Spatial3DView::new("clasp up close")
-            .with_origin(CLASP_FOLLOW)
-            .with_contents(close_up.iter().map(String::as_str));
-        let collapsed = rerun::blueprint::components::PanelState::Collapsed;
-        let mut time = rerun::blueprint::TimePanel::new().with_timeline("sim_time").with_state(collapsed);
-        if let Some(t) = first_clasp_s {
-            time = time
-                .with_time_selection(
-                    rerun::time::TimeInt::from_secs((t - 0.5).max(0.0))..=rerun::time::TimeInt::from_secs(t),
-                )
-                .with_loop_mode(rerun::blueprint::components::LoopMode::Selection)
-                .with_play_state(rerun::blueprint::components::PlayState::Playing);
-        }
-        rerun::blueprint::Blueprint::new(
-            Horizontal::new([
-                Spatial3DView::new("cell").with_origin(WORLD).into(),
-                Vertical::new([
-                    close_up.into(),
-                    Tabs::new([
-                        DataframeView::new("clasps").with_origin(CLASP_SERIES).into(),
-                        TextDocumentView::new("report").with_origin(REPORT).into(),
-                        TextLogView::new("log").with_origin(LOG).into(),
-                    ])
-                    .into(),
-                    Horizontal::new([
-                        TimeSeriesView::new("calibration error").with_origin(ERRORS).into(),
-                        TimeSeriesView::new("fingers (mm)").with_origin(FINGERS).into(),
-                    ])
-                    .into(),
-                ])
-                .with_row_shares([0.45, 0.3, 0.25])
-                .into(),
-            ])
-            .with_column_shares([0.55, 0.45]),
-        )
-        .with_blueprint_panel(rerun::blueprint::BlueprintPanel::new().with_state(collapsed))
-        .with_selection_panel(rerun::blueprint::SelectionPanel::new().with_state(collapsed))
-        .with_time_panel(time)
-    }
-
     /// Logs the final report and the default blueprint, and flushes.
     pub fn finish(mut self, report: &str) -> Option<String> {
         self.send_buffered();
@@ -584,7 +391,8 @@ impl Recorder {
         let report = report.to_string();
         self.try_log(|rec| {
             rec.log_static(REPORT, &rerun::TextDocument::from_markdown(format!("```\n{report}\n```")))?;
-            Self::blueprint(first_clasp_s, &close_up).send(rec, rerun::blueprint::BlueprintActivation::default())?;
+            blueprint::blueprint(first_clasp_s, &close_up)
+                .send(rec, rerun::blueprint::BlueprintActivation::default())?;
             rec.flush_blocking()?;
             Ok(())
         });
@@ -793,70 +601,4 @@ pub fn discard(sink: &Sink) {
     if let Sink::File(p) = sink {
         let _ = std::fs::remove_file(crate::output::temporary_beside(p));
     }
-}
-
-/// Records a stress campaign as Rerun time series: per trial (timeline `trial`, the trials in
-/// grid order) each solver's translation and rotation error, the mean misalignment and the
-/// failed clasps; and per swept key (a timeline named after the key, counting its values in
-/// ascending order) the key's value and each solver's median and 5–95% band of the
-/// translation error, as the PNG plots show them.
-pub fn record_campaign(sink: &Sink, trials: &[crate::stress::TrialResult]) -> Result<(), OutputError> {
-    let rec = open(sink)?;
-    let logged = log_campaign(&rec, trials).and_then(|()| Ok(rec.flush_blocking()?));
-    drop(rec);
-    if let Err(e) = logged {
-        discard(sink);
-        return Err(OutputError::Recording {
-            path: match sink {
-                Sink::File(p) => Some(p.clone()),
-                Sink::Spawn => None,
-            },
-            message: e.to_string(),
-        });
-    }
-    commit(sink)
-}
-
-fn log_campaign(
-    rec: &RecordingStream,
-    trials: &[crate::stress::TrialResult],
-) -> Result<(), Box<dyn std::error::Error>> {
-    use crate::stress::{bands, key_values};
-    let mut sorted: Vec<&crate::stress::TrialResult> = trials.iter().collect();
-    sorted.sort_by_key(|t| (t.grid_index, t.trial));
-    for (i, t) in sorted.iter().enumerate() {
-        rec.set_time_sequence("trial", i as i64);
-        for (solver, e) in &t.solvers {
-            rec.log(format!("{STRESS}/trials/translation_mm/{solver}"), &rerun::Scalars::single(e.translation_mm))?;
-            rec.log(format!("{STRESS}/trials/rotation_deg/{solver}"), &rerun::Scalars::single(e.rotation_deg))?;
-        }
-        rec.log(format!("{STRESS}/trials/misalignment_mm"), &rerun::Scalars::single(t.misalignment_mm.mean))?;
-        rec.log(format!("{STRESS}/trials/failed_clasps"), &rerun::Scalars::single(t.failed_clasps.len() as f64))?;
-        for (key, v) in &t.grid_point {
-            rec.log(format!("{STRESS}/trials/{key}"), &rerun::Scalars::single(*v))?;
-        }
-    }
-    rec.disable_timeline("trial");
-    let keys: Vec<String> = sorted.first().map(|t| t.grid_point.keys().cloned().collect()).unwrap_or_default();
-    for key in &keys {
-        let timeline = rerun::TimelineName::try_new(key).map_err(|e| format!("timeline {key}: {e}"))?;
-        let values = key_values(trials, key);
-        for (i, v) in values.iter().enumerate() {
-            rec.set_time_sequence(timeline, i as i64);
-            rec.log(format!("{STRESS}/by_key/{key}/value"), &rerun::Scalars::single(*v))?;
-        }
-        for solver in crate::stress::SOLVERS {
-            for (x, p5, p50, p95) in bands(trials, key, solver) {
-                let Some(i) = values.iter().position(|v| *v == x) else { continue };
-                rec.set_time_sequence(timeline, i as i64);
-                let base = format!("{STRESS}/by_key/{key}/translation_mm/{solver}");
-                rec.log(format!("{base}/median"), &rerun::Scalars::single(p50))?;
-                rec.log(format!("{base}/p05"), &rerun::Scalars::single(p5))?;
-                rec.log(format!("{base}/p95"), &rerun::Scalars::single(p95))?;
-            }
-        }
-        rec.disable_timeline(timeline);
-    }
-    rec.flush_blocking()?;
-    Ok(())
 }
