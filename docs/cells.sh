@@ -204,6 +204,18 @@ The JSON (`--json`) holds `bases` (each `reference_from_base` in every controlle
 calibration under `pairwise`, and `consistent`. Exit 1 when a loop or an edge check fails (the
 bases are still written), 2 for bad input.
 
+`--identify joint-offsets,link-lengths` (or the file's `[calibration] identify`) identifies
+every robot's kinematics across the pairs from the same readings; the JSON then also holds
+`identification` (per robot its estimated and held parameters, per pair its residual check)
+and `identified_bases`:
+
+MD
+echo '```'
+echo "\$ handclasp calibrate --cell scenes/three_robots.toml --readings $O/readings.csv --identify joint-offsets,link-lengths | sed -n '/identification across/,\$p'"
+"$H" calibrate --cell scenes/three_robots.toml --readings $O/readings.csv --identify joint-offsets,link-lengths | sed -n '/identification across/,$p'
+echo '```'
+cat <<'MD'
+
 Without the prior (the same file with its `[calibration]` table removed), the same readings
 fail the loop although no TCP is wrong; without a prior they do in 25 of 30 seeds:
 

@@ -521,3 +521,43 @@ fn identification_across_the_pairs_flags_no_clean_pair_and_brings_every_pair_to_
     // the per-axis scale of the clasps' 10 um misalignment with the encoders' half count
     assert!(worst < 15e-6, "{worst}");
 }
+
+#[test]
+fn a_real_cell_identifies_every_robot_across_its_pairs_from_the_command_line() {
+    let dir = scratch("cell-identify");
+    let (readings, json) = (dir.join("readings.csv"), dir.join("cell.json"));
+    let out = handclasp(&["cell-readings", CELL, "--seed", "4", "--out", readings.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = handclasp(&[
+        "calibrate",
+        "--cell",
+        CELL,
+        "--readings",
+        readings.to_str().unwrap(),
+        "--identify",
+        "joint-offsets,link-lengths",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("identification across the pairs: 26 parameters estimated, 10 held"), "{stdout}");
+    let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let id = &doc["identification"];
+    assert_eq!(id["pairs"].as_array().unwrap().len(), 3, "{id}");
+    // the synthetic clasps' 10 um misalignment and encoder noise: the identified scale is theirs
+    assert!(id["residual_scale_mm"].as_f64().unwrap() < 0.015, "{id}");
+    assert!(doc["identified_bases"]["kr6"]["translation_m"].is_array(), "{doc}");
+    // compliances are refused across pairs, naming the flag
+    let out = handclasp(&[
+        "calibrate",
+        "--cell",
+        CELL,
+        "--readings",
+        readings.to_str().unwrap(),
+        "--identify",
+        "joint-compliance",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("compliances are not identified across"));
+}

@@ -20,13 +20,15 @@ fn cell_of(path: &Path) -> anyhow::Result<Cell> {
 /// `calibrate --cell CELL --readings CSV`.
 pub(crate) fn run_cell(args: &CalibrateArgs, cell_path: &Path) -> anyhow::Result<ExitCode> {
     let readings_path = args.readings.as_ref().context("--cell needs --readings (the cell's readings CSV)")?;
-    if args.identify.is_some() {
+    let cell = cell_of(cell_path)?;
+    // what to identify across the pairs: the flag, else the cell file's [calibration] identify
+    let identify = args.identify.unwrap_or(cell.identify);
+    if identify.compliance {
         anyhow::bail!(
-            "--identify with --cell: identifying a robot's kinematics from all its pairs is not built yet; \
-             identify pair by pair (calibrate --scene/--robot-a/--robot-b with that pair's readings)"
+            "--identify joint-compliance with --cell: compliances are not identified across a cell's pairs \
+             (joint-offsets and link-lengths are)"
         );
     }
-    let cell = cell_of(cell_path)?;
     let text =
         std::fs::read_to_string(readings_path).with_context(|| format!("{}: cannot read", readings_path.display()))?;
     let readings = parse_cell_readings(&text, readings_path, &columns(&cell), &pair_indices(&cell))?;
@@ -64,11 +66,34 @@ pub(crate) fn run_cell(args: &CalibrateArgs, cell_path: &Path) -> anyhow::Result
     let cal = calibrate_cell(&problem, &options).with_context(|| format!("{}", readings_path.display()))?;
     let pairs = pair_indices(&cell);
     out!("{}", crate::report::cell_text(&cal, &pairs));
+    let identification = if identify.is_empty() {
+        None
+    } else {
+        let x0: Vec<_> = cal.bases.iter().map(|b| b.reference_from_base).collect();
+        let id = crate::cell::identify_cell(&cell, &readings, identify, &x0)
+            .with_context(|| format!("{}: identification across the pairs", readings_path.display()))?;
+        out!("\n{}", crate::report::cell_identification_text(&cell, &id));
+        Some(id)
+    };
     if let Some(path) = &args.json {
-        crate::report::write_json(path, &crate::report::cell_json(&cal, &pairs))?;
+        let mut json = serde_json::to_value(crate::report::cell_json(&cal, &pairs))?;
+        if let (Some(id), Some(map)) = (&identification, json.as_object_mut()) {
+            map.insert("identification".into(), crate::report::cell_identification_json(&cell, id));
+            let bases: serde_json::Map<String, serde_json::Value> = cell
+                .robots
+                .iter()
+                .zip(&id.bases)
+                .map(|(r, x)| {
+                    (r.name.clone(), serde_json::to_value(crate::report::TransformJson::from(x)).unwrap_or_default())
+                })
+                .collect();
+            map.insert("identified_bases".into(), serde_json::Value::Object(bases));
+        }
+        crate::report::write_json(path, &json)?;
         outln!("wrote {}", path.display());
     }
-    if cal.consistent() {
+    let pairs_ok = identification.as_ref().is_none_or(|i| i.pair_checks.iter().all(|c| !c.flagged));
+    if cal.consistent() && pairs_ok {
         Ok(ExitCode::SUCCESS)
     } else {
         outln!("exit 1: a loop or an edge check failed (the bases are written, but a pair disagrees with the rest)");

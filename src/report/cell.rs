@@ -291,3 +291,127 @@ pub fn cell_text(c: &CellCalibration, pairs: &[(usize, usize)]) -> String {
     }
     s
 }
+
+/// The identification across the pairs as JSON: per robot its estimated and held parameters.
+pub fn cell_identification_json(
+    cell: &crate::scene::cell::Cell,
+    id: &crate::cell::CellIdentification,
+) -> serde_json::Value {
+    let mut robots = serde_json::Map::new();
+    for (r, robot) in cell.robots.iter().enumerate() {
+        let est: Vec<serde_json::Value> = id
+            .estimated
+            .iter()
+            .filter(|p| p.robot == r)
+            .map(|p| {
+                let (v, s, unit) = param_value(p);
+                serde_json::json!({"joint": p.joint, "kind": kind_name(p.kind), "value": v, "sigma": s, "unit": unit})
+            })
+            .collect();
+        let held: Vec<serde_json::Value> = id
+            .held
+            .iter()
+            .filter(|p| p.robot == r)
+            .map(|p| serde_json::json!({"joint": p.joint, "kind": kind_name(p.kind)}))
+            .collect();
+        robots.insert(robot.name.clone(), serde_json::json!({"estimated": est, "held": held}));
+    }
+    let pairs: Vec<serde_json::Value> = id
+        .pair_checks
+        .iter()
+        .enumerate()
+        .map(|(k, c)| {
+            serde_json::json!({"pair": cell.pair_name(k), "clasps": c.clasps, "rms_mm": id.pair_rms_m[k] * 1e3, "f": c.f,
+                   "dof": c.dof, "dof_others": c.dof_others, "p": c.p, "flagged": c.flagged})
+        })
+        .collect();
+    serde_json::json!({
+        "robots": robots,
+        "pairs": pairs,
+        "suspect_edge": id.suspect_pair.map(|k| cell.pair_name(k)),
+        "residual_scale_mm": id.scale_m * 1e3,
+        "pair_rms_mm": id.pair_rms_m.iter().map(|v| v * 1e3).collect::<Vec<_>>(),
+        "passes": id.passes,
+    })
+}
+
+fn kind_name(k: crate::calib::ParamKind) -> &'static str {
+    match k {
+        crate::calib::ParamKind::ZeroOffset => "joint-offset",
+        crate::calib::ParamKind::LinkLength => "link-length",
+        crate::calib::ParamKind::Compliance => "joint-compliance",
+    }
+}
+
+/// A parameter's value and 1-sigma in the units a report shows (deg, mm).
+fn param_value(p: &crate::cell::CellParam) -> (f64, f64, &'static str) {
+    match p.kind {
+        crate::calib::ParamKind::ZeroOffset => (p.value.to_degrees(), p.sigma.to_degrees(), "deg"),
+        _ => (p.value * 1e3, p.sigma * 1e3, "mm"),
+    }
+}
+
+/// The identification across the pairs as text: a table per robot.
+pub fn cell_identification_text(cell: &crate::scene::cell::Cell, id: &crate::cell::CellIdentification) -> String {
+    use std::fmt::Write as _;
+    let mut s = format!(
+        "identification across the pairs: {} parameters estimated, {} held; residual scale {:.4} mm (per axis), {} passes\n",
+        id.estimated.len(),
+        id.held.len(),
+        id.scale_m * 1e3,
+        id.passes
+    );
+    for (r, robot) in cell.robots.iter().enumerate() {
+        let est: Vec<String> = id
+            .estimated
+            .iter()
+            .filter(|p| p.robot == r)
+            .map(|p| {
+                let (v, sg, unit) = param_value(p);
+                format!("{} {} {v:+.4} +- {sg:.4} {unit}", p.joint, kind_name(p.kind))
+            })
+            .collect();
+        let held: Vec<String> =
+            id.held.iter().filter(|p| p.robot == r).map(|p| format!("{} {}", p.joint, kind_name(p.kind))).collect();
+        let _ = writeln!(s, "  {}:", robot.name);
+        for e in est {
+            let _ = writeln!(s, "    {e}");
+        }
+        if !held.is_empty() {
+            let _ = writeln!(
+                s,
+                "    held (the bases absorb them, or these clasps do not tell them apart): {}",
+                held.join(", ")
+            );
+        }
+    }
+    let _ = writeln!(s, "  pairs after the identification (each against the others, one scale for all):");
+    for (k, c) in id.pair_checks.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "    {:<16} {:>3} clasps  rms {:.4} mm  F {:>8.2} on {:.1} / {:.1} dof  p {:.3e}  {}",
+            cell.pair_name(k),
+            c.clasps,
+            id.pair_rms_m[k] * 1e3,
+            c.f,
+            c.dof,
+            c.dof_others,
+            c.p,
+            if c.flagged { "FLAGGED" } else { "ok" }
+        );
+    }
+    match id.suspect_pair {
+        Some(k) => {
+            let _ = writeln!(
+                s,
+                "  suspect: pair {} (its residuals alone stand out once the kinematics are identified)",
+                cell.pair_name(k)
+            );
+        }
+        None if id.pair_checks.iter().any(|c| c.flagged) => {
+            let _ = writeln!(s, "  suspect: cannot tell: more than one pair stands out");
+        }
+        None => {}
+    }
+    s
+}
