@@ -23,8 +23,8 @@ pub struct CellBaseJson {
     pub covariance: Vec<Vec<f64>>,
 }
 
-/// One loop check.
-#[derive(Debug, Clone, Serialize)]
+/// One loop check (a stress trial's record too).
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct LoopJson {
     /// Robots around the loop.
     pub robots: Vec<String>,

@@ -6,7 +6,7 @@ mod json;
 pub mod ros;
 mod text;
 
-pub use cell::{CellJson, cell_identification_json, cell_identification_text, cell_json, cell_text};
+pub use cell::{CellJson, LoopJson, cell_identification_json, cell_identification_text, cell_json, cell_text};
 pub use identify::{IdentifiedJson, identification_text, identified_json};
 pub use json::{CalibrationJson, TransformJson, calibration_json};
 pub use text::{format_transform, text_report};

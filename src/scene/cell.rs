@@ -254,51 +254,12 @@ pub fn load_cell_with(path: &Path, overrides: &[(String, String)]) -> Result<Cel
         field: "(file)".into(),
         message: e.to_string(),
     })?;
-    let mut seed = None;
-    let mut rest = vec![];
-    for (key, value) in overrides {
-        if key == "seed" {
-            seed = Some(value.trim().parse::<u64>().map_err(|e| SceneError {
-                path: path.into(),
-                line: locate(&source, "seed"),
-                field: "seed".into(),
-                message: format!("`{value}` is not a seed (an integer from 0 to 2^64 - 1): {e}"),
-            })?);
-        } else {
-            rest.push((key.clone(), value.clone()));
-        }
-    }
-    let text = if rest.is_empty() {
-        source.clone()
-    } else {
-        let mut doc: toml::Table = toml::from_str(&source).map_err(|e| {
-            let line = e.span().map_or(1, |s| source[..s.start.min(source.len())].matches('\n').count() + 1);
-            SceneError { path: path.into(), line, field: "(cell)".into(), message: e.message().trim().to_string() }
-        })?;
-        for (key, value) in &rest {
-            super::set_dotted(&mut doc, key, value).map_err(|message| SceneError {
-                path: path.into(),
-                line: locate_cell(&source, key),
-                field: key.clone(),
-                message: format!("{message} (in the override `{key}={value}`)"),
-            })?;
-        }
-        toml::to_string(&doc).map_err(|e| SceneError {
-            path: path.into(),
-            line: 1,
-            field: "(overrides)".into(),
-            message: e.to_string(),
-        })?
-    };
-    let noted = |field: &str, message: String| match rest.iter().find(|(k, _)| k == field) {
-        Some((k, v)) => format!("{message} (the value in effect is the override `{k}={v}`)"),
-        None => message,
-    };
+    let super::Merged { seed, rest, text } = super::merge_overrides(path, &source, overrides, locate_cell)?;
     let err = |field: &str, message: String| SceneError {
         path: path.into(),
         line: locate_cell(&source, field),
         field: field.into(),
-        message: noted(field, message),
+        message: super::with_override_note(&rest, field, message),
     };
     let file: CellFile = toml::from_str(&text).map_err(|e| {
         let line = e.span().map_or(1, |s| text[..s.start.min(text.len())].matches('\n').count() + 1);

@@ -451,7 +451,7 @@ impl Scene {
 
 /// `message`, saying which override set `field`'s value where one did (the last one wins):
 /// an error then points at the file's line, whose value is not the one in effect.
-fn with_override_note(overrides: &[(String, String)], field: &str, message: String) -> String {
+pub(crate) fn with_override_note(overrides: &[(String, String)], field: &str, message: String) -> String {
     let base = |f: &str| f.split('[').next().unwrap_or(f).to_string();
     match overrides.iter().rev().find(|(k, _)| base(k) == base(field)) {
         Some((k, v)) => format!("{message} (the value set by the override `{k}={v}`, not the file's)"),
@@ -728,50 +728,7 @@ pub fn load_scene(path: &Path, overrides: &[(String, String)]) -> Result<Scene, 
                 .into(),
         });
     }
-    // A seed is any u64 (a stress trial's hash among them), more than a TOML integer holds:
-    // it is set on the parsed file, not through the TOML text.
-    let mut seed = None;
-    let mut rest = Vec::with_capacity(overrides.len());
-    for (key, value) in overrides {
-        if key == "seed" {
-            seed = Some(value.trim().parse::<u64>().map_err(|e| SceneError {
-                path: path.into(),
-                line: locate(&text, "seed"),
-                field: "seed".into(),
-                message: format!("`{value}` is not a seed (an integer from 0 to 2^64 - 1): {e}"),
-            })?);
-        } else {
-            rest.push((key.clone(), value.clone()));
-        }
-    }
-    let merged = if rest.is_empty() {
-        text.clone()
-    } else {
-        let mut doc: toml::Table = toml::from_str(&text).map_err(|e| {
-            let line = e.span().map_or(1, |s| text[..s.start.min(text.len())].matches('\n').count() + 1);
-            let line = unclosed_array_start(&text, line).unwrap_or(line);
-            SceneError {
-                path: path.into(),
-                line,
-                field: field_at(&text, line),
-                message: e.message().trim().to_string(),
-            }
-        })?;
-        for (key, value) in &rest {
-            set_dotted(&mut doc, key, value).map_err(|message| SceneError {
-                path: path.into(),
-                line: locate(&text, key),
-                field: key.clone(),
-                message: format!("{message} (in the override `{key}={value}`)"),
-            })?;
-        }
-        toml::to_string(&doc).map_err(|e| SceneError {
-            path: path.into(),
-            line: 1,
-            field: "(overrides)".into(),
-            message: e.to_string(),
-        })?
-    };
+    let Merged { seed, rest, text: merged } = merge_overrides(path, &text, overrides, locate)?;
     // The merged text is re-serialised (keys sorted, comments gone): every error is placed
     // by its dotted field in the text the user wrote, and so are the scene's later errors.
     let relocated = |mut e: SceneError| {
@@ -803,6 +760,66 @@ pub fn load_scene(path: &Path, overrides: &[(String, String)]) -> Result<Scene, 
         }
         Err(e) => Err(relocated(e)),
     }
+}
+
+/// A file's text with `overrides` (dotted key, TOML value text) applied: the seed among them
+/// (any u64, a stress trial's hash among them, more than a TOML integer holds: it is set on
+/// the parsed file, not through the text), the others, and the text they give (re-serialised,
+/// keys sorted, comments gone; the file's own text when there are none). Errors are placed on
+/// the lines of the text as written by `locate`.
+pub(crate) fn merge_overrides(
+    path: &Path,
+    text: &str,
+    overrides: &[(String, String)],
+    locate: fn(&str, &str) -> usize,
+) -> Result<Merged, SceneError> {
+    let mut seed = None;
+    let mut rest = Vec::with_capacity(overrides.len());
+    for (key, value) in overrides {
+        if key == "seed" {
+            seed = Some(value.trim().parse::<u64>().map_err(|e| SceneError {
+                path: path.into(),
+                line: locate(text, "seed"),
+                field: "seed".into(),
+                message: format!("`{value}` is not a seed (an integer from 0 to 2^64 - 1): {e}"),
+            })?);
+        } else {
+            rest.push((key.clone(), value.clone()));
+        }
+    }
+    if rest.is_empty() {
+        return Ok(Merged { seed, rest, text: text.to_string() });
+    }
+    let mut doc: toml::Table = toml::from_str(text).map_err(|e| {
+        let line = e.span().map_or(1, |s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+        let line = unclosed_array_start(text, line).unwrap_or(line);
+        SceneError { path: path.into(), line, field: field_at(text, line), message: e.message().trim().to_string() }
+    })?;
+    for (key, value) in &rest {
+        set_dotted(&mut doc, key, value).map_err(|message| SceneError {
+            path: path.into(),
+            line: locate(text, key),
+            field: key.clone(),
+            message: format!("{message} (in the override `{key}={value}`)"),
+        })?;
+    }
+    let merged = toml::to_string(&doc).map_err(|e| SceneError {
+        path: path.into(),
+        line: 1,
+        field: "(overrides)".into(),
+        message: e.to_string(),
+    })?;
+    Ok(Merged { seed, rest, text: merged })
+}
+
+/// A file's text with its overrides applied ([`merge_overrides`]).
+pub(crate) struct Merged {
+    /// The seed given, if any.
+    pub seed: Option<u64>,
+    /// The other overrides, in order.
+    pub rest: Vec<(String, String)>,
+    /// The text they give.
+    pub text: String,
 }
 
 /// Replaces the value at a dotted key (which must exist) by a TOML value given as text.

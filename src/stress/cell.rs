@@ -16,22 +16,8 @@ const SOLUTIONS: [&str; 4] = ["joint", "direct", "chained", "identified"];
 use crate::scene::cell::load_cell_with;
 use crate::sim::NoObserver;
 
-/// One loop check of a trial.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct LoopTrial {
-    /// The robots around the loop, by name.
-    pub robots: Vec<String>,
-    /// Misclosure (mm).
-    pub misclosure_mm: f64,
-    /// Misclosure (deg).
-    pub misclosure_deg: f64,
-    /// Chi-square statistic (6 dof).
-    pub chi2: f64,
-    /// Its p-value.
-    pub p: f64,
-    /// Whether the loop closed within its covariance.
-    pub consistent: bool,
-}
+/// One loop check of a trial: the cell report's.
+pub type LoopTrial = crate::report::LoopJson;
 
 /// One pair of a trial.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -90,18 +76,7 @@ pub fn run_cell_trial(c: &Campaign, t: &TrialSpec, mut out: TrialResult) -> Tria
         }
     }
     let c_ = &r.calibration;
-    let loops = c_
-        .loops
-        .iter()
-        .map(|l| LoopTrial {
-            robots: l.robots.iter().map(|&i| name(i)).collect(),
-            misclosure_mm: l.misclosure_mm,
-            misclosure_deg: l.misclosure_deg,
-            chi2: l.chi2,
-            p: l.p,
-            consistent: l.consistent,
-        })
-        .collect();
+    let loops = crate::report::cell_json(c_, &crate::cell::pair_indices(&r.cell)).loops;
     let pairs: Vec<PairTrial> = r
         .pairs
         .iter()
@@ -165,23 +140,13 @@ pub fn cell_summary_md(trials: &[TrialResult], title: &str) -> String {
             "| robot | solution | translation mm (rms / median / p95 / max) | rotation deg (median / p95 / max) |"
         );
         let _ = writeln!(s, "|---|---|---|---|");
-        let robots: Vec<String> = cells.first().map(|c| c.bases.keys().cloned().collect()).unwrap_or_default();
-        for robot in &robots {
-            for sol in SOLUTIONS {
-                let e: Vec<&SolverError> = cells.iter().filter_map(|c| c.bases.get(robot)?.get(sol)).collect();
-                if e.is_empty() {
-                    continue;
-                }
-                let mut tr: Vec<f64> = e.iter().map(|e| e.translation_mm).collect();
-                let mut rot: Vec<f64> = e.iter().map(|e| e.rotation_deg).collect();
-                let r = rms(&tr);
-                let [t50, t95, tmax] = stats(&mut tr);
-                let [r50, r95, rmax] = stats(&mut rot);
-                let _ = writeln!(
-                    s,
-                    "| {robot} | {sol} | {r:.3} / {t50:.3} / {t95:.3} / {tmax:.3} | {r50:.4} / {r95:.4} / {rmax:.4} |"
-                );
-            }
+        for b in base_rows(&cells) {
+            let ([t50, t95, tmax], [r50, r95, rmax]) = (b.translation_mm, b.rotation_deg);
+            let _ = writeln!(
+                s,
+                "| {} | {} | {:.3} / {t50:.3} / {t95:.3} / {tmax:.3} | {r50:.4} / {r95:.4} / {rmax:.4} |",
+                b.robot, b.solution, b.translation_rms_mm
+            );
         }
         // every base's rms error over robots and trials, per solution, and the ratios the
         // joint fit is judged by
@@ -262,6 +227,43 @@ pub fn cell_summary_md(trials: &[TrialResult], title: &str) -> String {
     s
 }
 
+/// One robot and solution over a grid point's trials.
+struct BaseRow {
+    robot: String,
+    solution: &'static str,
+    trials: usize,
+    translation_rms_mm: f64,
+    /// Median, p95, max.
+    translation_mm: [f64; 3],
+    /// Median, p95, max.
+    rotation_deg: [f64; 3],
+}
+
+/// Every robot's and solution's errors over the trials `cells`, robots in name order.
+fn base_rows(cells: &[&CellTrial]) -> Vec<BaseRow> {
+    let robots: Vec<String> = cells.first().map(|c| c.bases.keys().cloned().collect()).unwrap_or_default();
+    let mut out = vec![];
+    for robot in robots {
+        for solution in SOLUTIONS {
+            let e: Vec<&SolverError> = cells.iter().filter_map(|c| c.bases.get(&robot)?.get(solution)).collect();
+            if e.is_empty() {
+                continue;
+            }
+            let mut tr: Vec<f64> = e.iter().map(|e| e.translation_mm).collect();
+            let mut rot: Vec<f64> = e.iter().map(|e| e.rotation_deg).collect();
+            out.push(BaseRow {
+                robot: robot.clone(),
+                solution,
+                trials: e.len(),
+                translation_rms_mm: rms(&tr),
+                translation_mm: stats(&mut tr),
+                rotation_deg: stats(&mut rot),
+            });
+        }
+    }
+    out
+}
+
 /// `summary.csv` of a cell campaign: a row per grid point, robot and solution.
 pub fn cell_summary_csv(trials: &[TrialResult]) -> String {
     let mut s = String::from(
@@ -273,24 +275,13 @@ pub fn cell_summary_csv(trials: &[TrialResult]) -> String {
         let loops_failed = cells.iter().filter(|c| c.loops.iter().any(|l| !l.consistent)).count();
         let checks_failed = cells.iter().filter(|c| !c.consistent).count();
         let named = cells.iter().filter(|c| c.suspect_edge.is_some()).count();
-        let robots: Vec<String> = cells.first().map(|c| c.bases.keys().cloned().collect()).unwrap_or_default();
-        for robot in &robots {
-            for sol in SOLUTIONS {
-                let e: Vec<&SolverError> = cells.iter().filter_map(|c| c.bases.get(robot)?.get(sol)).collect();
-                if e.is_empty() {
-                    continue;
-                }
-                let mut tr: Vec<f64> = e.iter().map(|e| e.translation_mm).collect();
-                let mut rot: Vec<f64> = e.iter().map(|e| e.rotation_deg).collect();
-                let r = rms(&tr);
-                let [t50, t95, tmax] = stats(&mut tr);
-                let [r50, r95, _] = stats(&mut rot);
-                let _ = writeln!(
-                    s,
-                    "\"{point}\",{robot},{sol},{},{r:.6},{t50:.6},{t95:.6},{tmax:.6},{r50:.6},{r95:.6},{loops_failed},{checks_failed},{named}",
-                    e.len()
-                );
-            }
+        for b in base_rows(&cells) {
+            let ([t50, t95, tmax], [r50, r95, _]) = (b.translation_mm, b.rotation_deg);
+            let _ = writeln!(
+                s,
+                "\"{point}\",{},{},{},{:.6},{t50:.6},{t95:.6},{tmax:.6},{r50:.6},{r95:.6},{loops_failed},{checks_failed},{named}",
+                b.robot, b.solution, b.trials, b.translation_rms_mm
+            );
         }
     }
     s

@@ -13,16 +13,17 @@
 //!
 //! Determinability: a point contact sees positions only, and each robot's base absorbs any
 //! rigid motion of its points (the first joint's offset and origin length of every robot,
-//! the reference's included, for one). On the Jacobian with unit-norm columns, the base
-//! columns first, a pivoted Gram–Schmidt keeps a parameter while its part independent of those
-//! kept exceeds [`INDEPENDENT_MIN`] of its whole effect; the rest are held at zero and listed.
+//! the reference's included, for one). The two-robot identification's pivoted Gram–Schmidt
+//! on the unit-norm Jacobian, the base columns first, chooses (a parameter is kept while its
+//! part independent of those kept exceeds [`crate::calib::INDEPENDENT_MIN`] of its whole
+//! effect); the rest are held at zero and listed.
 
 use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Vector3, Vector6};
 
 use super::checks::perturbed;
 use super::graph::slot;
 use super::{CellError, CellProblem, ClaspDerivatives};
-use crate::calib::identify::INDEPENDENT_MIN;
+use crate::calib::identify::select_after;
 use crate::calib::refine::Loss;
 
 /// One linearised identification over a cell.
@@ -153,57 +154,11 @@ pub fn identify_step(
     for (i, (_, w, _, j)) in all.iter().enumerate() {
         jac.view_mut((3 * i, 0), (3, nb + candidates.len())).copy_from(&(j * w.sqrt()));
     }
-    let mut basis: Vec<DVector<f64>> = vec![];
-    let project_out = |v: &mut DVector<f64>, basis: &[DVector<f64>]| {
-        for _ in 0..2 {
-            for b in basis {
-                let d = b.dot(v);
-                *v -= b * d;
-            }
-        }
-    };
-    for k in 0..nb {
-        let mut v = jac.column(k).into_owned();
-        let norm = v.norm();
-        if norm == 0.0 {
-            return Err(CellError::Singular("a base moves no clasp point".into()));
-        }
-        v /= norm;
-        project_out(&mut v, &basis);
-        let left = v.norm();
-        if left <= INDEPENDENT_MIN {
-            return Err(CellError::Singular("the clasps do not determine every base".into()));
-        }
-        basis.push(v / left);
-    }
-    let mut left: Vec<usize> = (0..candidates.len()).collect();
-    let mut kept: Vec<usize> = vec![];
-    loop {
-        let mut best: Option<(usize, f64, DVector<f64>)> = None;
-        for (pos, &i) in left.iter().enumerate() {
-            let mut v = jac.column(nb + i).into_owned();
-            let norm = v.norm();
-            if norm < 1e-12 {
-                continue;
-            }
-            v /= norm;
-            project_out(&mut v, &basis);
-            let r = v.norm();
-            if best.as_ref().is_none_or(|b| r > b.1) {
-                best = Some((pos, r, v));
-            }
-        }
-        match best {
-            Some((pos, r, v)) if r > INDEPENDENT_MIN => {
-                kept.push(left.remove(pos));
-                basis.push(v / r);
-            }
-            _ => break,
-        }
-    }
+    // candidate i is column nb + i
+    let (mut kept, held) = select_after(&jac, nb, &(nb..nb + candidates.len()).collect::<Vec<_>>());
     kept.sort_unstable();
-    let held: Vec<usize> = left.iter().map(|&i| candidates[i]).collect();
-    let estimated_params: Vec<usize> = kept.iter().map(|&i| candidates[i]).collect();
+    let held: Vec<usize> = held.iter().map(|&k| candidates[k - nb]).collect();
+    let estimated_params: Vec<usize> = kept.iter().map(|&k| candidates[k - nb]).collect();
     let cols: std::collections::HashMap<usize, usize> =
         estimated_params.iter().enumerate().map(|(i, &j)| (j, i)).collect();
     let np = estimated_params.len();

@@ -30,6 +30,11 @@ pub(super) fn normalised(jac: &DMatrix<f64>) -> (DMatrix<f64>, Vec<f64>) {
 /// Pivoted Gram–Schmidt after the six base columns: the candidate columns (indices into
 /// `jac`'s columns past 6) kept, in pivot order, and the rest.
 pub(super) fn select(jac: &DMatrix<f64>, candidates: &[usize]) -> (Vec<usize>, Vec<usize>) {
+    select_after(jac, 6, candidates)
+}
+
+/// [`select`] after the first `bases` columns (a cell's: six per robot but the reference).
+pub(crate) fn select_after(jac: &DMatrix<f64>, bases: usize, candidates: &[usize]) -> (Vec<usize>, Vec<usize>) {
     let rows = jac.nrows();
     let per_clasp = (rows as f64 / 3.0).sqrt().max(1.0);
     let (unit, norms) = normalised(jac);
@@ -44,7 +49,7 @@ pub(super) fn select(jac: &DMatrix<f64>, candidates: &[usize]) -> (Vec<usize>, V
         }
         w
     };
-    for k in 0..6 {
+    for k in 0..bases {
         let w = orth(&unit.column(k).into_owned(), &basis);
         let n = w.norm();
         if n > 1e-12 {

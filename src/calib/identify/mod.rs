@@ -41,6 +41,7 @@ use super::{CalibError, Calibration, ClaspPair, Method, RefineOptions, Uncertain
 use crate::kinematics::{Chain, JointCorrections};
 pub use ftest::{chi_square_tail, f_distribution_tail};
 pub use identifiability::INDEPENDENT_MIN;
+pub(crate) use identifiability::select_after;
 use identifiability::{Held, combination, generic_clasps, normalised, reason, select};
 use model::{Problem, State, check_clasps, linearise, robust_scale, solve_lm};
 use params::universe;
