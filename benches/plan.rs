@@ -22,9 +22,10 @@ fn bench(c: &mut Criterion) {
     let mut group = c.benchmark_group("plan");
     group.sample_size(10);
     for criterion in [Design::D, Design::A] {
-        let settings = DesignSettings::from_scene(&scene, criterion, 12);
+        let settings = DesignSettings::from_settings(&scene.plan_settings(), criterion, 12);
+        let plan_settings = scene.plan_settings();
         group.bench_function(format!("default/{criterion}/2000"), |bench| {
-            bench.iter(|| design_clasps(&a, &b, &scene, &settings, &[], &mut |_, _| {}).unwrap())
+            bench.iter(|| design_clasps(&a, &b, &plan_settings, &settings, &[], &mut |_, _| {}).unwrap())
         });
     }
     group.finish();

@@ -39,9 +39,9 @@ const PURE_NOISE: [(&str, &str); 7] = [
 ];
 
 fn designed(s: &Scene, a: &RobotModel, b: &RobotModel, count: usize, candidates: usize) -> handclasp::plan::Design {
-    let mut settings = DesignSettings::from_scene(s, Criterion::D, count);
+    let mut settings = DesignSettings::from_settings(&s.plan_settings(), Criterion::D, count);
     settings.candidates = candidates;
-    design_clasps(a, b, s, &settings, &[], &mut |_, _| {}).unwrap_or_else(|e| panic!("{e}"))
+    design_clasps(a, b, &s.plan_settings(), &settings, &[], &mut |_, _| {}).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn clasp_q(d: &handclasp::plan::Design) -> Vec<(Vec<f64>, Vec<f64>)> {
@@ -107,7 +107,7 @@ fn plan_design_covariance_is_the_cramer_rao_bound() {
     let (a, b) = models(&s);
     let d = designed(&s, &a, &b, 8, 300);
     let qs = clasp_q(&d);
-    let p = predict(&a, &b, &s, &qs).expect("8 clasps determine the base");
+    let p = predict(&a, &b, &s.plan_settings(), &qs).expect("8 clasps determine the base");
     let x = s.nominal_base_a_from_base_b;
     let pairs: Vec<ClaspPair> = qs
         .iter()
@@ -137,7 +137,7 @@ fn plan_predicted_bound_matches_monte_carlo() {
     let (a, b) = models(&s);
     let d = designed(&s, &a, &b, 12, 300);
     let qs = clasp_q(&d);
-    let sigma = predict(&a, &b, &s, &qs).unwrap().noise_1sigma();
+    let sigma = predict(&a, &b, &s.plan_settings(), &qs).unwrap().noise_1sigma();
     let truth = s.nominal_base_a_from_base_b;
     let mut r = rng(41);
     let (mut t2, mut r2) = (0.0, 0.0);
@@ -211,13 +211,13 @@ fn plan_exchange_finds_the_exhaustive_optimum() {
 fn plan_beats_random_clasps_on_its_criterion() {
     let s = scene(&[]);
     let (a, b) = models(&s);
-    let mut settings = DesignSettings::from_scene(&s, Criterion::A, 12);
+    let mut settings = DesignSettings::from_settings(&s.plan_settings(), Criterion::A, 12);
     settings.candidates = 600;
-    let d = design_clasps(&a, &b, &s, &settings, &[], &mut |_, _| {}).unwrap();
-    let random = handclasp::plan::plan_all(&a, &b, &s).unwrap();
+    let d = design_clasps(&a, &b, &s.plan_settings(), &settings, &[], &mut |_, _| {}).unwrap();
+    let random = handclasp::plan::plan_all(&a, &b, &s.plan_settings()).unwrap();
     let rq: Vec<_> = random.iter().map(|p| (p.q_a.clone(), p.q_b_clasp().to_vec())).collect();
     let planned = d.prediction.total_1sigma().translation_rss_mm;
-    let random = predict(&a, &b, &s, &rq).unwrap().total_1sigma().translation_rss_mm;
+    let random = predict(&a, &b, &s.plan_settings(), &rq).unwrap().total_1sigma().translation_rss_mm;
     assert!(planned < random, "planned {planned} mm, random {random} mm");
 }
 
@@ -229,10 +229,14 @@ fn plan_scene_errors_name_the_field() {
     // a box no arm reaches: the error says how many candidates were found
     let s = scene(&[("clasps.box_min_m", "[3.0, 3.0, 3.0]"), ("clasps.box_max_m", "[3.1, 3.1, 3.1]")]);
     let (a, b) = models(&s);
-    let mut settings = DesignSettings::from_scene(&s, Criterion::D, 12);
+    let mut settings = DesignSettings::from_settings(&s.plan_settings(), Criterion::D, 12);
     settings.candidates = 50;
-    let e = design_clasps(&a, &b, &s, &settings, &[], &mut |_, _| {}).unwrap_err().to_string();
-    assert!(e.contains("clasps.count") && e.contains("only 0 of 50") && e.contains("50 unreachable"), "{e}");
+    let e = design_clasps(&a, &b, &s.plan_settings(), &settings, &[], &mut |_, _| {}).unwrap_err();
+    // the planner names the field; the scene locates it in its file
+    assert!(matches!(&e, handclasp::plan::PlanError::Setting(f) if f.field == "clasps.count"), "{e}");
+    let e = s.plan_error(e).to_string();
+    assert!(e.starts_with("scenes/default.toml:") && e.contains(": clasps.count: "), "{e}");
+    assert!(e.contains("only 0 of 50") && e.contains("50 unreachable"), "{e}");
 }
 
 #[test]
@@ -336,11 +340,11 @@ fn plan_for_an_identification_estimates_what_its_clasps_determine() {
     // 20 clasps 3 cm apart in the default cell's box
     let s = scene(&[("clasps.min_spread_m", "0.03")]);
     let (a, b) = models(&s);
-    let mut settings = DesignSettings::from_scene(&s, Criterion::D, 20);
+    let mut settings = DesignSettings::from_settings(&s.plan_settings(), Criterion::D, 20);
     settings.candidates = 400;
     settings.identify = handclasp::calib::ParamSet { zero_offsets: true, link_lengths: true, compliance: false };
     settings.prior = None;
-    let d = design_clasps(&a, &b, &s, &settings, &[], &mut |_, _| {}).unwrap();
+    let d = design_clasps(&a, &b, &s.plan_settings(), &settings, &[], &mut |_, _| {}).unwrap();
     assert!(d.estimated.len() >= 8, "{:?}", d.estimated);
     let clasps: Vec<handclasp::calib::JointClasp> = d
         .plans

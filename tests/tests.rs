@@ -1,5 +1,6 @@
 //! The integration tests: one binary, one module per stage.
 
+mod architecture;
 mod calib_bad_input;
 mod calib_cell;
 mod calib_forms;

@@ -4,25 +4,7 @@ use nalgebra::{DMatrix, Point3, Vector3};
 
 use super::{CalibError, Degeneracy};
 
-/// One clasp: the same physical point seen in base A and in base B (metres).
-#[derive(Debug, Clone, PartialEq)]
-pub struct ClaspPair {
-    /// The clasp's id as the user named it (CSV `clasp` column).
-    pub id: String,
-    /// The clasp point in base A.
-    pub p_in_a: Point3<f64>,
-    /// The clasp point in base B.
-    pub p_in_b: Point3<f64>,
-    /// Relative weight (inverse relative variance); 1 for all clasps unless the user says otherwise.
-    pub weight: f64,
-}
-
-impl ClaspPair {
-    /// A pair with weight 1.
-    pub fn new(id: impl Into<String>, p_in_a: Point3<f64>, p_in_b: Point3<f64>) -> Self {
-        ClaspPair { id: id.into(), p_in_a, p_in_b, weight: 1.0 }
-    }
-}
+pub use crate::data::ClaspPair;
 
 /// Relative singular value below which a point set is taken as exactly degenerate.
 /// Noise-free coplanar sets built in f64 sit near 1e-16; any real, noisy set sits far above.

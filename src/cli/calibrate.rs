@@ -474,9 +474,6 @@ fn run_identification(args: &CalibrateArgs, readings_path: &std::path::Path) -> 
 }
 
 pub(crate) fn run(args: &CalibrateArgs) -> anyhow::Result<ExitCode> {
-    if let Some(cell) = &args.cell {
-        return super::cell::run_cell(args, cell);
-    }
     let kinematic = args.identify.is_some()
         || args.joint_stiffness_nm_per_rad.is_some()
         || args.offset_sigma_deg.is_some()

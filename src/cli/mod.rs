@@ -122,11 +122,20 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     Ok(code)
 }
 
+/// Whether a scene argument names a cell file (robots by name) rather than a two-robot scene.
+fn is_cell_file(path: &std::path::Path) -> bool {
+    std::fs::read_to_string(path).is_ok_and(|t| crate::scene::cell::is_cell(&t))
+}
+
 fn run_command(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
-        Command::Calibrate(args) => calibrate::run(&args),
+        Command::Calibrate(args) => match &args.cell {
+            Some(file) => cell::run_cell(&args, file),
+            None => calibrate::run(&args),
+        },
         Command::CellReadings(args) => cell::run_cell_readings(&args),
         Command::Fk(args) => fk::run(&args),
+        Command::Plan(args) if is_cell_file(&args.scene) => plan_cell::run(&args),
         Command::Plan(args) => plan::run(&args),
         Command::Readings(args) => readings::run(&args),
         #[cfg(feature = "sim")]

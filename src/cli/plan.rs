@@ -174,9 +174,6 @@ pub(crate) fn check_candidates(m: usize) -> anyhow::Result<()> {
 }
 
 pub(crate) fn run(args: &PlanArgs) -> anyhow::Result<ExitCode> {
-    if std::fs::read_to_string(&args.scene).is_ok_and(|t| crate::scene::cell::is_cell(&t)) {
-        return super::plan_cell::run(args);
-    }
     let mut overrides = Vec::new();
     if let Some(seed) = args.seed {
         overrides.push(("seed".to_string(), seed.to_string()));
@@ -194,7 +191,8 @@ pub(crate) fn run(args: &PlanArgs) -> anyhow::Result<ExitCode> {
     });
     let count = args.count.unwrap_or(if until.is_some() { 40 } else { *scene_count });
     check_count(count)?;
-    let mut settings = DesignSettings::from_scene(&scene, criterion, count);
+    let plan_settings = scene.plan_settings();
+    let mut settings = DesignSettings::from_settings(&plan_settings, criterion, count);
     if let Some(m) = args.candidates {
         check_candidates(m)?;
         settings.candidates = m;
@@ -229,7 +227,8 @@ pub(crate) fn run(args: &PlanArgs) -> anyhow::Result<ExitCode> {
             last_line = std::time::Instant::now();
         }
     };
-    let design = design_clasps(&a, &b, &scene, &settings, &made, &mut progress)?;
+    let design =
+        design_clasps(&a, &b, &plan_settings, &settings, &made, &mut progress).map_err(|e| scene.plan_error(e))?;
     if terminal {
         eprintln!();
     }

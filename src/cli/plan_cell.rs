@@ -54,7 +54,8 @@ pub(crate) fn run(args: &PlanArgs) -> anyhow::Result<ExitCode> {
         });
         let count = args.count.unwrap_or(if until.is_some() { 40 } else { *scene_count });
         super::plan::check_count(count)?;
-        let mut settings = DesignSettings::from_scene(&scene, criterion, count);
+        let plan_settings = scene.plan_settings();
+        let mut settings = DesignSettings::from_settings(&plan_settings, criterion, count);
         if let Some(m) = args.candidates {
             super::plan::check_candidates(m)?;
             settings.candidates = m;
@@ -71,8 +72,9 @@ pub(crate) fn run(args: &PlanArgs) -> anyhow::Result<ExitCode> {
                 eprint!("\rpair {pair}: candidates {done}/{total}");
             }
         };
-        let design =
-            design_clasps(&a, &b, &scene, &settings, &[], &mut progress).with_context(|| format!("pair {pair}"))?;
+        let design = design_clasps(&a, &b, &plan_settings, &settings, &[], &mut progress)
+            .map_err(|e| scene.plan_error(e))
+            .with_context(|| format!("pair {pair}"))?;
         if terminal {
             eprintln!();
         }

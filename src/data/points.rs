@@ -7,7 +7,26 @@ use std::path::Path;
 use nalgebra::Point3;
 
 use super::{CsvTable, DataError, parse_csv};
-use crate::calib::ClaspPair;
+
+/// One clasp: the same physical point seen in base A and in base B (metres).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClaspPair {
+    /// The clasp's id as the user named it (CSV `clasp` column).
+    pub id: String,
+    /// The clasp point in base A.
+    pub p_in_a: Point3<f64>,
+    /// The clasp point in base B.
+    pub p_in_b: Point3<f64>,
+    /// Relative weight (inverse relative variance); 1 for all clasps unless the user says otherwise.
+    pub weight: f64,
+}
+
+impl ClaspPair {
+    /// A pair with weight 1.
+    pub fn new(id: impl Into<String>, p_in_a: Point3<f64>, p_in_b: Point3<f64>) -> Self {
+        ClaspPair { id: id.into(), p_in_a, p_in_b, weight: 1.0 }
+    }
+}
 
 /// The required header (an optional `weight` column may follow).
 pub const POINTS_HEADER: [&str; 7] = ["clasp", "a_x_m", "a_y_m", "a_z_m", "b_x_m", "b_y_m", "b_z_m"];

@@ -1,6 +1,6 @@
 //! Joint readings to clasp point pairs: each robot's nominal forward kinematics to its TCP.
 
-use crate::calib::ClaspPair;
+use crate::data::ClaspPair;
 use crate::data::JointReadings;
 
 use super::{KinematicsError, RobotModel};

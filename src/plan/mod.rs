@@ -12,6 +12,7 @@
 pub mod design;
 pub mod geometry;
 pub mod motion;
+pub mod settings;
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -25,20 +26,23 @@ pub use motion::{
     BPlan, ClaspPlan, Reason, Trajectory, Unreachable, joint_move, min_singular_value, plan_b, plan_clasp, probe_pose,
     smoothstep, tour,
 };
+pub use settings::{
+    ClaspChoice, ClaspTargets, DEFAULT_CLASP_OFFSET_SIGMA_MM, DEFAULT_CLASP_SIGMA_MM, DEFAULT_CLEARANCE_MM,
+    DEFAULT_PLAN_CANDIDATES, DesignSpec, PlanMotion, PlanRobot, PlanSettings, SettingError, TargetLimits,
+};
 
 use crate::calib::{
     JointClasp, KinematicPrior, Param, ParamKind, ParamSet, clasp_jacobian, determinable, determinable_at, parameters,
 };
 use crate::kinematics::{Chain, GravityModel, RobotModel, clasp_holding_torques};
-use crate::scene::{ClaspChoice, ClaspTargets, Scene, SceneError};
 
 /// Why no plan.
 #[derive(Debug, Clone, thiserror::Error)]
 #[non_exhaustive]
 pub enum PlanError {
-    /// The scene asks for what cannot be planned (the error names the field).
+    /// The settings ask for what cannot be planned (the error names the field).
     #[error(transparent)]
-    Scene(#[from] SceneError),
+    Setting(#[from] SettingError),
     /// A robot's collision shapes cannot be loaded.
     #[error("robot {robot}: {source}")]
     Shapes {
@@ -75,13 +79,13 @@ pub enum PlanError {
 /// Plans every clasp of the scene: explicit targets (an unreachable one is an error naming
 /// its line), generated at random in the box (an unreachable draw is redrawn), or designed
 /// (`clasps.plan`).
-pub fn plan_all(a: &RobotModel, b: &RobotModel, scene: &Scene) -> Result<Vec<ClaspPlan>, PlanError> {
-    match (&scene.clasps, scene.design.choice) {
+pub fn plan_all(a: &RobotModel, b: &RobotModel, setup: &PlanSettings) -> Result<Vec<ClaspPlan>, PlanError> {
+    match (&setup.clasps, setup.design.choice) {
         (ClaspTargets::Generated { count, .. }, ClaspChoice::Designed(criterion)) => {
-            let settings = DesignSettings::from_scene(scene, criterion, *count);
-            Ok(design_clasps(a, b, scene, &settings, &[], &mut |_, _| {})?.plans)
+            let settings = DesignSettings::from_settings(setup, criterion, *count);
+            Ok(design_clasps(a, b, setup, &settings, &[], &mut |_, _| {})?.plans)
         }
-        _ => plan_random(&a.chain, &b.chain, scene),
+        _ => plan_random(&a.chain, &b.chain, setup),
     }
 }
 
@@ -97,26 +101,26 @@ fn box_draw(rng: &mut ChaCha8Rng, min: &Point3<f64>, max: &Point3<f64>) -> Point
     Point3::new(rng.random_range(min.x..max.x), rng.random_range(min.y..max.y), rng.random_range(min.z..max.z))
 }
 
-fn plan_random(a: &Chain, b: &Chain, scene: &Scene) -> Result<Vec<ClaspPlan>, PlanError> {
-    let mut rng = ChaCha8Rng::seed_from_u64(scene.seed ^ 0x07A2_6E75);
-    let tilt_max = scene.limits.probe_tilt_rad;
+fn plan_random(a: &Chain, b: &Chain, setup: &PlanSettings) -> Result<Vec<ClaspPlan>, PlanError> {
+    let mut rng = ChaCha8Rng::seed_from_u64(setup.seed ^ 0x07A2_6E75);
+    let tilt_max = setup.limits.probe_tilt_rad;
     let mut plans: Vec<ClaspPlan> = Vec::new();
-    let mut seed_a = scene.a.home.clone();
-    let mut seed_b = scene.b.home.clone();
-    match &scene.clasps {
+    let mut seed_a = setup.a.home.clone();
+    let mut seed_b = setup.b.home.clone();
+    match &setup.clasps {
         ClaspTargets::Explicit(targets) => {
-            if let ClaspChoice::Designed(c) = scene.design.choice {
-                return Err(scene
-                    .error(
-                        "clasps.plan",
-                        format!("`{}` chooses among generated clasps: give `count` and a box", c.scene_name()),
-                    )
-                    .into());
+            if let ClaspChoice::Designed(c) = setup.design.choice {
+                return Err(SettingError::new(
+                    "clasps.plan",
+                    format!("`{}` chooses among generated clasps: give `count` and a box", c.scene_name()),
+                )
+                .into());
             }
             for (i, (p, _line)) in targets.iter().enumerate() {
                 let t = tilt_draw(&mut rng, tilt_max);
-                let plan = plan_clasp(a, b, scene, &format!("{}", i + 1), p, t, (&seed_a, &seed_b))
-                    .map_err(|m| scene.error(&format!("clasps.targets_m[{i}]"), format!("clasp {}: {m}", i + 1)))?;
+                let plan = plan_clasp(a, b, setup, &format!("{}", i + 1), p, t, (&seed_a, &seed_b)).map_err(|m| {
+                    SettingError::new(&format!("clasps.targets_m[{i}]"), format!("clasp {}: {m}", i + 1))
+                })?;
                 seed_a.clone_from(&plan.q_a);
                 seed_b.clone_from(&plan.q_b_standoff);
                 plans.push(plan);
@@ -136,22 +140,21 @@ fn plan_random(a: &Chain, b: &Chain, scene: &Scene) -> Result<Vec<ClaspPlan>, Pl
                         .map(|(who, (n, first))| format!("{n} refused for robot {who} (first: {first})"))
                         .collect();
                     // the box is the scene's choice: name it, unless B's aim through the guess is to blame
-                    return Err(scene
-                        .error(
-                            "clasps.box_min_m",
-                            format!(
-                                "only {} of {count} targets drawn in the box [clasps.box_min_m, clasps.box_max_m] are \
+                    return Err(SettingError::new(
+                        "clasps.box_min_m",
+                        format!(
+                            "only {} of {count} targets drawn in the box [clasps.box_min_m, clasps.box_max_m] are \
                                  reachable by both arms with margin, after {} draws: {}",
-                                plans.len(),
-                                attempts - 1,
-                                if why.is_empty() {
-                                    "all too close to each other (clasps.min_spread_m)".to_string()
-                                } else {
-                                    why.join("; ")
-                                }
-                            ),
-                        )
-                        .into());
+                            plans.len(),
+                            attempts - 1,
+                            if why.is_empty() {
+                                "all too close to each other (clasps.min_spread_m)".to_string()
+                            } else {
+                                why.join("; ")
+                            }
+                        ),
+                    )
+                    .into());
                 }
                 let p = box_draw(&mut rng, min, max);
                 let t = tilt_draw(&mut rng, tilt_max);
@@ -159,7 +162,7 @@ fn plan_random(a: &Chain, b: &Chain, scene: &Scene) -> Result<Vec<ClaspPlan>, Pl
                     continue;
                 }
                 let id = format!("{}", plans.len() + 1);
-                match plan_clasp(a, b, scene, &id, &p, t, (&scene.a.home, &scene.b.home)) {
+                match plan_clasp(a, b, setup, &id, &p, t, (&setup.a.home, &setup.b.home)) {
                     Ok(plan) => plans.push(plan),
                     Err(why) => {
                         let k = usize::from(why.robot == "B");
@@ -171,7 +174,7 @@ fn plan_random(a: &Chain, b: &Chain, scene: &Scene) -> Result<Vec<ClaspPlan>, Pl
                 }
             }
             // generated targets have no order of their own: visit them on a short tour
-            plans = tour(plans, a, b, scene);
+            plans = tour(plans, a, b, setup);
             for (k, p) in plans.iter_mut().enumerate() {
                 p.id = format!("{}", k + 1);
             }
@@ -209,23 +212,19 @@ pub struct DesignSettings {
 }
 
 impl DesignSettings {
-    /// The scene's settings for `count` clasps by `criterion`.
-    pub fn from_scene(scene: &Scene, criterion: Criterion, count: usize) -> DesignSettings {
-        let s = &scene.sensors;
-        let count_rad =
-            if s.encoder_counts_per_rev > 0.0 { std::f64::consts::TAU / s.encoder_counts_per_rev } else { 0.0 };
-        let encoder = count_rad * (s.encoder_noise_counts * s.encoder_noise_counts + 1.0 / 12.0).sqrt();
+    /// The plan settings' design for `count` clasps by `criterion`.
+    pub fn from_settings(setup: &PlanSettings, criterion: Criterion, count: usize) -> DesignSettings {
         DesignSettings {
             criterion,
             count,
-            candidates: scene.design.candidates,
-            identify: scene.calibration.identify,
-            prior: scene.calibration.prior,
-            clasp_sigma_m: scene.design.clasp_sigma_m,
-            clasp_offset_sigma_m: scene.design.clasp_offset_sigma_m,
-            encoder_sigma_rad: encoder,
-            clearance_m: scene.design.clearance_m,
-            tolerance: (scene.tolerance_deg.to_radians(), scene.tolerance_mm * 1e-3),
+            candidates: setup.design.candidates,
+            identify: setup.identify,
+            prior: setup.prior,
+            clasp_sigma_m: setup.design.clasp_sigma_m,
+            clasp_offset_sigma_m: setup.design.clasp_offset_sigma_m,
+            encoder_sigma_rad: setup.encoder_sigma_rad,
+            clearance_m: setup.design.clearance_m,
+            tolerance: setup.tolerance,
             until: None,
         }
     }
@@ -309,13 +308,13 @@ fn b_path_clearance(geometry: &CellGeometry, plan: &ClaspPlan, horizon: f64) -> 
 /// testbed runs them (together, or A first with B at home and then B).
 fn transition_clearance(
     geometry: &CellGeometry,
-    scene: &Scene,
+    setup: &PlanSettings,
     chains: (&Chain, &Chain),
     from: (&[f64], &[f64]),
     to: &ClaspPlan,
     horizon: f64,
 ) -> Clearance {
-    let speed = scene.motion.speed_scale;
+    let speed = setup.motion.speed_scale;
     let sampled = |ta: &Trajectory, tb: &Trajectory| -> Vec<(Vec<f64>, Vec<f64>)> {
         let duration = ta.duration.max(tb.duration);
         let n = samples(&ta.from, &ta.to).max(samples(&tb.from, &tb.to));
@@ -326,10 +325,10 @@ fn transition_clearance(
             })
             .collect()
     };
-    let configs = if scene.motion.concurrent_moves {
+    let configs = if setup.motion.concurrent_moves {
         sampled(&joint_move(from.0, &to.q_a, chains.0, speed), &joint_move(from.1, &to.q_b_far, chains.1, speed))
     } else {
-        let home = &scene.b.home;
+        let home = &setup.b.home;
         let mut c = sampled(&joint_move(from.0, &to.q_a, chains.0, speed), &joint_move(home, home, chains.1, speed));
         c.extend(sampled(
             &joint_move(&to.q_a, &to.q_a, chains.0, speed),
@@ -344,21 +343,23 @@ fn transition_clearance(
 /// core; `progress(done, total)` is called from this thread as they finish.
 pub fn candidates(
     models: (&RobotModel, &RobotModel),
-    scene: &Scene,
+    setup: &PlanSettings,
     settings: &DesignSettings,
     geometry: &CellGeometry,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Pool, PlanError> {
-    let ClaspTargets::Generated { min, max, .. } = &scene.clasps else {
-        return Err(scene
-            .error("clasps.count", "a designed plan chooses among generated clasps: give `count` and a box")
-            .into());
+    let ClaspTargets::Generated { min, max, .. } = &setup.clasps else {
+        return Err(SettingError::new(
+            "clasps.count",
+            "a designed plan chooses among generated clasps: give `count` and a box",
+        )
+        .into());
     };
-    let mut rng = ChaCha8Rng::seed_from_u64(scene.seed ^ 0x9_1A5C);
+    let mut rng = ChaCha8Rng::seed_from_u64(setup.seed ^ 0x9_1A5C);
     let draws: Vec<(Point3<f64>, (f64, f64))> = (0..settings.candidates)
         .map(|_| {
             let p = box_draw(&mut rng, min, max);
-            (p, tilt_draw(&mut rng, scene.limits.probe_tilt_rad))
+            (p, tilt_draw(&mut rng, setup.limits.probe_tilt_rad))
         })
         .collect();
     let (a, b) = (&models.0.chain, &models.1.chain);
@@ -369,7 +370,7 @@ pub fn candidates(
     type Outcome = Result<Candidate, Option<String>>;
     let judge = |k: usize| -> Outcome {
         let (p, t) = &draws[k];
-        let out = match plan_clasp(a, b, scene, &format!("c{}", k + 1), p, *t, (&scene.a.home, &scene.b.home)) {
+        let out = match plan_clasp(a, b, setup, &format!("c{}", k + 1), p, *t, (&setup.a.home, &setup.b.home)) {
             // the reason without its figures: "robot B: the far stand-off pose is within the joint-limit margin"
             Err(why) => Err(Some(format!("robot {}: {}", why.robot, why.reason))),
             Ok(plan) => {
@@ -466,16 +467,16 @@ impl DesignModel {
     /// identification, and its prior then enters as model error).
     fn new(
         models: (&RobotModel, &RobotModel),
-        scene: &Scene,
+        setup: &PlanSettings,
         settings: &DesignSettings,
         pool: &[(Vec<f64>, Vec<f64>)],
     ) -> DesignModel {
         let (a, b) = (&models.0.chain, &models.1.chain);
-        let x = scene.nominal_base_a_from_base_b;
+        let x = setup.nominal_base_a_from_base_b;
         let prior = settings.prior;
         let with_torques =
             settings.identify.compliance || prior.is_some_and(|p| p.compliance_sigma_rad_per_nm.is_some());
-        let g_a = scene.a.world_from_base.rotation.inverse() * scene.physics.gravity;
+        let g_a = setup.a.world_rotation.inverse() * setup.gravity;
         let gravity = (GravityModel::new(models.0), GravityModel::new(models.1), g_a);
         let estimated = if settings.identify.is_empty() || pool.is_empty() {
             Vec::new()
@@ -545,9 +546,14 @@ impl DesignModel {
 
 /// The predicted covariance of the base transform from clasps at joint values `qs` (a plan's
 /// targets, or readings), by the design's model of the scene: what `plan` prints, for any set.
-pub fn predict(a: &RobotModel, b: &RobotModel, scene: &Scene, qs: &[(Vec<f64>, Vec<f64>)]) -> Option<Prediction> {
-    let settings = DesignSettings::from_scene(scene, Criterion::D, qs.len());
-    let model = DesignModel::new((a, b), scene, &settings, qs);
+pub fn predict(
+    a: &RobotModel,
+    b: &RobotModel,
+    setup: &PlanSettings,
+    qs: &[(Vec<f64>, Vec<f64>)],
+) -> Option<Prediction> {
+    let settings = DesignSettings::from_settings(setup, Criterion::D, qs.len());
+    let model = DesignModel::new((a, b), setup, &settings, qs);
     let mut sums = design::Sums::new(6 + model.estimated.len(), model.unestimated.len());
     for r in model.rows((a, b), &settings, qs) {
         sums.add(&r);
@@ -563,7 +569,7 @@ pub fn predict(a: &RobotModel, b: &RobotModel, scene: &Scene, qs: &[(Vec<f64>, V
 pub fn design_clasps(
     a: &RobotModel,
     b: &RobotModel,
-    scene: &Scene,
+    setup: &PlanSettings,
     settings: &DesignSettings,
     made: &[(Vec<f64>, Vec<f64>)],
     progress: &mut dyn FnMut(usize, usize),
@@ -575,20 +581,19 @@ pub fn design_clasps(
             .map_err(|e| PlanError::Made(format!("clasp {}: {e}", i + 1)))?;
     }
     let geometry = CellGeometry::new(
-        RobotGeometry::new("A", a, &scene.packages, scene.a.collision)?,
-        RobotGeometry::new("B", b, &scene.packages, scene.b.collision)?,
-        scene.nominal_base_a_from_base_b,
-        scene.controller.finger_open_m,
+        RobotGeometry::new("A", a, &setup.packages, setup.a.collision)?,
+        RobotGeometry::new("B", b, &setup.packages, setup.b.collision)?,
+        setup.nominal_base_a_from_base_b,
+        setup.finger_open_m,
     );
-    let pool = candidates((a, b), scene, settings, &geometry, progress)?;
-    let min_spread = match &scene.clasps {
+    let pool = candidates((a, b), setup, settings, &geometry, progress)?;
+    let min_spread = match &setup.clasps {
         ClaspTargets::Generated { min_spread_m, .. } => *min_spread_m,
         ClaspTargets::Explicit(_) => 0.0,
     };
     let needed = if settings.until.is_some() { 1 } else { settings.count };
     if pool.kept.len() < needed {
-        return Err(scene
-            .error(
+        return Err(SettingError::new(
                 "clasps.count",
                 format!(
                     "only {} of {} candidate clasps in the box are feasible ({} unreachable with the margins, {} too near A on B's moves): {needed} needed",
@@ -602,7 +607,7 @@ pub fn design_clasps(
     }
     let qs: Vec<(Vec<f64>, Vec<f64>)> =
         pool.kept.iter().map(|c| (c.plan.q_a.clone(), c.plan.q_b_clasp().to_vec())).collect();
-    let model = DesignModel::new((a, b), scene, settings, &qs);
+    let model = DesignModel::new((a, b), setup, settings, &qs);
     let rows = model.rows((a, b), settings, &qs);
     let made_rows = model.rows((a, b), settings, made);
     let (p, u) = (6 + model.estimated.len(), model.unestimated.len());
@@ -666,25 +671,24 @@ pub fn design_clasps(
             chosen = greedy;
         }
         if chosen.len() < settings.count.min(pool.kept.len()) && settings.until.is_none() {
-            return Err(scene
-                .error(
-                    "clasps.count",
-                    format!(
-                        "only {} feasible candidates keep clasps.min_spread_m = {} m apart: {} needed",
-                        chosen.len(),
-                        min_spread,
-                        settings.count
-                    ),
-                )
-                .into());
+            return Err(SettingError::new(
+                "clasps.count",
+                format!(
+                    "only {} feasible candidates keep clasps.min_spread_m = {} m apart: {} needed",
+                    chosen.len(),
+                    min_spread,
+                    settings.count
+                ),
+            )
+            .into());
         }
         let picked: Vec<ClaspPlan> = chosen.iter().map(|&k| pool.kept[k].plan.clone()).collect();
-        let mut ordered = tour(picked, chains.0, chains.1, scene);
+        let mut ordered = tour(picked, chains.0, chains.1, setup);
         // A's moves between them, from home
         let mut bad: Option<usize> = None;
-        let (mut qa, mut qb) = (scene.a.home.clone(), scene.b.home.clone());
+        let (mut qa, mut qb) = (setup.a.home.clone(), setup.b.home.clone());
         for p in &ordered {
-            let c = transition_clearance(&geometry, scene, chains, (&qa, &qb), p, settings.clearance_m);
+            let c = transition_clearance(&geometry, setup, chains, (&qa, &qb), p, settings.clearance_m);
             if !c.keeps(settings.clearance_m) {
                 bad = pool.kept.iter().position(|k| k.plan.id == p.id);
                 break;
@@ -696,9 +700,11 @@ pub fn design_clasps(
             excluded.push(k);
             replaced += 1;
             if replaced > 50 {
-                return Err(scene
-                    .error("clasps.clearance_mm", "A's moves between the chosen clasps keep colliding: 50 replaced")
-                    .into());
+                return Err(SettingError::new(
+                    "clasps.clearance_mm",
+                    "A's moves between the chosen clasps keep colliding: 50 replaced",
+                )
+                .into());
             }
             continue;
         }
@@ -713,9 +719,11 @@ pub fn design_clasps(
         let prediction = match sums.covariance(0.0) {
             Some(parts) => Prediction::from_design(&parts, &model.scale),
             None => {
-                return Err(scene
-                    .error("clasps.count", format!("{} clasps do not determine the calibration", sums.len()))
-                    .into());
+                return Err(SettingError::new(
+                    "clasps.count",
+                    format!("{} clasps do not determine the calibration", sums.len()),
+                )
+                .into());
             }
         };
         let estimated = model.estimated.iter().map(|q| crate::calib::param_name(q, &a.chain, &b.chain)).collect();

@@ -5,8 +5,8 @@
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
+use super::settings::{PlanMotion, PlanSettings, TargetLimits};
 use crate::kinematics::{Chain, IkOptions, solve_ik};
-use crate::scene::Scene;
 
 /// A planned clasp.
 #[derive(Debug, Clone)]
@@ -164,7 +164,7 @@ fn unreached(
 /// `base_a_from_base_b`, seeding the IK at `seed`, keeping `margin` (rad) from the limits.
 pub fn plan_b(
     chain: &Chain,
-    scene: &Scene,
+    (motion, limits): (&PlanMotion, &TargetLimits),
     probe_in_a: &Isometry3<f64>,
     base_a_from_base_b: &Isometry3<f64>,
     seed: &[f64],
@@ -177,17 +177,17 @@ pub fn plan_b(
     let back = |s: f64| grip_in_b * Translation3::new(0.0, 0.0, -s);
     // A far stand-off on the same line: B's joint-space moves end there, well clear of A, so
     // the last stretch to the stand-off is short and stays near the approach line.
-    let far = back(3.0 * scene.motion.standoff_m);
+    let far = back(3.0 * motion.standoff_m);
     let rf = solve_ik(chain, &far, seed, &full);
     unreached(chain, &rf, margin, "far stand-off")?;
-    let standoff = back(scene.motion.standoff_m);
+    let standoff = back(motion.standoff_m);
     let rs = solve_ik(chain, &standoff, &rf.q, &full);
     unreached(chain, &rs, margin, "stand-off")?;
-    let n = scene.motion.approach_waypoints;
+    let n = motion.approach_waypoints;
     let mut approach = Vec::with_capacity(n);
     let mut q = rs.q.clone();
     for k in 1..=n {
-        let pose = back(scene.motion.standoff_m * (1.0 - k as f64 / n as f64));
+        let pose = back(motion.standoff_m * (1.0 - k as f64 / n as f64));
         let r = solve_ik(chain, &pose, &q, &full);
         if !r.converged || !chain.within_limits(&r.q, margin * 0.5) {
             return Err(Unreachable::new("B", Reason::ApproachWaypoint(k, n), None));
@@ -195,7 +195,7 @@ pub fn plan_b(
         q = r.q;
         approach.push(q.clone());
     }
-    if min_singular_value(chain, &q) < scene.limits.min_singular_value {
+    if min_singular_value(chain, &q) < limits.min_singular_value {
         return Err(Unreachable::new("B", Reason::Singular(Some("clasp")), None));
     }
     Ok(BPlan { q_far: rf.q, q_standoff: rs.q, approach })
@@ -206,14 +206,14 @@ pub fn plan_b(
 pub fn plan_clasp(
     a_chain: &Chain,
     b_chain: &Chain,
-    scene: &Scene,
+    setup: &PlanSettings,
     id: &str,
     target: &Point3<f64>,
     tilt: (f64, f64),
     seeds: (&[f64], &[f64]),
 ) -> Result<ClaspPlan, Unreachable> {
-    let nominal = &scene.nominal_base_a_from_base_b;
-    let margin = scene.limits.limit_margin_rad;
+    let nominal = &setup.nominal_base_a_from_base_b;
+    let margin = setup.limits.limit_margin_rad;
     let probe = probe_pose(target, &nominal.translation.vector, tilt);
     let full = IkOptions { orientation_weight: 0.5, tolerance_m: 1e-9, tolerance_rad: 1e-8, ..Default::default() };
     let ra = solve_ik(a_chain, &probe, seeds.0, &full);
@@ -224,10 +224,10 @@ pub fn plan_clasp(
     if !a_chain.within_limits(&ra.q, margin) {
         return Err(Unreachable::new("A", Reason::LimitMargin(None), None));
     }
-    if min_singular_value(a_chain, &ra.q) < scene.limits.min_singular_value {
+    if min_singular_value(a_chain, &ra.q) < setup.limits.min_singular_value {
         return Err(Unreachable::new("A", Reason::Singular(None), None));
     }
-    let shift = scene.a.world_from_base.rotation.inverse() * scene.disturbance.a_shift_m;
+    let shift = setup.a.world_rotation.inverse() * setup.a_shift_m;
     let q_a_shifted = if shift.norm() > 0.0 {
         let shifted = Translation3::from(shift) * probe;
         let r = solve_ik(a_chain, &shifted, &ra.q, &full);
@@ -239,7 +239,7 @@ pub fn plan_clasp(
     } else {
         None
     };
-    let b = plan_b(b_chain, scene, &probe, nominal, seeds.1, margin)?;
+    let b = plan_b(b_chain, (&setup.motion, &setup.limits), &probe, nominal, seeds.1, margin)?;
     Ok(ClaspPlan {
         id: id.into(),
         target_in_a: *target,
@@ -255,13 +255,13 @@ pub fn plan_clasp(
 /// Orders clasps greedily by the next one that is quickest to reach (the longer of A's move
 /// and B's move between far stand-offs), starting from the one nearest home: a handful of
 /// joint-space moves instead of a random walk through the box.
-pub fn tour(mut left: Vec<ClaspPlan>, a: &Chain, b: &Chain, scene: &Scene) -> Vec<ClaspPlan> {
-    let speed = scene.motion.speed_scale;
+pub fn tour(mut left: Vec<ClaspPlan>, a: &Chain, b: &Chain, setup: &PlanSettings) -> Vec<ClaspPlan> {
+    let speed = setup.motion.speed_scale;
     let cost = |qa: &[f64], qb: &[f64], p: &ClaspPlan| {
         joint_move(qa, &p.q_a, a, speed).duration.max(joint_move(qb, &p.q_b_far, b, speed).duration)
     };
     let mut out: Vec<ClaspPlan> = Vec::with_capacity(left.len());
-    let (mut qa, mut qb) = (scene.a.home.clone(), scene.b.home.clone());
+    let (mut qa, mut qb) = (setup.a.home.clone(), setup.b.home.clone());
     while !left.is_empty() {
         let next =
             (0..left.len()).min_by(|&i, &j| cost(&qa, &qb, &left[i]).total_cmp(&cost(&qa, &qb, &left[j]))).unwrap_or(0);

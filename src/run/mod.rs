@@ -135,6 +135,15 @@ pub enum RunFailure {
     Simulation,
 }
 
+impl From<crate::scene::PlanFailure> for RunError {
+    fn from(e: crate::scene::PlanFailure) -> RunError {
+        match e {
+            crate::scene::PlanFailure::Scene(e) => RunError::Scene(e),
+            crate::scene::PlanFailure::Plan(e) => RunError::Plan(e),
+        }
+    }
+}
+
 impl RunError {
     /// The kind of failure.
     pub fn kind(&self) -> RunFailure {
@@ -152,9 +161,10 @@ impl RunError {
 pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -> Result<RunResult, RunError> {
     let start = Instant::now();
     let mut cell = Cell::new(scene)?;
-    let plans = plan_all(&cell.a.nominal, &cell.b.nominal, scene)?;
+    let plan_settings = scene.plan_settings();
+    let plans = plan_all(&cell.a.nominal, &cell.b.nominal, &plan_settings).map_err(|e| scene.plan_error(e))?;
     let planned: Vec<(Vec<f64>, Vec<f64>)> = plans.iter().map(|p| (p.q_a.clone(), p.q_b_clasp().to_vec())).collect();
-    let prediction = crate::plan::predict(&cell.a.nominal, &cell.b.nominal, scene, &planned);
+    let prediction = crate::plan::predict(&cell.a.nominal, &cell.b.nominal, &plan_settings, &planned);
     observer.event(
         &cell,
         &crate::sim::Event::Planned {
@@ -322,7 +332,7 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
         poses: points.clone(),
     };
     let made: Vec<(Vec<f64>, Vec<f64>)> = sim.records.iter().map(|r| (r.q_a.clone(), r.q_b.clone())).collect();
-    let predicted = crate::plan::predict(&cell.a.nominal, &cell.b.nominal, scene, &made);
+    let predicted = crate::plan::predict(&cell.a.nominal, &cell.b.nominal, &scene.plan_settings(), &made);
     Ok(RunResult {
         geometry_notes: cell
             .a

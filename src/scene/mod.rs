@@ -14,6 +14,10 @@ use file::{PoseFile, RobotFile};
 pub use file::{SceneFile, StressTable};
 
 use crate::calib::{Method, forms};
+pub use crate::plan::{
+    ClaspChoice, ClaspTargets, DEFAULT_CLASP_OFFSET_SIGMA_MM, DEFAULT_CLASP_SIGMA_MM, DEFAULT_CLEARANCE_MM,
+    DEFAULT_PLAN_CANDIDATES, DesignSpec, TargetLimits,
+};
 
 /// A bad scene file.
 #[derive(Debug, Clone, thiserror::Error)]
@@ -27,6 +31,17 @@ pub struct SceneError {
     pub field: String,
     /// What is wrong.
     pub message: String,
+}
+
+/// Why no plan, with a setting's field located in the scene file.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum PlanFailure {
+    /// The scene asks for what cannot be planned.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// Anything else.
+    #[error(transparent)]
+    Plan(#[from] crate::plan::PlanError),
 }
 
 /// One robot of the cell.
@@ -59,59 +74,6 @@ impl RobotSpec {
         crate::kinematics::RobotModel::load(&self.arm, Some(&self.tool), &self.chain)
     }
 }
-
-/// Where the clasps happen.
-#[derive(Debug, Clone, PartialEq)]
-pub enum ClaspTargets {
-    /// Explicit probe centres in base A, with their line in the file.
-    Explicit(Vec<(Point3<f64>, usize)>),
-    /// Generated: `count` targets in the box, at least `min_spread_m` apart.
-    Generated {
-        /// Number of targets.
-        count: usize,
-        /// Lower corner (base A, m).
-        min: Point3<f64>,
-        /// Upper corner (base A, m).
-        max: Point3<f64>,
-        /// Minimum distance between targets (m).
-        min_spread_m: f64,
-    },
-}
-
-/// How generated clasps are chosen (`clasps.plan`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ClaspChoice {
-    /// Uniform in the box, redrawn where unreachable.
-    Random,
-    /// Selected from candidates by a design criterion ([`crate::plan`]).
-    Designed(crate::plan::Criterion),
-}
-
-/// A designed plan's settings (`[clasps]`).
-#[derive(Debug, Clone, PartialEq)]
-pub struct DesignSpec {
-    /// How clasps are chosen.
-    pub choice: ClaspChoice,
-    /// Candidates drawn.
-    pub candidates: usize,
-    /// Misalignment 1-sigma along B's clasp axes (m), random from clasp to clasp.
-    pub clasp_sigma_m: Vector3<f64>,
-    /// 1-sigma of a constant offset of the clasp centre along B's clasp axes (m).
-    pub clasp_offset_sigma_m: Vector3<f64>,
-    /// Clearance between the robots on every move (m).
-    pub clearance_m: f64,
-}
-
-/// Candidates a designed plan draws by default.
-pub const DEFAULT_PLAN_CANDIDATES: usize = 2000;
-/// A clasp's random misalignment 1-sigma along B's clasp axes by default (mm): the default
-/// cell's spread over 144 clasps (seeds 1 to 4, three plans) with kinematic errors off.
-pub const DEFAULT_CLASP_SIGMA_MM: [f64; 3] = [0.0056, 0.0026, 0.0106];
-/// The 1-sigma of the clasp centre's constant offset by default (mm): the same clasps' mean
-/// misalignment (-0.00004, -0.0159, -0.0046 mm), taken as the size of an unknown offset.
-pub const DEFAULT_CLASP_OFFSET_SIGMA_MM: [f64; 3] = [0.00004, 0.0159, 0.0046];
-/// Clearance kept on every move by default (mm).
-pub const DEFAULT_CLEARANCE_MM: f64 = 10.0;
 
 /// Which of B's joints float during the clasp.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
@@ -288,17 +250,6 @@ pub struct Sensors {
     pub kinematic_errors: bool,
 }
 
-/// Target selection limits.
-#[derive(Debug, Clone, PartialEq)]
-pub struct TargetLimits {
-    /// Margin from joint limits (rad).
-    pub limit_margin_rad: f64,
-    /// Minimum Jacobian singular value.
-    pub min_singular_value: f64,
-    /// Probe tilt (rad).
-    pub probe_tilt_rad: f64,
-}
-
 /// A validated scene.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scene {
@@ -435,6 +386,55 @@ impl Scene {
             ("robots.b.arm".into(), self.b.arm.clone()),
             ("robots.b.tool".into(), self.b.tool.clone()),
         ]
+    }
+
+    /// The plan stage's settings.
+    pub fn plan_settings(&self) -> crate::plan::PlanSettings {
+        let robot = |r: &RobotSpec| crate::plan::PlanRobot {
+            home: r.home.clone(),
+            collision: r.collision,
+            world_rotation: r.world_from_base.rotation,
+        };
+        let s = &self.sensors;
+        let count_rad =
+            if s.encoder_counts_per_rev > 0.0 { std::f64::consts::TAU / s.encoder_counts_per_rev } else { 0.0 };
+        crate::plan::PlanSettings {
+            seed: self.seed,
+            a: robot(&self.a),
+            b: robot(&self.b),
+            packages: self.packages.clone(),
+            nominal_base_a_from_base_b: self.nominal_base_a_from_base_b,
+            clasps: self.clasps.clone(),
+            design: self.design.clone(),
+            limits: self.limits.clone(),
+            motion: self.plan_motion(),
+            finger_open_m: self.controller.finger_open_m,
+            gravity: self.physics.gravity,
+            a_shift_m: self.disturbance.a_shift_m,
+            encoder_sigma_rad: count_rad * (s.encoder_noise_counts * s.encoder_noise_counts + 1.0 / 12.0).sqrt(),
+            identify: self.calibration.identify,
+            prior: self.calibration.prior,
+            tolerance: (self.tolerance_deg.to_radians(), self.tolerance_mm * 1e-3),
+        }
+    }
+
+    /// The parts of `[motion]` the plan sets.
+    pub fn plan_motion(&self) -> crate::plan::PlanMotion {
+        let m = &self.motion;
+        crate::plan::PlanMotion {
+            speed_scale: m.speed_scale,
+            standoff_m: m.standoff_m,
+            approach_waypoints: m.approach_waypoints,
+            concurrent_moves: m.concurrent_moves,
+        }
+    }
+
+    /// A plan error with a setting's field located in this scene's file.
+    pub fn plan_error(&self, e: crate::plan::PlanError) -> PlanFailure {
+        match e {
+            crate::plan::PlanError::Setting(s) => PlanFailure::Scene(self.error(&s.field, s.message)),
+            other => PlanFailure::Plan(other),
+        }
     }
 
     /// An error at a dotted field of this scene (saying so where an override set its value).

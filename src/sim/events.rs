@@ -5,7 +5,7 @@
 use nalgebra::{Isometry3, Point3};
 
 use super::cell::Cell;
-use super::sequence::{ClaspFailure, ClaspRecord, FailureKind};
+use super::outcome::{ClaspFailure, ClaspRecord, FailureKind};
 use crate::calib::{Method, TransformError};
 use crate::plan::{ClaspPlan, Prediction};
 

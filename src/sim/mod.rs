@@ -7,7 +7,10 @@ mod arm;
 mod cell;
 mod controller;
 pub mod convert;
+pub mod cross_slip;
 mod events;
+mod outcome;
+pub mod rig;
 mod sensors;
 mod sequence;
 mod timing;
@@ -15,13 +18,13 @@ mod truth;
 mod vendored;
 
 pub use arm::{DofRef, SimArm};
-pub(crate) use cell::contact_dist_now;
 pub use cell::{
     Cell, ContactFrame, Diverged, DivergedState, Finger, Robot, TOUCH_M, Which, bystander_joints, world_diverged,
     world_for,
 };
 pub use events::{Event, Judgement, NoObserver, Observer, Phase};
-pub use sequence::{ClaspFailure, ClaspRecord, FailureKind, SimRun, run_clasps, running_estimate};
+pub use outcome::{ClaspFailure, ClaspRecord, FailureKind};
+pub use sequence::{SimRun, run_clasps, running_estimate};
 pub use timing::StepTimer;
 pub use truth::{ClaspTruth, SlipMeter, clasp_frame, probe_centre, probe_in_fingers};
 

@@ -15,6 +15,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::cell::{Cell, Which};
 use super::events::{Event, Observer, Phase};
+use super::outcome::{ClaspFailure, ClaspRecord, FailureKind};
 use super::truth::{ClaspTruth, clasp_frame, grip_force, probe_centre};
 use crate::plan::{ClaspPlan, Trajectory, joint_move, plan_b, smoothstep};
 use crate::scene::{Controller, LoadFrame, OnFailure, Pushed, Scene};
@@ -23,63 +24,6 @@ use crate::scene::{Controller, LoadFrame, OnFailure, Pushed, Scene};
 /// default cell's seated clasps stand 0.03-0.05 mm beyond it (the contacts' softness), and a
 /// ball 0.5 mm up a groove's wall would hold them 0.25 mm short.
 const SEAT_TOLERANCE_M: f64 = 0.25e-3;
-
-/// Why a clasp failed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum FailureKind {
-    /// A target no arm pose reaches (IK, limits, singularity).
-    Unreachable,
-    /// A and B touched outside the grip during a move.
-    Collision,
-    /// The fingers closed on nothing.
-    NoContact,
-    /// The joints did not settle in time.
-    NoSettling,
-    /// The clasp settled with the probe off its seat: the fingers stand short of their seated
-    /// stroke (the ball stopped up a groove's wall, where friction holds it against the
-    /// groove's drive, or slipped under a load).
-    NotSeated,
-    /// NaN or runaway velocities.
-    Diverged,
-}
-
-impl std::fmt::Display for FailureKind {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            FailureKind::Unreachable => "unreachable",
-            FailureKind::Collision => "collision",
-            FailureKind::NoContact => "no contact",
-            FailureKind::NoSettling => "no settling",
-            FailureKind::NotSeated => "not seated",
-            FailureKind::Diverged => "diverged",
-        })
-    }
-}
-
-/// A failed clasp.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct ClaspFailure {
-    /// Clasp id.
-    pub clasp: String,
-    /// Kind.
-    pub kind: FailureKind,
-    /// Details.
-    pub message: String,
-}
-
-/// One successful clasp.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ClaspRecord {
-    /// Clasp id.
-    pub id: String,
-    /// A's encoder readings (rad).
-    pub q_a: Vec<f64>,
-    /// B's encoder readings (rad).
-    pub q_b: Vec<f64>,
-    /// The truth beside them.
-    pub truth: ClaspTruth,
-}
 
 /// Everything a scene run produced.
 #[derive(Debug, Clone)]
@@ -611,8 +555,9 @@ pub fn run_clasps<O: Observer>(
     // The plan met the full margin through the nominal guess; an estimate moves the same
     // target by millimetres, so half the margin still keeps it clear of the limits.
     let margin = 0.5 * scene.limits.limit_margin_rad;
+    let plan_motion = scene.plan_motion();
     let replan = |cell: &Cell, plan: &mut ClaspPlan, estimate: &Isometry3<f64>, what: &str| {
-        plan_b(&cell.b.nominal.chain, scene, &plan.probe_in_a, estimate, &plan.q_b_far, margin)
+        plan_b(&cell.b.nominal.chain, (&plan_motion, &scene.limits), &plan.probe_in_a, estimate, &plan.q_b_far, margin)
             .map(|b| {
                 plan.q_b_far = b.q_far;
                 plan.q_b_standoff = b.q_standoff;

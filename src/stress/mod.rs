@@ -4,6 +4,7 @@
 mod campaign;
 mod cell;
 mod plot;
+mod stats;
 
 mod store;
 mod summary;
@@ -19,8 +20,9 @@ use crate::output::OutputError;
 pub use campaign::{Campaign, MAX_SWEEP_POINTS, MAX_TRIALS, Sweep, TrialSpec};
 pub use cell::{CellTrial, LoopTrial, PairTrial, cell_error_series, cell_summary_csv, cell_summary_md};
 pub use plot::{bands, compare_cdf, key_values};
+pub use stats::{SOLVERS, percentile};
 pub use store::{SolverError, Stat, Store, TrialResult, check_trials, read_manifest, read_trials};
-pub use summary::{Row, SOLVERS, percentile, summarize, summary_csv, summary_md, write_summary};
+pub use summary::{Row, summarize, summary_csv, summary_md, write_summary};
 
 use crate::calib::Method;
 use crate::run::run_scene;

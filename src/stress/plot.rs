@@ -7,8 +7,8 @@ use std::sync::Once;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
+use super::stats::{SOLVERS, percentile};
 use super::store::TrialResult;
-use super::summary::{SOLVERS, percentile};
 use crate::calib::Method;
 use crate::output::OutputError;
 

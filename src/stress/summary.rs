@@ -8,18 +8,9 @@ use std::path::Path;
 
 use crate::output::OutputError;
 
+use super::stats::{SOLVERS, percentile};
 use super::store::TrialResult;
 use crate::calib::Method;
-
-/// Percentile by linear interpolation between order statistics (`p` in 0..=1).
-pub fn percentile(sorted: &[f64], p: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let x = p * (sorted.len() - 1) as f64;
-    let (i, f) = (x.floor() as usize, x - x.floor());
-    if i + 1 < sorted.len() { sorted[i] * (1.0 - f) + sorted[i + 1] * f } else { sorted[i] }
-}
 
 fn sorted(mut v: Vec<f64>) -> Vec<f64> {
     v.sort_by(f64::total_cmp);
@@ -58,9 +49,6 @@ pub struct Row {
     /// errors (NaN without a prediction).
     pub predicted_mm: [f64; 2],
 }
-
-/// Solvers in report order.
-pub const SOLVERS: [Method; 4] = Method::ALL;
 
 /// Summarises trials (any order; duplicates must already be removed).
 pub fn summarize(trials: &[TrialResult]) -> Vec<Row> {

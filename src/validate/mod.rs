@@ -11,19 +11,17 @@
 //! [`cross_slip`] is not a row: it shows where Rapier's friction departs from Coulomb's (a
 //! sliding multibody contact's friction does not point against its slip).
 
-pub mod cross_slip;
+pub use crate::sim::cross_slip;
 
-use nalgebra::{Point3, Vector3};
-use rapier3d::prelude::*;
+use nalgebra::Vector3;
 use serde::Serialize;
 
 use crate::plan::{ClaspPlan, plan_all};
 use crate::scene::{Disturbance, LoadFrame, Pushed, Scene, SoftFloat, SoftFloatJoints};
-use crate::sim::convert::{vec_to_glam, vec_to_na};
-use crate::sim::{
-    Cell, Event, Observer, Phase, SimError, clasp_frame, probe_centre, probe_in_fingers, run_clasps, world_diverged,
-    world_for,
+use crate::sim::rig::{
+    BlockRig, WedgeRig, arm_mass_matrix, finger_contact_forces, finger_mass_kg, finger_side, grip_contact_forces,
 };
+use crate::sim::{Cell, Event, Observer, Phase, SimError, clasp_frame, probe_centre, probe_in_fingers, run_clasps};
 
 /// How a tolerance is meant.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -168,38 +166,6 @@ pub fn validate_with_progress(scene: &Scene, progress: &mut dyn FnMut(&str, usiz
     Ok(Report { scene: scene.name.clone(), experiments })
 }
 
-/// A 1 kg block (0.1 m cube) on a fixed plate, friction `mu` with the plate (combined by
-/// product, as in the cell), and the horizontal direction it is pushed along.
-struct BlockRig {
-    world: PhysicsWorld,
-    block: RigidBodyHandle,
-    down: Vector3<f64>,
-    push_dir: Vector3<f64>,
-}
-
-fn block_rig(scene: &Scene, mu: f64) -> BlockRig {
-    let mut world = world_for(&scene.physics);
-    let plate = world.insert_body(RigidBodyBuilder::fixed());
-    world.insert_collider(
-        ColliderBuilder::cuboid(2.0, 2.0, 0.05)
-            .translation(vec_to_glam(&Vector3::new(0.0, 0.0, -0.05)))
-            .friction(1.0)
-            .friction_combine_rule(CoefficientCombineRule::Multiply),
-        Some(plate),
-    );
-    let down = scene.physics.gravity.try_normalize(1e-12).unwrap_or(-Vector3::z());
-    let (block, _) = world.insert(
-        RigidBodyBuilder::dynamic().translation(vec_to_glam(&(-down * 0.05))).can_sleep(false),
-        ColliderBuilder::cuboid(0.05, 0.05, 0.05)
-            .mass(1.0)
-            .friction(mu as f32)
-            .friction_combine_rule(CoefficientCombineRule::Multiply),
-    );
-    // a horizontal direction (perpendicular to gravity)
-    let push_dir = down.cross(&Vector3::y()).try_normalize(1e-9).unwrap_or(Vector3::x());
-    BlockRig { world, block, down, push_dir }
-}
-
 /// The push protocol: settle 0.5 s, hold at 0.8 `capacity` for 5 s (the drift over its last
 /// 4 s, um/s), then ramp to 1.5 `capacity` over 15 s; the onset is the push when the block has
 /// moved 50 um from where the ramp began. `each_step` applies any other load before a step.
@@ -208,20 +174,18 @@ fn push_protocol(
     capacity: f64,
     dt: f64,
     row: &str,
-    mut each_step: impl FnMut(&mut PhysicsWorld),
+    mut each_step: impl FnMut(&mut BlockRig),
 ) -> Result<(f64, f64), SimError> {
-    let (block, push_dir) = (rig.block, rig.push_dir);
-    let position = |w: &PhysicsWorld| w.bodies.get(block).map(|b| vec_to_na(b.translation())).unwrap_or_default();
+    let push_dir = rig.push_dir();
+    let position = |w: &BlockRig| w.position();
     let mut watch = Watch::new(row, dt);
-    let mut push = |w: &mut PhysicsWorld, f: f64| {
-        if let Some(b) = w.bodies.get_mut(block) {
-            b.reset_forces(true);
-            b.add_force(vec_to_glam(&(push_dir * f)), true);
-        }
+    let mut push = |w: &mut BlockRig, f: f64| {
+        w.push(f);
         each_step(w);
-        watch.step(w)
+        let diverged = w.step(Watch::MAX_SPEED_M_S);
+        watch.check(diverged)
     };
-    let world = &mut rig.world;
+    let world = rig;
     for _ in 0..(0.5 / dt) as usize {
         push(world, 0.0)?;
     }
@@ -262,10 +226,10 @@ impl<'a> Watch<'a> {
         Watch { row, dt, t_s: 0.0 }
     }
 
-    fn step(&mut self, w: &mut PhysicsWorld) -> Result<(), SimError> {
-        w.step();
+    /// After a step: `diverged` is what left physics in it, if anything.
+    fn check(&mut self, diverged: Option<String>) -> Result<(), SimError> {
         self.t_s += self.dt;
-        match world_diverged(w, Self::MAX_SPEED_M_S) {
+        match diverged {
             Some(m) => Err(SimError::Diverged {
                 experiment: self.row.into(),
                 message: format!("at t = {:.3} s: {m}", self.t_s),
@@ -298,7 +262,7 @@ fn cell_step(cell: &mut Cell, row: &str) -> Result<(), SimError> {
 fn block_experiments(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
     let mu = scene.physics.finger_friction * scene.physics.probe_friction;
     let g = scene.physics.gravity.norm();
-    let mut rig = block_rig(scene, mu);
+    let mut rig = BlockRig::new(&scene.physics, mu);
     let capacity = mu * 1.0 * g;
     let (onset, drift_um_s) = push_protocol(&mut rig, capacity, scene.physics.dt_s, "block-slip-onset", |_| {})?;
     Ok(vec![
@@ -316,28 +280,10 @@ fn finger_slip_onset(scene: &Scene) -> Result<Experiment, SimError> {
     let mu = scene.physics.finger_friction * scene.physics.probe_friction;
     let g = scene.physics.gravity.norm();
     let press = scene.controller.grip_force_n;
-    let mut rig = block_rig(scene, mu);
-    let down = rig.down;
-    let root = rig.world.insert_body(RigidBodyBuilder::fixed().translation(vec_to_glam(&(-down * 0.3))));
-    let (finger, _) = rig.world.insert(
-        RigidBodyBuilder::dynamic().translation(vec_to_glam(&(-down * 0.12))).can_sleep(false),
-        ColliderBuilder::cuboid(0.02, 0.02, 0.02)
-            .mass(0.05)
-            .friction(1.0)
-            .friction_combine_rule(CoefficientCombineRule::Multiply),
-    );
-    let joint = PrismaticJointBuilder::new(vec_to_glam(&down)).local_anchor1(vec_to_glam(&(down * 0.18)));
-    rig.world.multibody_joints.insert(root, finger, joint, true);
-    let force = vec_to_glam(&(down * press));
+    let mut rig = BlockRig::new(&scene.physics, mu);
+    let finger = rig.add_pressing_finger(press);
     let capacity = mu * (1.0 * g + press) + mu * press;
-    let (onset, _) = push_protocol(&mut rig, capacity, scene.physics.dt_s, "finger-slip-onset", |w| {
-        for (body, f) in [(finger, force), (root, -force)] {
-            if let Some(b) = w.bodies.get_mut(body) {
-                b.reset_forces(true);
-                b.add_force(f, true);
-            }
-        }
-    })?;
+    let (onset, _) = push_protocol(&mut rig, capacity, scene.physics.dt_s, "finger-slip-onset", |w| w.press(&finger))?;
     Ok(Experiment::new("finger-slip-onset", None, onset, capacity, "N", 0.10, ToleranceKind::Relative))
 }
 
@@ -354,41 +300,7 @@ fn finger_wedge_onset(scene: &Scene) -> Result<Experiment, SimError> {
     let mu = scene.physics.finger_friction * scene.physics.probe_friction;
     let grip = scene.controller.grip_force_n;
     let capacity = if mu < 1.0 { grip * (1.0 + mu) / (1.0 - mu) } else { f64::INFINITY };
-    let mut w = world_for(&scene.physics);
-    let ball = w.insert_body(RigidBodyBuilder::fixed());
-    w.insert_collider(
-        ColliderBuilder::ball(0.015)
-            .friction(scene.physics.probe_friction as f32)
-            .friction_combine_rule(CoefficientCombineRule::Multiply),
-        Some(ball),
-    );
-    let root = w.insert_body(RigidBodyBuilder::fixed());
-    let carriage = w.insert_body(
-        RigidBodyBuilder::dynamic()
-            .additional_mass_properties(MassProperties::new(Vec3::ZERO, 1.0, Vec3::splat(1e-3)))
-            .can_sleep(false),
-    );
-    // the finger 1 mm open; its walls touch the centred ball at y = 0
-    let finger = w.insert_body(RigidBodyBuilder::dynamic().translation(Vec3::new(0.0, 0.001, 0.0)).can_sleep(false));
-    // the walls 18 mm from the groove's axis at 45 degrees: 0.018 / sqrt 2 along x and y
-    let offset = (0.018 / std::f64::consts::SQRT_2) as f32;
-    for (x, angle) in [(offset, -std::f32::consts::FRAC_PI_4), (-offset, std::f32::consts::FRAC_PI_4)] {
-        w.insert_collider(
-            ColliderBuilder::cuboid(0.018, 0.003, 0.02)
-                .position(Pose::from_parts(Vec3::new(x, offset, 0.0), Rotation::from_rotation_z(angle)))
-                .mass(0.025)
-                .friction(scene.physics.finger_friction as f32)
-                .friction_combine_rule(CoefficientCombineRule::Multiply),
-            Some(finger),
-        );
-    }
-    w.multibody_joints.insert(root, carriage, PrismaticJointBuilder::new(Vec3::X), true);
-    w.multibody_joints.insert(
-        carriage,
-        finger,
-        PrismaticJointBuilder::new(Vec3::Y).local_anchor2(Vec3::new(0.0, -0.001, 0.0)),
-        true,
-    );
+    let mut w = WedgeRig::new(&scene.physics);
     let dt = scene.physics.dt_s;
     let settle = (1.0 / dt) as usize;
     let ramp = (12.0 / dt) as usize;
@@ -397,15 +309,10 @@ fn finger_wedge_onset(scene: &Scene) -> Result<Experiment, SimError> {
     let mut watch = Watch::new("finger-wedge-onset", dt);
     for k in 0..settle + ramp {
         let load = if k < settle { 0.0 } else { 1.5 * capacity * (k - settle) as f64 / ramp as f64 };
-        let press = Vector3::new(0.0, -grip, 0.0);
-        for (b, f) in [(finger, press), (carriage, -press + Vector3::new(load, 0.0, 0.0))] {
-            if let Some(b) = w.bodies.get_mut(b) {
-                b.reset_forces(true);
-                b.add_force(vec_to_glam(&f), true);
-            }
-        }
-        watch.step(&mut w)?;
-        let y = w.bodies.get(finger).map_or(0.0, |b| b.translation().y as f64);
+        w.load(grip, load);
+        let diverged = w.step(Watch::MAX_SPEED_M_S);
+        watch.check(diverged)?;
+        let y = w.finger_opening_m();
         if k == settle {
             y0 = y;
         }
@@ -429,7 +336,7 @@ fn finger_closing_forces(cell: &Cell) -> Vec<f64> {
     cell.b
         .fingers()
         .iter()
-        .map(|f| contact_forces(cell, &f.colliders).iter().map(|(_, force)| force).sum::<Vector3<f64>>().y.abs())
+        .map(|f| finger_contact_forces(cell, f).iter().map(|(_, force)| force).sum::<Vector3<f64>>().y.abs())
         .collect()
 }
 
@@ -452,7 +359,8 @@ fn first_clasp(scene: &Scene, edit: impl FnOnce(&mut Scene)) -> Result<(Scene, C
     edit(&mut one);
     let cell = Cell::new(&one)?;
     let model_err = |message: String| SimError::Model { robot: "B".into(), message };
-    let plans = plan_all(&cell.a.nominal, &cell.b.nominal, &one).map_err(|e| model_err(e.to_string()))?;
+    let plans = plan_all(&cell.a.nominal, &cell.b.nominal, &one.plan_settings())
+        .map_err(|e| model_err(one.plan_error(e).to_string()))?;
     let plan = plans.into_iter().next().ok_or_else(|| model_err("the scene plans no clasp".into()))?;
     Ok((one, cell, plan))
 }
@@ -766,52 +674,6 @@ pub fn clasp_under_load(
     Ok(trace.samples)
 }
 
-/// Each touching finger-probe contact point and the force on the probe there (normal and
-/// friction), both in the clasp frame (m, N).
-pub fn grip_contact_forces(cell: &Cell) -> Vec<(Vector3<f64>, Vector3<f64>)> {
-    contact_forces(cell, &cell.finger_colliders)
-}
-
-/// The contacts between the probe and the colliders `fingers`: each point and the force on the
-/// probe, in the clasp frame (m, N). Each contact's impulses act on the pair's first collider:
-/// the normal one against the manifold normal (which points from the first collider to the
-/// second), the friction one along the world-space vector Rapier keeps for the warm start. On
-/// these multibody contacts the normal impulse is summed over the step's substeps and the
-/// friction vector is the last substep's, so it is scaled by their number (measured: the
-/// normal impulse is 4.00 times its warm-start value at 4 substeps, and the forces then
-/// balance the load on the gripper to 0.1 N). A rigid-body pair's friction vector is already
-/// the whole step's: this reading is for the clasp's multibody contacts only.
-fn contact_forces(cell: &Cell, fingers: &[ColliderHandle]) -> Vec<(Vector3<f64>, Vector3<f64>)> {
-    let dt = cell.world.integration_parameters.dt as f64;
-    let substeps = cell.world.integration_parameters.num_solver_iterations as f64;
-    let frame = clasp_frame(cell);
-    let mut out = Vec::new();
-    for p in cell.world.narrow_phase.contact_pairs() {
-        let probe_first = cell.probe_colliders.contains(&p.collider1) && fingers.contains(&p.collider2);
-        let probe_second = cell.probe_colliders.contains(&p.collider2) && fingers.contains(&p.collider1);
-        if !(probe_first || probe_second) {
-            continue;
-        }
-        let Some(c1) = cell.world.colliders.get(p.collider1) else { continue };
-        let pose1 = crate::sim::convert::pose_to_na(c1.position());
-        for m in p.solver_manifolds() {
-            let n = vec_to_na(m.data.normal);
-            for c in &m.points {
-                if crate::sim::contact_dist_now(&cell.world.colliders, p, m, c).is_none_or(|d| d > crate::sim::TOUCH_M)
-                {
-                    continue;
-                }
-                // the impulses act on the first collider
-                let on_first = -n * c.data.impulse as f64 + vec_to_na(c.data.warmstart_tangent_world) * substeps;
-                let on_probe = if probe_first { on_first } else { -on_first } / dt;
-                let at = pose1 * nalgebra::Point3::from(vec_to_na(c.local_p1));
-                out.push(((frame.inverse() * at).coords, frame.rotation.inverse() * on_probe));
-            }
-        }
-    }
-    out
-}
-
 /// How far the probe must leave its elastic line to count as slipping (m).
 const SLIP_ONSET_M: f64 = 50e-6;
 
@@ -946,37 +808,10 @@ impl Observer for CentringTrace {
     }
 }
 
-/// B's joint-space mass matrix over its arm joints (kg m^2, chain order): its URDF links'
-/// masses and inertias (the fingers' riding on the last link) as Rapier assembled them for the
-/// last step; `None` before the first step.
-fn arm_mass_matrix(cell: &Cell) -> Option<nalgebra::DMatrix<f64>> {
-    let dofs = &cell.b.sim.chain_dofs;
-    let (mb, _) = cell.world.multibody_joints.get(dofs.first()?.handle)?;
-    let n = mb.ndofs();
-    let lu = mb.inv_augmented_mass();
-    if lu.dim() != n {
-        return None;
-    }
-    // Rapier keeps the LU factors of the mass matrix (plus its 0.1 N m s/rad default joint
-    // damping times the step, and no armature here): invert them back
-    let inverse = lu.solve(&nalgebra::DMatrix::<Real>::identity(n, n))?;
-    let full = inverse.cast::<f64>().try_inverse()?;
-    Some(nalgebra::DMatrix::from_fn(dofs.len(), dofs.len(), |r, c| full[(dofs[r].dof, dofs[c].dof)]))
-}
-
 /// The side (the sign of y in the clasp frame) of the finger whose groove crosses clasp axis
 /// `k`: finger 1's for x, finger 2's for z ([`crate::gripper`]), from where its colliders are.
 fn wedge_finger_side(cell: &Cell, k: usize) -> f64 {
-    let frame = clasp_frame(cell);
-    let Some(finger) = cell.b.fingers().get(usize::from(k == 2)) else { return f64::NAN };
-    let y: f64 = cell
-        .finger_colliders
-        .iter()
-        .filter_map(|h| cell.world.colliders.get(*h))
-        .filter(|c| c.parent() == Some(finger.bodies.0))
-        .map(|c| (frame.inverse() * Point3::from(crate::sim::convert::pose_to_na(c.position()).translation.vector)).y)
-        .sum();
-    y.signum()
+    finger_side(cell, usize::from(k == 2))
 }
 
 /// What the centring model ([`centring_time_s`]) takes of the gripper and of B's float.
@@ -1131,9 +966,7 @@ const CENTRED_REST_MM: f64 = 0.05;
 fn rest_dead_band_mm(scene: &Scene, cell: &Cell) -> f64 {
     let mu = scene.physics.finger_friction * scene.physics.probe_friction;
     let grip = scene.controller.grip_force_n;
-    let Some(finger) = cell.b.fingers().first() else { return f64::NAN };
-    let Some(body) = cell.world.bodies.get(finger.bodies.0) else { return f64::NAN };
-    let m_f = f64::from(body.mass());
+    let Some(m_f) = finger_mass_kg(cell) else { return f64::NAN };
     let omega = 2.0 * std::f64::consts::PI * scene.physics.contact_natural_frequency_hz;
     let weight = m_f * scene.physics.gravity.norm() / scene.controller.finger_sync_stiffness;
     let friction = 2.0 * std::f64::consts::SQRT_2 * mu * grip / (2.0 * m_f * omega * omega);
@@ -1202,7 +1035,7 @@ fn clasp_centring(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
         let margin = 0.5 * one.limits.limit_margin_rad;
         let b = crate::plan::plan_b(
             &cell.b.nominal.chain,
-            &one,
+            (&one.plan_motion(), &one.limits),
             &aim,
             &one.nominal_base_a_from_base_b,
             &plan.q_b_far,

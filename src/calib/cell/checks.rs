@@ -1,23 +1,12 @@
 //! The loop and edge checks.
 
-use nalgebra::{Isometry3, Matrix6, Translation3, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{Isometry3, Matrix6, Vector6};
 
 use super::graph::step;
 use super::joint::Joint;
+use super::se3::{log6, perturbed};
 use super::{CellEdge, CellProblem, EDGE_SCALE_RATIO, EdgeCheck, LoopCheck};
 use crate::calib::{chi_square_tail, f_distribution_tail};
-
-/// `(log R, t)` of a transform.
-pub(super) fn log6(x: &Isometry3<f64>) -> Vector6<f64> {
-    let w = x.rotation.scaled_axis();
-    Vector6::new(w.x, w.y, w.z, x.translation.x, x.translation.y, x.translation.z)
-}
-
-/// The calibration core's perturbation: `R <- Exp(omega) R`, `t <- t + dt`.
-pub(super) fn perturbed(x: &Isometry3<f64>, d: &Vector6<f64>) -> Isometry3<f64> {
-    let w = UnitQuaternion::from_scaled_axis(Vector3::new(d[0], d[1], d[2]));
-    Isometry3::from_parts(Translation3::from(x.translation.vector + Vector3::new(d[3], d[4], d[5])), w * x.rotation)
-}
 
 /// The loop's misclosure from the estimates of its edges.
 pub(super) fn misclosure(

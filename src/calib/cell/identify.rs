@@ -20,8 +20,8 @@
 
 use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Vector3, Vector6};
 
-use super::checks::perturbed;
 use super::graph::slot;
+use super::se3::perturbed;
 use super::{CellError, CellProblem, ClaspDerivatives};
 use crate::calib::identify::select_after;
 use crate::calib::refine::Loss;

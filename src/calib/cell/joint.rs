@@ -2,8 +2,8 @@
 
 use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Point3, Vector3, Vector6};
 
-use super::checks::perturbed;
 use super::graph::slot;
+use super::se3::perturbed;
 use super::{CellEdge, CellError, CellOptions, CellProblem};
 use crate::calib::ClaspPair;
 

@@ -49,6 +49,7 @@ mod checks;
 mod graph;
 mod identify;
 mod joint;
+mod se3;
 
 use checks::{Swing, check_loop, edge_checks, edge_sums, overall_scale};
 use graph::{bfs, compose, cycle_basis, slot, step};

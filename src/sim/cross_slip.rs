@@ -14,8 +14,8 @@
 use nalgebra::Vector2;
 use rapier3d::prelude::*;
 
+use super::world_for;
 use crate::scene::Physics;
-use crate::sim::world_for;
 
 /// The damping along x and along y (N s/m): the block slides at a few mm/s.
 const DAMPING: f64 = 88.0;
