@@ -22,15 +22,15 @@ struct Trace {
 
 impl Observer for Trace {
     fn step(&mut self, cell: &Cell) {
-        if !cell.b.floating() {
+        if !cell.b().floating() {
             self.start_s = None;
             return;
         }
-        let start = *self.start_s.get_or_insert(cell.time_s);
-        let t = cell.time_s - start;
+        let start = *self.start_s.get_or_insert(cell.time_s());
+        let t = cell.time_s() - start;
         if t + 1e-9 >= 0.25 * self.printed as f64 {
-            let tcp = cell.b.tcp_world(&cell.world);
-            let probe = cell.a.tcp_world(&cell.world).translation.vector;
+            let tcp = cell.b().tcp_world(cell.physics());
+            let probe = cell.a().tcp_world(cell.physics()).translation.vector;
             let p = tcp.rotation.inverse() * (probe - tcp.translation.vector) * 1e3;
             println!(
                 "clasp {:>2}  t {t:5.2} s  probe in clasp frame (mm) {:9.3} {:9.3} {:9.3}",
@@ -41,8 +41,8 @@ impl Observer for Trace {
             );
             if std::env::var_os("FLOAT_TRACE_CONTACTS").is_some() {
                 let name = |h: rapier3d::prelude::ColliderHandle| {
-                    let body = cell.world.colliders.get(h).and_then(|c| c.parent());
-                    [&cell.a, &cell.b]
+                    let body = cell.physics().colliders.get(h).and_then(|c| c.parent());
+                    [cell.a(), cell.b()]
                         .iter()
                         .find_map(|r| {
                             r.sim
@@ -53,8 +53,8 @@ impl Observer for Trace {
                         })
                         .unwrap_or_else(|| "?".into())
                 };
-                for f in cell.b.fingers() {
-                    let x = cell.b.sim.coord(&cell.world, &f.dof);
+                for f in cell.b().fingers() {
+                    let x = cell.b().sim.coord(cell.physics(), &f.dof);
                     println!(
                         "           finger {} at {:.4} mm, target {:.4} mm, spring force {:.3} N",
                         f.name,
@@ -71,7 +71,7 @@ impl Observer for Trace {
                         q.x, q.y, q.z, f.x, f.y, f.z
                     );
                 }
-                for p in cell.world.narrow_phase.contact_pairs() {
+                for p in cell.physics().narrow_phase.contact_pairs() {
                     if let Some((_, c)) = p.find_deepest_contact()
                         && c.dist <= 2e-4
                     {
@@ -86,8 +86,8 @@ impl Observer for Trace {
             }
             if std::env::var_os("FLOAT_TRACE_JOINTS").is_some() {
                 let q: Vec<String> =
-                    cell.b.q_encoder(&cell.world).iter().map(|v| format!("{:9.4}", v.to_degrees())).collect();
-                let t: Vec<String> = cell.b.float_torques().iter().map(|v| format!("{v:8.3}")).collect();
+                    cell.b().q_encoder(cell.physics()).iter().map(|v| format!("{:9.4}", v.to_degrees())).collect();
+                let t: Vec<String> = cell.b().float_torques().iter().map(|v| format!("{v:8.3}")).collect();
                 println!("           B joints (deg) {}   float torques (N m) {}", q.join(" "), t.join(" "));
             }
             self.printed += 1;
@@ -111,7 +111,8 @@ fn main() -> anyhow::Result<()> {
         args[1..].iter().map(|a| parse_override(a)).collect::<Result<Vec<_>, _>>().map_err(anyhow::Error::msg)?;
     let scene = load_scene(Path::new(scene_path), &overrides)?;
     let mut cell = Cell::new(&scene)?;
-    let plans = plan_all(&cell.a.nominal, &cell.b.nominal, &scene.plan_settings()).map_err(|e| scene.plan_error(e))?;
+    let plans =
+        plan_all(&cell.a().nominal, &cell.b().nominal, &scene.plan_settings()).map_err(|e| scene.plan_error(e))?;
     let mut trace = Trace::default();
     if let Err(f) = run_clasps(&mut cell, &scene, &plans, &mut trace) {
         anyhow::bail!("clasp {}: {}", f.clasp, f.message);

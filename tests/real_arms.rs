@@ -232,14 +232,14 @@ fn an_arms_own_joint_off_the_chain_is_held_not_taken_for_a_gripper_finger() {
     std::fs::write(&path, scene).unwrap();
     let scene = load_scene(&path, &[]).unwrap();
     let mut cell = Cell::new(&scene).unwrap();
-    assert!(cell.a.fingers().is_empty(), "robot A has no gripper fingers");
-    let slide = cell.a.sim.dofs["hand_slide"];
+    assert!(cell.a().fingers().is_empty(), "robot A has no gripper fingers");
+    let slide = cell.a().sim.dofs["hand_slide"];
     // 1 s with the wrist turning the slide through gravity's direction: held at 0 within
     // what its servo (8000 N/m) lets 0.1 kg sag, 0.12 mm
     for _ in 0..240 {
         cell.step().unwrap();
     }
-    let at = cell.a.sim.coord(&cell.world, &slide);
+    let at = cell.a().sim.coord(cell.physics(), &slide);
     assert!(at.abs() < 0.5e-3, "the slide moved to {at} m");
     // and the cell clasps as before
     let o = handclasp(&[

@@ -33,7 +33,7 @@ fn encoders_read_joint_plus_offset_plus_wind_up_in_whole_counts() {
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     for which in [Which::A, Which::B] {
         let robot = cell.robot(which);
-        let q = robot.q_phys(&cell.world);
+        let q = robot.q_phys(cell.physics());
         let g = robot.sim.world_from_base.rotation.inverse() * s.physics.gravity;
         let hold = robot.true_gravity_torques(&q, &g);
         // rigid gearboxes, no noise: the joint plus its zero offset, rounded to a count
@@ -125,7 +125,7 @@ fn gravity_compensation_removes_exactly_the_gravity_sag() {
     let mut checked = 0;
     for which in [Which::A, Which::B] {
         let (ra, rn) = (always.robot(which), never.robot(which));
-        let (qa, qn) = (ra.q_phys(&always.world), rn.q_phys(&never.world));
+        let (qa, qn) = (ra.q_phys(always.physics()), rn.q_phys(never.physics()));
         let g = rn.sim.world_from_base.rotation.inverse() * s.physics.gravity;
         let hold = rn.true_gravity_torques(&qn, &g);
         for i in 0..qa.len() {

@@ -164,9 +164,9 @@ struct FloatWatch {
 
 impl Observer for FloatWatch {
     fn step(&mut self, cell: &Cell) {
-        if cell.b.floating() {
-            let a = cell.a.tcp_world(&cell.world).translation.vector;
-            let b = cell.b.tcp_world(&cell.world).translation.vector;
+        if cell.b().floating() {
+            let a = cell.a().tcp_world(cell.physics()).translation.vector;
+            let b = cell.b().tcp_world(cell.physics()).translation.vector;
             self.current.push((a - b).norm() * 1e3);
         }
     }
@@ -297,7 +297,7 @@ fn every_scene_loads_and_its_clasps_are_planned() {
         }
         let scene = load_scene(&path, &[]).unwrap_or_else(|e| panic!("{e}"));
         let cell = handclasp::sim::Cell::new(&scene).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        let plans = handclasp::plan::plan_all(&cell.a.nominal, &cell.b.nominal, &scene.plan_settings())
+        let plans = handclasp::plan::plan_all(&cell.a().nominal, &cell.b().nominal, &scene.plan_settings())
             .unwrap_or_else(|e| panic!("{e}"));
         assert!(plans.len() >= 4, "{}", path.display());
         n += 1;

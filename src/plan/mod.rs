@@ -119,7 +119,7 @@ fn plan_random(a: &Chain, b: &Chain, setup: &PlanSettings) -> Result<Vec<ClaspPl
             for (i, (p, _line)) in targets.iter().enumerate() {
                 let t = tilt_draw(&mut rng, tilt_max);
                 let plan = plan_clasp(a, b, setup, &format!("{}", i + 1), p, t, (&seed_a, &seed_b)).map_err(|m| {
-                    SettingError::new(&format!("clasps.targets_m[{i}]"), format!("clasp {}: {m}", i + 1))
+                    SettingError::new(format!("clasps.targets_m[{i}]"), format!("clasp {}: {m}", i + 1))
                 })?;
                 seed_a.clone_from(&plan.q_a);
                 seed_b.clone_from(&plan.q_b_standoff);

@@ -232,7 +232,7 @@ impl Recorder {
     }
 
     fn start(&mut self, cell: &Cell) {
-        let dt = cell.world.integration_parameters.dt as f64;
+        let dt = cell.physics().integration_parameters.dt as f64;
         self.every = ((1.0 / RATE_HZ) / dt).round().max(1.0) as u64;
         self.try_log(|rec| {
             rec.log_static(WORLD, &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
@@ -269,7 +269,7 @@ impl Recorder {
         let (path, truth, label) =
             (self.layout.robots[i].clone(), self.layout.truth[i].clone(), self.layout.labels[i].clone());
         let bodies: std::collections::HashSet<String> = robot.sim.bodies.keys().cloned().collect();
-        let packages = cell.packages.clone();
+        let packages = cell.packages().clone();
         self.log_robot_geometry(
             &RobotDrawing { path: &path, truth: &truth, label: &label, color: self.layout.colors[i] },
             &robot.truth,
@@ -293,34 +293,34 @@ impl Recorder {
     }
 
     fn log_cell(&mut self, cell: &Cell) {
-        let t = cell.time_s + self.layout.offset_s;
+        let t = cell.time_s() + self.layout.offset_s;
         self.last_s = t;
         let mut poses = Vec::new();
         for which in [Which::A, Which::B] {
             let robot = cell.robot(which);
             for name in robot.sim.bodies.keys() {
-                if let Some(x) = robot.sim.link_pose(&cell.world, name) {
+                if let Some(x) = robot.sim.link_pose(cell.physics(), name) {
                     poses.push((format!("{}/{name}", self.layout.robots[side(which)]), x));
                 }
             }
         }
         // the close-up view's origin rides on B's clasp centre
-        poses.push((CLASP_FOLLOW.to_string(), cell.b.tcp_world(&cell.world)));
+        poses.push((CLASP_FOLLOW.to_string(), cell.b().tcp_world(cell.physics())));
         poses.sort_by(|a, b| a.0.cmp(&b.0));
         let fingers: Vec<(String, f64)> = cell
-            .b
+            .b()
             .fingers()
             .iter()
-            .map(|f| (format!("{FINGERS}/{}", f.name), cell.b.sim.coord(&cell.world, &f.dof) * 1e3))
+            .map(|f| (format!("{FINGERS}/{}", f.name), cell.b().sim.coord(cell.physics(), &f.dof) * 1e3))
             .collect();
         let contacts = cell.grip_contacts();
-        let dt = cell.world.integration_parameters.dt as f64;
+        let dt = cell.physics().integration_parameters.dt as f64;
         let tcp: Vec<(String, [f32; 3], [f32; 3])> = [Which::A, Which::B]
             .iter()
             .map(|w| {
                 let r = cell.robot(*w);
                 let commanded = r.sim.world_from_base * r.nominal.chain.base_from_tip(r.command());
-                let actual = r.tcp_world(&cell.world);
+                let actual = r.tcp_world(cell.physics());
                 (
                     format!("{TCP}/{}", if *w == Which::A { "a" } else { "b" }),
                     v3(&commanded.translation.vector),
@@ -405,7 +405,7 @@ impl Recorder {
     /// ellipsoid of B's base origin, at B's nominal base and magnified [`ELLIPSOID_SCALE`]
     /// times to be seen in a 1 m cell.
     fn planned(&mut self, cell: &Cell, plans: &[ClaspPlan], nominal: &Isometry3<f64>, prediction: Option<&Prediction>) {
-        let world_from_a = cell.a.sim.world_from_base;
+        let world_from_a = cell.a().sim.world_from_base;
         let points: Vec<[f32; 3]> = plans.iter().map(|p| v3(&(world_from_a * p.target_in_a).coords)).collect();
         let labels: Vec<String> = plans.iter().map(|p| p.id.clone()).collect();
         let centre = world_from_a * Point3::from(nominal.translation.vector);
@@ -446,7 +446,7 @@ impl Recorder {
         // hand the buffered columns to the sink clasp by clasp, so its encoder thread works
         // while the simulation goes on instead of all at the end
         self.send_buffered();
-        self.first_clasp_s.get_or_insert(cell.time_s + self.layout.offset_s);
+        self.first_clasp_s.get_or_insert(cell.time_s() + self.layout.offset_s);
         self.clasps.push(record.clone());
         let k = self.clasps.len() as i64;
         let probes: Vec<[f32; 3]> = self.clasps.iter().map(|c| v3(&c.truth.probe_world.coords)).collect();
@@ -523,7 +523,7 @@ impl Observer for Recorder {
         if self.every == 0 {
             self.start(cell);
         }
-        if cell.steps.is_multiple_of(self.every) {
+        if cell.steps().is_multiple_of(self.every) {
             self.log_cell(cell);
         }
     }

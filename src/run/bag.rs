@@ -34,17 +34,17 @@ impl JointStateLog {
 
 impl Observer for JointStateLog {
     fn step(&mut self, cell: &Cell) {
-        if cell.time_s + 1e-12 < self.next_s {
+        if cell.time_s() + 1e-12 < self.next_s {
             return;
         }
         self.next_s += 1.0 / JOINT_STATE_RATE_HZ;
-        let t_ns = (cell.time_s * 1e9).round() as u64;
-        for (k, which, robot) in [(0, Which::A, &cell.a), (1, Which::B, &cell.b)] {
+        let t_ns = (cell.time_s() * 1e9).round() as u64;
+        for (k, which, robot) in [(0, Which::A, cell.a()), (1, Which::B, cell.b())] {
             let mut names: Vec<String> = robot.nominal.chain.joints().iter().map(|j| j.name.clone()).collect();
             let mut q = cell.read_encoders(which, &self.sensors, &mut self.rng);
             for f in robot.fingers() {
                 names.push(f.name.clone());
-                q.push(robot.sim.coord(&cell.world, &f.dof));
+                q.push(robot.sim.coord(cell.physics(), &f.dof));
             }
             self.samples.push((t_ns, k, names, q));
         }

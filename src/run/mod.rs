@@ -162,9 +162,9 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
     let start = Instant::now();
     let mut cell = Cell::new(scene)?;
     let plan_settings = scene.plan_settings();
-    let plans = plan_all(&cell.a.nominal, &cell.b.nominal, &plan_settings).map_err(|e| scene.plan_error(e))?;
+    let plans = plan_all(&cell.a().nominal, &cell.b().nominal, &plan_settings).map_err(|e| scene.plan_error(e))?;
     let planned: Vec<(Vec<f64>, Vec<f64>)> = plans.iter().map(|p| (p.q_a.clone(), p.q_b_clasp().to_vec())).collect();
-    let prediction = crate::plan::predict(&cell.a.nominal, &cell.b.nominal, &plan_settings, &planned);
+    let prediction = crate::plan::predict(&cell.a().nominal, &cell.b().nominal, &plan_settings, &planned);
     observer.event(
         &cell,
         &crate::sim::Event::Planned {
@@ -184,11 +184,11 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
             .collect(),
     };
     let names = |c: &crate::kinematics::Chain| c.joints().iter().map(|j| j.name.clone()).collect::<Vec<_>>();
-    let joints = (names(&cell.a.nominal.chain), names(&cell.b.nominal.chain));
+    let joints = (names(&cell.a().nominal.chain), names(&cell.b().nominal.chain));
     let calib_error =
         |message: String| RunError::Calib { message, clasps: sim.records.len(), failures: sim.failures.clone() };
     let pairs =
-        pairs_from_readings(&cell.a.nominal, &cell.b.nominal, &readings).map_err(|e| calib_error(e.to_string()))?;
+        pairs_from_readings(&cell.a().nominal, &cell.b().nominal, &readings).map_err(|e| calib_error(e.to_string()))?;
     let truth = scene.truth_base_a_from_base_b();
     let per_method: Vec<_> = Method::ALL
         .iter()
@@ -207,7 +207,7 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
         .iter()
         .map(|c| JointClasp { id: c.id.clone(), q_a: c.q_a.clone(), q_b: c.q_b.clone(), torques: None })
         .collect();
-    let g_a = cell.a.sim.world_from_base.rotation.inverse() * scene.physics.gravity;
+    let g_a = cell.a().sim.world_from_base.rotation.inverse() * scene.physics.gravity;
     let wind_up = scene.calibration.identify.compliance || scene.calibration.known_compliance_rad_per_nm.is_some();
     // the holding torques also carry a compliance prior into the uncertainty
     let compliance_prior = scene.calibration.prior.is_some_and(|p| p.compliance_sigma_rad_per_nm.is_some());
@@ -221,8 +221,8 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
             .map(|(c, _)| c.base_a_from_base_b.rotation)
             .ok_or_else(|| calib_error("no base-only estimate to turn gravity into base B".into()))?;
         let q: Vec<(&[f64], &[f64])> = clasps.iter().map(|c| (c.q_a.as_slice(), c.q_b.as_slice())).collect();
-        let ga = crate::kinematics::GravityModel::new(&cell.a.nominal);
-        let gb = crate::kinematics::GravityModel::new(&cell.b.nominal);
+        let ga = crate::kinematics::GravityModel::new(&cell.a().nominal);
+        let gb = crate::kinematics::GravityModel::new(&cell.b().nominal);
         let tau = crate::kinematics::clasp_holding_torques(&ga, &gb, &q, &g_a, &first);
         for (c, t) in clasps.iter_mut().zip(tau) {
             c.torques = Some(t);
@@ -234,7 +234,7 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
         known_compliance_rad_per_nm: scene.calibration.known_compliance_rad_per_nm,
         ..IdentifyOptions::default()
     };
-    let identification = identify(&clasps, &cell.a.nominal.chain, &cell.b.nominal.chain, &id_options)
+    let identification = identify(&clasps, &cell.a().nominal.chain, &cell.b().nominal.chain, &id_options)
         .map_err(|e| calib_error(format!("identification: {e}")))?;
     let (calibration, error) = match per_method.iter().find(|(m, _)| *m == method) {
         // the refined verdict is the identification's (the same base-only estimate when it
@@ -250,10 +250,10 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
     };
     // Coordination error on held-out points: base-only (nominal chains) and identified.
     let points = held_out_points(scene);
-    let g_b = cell.b.sim.world_from_base.rotation.inverse() * scene.physics.gravity;
+    let g_b = cell.b().sim.world_from_base.rotation.inverse() * scene.physics.gravity;
     // the truth winds the gearboxes up as the encoder model does (true masses, physical joints)
-    let true_hold_a = |q: &[f64]| cell.a.true_gravity_torques(q, &g_a);
-    let true_hold_b = |q: &[f64]| cell.b.true_gravity_torques(q, &g_b);
+    let true_hold_a = |q: &[f64]| cell.a().true_gravity_torques(q, &g_a);
+    let true_hold_b = |q: &[f64]| cell.b().true_gravity_torques(q, &g_b);
     let k_joint = scene.sensors.joint_stiffness;
     fn true_robot<'a>(
         robot: &'a crate::sim::Robot,
@@ -269,15 +269,15 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
             joint_stiffness,
         }
     }
-    let true_a = true_robot(&cell.a, &scene.a.home, &true_hold_a, k_joint);
-    let true_b = true_robot(&cell.b, &scene.b.home, &true_hold_b, k_joint);
+    let true_a = true_robot(cell.a(), &scene.a.home, &true_hold_a, k_joint);
+    let true_b = true_robot(cell.b(), &scene.b.home, &true_hold_b, k_joint);
     let mut error_by_model = Vec::new();
     let mut coordination = Vec::new();
     if let Some((_, Ok((c, e)))) = per_method.iter().find(|(m, _)| *m == Method::Refined) {
         error_by_model.push(("base-only", *e));
         let model = CellModel {
-            a: &cell.a.nominal.chain,
-            b: &cell.b.nominal.chain,
+            a: &cell.a().nominal.chain,
+            b: &cell.b().nominal.chain,
             base_a_from_base_b: &c.base_a_from_base_b,
             wind_a: None,
             wind_b: None,
@@ -287,17 +287,17 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
     if !scene.calibration.identify.is_empty() || wind_up {
         let x = identification.calibration.base_a_from_base_b;
         error_by_model.push(("identified", TruthError::of(&x, &truth)));
-        let ca = cell.a.nominal.chain.corrected(&identification.corrections_a);
-        let cb = cell.b.nominal.chain.corrected(&identification.corrections_b);
+        let ca = cell.a().nominal.chain.corrected(&identification.corrections_a);
+        let cb = cell.b().nominal.chain.corrected(&identification.corrections_b);
         // the identified compliance times the URDF masses' holding torques (B's gravity
         // through the identified base), as the program would predict the wind-up
         let g_b_est = x.rotation.inverse() * g_a;
         let (ka, kb) =
             (&identification.corrections_a.compliance_rad_per_nm, &identification.corrections_b.compliance_rad_per_nm);
         let wind_a =
-            |q: &[f64]| -> Vec<f64> { cell.a.gravity_torques(q, &g_a).iter().zip(ka).map(|(t, c)| t * c).collect() };
+            |q: &[f64]| -> Vec<f64> { cell.a().gravity_torques(q, &g_a).iter().zip(ka).map(|(t, c)| t * c).collect() };
         let wind_b = |q: &[f64]| -> Vec<f64> {
-            cell.b.gravity_torques(q, &g_b_est).iter().zip(kb).map(|(t, c)| t * c).collect()
+            cell.b().gravity_torques(q, &g_b_est).iter().zip(kb).map(|(t, c)| t * c).collect()
         };
         let model = CellModel {
             a: &ca,
@@ -326,21 +326,21 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
         joint_stiffness: k_joint,
     };
     let pair_truth = PairTruth {
-        a: owned(&cell.a, &scene.a.home, &g_a),
-        b: owned(&cell.b, &scene.b.home, &g_b),
+        a: owned(cell.a(), &scene.a.home, &g_a),
+        b: owned(cell.b(), &scene.b.home, &g_b),
         base_a_from_base_b: truth,
         poses: points.clone(),
     };
     let made: Vec<(Vec<f64>, Vec<f64>)> = sim.records.iter().map(|r| (r.q_a.clone(), r.q_b.clone())).collect();
-    let predicted = crate::plan::predict(&cell.a.nominal, &cell.b.nominal, &scene.plan_settings(), &made);
+    let predicted = crate::plan::predict(&cell.a().nominal, &cell.b().nominal, &scene.plan_settings(), &made);
     Ok(RunResult {
         geometry_notes: cell
-            .a
+            .a()
             .nominal
             .notes
             .iter()
-            .chain(&cell.b.nominal.notes)
-            .chain([&cell.a.geometry_note, &cell.b.geometry_note].into_iter().flatten())
+            .chain(&cell.b().nominal.notes)
+            .chain([&cell.a().geometry_note, &cell.b().geometry_note].into_iter().flatten())
             .cloned()
             .collect(),
         sim,
@@ -353,7 +353,7 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
         misalignment_only,
         wall_s: start.elapsed().as_secs_f64(),
         within_tolerance,
-        chains: (cell.a.nominal.chain.clone(), cell.b.nominal.chain.clone()),
+        chains: (cell.a().nominal.chain.clone(), cell.b().nominal.chain.clone()),
         identification,
         error_by_model,
         coordination,
@@ -389,7 +389,7 @@ impl<O: Observer> Observer for Judge<'_, O> {
             return;
         }
         self.clasps.push((record.id.clone(), record.q_a.clone(), record.q_b.clone()));
-        let (a, b) = (&cell.a, &cell.b);
+        let (a, b) = (cell.a(), cell.b());
         let fk = |chain: &crate::kinematics::Chain, q: &[f64]| {
             nalgebra::Point3::from(chain.base_from_tip(q).translation.vector)
         };

@@ -5,28 +5,31 @@
 
 mod arm;
 mod cell;
+mod contacts;
 mod controller;
 pub mod convert;
 pub mod cross_slip;
 mod events;
 mod outcome;
 pub mod rig;
+mod robot;
 mod sensors;
 mod sequence;
 mod timing;
 mod truth;
 mod vendored;
+mod world;
 
 pub use arm::{DofRef, SimArm};
-pub use cell::{
-    Cell, ContactFrame, Diverged, DivergedState, Finger, Robot, TOUCH_M, Which, bystander_joints, world_diverged,
-    world_for,
-};
+pub use cell::{Cell, Which, bystander_joints};
+pub use contacts::{ContactFrame, TOUCH_M};
 pub use events::{Event, Judgement, NoObserver, Observer, Phase};
 pub use outcome::{ClaspFailure, ClaspRecord, FailureKind};
+pub use robot::{Finger, Robot};
 pub use sequence::{SimRun, run_clasps, running_estimate};
 pub use timing::StepTimer;
 pub use truth::{ClaspTruth, SlipMeter, clasp_frame, probe_centre, probe_in_fingers};
+pub use world::{Diverged, DivergedState, world_diverged, world_for};
 
 /// An error of the simulator.
 #[derive(Debug, Clone, thiserror::Error)]

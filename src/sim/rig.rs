@@ -6,9 +6,12 @@
 use nalgebra::{Point3, Vector3};
 use rapier3d::prelude::*;
 
-use super::cell::{Cell, Finger, TOUCH_M, contact_dist_now, world_diverged, world_for};
+use super::cell::Cell;
+use super::contacts::{TOUCH_M, contact_dist_now};
 use super::convert::{pose_to_na, vec_to_glam, vec_to_na};
+use super::robot::Finger;
 use super::truth::clasp_frame;
+use super::world::{world_diverged, world_for};
 use crate::scene::Physics;
 
 /// A 1 kg block (0.1 m cube) on a fixed plate, friction `mu` with the plate (combined by

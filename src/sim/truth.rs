@@ -81,7 +81,7 @@ const SLIP_WINDOW_STEPS: usize = 12;
 /// at a clasp whose bodies do not move from one step to the next.
 #[derive(Debug, Default)]
 pub struct SlipMeter {
-    contacts: Vec<(super::cell::ContactKey, SlipAnchor)>,
+    contacts: Vec<(super::contacts::ContactKey, SlipAnchor)>,
     steps: usize,
 }
 
@@ -97,7 +97,7 @@ struct SlipAnchor {
 }
 
 impl SlipAnchor {
-    fn new(f: &super::cell::ContactFrame) -> SlipAnchor {
+    fn new(f: &super::contacts::ContactFrame) -> SlipAnchor {
         let rel = f.body1.inverse() * f.body2;
         SlipAnchor {
             start: rel,
