@@ -9,16 +9,15 @@
 //! checks A's moves between them (with B's concurrent move between far stand-offs, as the
 //! testbed runs them); a clasp whose arrival collides is replaced.
 
+mod candidates;
 pub mod design;
 pub mod geometry;
+mod model;
 pub mod motion;
+mod random;
 pub mod settings;
 
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
+use nalgebra::Vector3;
 
 pub use design::{Criterion, Prediction, Sigma};
 pub use geometry::{CellGeometry, Clearance, RobotGeometry, SEATED_STROKE_TOLERANCE_M, seated_stroke_m};
@@ -31,10 +30,12 @@ pub use settings::{
     DEFAULT_PLAN_CANDIDATES, DesignSpec, PlanMotion, PlanRobot, PlanSettings, SettingError, TargetLimits,
 };
 
-use crate::calib::{
-    JointClasp, KinematicPrior, Param, ParamKind, ParamSet, clasp_jacobian, determinable, determinable_at, parameters,
-};
-use crate::kinematics::{Chain, GravityModel, RobotModel, clasp_holding_torques};
+use crate::calib::{KinematicPrior, ParamSet};
+use crate::kinematics::RobotModel;
+use candidates::transition_clearance;
+pub use candidates::{Candidate, Pool, PoolStats, candidates};
+use model::DesignModel;
+use random::plan_random;
 
 /// Why no plan.
 #[derive(Debug, Clone, thiserror::Error)]
@@ -89,100 +90,6 @@ pub fn plan_all(a: &RobotModel, b: &RobotModel, setup: &PlanSettings) -> Result<
     }
 }
 
-fn tilt_draw(rng: &mut ChaCha8Rng, tilt_max: f64) -> (f64, f64) {
-    if tilt_max > 0.0 {
-        (rng.random_range(-tilt_max..tilt_max), rng.random_range(-tilt_max..tilt_max))
-    } else {
-        (0.0, 0.0)
-    }
-}
-
-fn box_draw(rng: &mut ChaCha8Rng, min: &Point3<f64>, max: &Point3<f64>) -> Point3<f64> {
-    Point3::new(rng.random_range(min.x..max.x), rng.random_range(min.y..max.y), rng.random_range(min.z..max.z))
-}
-
-fn plan_random(a: &Chain, b: &Chain, setup: &PlanSettings) -> Result<Vec<ClaspPlan>, PlanError> {
-    let mut rng = ChaCha8Rng::seed_from_u64(setup.seed ^ 0x07A2_6E75);
-    let tilt_max = setup.limits.probe_tilt_rad;
-    let mut plans: Vec<ClaspPlan> = Vec::new();
-    let mut seed_a = setup.a.home.clone();
-    let mut seed_b = setup.b.home.clone();
-    match &setup.clasps {
-        ClaspTargets::Explicit(targets) => {
-            if let ClaspChoice::Designed(c) = setup.design.choice {
-                return Err(SettingError::new(
-                    "clasps.plan",
-                    format!("`{}` chooses among generated clasps: give `count` and a box", c.scene_name()),
-                )
-                .into());
-            }
-            for (i, (p, _line)) in targets.iter().enumerate() {
-                let t = tilt_draw(&mut rng, tilt_max);
-                let plan = plan_clasp(a, b, setup, &format!("{}", i + 1), p, t, (&seed_a, &seed_b)).map_err(|m| {
-                    SettingError::new(format!("clasps.targets_m[{i}]"), format!("clasp {}: {m}", i + 1))
-                })?;
-                seed_a.clone_from(&plan.q_a);
-                seed_b.clone_from(&plan.q_b_standoff);
-                plans.push(plan);
-            }
-        }
-        ClaspTargets::Generated { count, min, max, min_spread_m } => {
-            let mut attempts = 0;
-            // why drawn targets were refused, by robot: (count, first reason)
-            let mut refused: [(usize, String); 2] = Default::default();
-            while plans.len() < *count {
-                attempts += 1;
-                if attempts > 200 * count {
-                    let why: Vec<String> = ["A", "B"]
-                        .iter()
-                        .zip(&refused)
-                        .filter(|(_, (n, _))| *n > 0)
-                        .map(|(who, (n, first))| format!("{n} refused for robot {who} (first: {first})"))
-                        .collect();
-                    // the box is the scene's choice: name it, unless B's aim through the guess is to blame
-                    return Err(SettingError::new(
-                        "clasps.box_min_m",
-                        format!(
-                            "only {} of {count} targets drawn in the box [clasps.box_min_m, clasps.box_max_m] are \
-                                 reachable by both arms with margin, after {} draws: {}",
-                            plans.len(),
-                            attempts - 1,
-                            if why.is_empty() {
-                                "all too close to each other (clasps.min_spread_m)".to_string()
-                            } else {
-                                why.join("; ")
-                            }
-                        ),
-                    )
-                    .into());
-                }
-                let p = box_draw(&mut rng, min, max);
-                let t = tilt_draw(&mut rng, tilt_max);
-                if plans.iter().any(|q| (q.target_in_a - p).norm() < *min_spread_m) {
-                    continue;
-                }
-                let id = format!("{}", plans.len() + 1);
-                match plan_clasp(a, b, setup, &id, &p, t, (&setup.a.home, &setup.b.home)) {
-                    Ok(plan) => plans.push(plan),
-                    Err(why) => {
-                        let k = usize::from(why.robot == "B");
-                        if refused[k].0 == 0 {
-                            refused[k].1 = format!("target {:.3?} m: {why}", [p.x, p.y, p.z]);
-                        }
-                        refused[k].0 += 1;
-                    }
-                }
-            }
-            // generated targets have no order of their own: visit them on a short tour
-            plans = tour(plans, a, b, setup);
-            for (k, p) in plans.iter_mut().enumerate() {
-                p.id = format!("{}", k + 1);
-            }
-        }
-    }
-    Ok(plans)
-}
-
 /// What a designed plan needs, from the scene and the command line.
 #[derive(Debug, Clone)]
 pub struct DesignSettings {
@@ -230,24 +137,6 @@ impl DesignSettings {
     }
 }
 
-/// A candidate clasp that both robots reach and B's moves to it keep clear.
-#[derive(Debug, Clone)]
-pub struct Candidate {
-    /// Its motion plan.
-    pub plan: ClaspPlan,
-    /// The smallest distance between the robots on B's moves to it and back (m).
-    pub clearance_m: f64,
-}
-
-/// The candidates of a designed plan.
-#[derive(Debug, Clone, Default)]
-pub struct Pool {
-    /// The counts (`replaced` stays 0 here).
-    pub counts: PoolStats,
-    /// The feasible candidates.
-    pub kept: Vec<Candidate>,
-}
-
 /// A designed plan and what it predicts.
 #[derive(Debug, Clone)]
 pub struct Design {
@@ -265,283 +154,6 @@ pub struct Design {
     pub pool: PoolStats,
     /// Whether `until`'s target was met (`None` without one).
     pub target_met: Option<bool>,
-}
-
-/// Counts of the candidate pool.
-#[derive(Debug, Clone, Default, PartialEq, Eq, serde::Serialize)]
-pub struct PoolStats {
-    /// Drawn.
-    pub drawn: usize,
-    /// Unreachable with margins.
-    pub unreachable: usize,
-    /// The unreachable ones by reason, most frequent first.
-    pub unreachable_by: Vec<(String, usize)>,
-    /// Rejected for B's moves' clearance.
-    pub collision: usize,
-    /// Kept.
-    pub kept: usize,
-    /// Replaced after selection because A's move to them would collide.
-    pub replaced: usize,
-}
-
-/// Samples of a joint move for collision checks: every 2 cm of the fastest joint's travel at
-/// the flange's reach, at least 4.
-fn samples(from: &[f64], to: &[f64]) -> usize {
-    let travel = from.iter().zip(to).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-    ((travel / 0.02).ceil() as usize).clamp(4, 200)
-}
-
-/// The least clearance on B's moves to the clasp and back, A at its clasp pose.
-fn b_path_clearance(geometry: &CellGeometry, plan: &ClaspPlan, horizon: f64) -> Clearance {
-    let n = samples(&plan.q_b_far, &plan.q_b_standoff);
-    let mut configs: Vec<Vec<f64>> = (0..=n)
-        .map(|k| {
-            let u = k as f64 / n as f64;
-            plan.q_b_far.iter().zip(&plan.q_b_standoff).map(|(a, b)| a + u * (b - a)).collect()
-        })
-        .collect();
-    configs.extend(plan.approach.iter().cloned());
-    geometry.least(configs.iter().map(|qb| (plan.q_a.as_slice(), qb.as_slice())), horizon)
-}
-
-/// The least clearance while A moves to `to` and B moves between far stand-offs as the
-/// testbed runs them (together, or A first with B at home and then B).
-fn transition_clearance(
-    geometry: &CellGeometry,
-    setup: &PlanSettings,
-    chains: (&Chain, &Chain),
-    from: (&[f64], &[f64]),
-    to: &ClaspPlan,
-    horizon: f64,
-) -> Clearance {
-    let speed = setup.motion.speed_scale;
-    let sampled = |ta: &Trajectory, tb: &Trajectory| -> Vec<(Vec<f64>, Vec<f64>)> {
-        let duration = ta.duration.max(tb.duration);
-        let n = samples(&ta.from, &ta.to).max(samples(&tb.from, &tb.to));
-        (0..=n)
-            .map(|k| {
-                let t = duration * k as f64 / n as f64;
-                (ta.at(t.min(ta.duration)).0, tb.at(t.min(tb.duration)).0)
-            })
-            .collect()
-    };
-    let configs = if setup.motion.concurrent_moves {
-        sampled(&joint_move(from.0, &to.q_a, chains.0, speed), &joint_move(from.1, &to.q_b_far, chains.1, speed))
-    } else {
-        let home = &setup.b.home;
-        let mut c = sampled(&joint_move(from.0, &to.q_a, chains.0, speed), &joint_move(home, home, chains.1, speed));
-        c.extend(sampled(
-            &joint_move(&to.q_a, &to.q_a, chains.0, speed),
-            &joint_move(home, &to.q_b_far, chains.1, speed),
-        ));
-        c
-    };
-    geometry.least(configs.iter().map(|(a, b)| (a.as_slice(), b.as_slice())), horizon)
-}
-
-/// Draws `settings.candidates` clasps in the scene's box and keeps the feasible ones, on every
-/// core; `progress(done, total)` is called from this thread as they finish.
-pub fn candidates(
-    models: (&RobotModel, &RobotModel),
-    setup: &PlanSettings,
-    settings: &DesignSettings,
-    geometry: &CellGeometry,
-    progress: &mut dyn FnMut(usize, usize),
-) -> Result<Pool, PlanError> {
-    let ClaspTargets::Generated { min, max, .. } = &setup.clasps else {
-        return Err(SettingError::new(
-            "clasps.count",
-            "a designed plan chooses among generated clasps: give `count` and a box",
-        )
-        .into());
-    };
-    let mut rng = ChaCha8Rng::seed_from_u64(setup.seed ^ 0x9_1A5C);
-    let draws: Vec<(Point3<f64>, (f64, f64))> = (0..settings.candidates)
-        .map(|_| {
-            let p = box_draw(&mut rng, min, max);
-            (p, tilt_draw(&mut rng, setup.limits.probe_tilt_rad))
-        })
-        .collect();
-    let (a, b) = (&models.0.chain, &models.1.chain);
-    let horizon = settings.clearance_m;
-    let done = AtomicUsize::new(0);
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).clamp(1, 8);
-    // Err(Some(why)): unreachable; Err(None): too near A
-    type Outcome = Result<Candidate, Option<String>>;
-    let judge = |k: usize| -> Outcome {
-        let (p, t) = &draws[k];
-        let out = match plan_clasp(a, b, setup, &format!("c{}", k + 1), p, *t, (&setup.a.home, &setup.b.home)) {
-            // the reason without its figures: "robot B: the far stand-off pose is within the joint-limit margin"
-            Err(why) => Err(Some(format!("robot {}: {}", why.robot, why.reason))),
-            Ok(plan) => {
-                let c = b_path_clearance(geometry, &plan, horizon);
-                if c.keeps(settings.clearance_m) {
-                    Ok(Candidate { plan, clearance_m: c.distance_m })
-                } else {
-                    Err(None)
-                }
-            }
-        };
-        done.fetch_add(1, Ordering::Relaxed);
-        out
-    };
-    let n = draws.len();
-    let mut outcomes: Vec<Option<Outcome>> = vec![None; n];
-    std::thread::scope(|s| {
-        let handles: Vec<_> = (0..threads)
-            .map(|w| {
-                let judge = &judge;
-                s.spawn(move || (w..n).step_by(threads).map(|k| (k, judge(k))).collect::<Vec<_>>())
-            })
-            .collect();
-        while handles.iter().any(|h| !h.is_finished()) {
-            progress(done.load(Ordering::Relaxed), n);
-            std::thread::sleep(std::time::Duration::from_millis(100));
-        }
-        for h in handles {
-            // a panic in a worker is a bug: pass it on
-            for (k, o) in h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)) {
-                outcomes[k] = Some(o);
-            }
-        }
-    });
-    progress(n, n);
-    let mut pool = Pool { counts: PoolStats { drawn: n, ..PoolStats::default() }, ..Pool::default() };
-    for o in outcomes.into_iter().flatten() {
-        match o {
-            Ok(c) => pool.kept.push(c),
-            Err(Some(why)) => {
-                let c = &mut pool.counts;
-                c.unreachable += 1;
-                match c.unreachable_by.iter_mut().find(|(w, _)| *w == why) {
-                    Some((_, n)) => *n += 1,
-                    None => c.unreachable_by.push((why, 1)),
-                }
-            }
-            Err(None) => pool.counts.collision += 1,
-        }
-    }
-    pool.counts.kept = pool.kept.len();
-    pool.counts.unreachable_by.sort_by(|x, y| y.1.cmp(&x.1).then_with(|| x.0.cmp(&y.0)));
-    Ok(pool)
-}
-
-/// The design's model: the parameters estimated and those whose prior enters as model error,
-/// with their yardsticks.
-struct DesignModel {
-    estimated: Vec<Param>,
-    unestimated: Vec<Param>,
-    /// Yardstick of each estimated column (base six first).
-    scale: Vec<f64>,
-    /// Prior sigma of each unestimated column.
-    prior_sigma: Vec<f64>,
-    with_torques: bool,
-    gravity: (GravityModel, GravityModel, Vector3<f64>),
-    x: Isometry3<f64>,
-}
-
-/// Clasps at joint values `qs`, with both robots' holding torques when `gravity` is given.
-fn joint_clasps(
-    qs: &[(Vec<f64>, Vec<f64>)],
-    gravity: Option<&(GravityModel, GravityModel, Vector3<f64>)>,
-    x: &Isometry3<f64>,
-) -> Vec<JointClasp> {
-    let torques: Vec<Option<(Vec<f64>, Vec<f64>)>> = match gravity {
-        Some((ga, gb, g)) => {
-            let q: Vec<(&[f64], &[f64])> = qs.iter().map(|(a, b)| (a.as_slice(), b.as_slice())).collect();
-            clasp_holding_torques(ga, gb, &q, g, &x.rotation).into_iter().map(Some).collect()
-        }
-        None => vec![None; qs.len()],
-    };
-    qs.iter()
-        .zip(torques)
-        .enumerate()
-        .map(|(i, ((qa, qb), t))| JointClasp { id: format!("{i}"), q_a: qa.clone(), q_b: qb.clone(), torques: t })
-        .collect()
-}
-
-impl DesignModel {
-    /// The model for clasps like `pool` (joint values): the parameters of the set that the model
-    /// can determine (the structural test near the pool's first clasps) and that the pool
-    /// itself determines (a parameter no candidate excites would be held by the
-    /// identification, and its prior then enters as model error).
-    fn new(
-        models: (&RobotModel, &RobotModel),
-        setup: &PlanSettings,
-        settings: &DesignSettings,
-        pool: &[(Vec<f64>, Vec<f64>)],
-    ) -> DesignModel {
-        let (a, b) = (&models.0.chain, &models.1.chain);
-        let x = setup.nominal_base_a_from_base_b;
-        let prior = settings.prior;
-        let with_torques =
-            settings.identify.compliance || prior.is_some_and(|p| p.compliance_sigma_rad_per_nm.is_some());
-        let g_a = setup.a.world_rotation.inverse() * setup.gravity;
-        let gravity = (GravityModel::new(models.0), GravityModel::new(models.1), g_a);
-        let estimated = if settings.identify.is_empty() || pool.is_empty() {
-            Vec::new()
-        } else {
-            let clasps = joint_clasps(pool, with_torques.then_some(&gravity), &x);
-            let structural = determinable(&clasps[..clasps.len().min(24)], a, b, &x, settings.identify);
-            determinable_at(&clasps, a, b, &x, &structural)
-        };
-        let unestimated: Vec<Param> = match prior {
-            None => Vec::new(),
-            Some(p) => parameters(a, b, ParamSet { zero_offsets: true, link_lengths: true, compliance: with_torques })
-                .into_iter()
-                .filter(|q| !estimated.contains(q) && p.sigma(q.kind).is_some_and(|s| s > 0.0))
-                .collect(),
-        };
-        let prior_sigma = unestimated.iter().map(|q| prior.and_then(|p| p.sigma(q.kind)).unwrap_or(0.0)).collect();
-        let (rot, trans) = settings.tolerance;
-        let mut scale = vec![rot, rot, rot, trans, trans, trans];
-        for q in &estimated {
-            // a parameter's yardstick: its prior sigma, else a typical magnitude
-            let typical = match q.kind {
-                ParamKind::ZeroOffset => 1e-4,
-                ParamKind::LinkLength => 1e-4,
-                ParamKind::Compliance => 1e-5,
-            };
-            scale.push(prior.and_then(|p| p.sigma(q.kind)).filter(|s| *s > 0.0).unwrap_or(typical));
-        }
-        DesignModel { estimated, unestimated, scale, prior_sigma, with_torques, gravity, x }
-    }
-
-    /// The rows of clasps at joint values `(q_a, q_b)`.
-    fn rows(
-        &self,
-        models: (&RobotModel, &RobotModel),
-        settings: &DesignSettings,
-        qs: &[(Vec<f64>, Vec<f64>)],
-    ) -> Vec<design::Rows> {
-        let (a, b) = (&models.0.chain, &models.1.chain);
-        let clasps = joint_clasps(qs, self.with_torques.then_some(&self.gravity), &self.x);
-        let mut params = self.estimated.clone();
-        params.extend(self.unestimated.iter().copied());
-        let jac = clasp_jacobian(&clasps, a, b, &self.x, &params);
-        let (p, u) = (6 + self.estimated.len(), self.unestimated.len());
-        let r = self.x.rotation.to_rotation_matrix().into_inner();
-        let sq = settings.encoder_sigma_rad * settings.encoder_sigma_rad;
-        let s2 = Matrix3::from_diagonal(&settings.clasp_sigma_m.component_mul(&settings.clasp_sigma_m));
-        clasps
-            .iter()
-            .enumerate()
-            .map(|(i, c)| {
-                let j = nalgebra::DMatrix::from_fn(3, p, |row, col| jac[(3 * i + row, col)] * self.scale[col]);
-                let ju =
-                    nalgebra::DMatrix::from_fn(3, u, |row, col| jac[(3 * i + row, p + col)] * self.prior_sigma[col]);
-                let ja = a.jacobian(&c.q_a).rows(0, 3).into_owned();
-                let jb = b.jacobian(&c.q_b).rows(0, 3).into_owned();
-                let q = r * b.base_from_tip(&c.q_b).rotation.to_rotation_matrix().into_inner();
-                let noise = q * s2 * q.transpose()
-                    + (&ja * ja.transpose()) * sq
-                    + r * (&jb * jb.transpose()) * r.transpose() * sq;
-                let jc =
-                    nalgebra::DMatrix::from_fn(3, 3, |row, col| q[(row, col)] * settings.clasp_offset_sigma_m[col]);
-                design::Rows { j, ju, jc, noise }
-            })
-            .collect()
-    }
 }
 
 /// The predicted covariance of the base transform from clasps at joint values `qs` (a plan's

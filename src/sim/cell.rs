@@ -6,8 +6,7 @@ use nalgebra::Vector3;
 use rapier3d::prelude::*;
 
 use super::SimError;
-use super::contacts::is_tool_link;
-use super::robot::{Robot, colliders_of};
+use super::robot::{Robot, colliders_of, is_tool_link};
 use super::world::{Diverged, DivergedState, world_for};
 use crate::scene::{GravityCompensation, Pushed, RobotSpec, Scene};
 

@@ -8,7 +8,6 @@ use rapier3d::prelude::*;
 use super::cell::Cell;
 use super::convert::pose_to_na;
 use super::robot::Robot;
-use crate::kinematics::RobotModel;
 
 /// A finger-probe contact pair: both colliders' raw handle parts (index, generation).
 pub type ContactKey = (u32, u32, u32, u32);
@@ -207,19 +206,4 @@ pub(super) fn deepest_now<'a>(
         }
     }
     best
-}
-
-pub(super) fn is_tool_link(model: &RobotModel, link: &str) -> bool {
-    // a link of the tool: below the flange
-    let Some(flange) = &model.flange else { return false };
-    let mut cur = link.to_string();
-    loop {
-        if cur == *flange {
-            return link != flange;
-        }
-        match model.robot.joints.iter().find(|j| j.child.link == cur) {
-            Some(j) => cur = j.parent.link.clone(),
-            None => return false,
-        }
-    }
 }

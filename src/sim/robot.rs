@@ -389,3 +389,19 @@ impl Robot {
         self.true_gravity.holding_torques(q, gravity_in_base)
     }
 }
+
+/// Whether `link` belongs to the tool (the flange's descendants).
+pub(super) fn is_tool_link(model: &RobotModel, link: &str) -> bool {
+    // a link of the tool: below the flange
+    let Some(flange) = &model.flange else { return false };
+    let mut cur = link.to_string();
+    loop {
+        if cur == *flange {
+            return link != flange;
+        }
+        match model.robot.joints.iter().find(|j| j.child.link == cur) {
+            Some(j) => cur = j.parent.link.clone(),
+            None => return false,
+        }
+    }
+}

@@ -1,0 +1,118 @@
+//! `--set KEY=VALUE` and a campaign's sweeps: overrides merged into the scene file's TOML
+//! before it is validated (the seed split off; every key must exist in the file).
+
+use std::path::Path;
+
+use super::SceneError;
+use super::locate::{field_at, unclosed_array_start};
+
+/// One `KEY=VALUE` override (`--set`, a `[stress]` table's `set`): the dotted key and the
+/// TOML value, both trimmed.
+pub fn parse_override(kv: &str) -> Result<(String, String), String> {
+    match kv.split_once('=') {
+        Some((k, v)) if !k.trim().is_empty() => Ok((k.trim().to_string(), v.trim().to_string())),
+        _ => Err(format!("`{kv}`: expected KEY=VALUE")),
+    }
+}
+
+/// A file's text with `overrides` (dotted key, TOML value text) applied: the seed among them
+/// (any u64, a stress trial's hash among them, more than a TOML integer holds: it is set on
+/// the parsed file, not through the text), the others, and the text they give (re-serialised,
+/// keys sorted, comments gone; the file's own text when there are none). Errors are placed on
+/// the lines of the text as written by `locate`.
+pub(crate) fn merge_overrides(
+    path: &Path,
+    text: &str,
+    overrides: &[(String, String)],
+    locate: fn(&str, &str) -> usize,
+) -> Result<Merged, SceneError> {
+    let mut seed = None;
+    let mut rest = Vec::with_capacity(overrides.len());
+    for (key, value) in overrides {
+        if key == "seed" {
+            seed = Some(value.trim().parse::<u64>().map_err(|e| SceneError {
+                path: path.into(),
+                line: locate(text, "seed"),
+                field: "seed".into(),
+                message: format!("`{value}` is not a seed (an integer from 0 to 2^64 - 1): {e}"),
+            })?);
+        } else {
+            rest.push((key.clone(), value.clone()));
+        }
+    }
+    if rest.is_empty() {
+        return Ok(Merged { seed, rest, text: text.to_string() });
+    }
+    let mut doc: toml::Table = toml::from_str(text).map_err(|e| {
+        let line = e.span().map_or(1, |s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+        let line = unclosed_array_start(text, line).unwrap_or(line);
+        SceneError { path: path.into(), line, field: field_at(text, line), message: e.message().trim().to_string() }
+    })?;
+    for (key, value) in &rest {
+        set_dotted(&mut doc, key, value).map_err(|message| SceneError {
+            path: path.into(),
+            line: locate(text, key),
+            field: key.clone(),
+            message: format!("{message} (in the override `{key}={value}`)"),
+        })?;
+    }
+    let merged = toml::to_string(&doc).map_err(|e| SceneError {
+        path: path.into(),
+        line: 1,
+        field: "(overrides)".into(),
+        message: e.to_string(),
+    })?;
+    Ok(Merged { seed, rest, text: merged })
+}
+
+/// A file's text with its overrides applied ([`merge_overrides`]).
+pub(crate) struct Merged {
+    /// The seed given, if any.
+    pub seed: Option<u64>,
+    /// The other overrides, in order.
+    pub rest: Vec<(String, String)>,
+    /// The text they give.
+    pub text: String,
+}
+
+/// Replaces the value at a dotted key (which must exist) by a TOML value given as text.
+pub fn set_dotted(doc: &mut toml::Table, key: &str, value: &str) -> Result<(), String> {
+    let parsed: toml::Value = toml::from_str::<toml::Table>(&format!("v = {value}"))
+        .map_err(|e| {
+            let bare = !value.is_empty()
+                && value.chars().next().is_some_and(|c| c.is_alphabetic())
+                && !matches!(value, "true" | "false" | "inf" | "nan");
+            let hint =
+                if bare { format!(" (a string is quoted in TOML: --set '{key}=\"{value}\"')") } else { String::new() };
+            format!("`{value}` is not a TOML value: {}{hint}", e.message().trim().replace('\n', "; "))
+        })?
+        .remove("v")
+        .ok_or("no value")?;
+    let mut parts: Vec<&str> = key.split('.').collect();
+    let last = parts.pop().ok_or("empty key")?;
+    let mut table = doc;
+    for p in parts {
+        table =
+            table.get_mut(p).and_then(|v| v.as_table_mut()).ok_or_else(|| format!("no table `{p}` in the scene"))?;
+    }
+    let slot =
+        table.get_mut(last).ok_or_else(|| format!("no key `{last}` in the scene (only existing keys can be swept)"))?;
+    if std::mem::discriminant(slot) != std::mem::discriminant(&parsed)
+        && !(slot.is_float() && parsed.is_integer() || slot.is_integer() && parsed.is_float())
+    {
+        return Err(format!("`{value}` has another type than the scene's {}", slot.type_str()));
+    }
+    *slot = match (&*slot, parsed) {
+        (toml::Value::Float(_), toml::Value::Integer(i)) => toml::Value::Float(i as f64),
+        // a swept value arrives as a float: a whole one sets an integer key
+        (toml::Value::Integer(_), toml::Value::Float(x)) => {
+            if x.fract() == 0.0 && x.abs() < 9.0e15 {
+                toml::Value::Integer(x as i64)
+            } else {
+                return Err(format!("`{value}` is not a whole number, and `{key}` is an integer"));
+            }
+        }
+        (_, v) => v,
+    };
+    Ok(())
+}
