@@ -8,6 +8,11 @@
 //! threshold over the window. Then the encoders are read, B stiffens where it is
 //! (bumpless), opens and retreats. Each phase is announced to the observer
 //! ([`Event::Phase`]).
+//!
+//! Longer than 600 lines: the phase machine is one `Runner` whose methods are the phases in
+//! the order they run (move, approach, close, float, disturb, read, release, recover); split
+//! across files, one clasp's transitions and the state they share would no longer read top to
+//! bottom.
 
 use nalgebra::{Isometry3, Point3, Translation3, Vector3};
 use rand::SeedableRng;
