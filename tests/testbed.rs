@@ -732,7 +732,7 @@ fn identification_in_the_identify_scene_lowers_the_coordination_error() {
         let scene = load_scene(Path::new("scenes/identify.toml"), &[("seed".to_string(), s)]).unwrap();
         let r = run_scene(&scene, Method::Refined, &mut NoObserver).unwrap();
         assert!(r.sim.failures.is_empty(), "seed {seed}: {:?}", r.sim.failures);
-        let by = |m: &str| r.coordination.iter().find(|(k, _)| *k == m).map(|(_, c)| *c).unwrap();
+        let by = |m: &str| r.coordination.iter().find(|(k, _)| k.name() == m).map(|(_, c)| *c).unwrap();
         let (base, id) = (by("base-only"), by("identified"));
         eprintln!("seed {seed}: coordination base-only {:.3} mm, identified {:.3} mm", base.rms_mm, id.rms_mm);
         assert!(id.points >= 30, "seed {seed}: {} held-out poses reached", id.points);

@@ -39,7 +39,7 @@ pub struct CellRun {
     /// pair's own (`base-only`, and `identified` when it identifies), the joint solution's
     /// bases through the nominal chains (`joint`), and the identification across the pairs
     /// (`joint-identified`).
-    pub coordination: Vec<Vec<(String, super::CoordinationError)>>,
+    pub coordination: Vec<Vec<(super::Model, super::CoordinationError)>>,
     /// Wall time of the whole cell (s).
     pub wall_s: f64,
 }
@@ -223,16 +223,15 @@ pub fn run_cell<O: PairObserver>(
         .map(|(k, (_, run))| {
             let pair = &cell.pairs[k];
             let (p, g) = (pair.probe, pair.gripper);
-            let mut out: Vec<(String, super::CoordinationError)> =
-                run.coordination.iter().map(|(m, e)| ((*m).to_string(), *e)).collect();
+            let mut out: Vec<(super::Model, super::CoordinationError)> = run.coordination.clone();
             let (pm, gm) = (cell.robots[p].probe.as_ref(), cell.robots[g].gripper.as_ref());
             if let (Some(pm), Some(gm)) = (pm, gm) {
                 let x = bases[p].inverse() * bases[g];
-                out.push(("joint".into(), run.pair_truth.coordination(&pm.chain, &gm.chain, &x)));
+                out.push((super::Model::Joint, run.pair_truth.coordination(&pm.chain, &gm.chain, &x)));
                 if let Some(id) = &identification {
                     let x = id.bases[p].inverse() * id.bases[g];
                     let (cp, cg) = (id.chain(&cell, p, pm), id.chain(&cell, g, gm));
-                    out.push(("joint-identified".into(), run.pair_truth.coordination(&cp, &cg, &x)));
+                    out.push((super::Model::JointIdentified, run.pair_truth.coordination(&cp, &cg, &x)));
                 }
             }
             out
@@ -270,7 +269,7 @@ pub fn cell_run_json(r: &CellRun) -> Value {
         .enumerate()
         .map(|(k, (_, run))| {
             let coordination: serde_json::Map<String, Value> =
-                r.coordination[k].iter().map(|(m, e)| (m.clone(), json!(e.rms_mm))).collect();
+                r.coordination[k].iter().map(|(m, e)| (m.to_string(), json!(e.rms_mm))).collect();
             json!({
                 "gripper": name(pairs[k].0),
                 "probe": name(pairs[k].1),

@@ -69,9 +69,9 @@ pub struct RunResult {
     /// parameters: then it carries the model-error term of the prior and the residual test).
     pub identification: Identification,
     /// The error of each model against the truth: `base-only`, and `identified` when identifying.
-    pub error_by_model: Vec<(&'static str, TruthError)>,
+    pub error_by_model: Vec<(Model, TruthError)>,
     /// The coordination error of each model on the held-out points.
-    pub coordination: Vec<(&'static str, CoordinationError)>,
+    pub coordination: Vec<(Model, CoordinationError)>,
     /// Held-out points drawn.
     pub held_out_points: usize,
     /// The pair's truth for coordination errors of other models (a cell's joint ones).
@@ -135,6 +135,18 @@ pub enum RunFailure {
     Simulation,
 }
 
+impl RunResult {
+    /// The model the verdict's coordination error is of: the identified one when the run
+    /// identified, else the base alone.
+    pub fn verdict_model(&self) -> Model {
+        if self.error_by_model.iter().any(|(m, _)| *m == Model::Identified) {
+            Model::Identified
+        } else {
+            Model::BaseOnly
+        }
+    }
+}
+
 impl From<crate::scene::PlanFailure> for RunError {
     fn from(e: crate::scene::PlanFailure) -> RunError {
         match e {
@@ -154,6 +166,37 @@ impl RunError {
             RunError::Clasp(_) | RunError::Calib { .. } => RunFailure::Outcome,
             RunError::Pair { error, .. } => error.kind(),
         }
+    }
+}
+
+/// A calibrated model of the robots: what a base error or a coordination error is of.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Model {
+    /// The base transform alone, through the nominal kinematics.
+    BaseOnly,
+    /// The base with the identified kinematic parameters.
+    Identified,
+    /// A cell's joint solution of every base (nominal kinematics).
+    Joint,
+    /// A cell's identification across its pairs (every base and every robot's parameters).
+    JointIdentified,
+}
+
+impl Model {
+    /// Its name in reports and JSON (`base-only`, `identified`, `joint`, `joint-identified`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Model::BaseOnly => "base-only",
+            Model::Identified => "identified",
+            Model::Joint => "joint",
+            Model::JointIdentified => "joint-identified",
+        }
+    }
+}
+
+impl std::fmt::Display for Model {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.name())
     }
 }
 
@@ -274,7 +317,7 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
     let mut error_by_model = Vec::new();
     let mut coordination = Vec::new();
     if let Some((_, Ok((c, e)))) = per_method.iter().find(|(m, _)| *m == Method::Refined) {
-        error_by_model.push(("base-only", *e));
+        error_by_model.push((Model::BaseOnly, *e));
         let model = CellModel {
             a: &cell.a().nominal.chain,
             b: &cell.b().nominal.chain,
@@ -282,11 +325,11 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
             wind_a: None,
             wind_b: None,
         };
-        coordination.push(("base-only", coordination_error(model, true_a, true_b, &truth, &points)));
+        coordination.push((Model::BaseOnly, coordination_error(model, true_a, true_b, &truth, &points)));
     }
     if !scene.calibration.identify.is_empty() || wind_up {
         let x = identification.calibration.base_a_from_base_b;
-        error_by_model.push(("identified", TruthError::of(&x, &truth)));
+        error_by_model.push((Model::Identified, TruthError::of(&x, &truth)));
         let ca = cell.a().nominal.chain.corrected(&identification.corrections_a);
         let cb = cell.b().nominal.chain.corrected(&identification.corrections_b);
         // the identified compliance times the URDF masses' holding torques (B's gravity
@@ -306,7 +349,7 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
             wind_a: wind_up.then_some(&wind_a as WindUp<'_>),
             wind_b: wind_up.then_some(&wind_b as WindUp<'_>),
         };
-        coordination.push(("identified", coordination_error(model, true_a, true_b, &truth, &points)));
+        coordination.push((Model::Identified, coordination_error(model, true_a, true_b, &truth, &points)));
     }
     let true_pairs: Vec<ClaspPair> = sim
         .records

@@ -105,8 +105,7 @@ pub fn run_json(scene: &Scene, r: &RunResult) -> Value {
             .collect();
         o.insert("errors_by_model".into(), Value::Object(by_model));
         let coord = |c: &crate::run::CoordinationError| json!({ "rms": c.rms_mm, "max": c.max_mm, "points": c.points });
-        let verdict_model =
-            if r.error_by_model.iter().any(|(m, _)| *m == "identified") { "identified" } else { "base-only" };
+        let verdict_model = r.verdict_model();
         o.insert(
             "coordination_error_mm".into(),
             r.coordination.iter().find(|(m, _)| *m == verdict_model).map_or(Value::Null, |(_, c)| coord(c)),

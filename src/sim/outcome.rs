@@ -36,6 +36,27 @@ impl std::fmt::Display for FailureKind {
     }
 }
 
+impl FailureKind {
+    /// Every kind.
+    pub const ALL: [FailureKind; 6] = [
+        FailureKind::Unreachable,
+        FailureKind::Collision,
+        FailureKind::NoContact,
+        FailureKind::NoSettling,
+        FailureKind::NotSeated,
+        FailureKind::Diverged,
+    ];
+}
+
+impl std::str::FromStr for FailureKind {
+    type Err = String;
+
+    /// The kind by its name as displayed (`no contact`).
+    fn from_str(s: &str) -> Result<FailureKind, String> {
+        FailureKind::ALL.into_iter().find(|k| k.to_string() == s).ok_or_else(|| format!("`{s}` is no clasp failure"))
+    }
+}
+
 /// A failed clasp.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct ClaspFailure {

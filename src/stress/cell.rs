@@ -8,6 +8,7 @@ use std::fmt::Write as _;
 
 use serde::{Deserialize, Serialize};
 
+use super::FailedClasp;
 use super::{Campaign, SolverError, TrialResult, TrialSpec, percentile};
 use crate::run::run_cell;
 
@@ -27,7 +28,7 @@ pub struct PairTrial {
     /// Clasps read.
     pub clasps: usize,
     /// Clasps that failed, with the reason.
-    pub failed_clasps: Vec<String>,
+    pub failed_clasps: Vec<FailedClasp>,
     /// The pair's coordination error on held-out points (rms, mm), per model.
     pub coordination_mm: BTreeMap<String, f64>,
     /// Whether its edge check flagged it.
@@ -84,15 +85,17 @@ pub fn run_cell_trial(c: &Campaign, t: &TrialSpec, mut out: TrialResult) -> Tria
         .map(|(k, (_, run))| PairTrial {
             pair: r.cell.pair_name(k),
             clasps: run.readings.clasps.len(),
-            failed_clasps: run.sim.failures.iter().map(|f| format!("{}: {}", f.clasp, f.kind)).collect(),
-            coordination_mm: r.coordination[k].iter().map(|(m, e)| (m.clone(), e.rms_mm)).collect(),
+            failed_clasps: run.sim.failures.iter().map(FailedClasp::of).collect(),
+            coordination_mm: r.coordination[k].iter().map(|(m, e)| (m.to_string(), e.rms_mm)).collect(),
             flagged: c_.edges.iter().any(|e| e.edge == k && e.flagged)
                 || r.identification.as_ref().is_some_and(|i| i.pair_checks[k].flagged),
         })
         .collect();
     out.clasps = r.pairs.iter().map(|(_, run)| run.sim.plans.len()).sum();
-    out.failed_clasps =
-        pairs.iter().flat_map(|p| p.failed_clasps.iter().map(move |f| format!("{} {f}", p.pair))).collect();
+    out.failed_clasps = pairs
+        .iter()
+        .flat_map(|p| p.failed_clasps.iter().map(move |f| FailedClasp { pair: Some(p.pair.clone()), ..f.clone() }))
+        .collect();
     out.within_tolerance = r.passed();
     let tol = &r.pairs[0].0;
     out.tolerance = Some((tol.tolerance_mm, tol.tolerance_deg));

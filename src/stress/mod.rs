@@ -21,7 +21,7 @@ pub use campaign::{Campaign, MAX_SWEEP_POINTS, MAX_TRIALS, Sweep, TrialSpec};
 pub use cell::{CellTrial, LoopTrial, PairTrial, cell_error_series, cell_summary_csv, cell_summary_md};
 pub use plot::{bands, compare_cdf, key_values};
 pub use stats::{SOLVERS, percentile};
-pub use store::{SolverError, Stat, Store, TrialResult, check_trials, read_manifest, read_trials};
+pub use store::{FailedClasp, SolverError, Stat, Store, TrialResult, check_trials, read_manifest, read_trials};
 pub use summary::{Row, summarize, summary_csv, summary_md, write_summary};
 
 use crate::calib::Method;
@@ -112,12 +112,11 @@ pub fn run_trial(c: &Campaign, t: &TrialSpec) -> TrialResult {
             let centring: Vec<f64> = r.sim.records.iter().map(|x| x.truth.centring_m * 1e3).collect();
             out.centring_mm = Stat::of(&centring);
             out.clasps = r.sim.plans.len();
-            let model =
-                if r.error_by_model.iter().any(|(m, _)| *m == "identified") { "identified" } else { "base-only" };
+            let model = r.verdict_model();
             out.coordination_mm = r.coordination.iter().find(|(m, _)| *m == model).map(|(_, c)| c.rms_mm);
             out.predicted_translation_mm =
                 r.predicted.map(|p| (p.clasp_1sigma().translation_rss_mm, p.total_1sigma().translation_rss_mm));
-            out.failed_clasps = r.sim.failures.iter().map(|f| format!("{}: {}", f.clasp, f.kind)).collect();
+            out.failed_clasps = r.sim.failures.iter().map(FailedClasp::of).collect();
         }
         Err(e) => out.error = Some(e.to_string()),
     }

@@ -13,6 +13,60 @@ use serde::{Deserialize, Serialize};
 use super::Campaign;
 use crate::calib::Method;
 
+/// A clasp that failed in a trial, and why: stored as `"clasp: kind"` (a cell's as
+/// `"pair clasp: kind"`), the form the records always had.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FailedClasp {
+    /// A cell's pair (`gripper/probe`), for a cell trial.
+    pub pair: Option<String>,
+    /// The clasp's id.
+    pub clasp: String,
+    /// Why it failed.
+    pub kind: crate::sim::FailureKind,
+}
+
+impl FailedClasp {
+    /// A failure of the testbed's.
+    pub fn of(f: &crate::sim::ClaspFailure) -> FailedClasp {
+        FailedClasp { pair: None, clasp: f.clasp.clone(), kind: f.kind }
+    }
+}
+
+impl std::fmt::Display for FailedClasp {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match &self.pair {
+            Some(p) => write!(f, "{p} {}: {}", self.clasp, self.kind),
+            None => write!(f, "{}: {}", self.clasp, self.kind),
+        }
+    }
+}
+
+impl std::str::FromStr for FailedClasp {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<FailedClasp, String> {
+        let (head, kind) = s.rsplit_once(": ").ok_or_else(|| format!("`{s}`: expected `clasp: kind`"))?;
+        let kind = kind.parse()?;
+        Ok(match head.split_once(' ') {
+            Some((pair, clasp)) => FailedClasp { pair: Some(pair.into()), clasp: clasp.into(), kind },
+            None => FailedClasp { pair: None, clasp: head.into(), kind },
+        })
+    }
+}
+
+impl serde::Serialize for FailedClasp {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for FailedClasp {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<FailedClasp, D::Error> {
+        let s = String::deserialize(d)?;
+        s.parse().map_err(serde::de::Error::custom)
+    }
+}
+
 /// Errors of one solver against the truth.
 pub type SolverError = crate::calib::TransformError;
 
@@ -70,7 +124,7 @@ pub struct TrialResult {
     /// Clasps attempted.
     pub clasps: usize,
     /// Clasps that failed, with the reason.
-    pub failed_clasps: Vec<String>,
+    pub failed_clasps: Vec<FailedClasp>,
     /// Why the whole trial produced no calibration, if it did not.
     pub error: Option<String>,
     /// Whether the verdict method's calibration met the scene's tolerance (false without one).

@@ -4,7 +4,7 @@
 use nalgebra::Vector3;
 
 use super::protocol::{SLIP_ONSET_M, Watch};
-use super::{Experiment, ToleranceKind};
+use super::{Experiment, ExperimentId, ToleranceKind, Unit};
 use crate::scene::Scene;
 use crate::sim::SimError;
 use crate::sim::rig::{BlockRig, WedgeRig};
@@ -64,8 +64,24 @@ pub(super) fn block_experiments(scene: &Scene) -> Result<Vec<Experiment>, SimErr
     let capacity = mu * 1.0 * g;
     let (onset, drift_um_s) = push_protocol(&mut rig, capacity, scene.physics.dt_s, "block-slip-onset", |_| {})?;
     Ok(vec![
-        Experiment::new("block-slip-onset", None, onset, capacity, "N", 0.10, ToleranceKind::Relative),
-        Experiment::new("block-hold-drift", None, drift_um_s, 0.0, "um/s", 1.0, ToleranceKind::Absolute),
+        Experiment::new(
+            ExperimentId::BlockSlipOnset,
+            None,
+            onset,
+            capacity,
+            Unit::Newton,
+            0.10,
+            ToleranceKind::Relative,
+        ),
+        Experiment::new(
+            ExperimentId::BlockHoldDrift,
+            None,
+            drift_um_s,
+            0.0,
+            Unit::MicronPerSecond,
+            1.0,
+            ToleranceKind::Absolute,
+        ),
     ])
 }
 
@@ -82,7 +98,15 @@ pub(super) fn finger_slip_onset(scene: &Scene) -> Result<Experiment, SimError> {
     let finger = rig.add_pressing_finger(press);
     let capacity = mu * (1.0 * g + press) + mu * press;
     let (onset, _) = push_protocol(&mut rig, capacity, scene.physics.dt_s, "finger-slip-onset", |w| w.press(&finger))?;
-    Ok(Experiment::new("finger-slip-onset", None, onset, capacity, "N", 0.10, ToleranceKind::Relative))
+    Ok(Experiment::new(
+        ExperimentId::FingerSlipOnset,
+        None,
+        onset,
+        capacity,
+        Unit::Newton,
+        0.10,
+        ToleranceKind::Relative,
+    ))
 }
 
 /// `finger-wedge-onset`: one of the clasp's V-groove fingers (finger 1's two walls at 45
@@ -120,5 +144,13 @@ pub(super) fn finger_wedge_onset(scene: &Scene) -> Result<Experiment, SimError> 
             break;
         }
     }
-    Ok(Experiment::new("finger-wedge-onset", None, onset, capacity, "N", 0.10, ToleranceKind::Relative))
+    Ok(Experiment::new(
+        ExperimentId::FingerWedgeOnset,
+        None,
+        onset,
+        capacity,
+        Unit::Newton,
+        0.10,
+        ToleranceKind::Relative,
+    ))
 }

@@ -7,7 +7,7 @@ use nalgebra::Vector3;
 use super::protocol::{
     CENTRED_M, CENTRED_REST_MM, CENTRING_MODEL_STEP_S, CENTRING_OFFSET_M, CENTRING_TIMEOUT_S, clasp_ran, first_clasp,
 };
-use super::{Experiment, ToleranceKind};
+use super::{Axis, Experiment, ExperimentId, ToleranceKind, Unit};
 use crate::scene::{Disturbance, Scene, SoftFloat};
 use crate::sim::rig::{arm_mass_matrix, finger_mass_kg, finger_side};
 use crate::sim::{Cell, Event, Observer, Phase, SimError, clasp_frame, probe_centre, run_clasps};
@@ -233,7 +233,7 @@ pub(super) fn clasp_centring(scene: &Scene) -> Result<Vec<Experiment>, SimError>
     let mut out = Vec::new();
     let mu = scene.physics.finger_friction * scene.physics.probe_friction;
     let grip = scene.controller.grip_force_n;
-    for (k, axis) in [(0, "x"), (2, "z")] {
+    for k in [0, 2] {
         let (one, mut cell, mut plan) = first_clasp(scene, |one| {
             one.motion.retries = 0;
             // the slowest centring in the box of settings (finger friction 1.0 with a 4 N
@@ -270,11 +270,11 @@ pub(super) fn clasp_centring(scene: &Scene) -> Result<Vec<Experiment>, SimError>
         let rest_mm = trace.rest_m.map_or(f64::NAN, |m| m.norm() * 1e3);
         let tolerance_mm = CENTRED_REST_MM.max(rest_dead_band_mm(scene, &cell));
         out.push(Experiment::new(
-            "clasp-centring",
-            Some(axis),
+            ExperimentId::ClaspCentring,
+            Some(Axis::Along(k)),
             rest_mm,
             0.0,
-            "mm",
+            Unit::Millimetre,
             tolerance_mm,
             ToleranceKind::Absolute,
         ));
@@ -301,11 +301,11 @@ pub(super) fn clasp_centring(scene: &Scene) -> Result<Vec<Experiment>, SimError>
             });
             let measured = trace.centred_s.unwrap_or(f64::NAN);
             out.push(Experiment::new(
-                "clasp-centring-time",
-                Some(axis),
+                ExperimentId::ClaspCentringTime,
+                Some(Axis::Along(k)),
                 measured,
                 predicted,
-                "s",
+                Unit::Second,
                 0.25,
                 ToleranceKind::Relative,
             ));

@@ -4,7 +4,7 @@
 use nalgebra::Vector3;
 
 use super::protocol::{SLIP_ONSET_M, clasp_ran, first_clasp};
-use super::{Experiment, ToleranceKind};
+use super::{Axis, Experiment, ExperimentId, ToleranceKind, Unit};
 use crate::scene::{Disturbance, LoadFrame, Pushed, Scene};
 use crate::sim::rig::grip_contact_forces;
 use crate::sim::{Cell, Event, Observer, Phase, SimError, clasp_frame, probe_centre, probe_in_fingers, run_clasps};
@@ -181,22 +181,29 @@ pub(super) fn clasp_load_experiments(scene: &Scene) -> Result<Vec<Experiment>, S
     let capacity = predicted_capacity(scene);
     let mut pull = Vec::new();
     let mut hold = Vec::new();
-    for (k, axis) in ["x", "y", "z"].iter().enumerate() {
-        let c = capacity[k];
-        for (sign, name) in [(1.0, format!("+{axis}")), (-1.0, format!("-{axis}"))] {
+    for (k, &c) in capacity.iter().enumerate() {
+        for (sign, name) in [(1.0, Axis::Plus(k)), (-1.0, Axis::Minus(k))] {
             let samples = clasp_under_load(scene, Vector3::ith(k, sign), 1.5 * c, 12.0, 0.0)?;
             let onset = slip_onset_n(&samples, c);
-            pull.push(Experiment::new("clasp-pull-out", Some(&name), onset, c, "N", 0.10, ToleranceKind::Relative));
+            pull.push(Experiment::new(
+                ExperimentId::ClaspPullOut,
+                Some(name),
+                onset,
+                c,
+                Unit::Newton,
+                0.10,
+                ToleranceKind::Relative,
+            ));
             let (ramp_s, hold_s) = (1.0, 5.0);
             let samples = clasp_under_load(scene, Vector3::ith(k, sign), 0.8 * c, ramp_s, hold_s)?;
             let end = ramp_s + hold_s - 0.05;
             let drift_um_s = hold_drift_um_s(&samples, end - 3.0, end);
             hold.push(Experiment::new(
-                "clasp-hold-drift",
-                Some(&name),
+                ExperimentId::ClaspHoldDrift,
+                Some(name),
                 drift_um_s,
                 0.0,
-                "um/s",
+                Unit::MicronPerSecond,
                 1.0,
                 ToleranceKind::Absolute,
             ));

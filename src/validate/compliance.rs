@@ -3,7 +3,7 @@
 use nalgebra::Vector3;
 
 use super::protocol::{cell_step, first_clasp};
-use super::{Experiment, ToleranceKind};
+use super::{Axis, Experiment, ExperimentId, ToleranceKind, Unit};
 use crate::scene::{Pushed, Scene, SoftFloat, SoftFloatJoints};
 use crate::sim::{Cell, SimError, Which};
 
@@ -57,7 +57,7 @@ pub(super) fn float_compliance(scene: &Scene) -> Result<Vec<Experiment>, SimErro
         let moved = last;
         Ok((moved, cell, dir_world))
     };
-    for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+    for k in 0..3 {
         let (plus, cell, dir_world) = deflect(k, 1.0)?;
         let (minus, _, _) = deflect(k, -1.0)?;
         let moved = 0.5 * (plus - minus);
@@ -81,11 +81,11 @@ pub(super) fn float_compliance(scene: &Scene) -> Result<Vec<Experiment>, SimErro
             }
         };
         out.push(Experiment::new(
-            "float-compliance",
-            Some(axis),
+            ExperimentId::FloatCompliance,
+            Some(Axis::Along(k)),
             moved * 1e3,
             predicted * 1e3,
-            "mm",
+            Unit::Millimetre,
             0.10,
             ToleranceKind::Relative,
         ));
@@ -172,18 +172,18 @@ pub(super) fn arm_stiffness(scene: &Scene) -> Result<Vec<Experiment>, SimError> 
     let j = cell.a().nominal.chain.jacobian(&q_a);
     let gravity = gravity_stiffness(cell.a(), &q_a, &scene.physics.gravity);
     let mut out = Vec::new();
-    for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+    for k in 0..3 {
         let dir = Vector3::ith(k, 1.0);
         // each deflection is measured along its own force: their mean cancels gravity's sag
         let moved = 0.5 * (deflect(dir)? + deflect(-dir)?);
         let base_dir = cell.a().sim.world_from_base.rotation.inverse() * dir;
         let predicted = compliance_along(&j, &base_dir, |_| scene.controller.arm_stiffness, &gravity) * force_n;
         out.push(Experiment::new(
-            "arm-stiffness",
-            Some(axis),
+            ExperimentId::ArmStiffness,
+            Some(Axis::Along(k)),
             moved * 1e6,
             predicted * 1e6,
-            "um",
+            Unit::Micron,
             0.10,
             ToleranceKind::Relative,
         ));

@@ -3,7 +3,7 @@
 use nalgebra::Vector3;
 
 use super::protocol::{clasp_ran, first_clasp};
-use super::{Experiment, ToleranceKind};
+use super::{Experiment, ExperimentId, ToleranceKind, Unit};
 use crate::scene::Scene;
 use crate::sim::rig::finger_contact_forces;
 use crate::sim::{Cell, Event, Observer, SimError, run_clasps};
@@ -42,5 +42,13 @@ pub(super) fn grip_force(scene: &Scene) -> Result<Experiment, SimError> {
     let mut probe = GripProbe { measured: None };
     clasp_ran(run_clasps(&mut cell, &one, std::slice::from_ref(&plan), &mut probe), "grip-force")?;
     let measured = probe.measured.unwrap_or(f64::NAN);
-    Ok(Experiment::new("grip-force", None, measured, scene.controller.grip_force_n, "N", 0.05, ToleranceKind::Relative))
+    Ok(Experiment::new(
+        ExperimentId::GripForce,
+        None,
+        measured,
+        scene.controller.grip_force_n,
+        Unit::Newton,
+        0.05,
+        ToleranceKind::Relative,
+    ))
 }

@@ -41,19 +41,136 @@ pub enum ToleranceKind {
     Absolute,
 }
 
+/// An experiment (a row of the report), by its name in docs/validate.md.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ExperimentId {
+    /// `block-slip-onset`.
+    BlockSlipOnset,
+    /// `block-hold-drift`.
+    BlockHoldDrift,
+    /// `finger-slip-onset`.
+    FingerSlipOnset,
+    /// `finger-wedge-onset`.
+    FingerWedgeOnset,
+    /// `grip-force`.
+    GripForce,
+    /// `float-compliance`.
+    FloatCompliance,
+    /// `arm-stiffness`.
+    ArmStiffness,
+    /// `clasp-pull-out`.
+    ClaspPullOut,
+    /// `clasp-hold-drift`.
+    ClaspHoldDrift,
+    /// `clasp-centring`.
+    ClaspCentring,
+    /// `clasp-centring-time`.
+    ClaspCentringTime,
+}
+
+impl ExperimentId {
+    /// Its name.
+    pub fn name(self) -> &'static str {
+        match self {
+            ExperimentId::BlockSlipOnset => "block-slip-onset",
+            ExperimentId::BlockHoldDrift => "block-hold-drift",
+            ExperimentId::FingerSlipOnset => "finger-slip-onset",
+            ExperimentId::FingerWedgeOnset => "finger-wedge-onset",
+            ExperimentId::GripForce => "grip-force",
+            ExperimentId::FloatCompliance => "float-compliance",
+            ExperimentId::ArmStiffness => "arm-stiffness",
+            ExperimentId::ClaspPullOut => "clasp-pull-out",
+            ExperimentId::ClaspHoldDrift => "clasp-hold-drift",
+            ExperimentId::ClaspCentring => "clasp-centring",
+            ExperimentId::ClaspCentringTime => "clasp-centring-time",
+        }
+    }
+}
+
+/// The axis of a per-axis experiment: a gripper or world axis (0, 1, 2 for x, y, z), or a
+/// signed clasp axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Axis {
+    /// Along an axis (`x`).
+    Along(usize),
+    /// Along its positive sense (`+x`).
+    Plus(usize),
+    /// Along its negative sense (`-x`).
+    Minus(usize),
+}
+
+impl std::fmt::Display for Axis {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let name = |k: usize| ["x", "y", "z"].get(k).copied().unwrap_or("?");
+        f.pad(&match self {
+            Axis::Along(k) => name(*k).to_string(),
+            Axis::Plus(k) => format!("+{}", name(*k)),
+            Axis::Minus(k) => format!("-{}", name(*k)),
+        })
+    }
+}
+
+/// The unit an experiment is reported in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Unit {
+    /// Newton.
+    Newton,
+    /// Micrometre per second (a drift).
+    MicronPerSecond,
+    /// Millimetre.
+    Millimetre,
+    /// Micrometre.
+    Micron,
+    /// Second.
+    Second,
+}
+
+impl std::fmt::Display for Unit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(match self {
+            Unit::Newton => "N",
+            Unit::MicronPerSecond => "um/s",
+            Unit::Millimetre => "mm",
+            Unit::Micron => "um",
+            Unit::Second => "s",
+        })
+    }
+}
+
+impl std::fmt::Display for ExperimentId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.name())
+    }
+}
+
+/// Serialises a value by its `Display` (the report's JSON keeps the names it always had).
+fn by_name<T: std::fmt::Display, S: serde::Serializer>(v: &T, s: S) -> Result<S::Ok, S::Error> {
+    s.collect_str(v)
+}
+
+fn axis_by_name<S: serde::Serializer>(v: &Option<Axis>, s: S) -> Result<S::Ok, S::Error> {
+    match v {
+        Some(a) => s.collect_str(a),
+        None => s.serialize_none(),
+    }
+}
+
 /// One experiment's outcome.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Experiment {
-    /// Name, as in the README (`block-slip-onset`, ...).
-    pub name: String,
-    /// The gripper axis (`x`, `y`, `z`) for per-axis experiments.
-    pub axis: Option<String>,
+    /// Which experiment.
+    #[serde(serialize_with = "by_name")]
+    pub name: ExperimentId,
+    /// The axis, for per-axis experiments.
+    #[serde(serialize_with = "axis_by_name")]
+    pub axis: Option<Axis>,
     /// What the simulation gave.
     pub measured: f64,
     /// What mechanics predicts.
     pub predicted: f64,
     /// Unit of both.
-    pub unit: String,
+    #[serde(serialize_with = "by_name")]
+    pub unit: Unit,
     /// Tolerance.
     pub tolerance: f64,
     /// How the tolerance is meant.
@@ -64,11 +181,11 @@ pub struct Experiment {
 
 impl Experiment {
     fn new(
-        name: &str,
-        axis: Option<&str>,
+        name: ExperimentId,
+        axis: Option<Axis>,
         measured: f64,
         predicted: f64,
-        unit: &str,
+        unit: Unit,
         tolerance: f64,
         kind: ToleranceKind,
     ) -> Self {
@@ -77,16 +194,7 @@ impl Experiment {
                 ToleranceKind::Relative => (measured - predicted).abs() <= tolerance * predicted.abs(),
                 ToleranceKind::Absolute => (measured - predicted).abs() <= tolerance,
             };
-        Experiment {
-            name: name.into(),
-            axis: axis.map(String::from),
-            measured,
-            predicted,
-            unit: unit.into(),
-            tolerance,
-            tolerance_kind: kind,
-            pass,
-        }
+        Experiment { name, axis, measured, predicted, unit, tolerance, tolerance_kind: kind, pass }
     }
 }
 
@@ -121,7 +229,7 @@ impl Report {
             s.push_str(&format!(
                 "  {:<19} {:<5} {:>10.4} {:>12.4}   {:<6} {:<14} {}\n",
                 e.name,
-                e.axis.as_deref().unwrap_or("-"),
+                e.axis.map_or("-".to_string(), |a| a.to_string()),
                 e.measured,
                 e.predicted,
                 e.unit,
@@ -251,7 +359,10 @@ pub(crate) mod tests {
         let scene = crate::scene::load_scene(&path, &overrides).unwrap();
         assert!(scene.motion.settle_timeout_s < 4.4);
         let rows = super::centring::clasp_centring(&scene).unwrap();
-        let time_z = rows.iter().find(|r| r.name == "clasp-centring-time" && r.axis.as_deref() == Some("z")).unwrap();
+        let time_z = rows
+            .iter()
+            .find(|r| r.name == super::ExperimentId::ClaspCentringTime && r.axis == Some(super::Axis::Along(2)))
+            .unwrap();
         assert!(time_z.predicted > 4.0 && time_z.pass, "{} s against {} s", time_z.measured, time_z.predicted);
         assert!(rows.iter().all(|r| r.measured.is_finite()), "{rows:?}");
     }
