@@ -21,7 +21,8 @@ fn bench(c: &mut Criterion) {
             b.iter(|| {
                 let dir = std::env::temp_dir().join(format!("handclasp-bench-stress-{}-{jobs}", std::process::id()));
                 let _ = std::fs::remove_dir_all(&dir);
-                let t = run_campaign(&campaign, &dir, jobs, None).expect("campaign");
+                let t =
+                    run_campaign(&campaign, &dir, jobs, None, &mut handclasp::stress::NoProgress).expect("campaign");
                 let _ = std::fs::remove_dir_all(&dir);
                 t
             })

@@ -2,6 +2,7 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::time::Instant;
 
 use anyhow::Context as _;
 use clap::{Args, Subcommand};
@@ -195,7 +196,7 @@ pub(crate) fn run(args: &StressArgs) -> anyhow::Result<ExitCode> {
         c.trials,
         shard.map_or(String::new(), |(k, m)| format!(" (shard {k}/{m})"))
     );
-    let trials = run_campaign(&c, &out, jobs, shard)?;
+    let trials = run_campaign(&c, &out, jobs, shard, &mut Progress::new())?;
     let done = crate::stress::Completeness { present: trials.len(), total: c.total_trials() };
     let title = if done.partial() {
         format!(
@@ -219,4 +220,56 @@ pub(crate) fn run(args: &StressArgs) -> anyhow::Result<ExitCode> {
         outln!("wrote {}", rrd.display());
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// A campaign's progress on stderr: a bar on a terminal, plain lines every few seconds otherwise.
+struct Progress {
+    terminal: bool,
+    start: Instant,
+    last_line: Instant,
+    total: usize,
+    done_before: usize,
+}
+
+impl Progress {
+    fn new() -> Progress {
+        use std::io::IsTerminal as _;
+        Progress {
+            terminal: std::io::stderr().is_terminal(),
+            start: Instant::now(),
+            last_line: Instant::now(),
+            total: 0,
+            done_before: 0,
+        }
+    }
+}
+
+impl crate::stress::CampaignProgress for Progress {
+    fn trials(&mut self, done: usize, total: usize, done_before: usize) {
+        (self.total, self.done_before) = (total, done_before);
+        let fresh = done - self.done_before;
+        let secs = self.start.elapsed().as_secs_f64().max(1e-9);
+        let rate = fresh as f64 / secs * 60.0;
+        let left = self.total - done;
+        let eta = if fresh > 0 { left as f64 * secs / fresh as f64 } else { f64::NAN };
+        if self.terminal {
+            let width = 30;
+            let filled = (width * done).checked_div(self.total).unwrap_or(width);
+            eprint!(
+                "\r[{}{}] {done}/{} trials, {rate:.1}/min, ETA {eta:.0} s   ",
+                "#".repeat(filled),
+                ".".repeat(width - filled),
+                self.total
+            );
+        } else if self.last_line.elapsed().as_secs_f64() >= 5.0 || done == self.total {
+            eprintln!("{done}/{} trials, {rate:.1}/min, ETA {eta:.0} s", self.total);
+            self.last_line = Instant::now();
+        }
+    }
+
+    fn finished(&mut self) {
+        if self.terminal {
+            eprintln!();
+        }
+    }
 }

@@ -13,7 +13,6 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::time::Instant;
 
 use crate::output::OutputError;
 
@@ -123,63 +122,30 @@ pub fn run_trial(c: &Campaign, t: &TrialSpec) -> TrialResult {
     out
 }
 
-/// Progress reporting: a bar on a terminal, plain lines every few seconds otherwise.
-pub struct Progress {
-    terminal: bool,
-    start: Instant,
-    last_line: Instant,
-    total: usize,
-    done_before: usize,
+/// Hears a campaign's progress (the CLI draws it; the library prints nothing).
+pub trait CampaignProgress {
+    /// `done` of `total` trials are recorded, `done_before` of them by an earlier run.
+    fn trials(&mut self, done: usize, total: usize, done_before: usize);
+    /// The campaign's trials have all run (or it stopped).
+    fn finished(&mut self) {}
 }
 
-impl Progress {
-    /// For `total` trials of which `done_before` were already recorded.
-    pub fn new(total: usize, done_before: usize) -> Progress {
-        use std::io::IsTerminal as _;
-        Progress {
-            terminal: std::io::stderr().is_terminal(),
-            start: Instant::now(),
-            last_line: Instant::now(),
-            total,
-            done_before,
-        }
-    }
+/// Hears nothing.
+pub struct NoProgress;
 
-    fn update(&mut self, done: usize) {
-        let fresh = done - self.done_before;
-        let secs = self.start.elapsed().as_secs_f64().max(1e-9);
-        let rate = fresh as f64 / secs * 60.0;
-        let left = self.total - done;
-        let eta = if fresh > 0 { left as f64 * secs / fresh as f64 } else { f64::NAN };
-        if self.terminal {
-            let width = 30;
-            let filled = (width * done).checked_div(self.total).unwrap_or(width);
-            eprint!(
-                "\r[{}{}] {done}/{} trials, {rate:.1}/min, ETA {eta:.0} s   ",
-                "#".repeat(filled),
-                ".".repeat(width - filled),
-                self.total
-            );
-        } else if self.last_line.elapsed().as_secs_f64() >= 5.0 || done == self.total {
-            eprintln!("{done}/{} trials, {rate:.1}/min, ETA {eta:.0} s", self.total);
-            self.last_line = Instant::now();
-        }
-    }
-
-    fn finish(&self) {
-        if self.terminal {
-            eprintln!();
-        }
-    }
+impl CampaignProgress for NoProgress {
+    fn trials(&mut self, _: usize, _: usize, _: usize) {}
 }
 
-/// Runs (or resumes) a campaign, or one shard of it, into `dir` with `jobs` threads.
+/// Runs (or resumes) a campaign, or one shard of it, into `dir` with `jobs` threads, telling
+/// `progress` as each trial is recorded.
 /// Returns the trials recorded in `dir` after the run.
 pub fn run_campaign(
     c: &Campaign,
     dir: &Path,
     jobs: usize,
     shard: Option<(usize, usize)>,
+    progress: &mut dyn CampaignProgress,
 ) -> Result<Vec<TrialResult>, StressError> {
     let all = c.trials(shard);
     // a bad key or value must stop the campaign before it starts, not fail every trial:
@@ -214,7 +180,7 @@ pub fn run_campaign(
     }
     let mut store = Store::open(dir, c)?;
     let todo: Vec<TrialSpec> = all.iter().filter(|t| !store.is_done(t.grid_index, t.trial)).cloned().collect();
-    let mut progress = Progress::new(all.len(), all.len() - todo.len());
+    let (total, done_before) = (all.len(), all.len() - todo.len());
     let next = AtomicUsize::new(0);
     let (tx, rx) = std::sync::mpsc::channel::<TrialResult>();
     let write_error: Mutex<Option<OutputError>> = Mutex::new(None);
@@ -240,10 +206,10 @@ pub fn run_campaign(
                 break;
             }
             done += 1;
-            progress.update(done);
+            progress.trials(done, total, done_before);
         }
     });
-    progress.finish();
+    progress.finished();
     if let Some(e) = write_error.into_inner().unwrap_or_else(|p| p.into_inner()) {
         return Err(e.into());
     }
