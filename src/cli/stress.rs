@@ -123,7 +123,7 @@ pub fn campaign(args: &StressArgs) -> anyhow::Result<Campaign> {
     let mut fixed = table
         .set
         .iter()
-        .map(|s| crate::scene::parse_override(s).map_err(|e| scene.error("stress.set", e)))
+        .map(|s| crate::scene::parse_override(s).map_err(|e| scene.error("stress.set", e.to_string())))
         .collect::<Result<Vec<_>, _>>()?;
     fixed.extend(args.set.iter().cloned());
     let files = scene.files();

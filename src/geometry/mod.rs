@@ -170,7 +170,7 @@ pub fn collision_shapes(
                     (SharedShape::ball(r as f32), origin, (centre, r), None)
                 }
                 Geometry::Mesh { filename, scale } => {
-                    let path = packages.resolve(filename, urdf).map_err(&bad)?;
+                    let path = packages.resolve(filename, urdf).map_err(|e| bad(e.to_string()))?;
                     let scale = scale.map_or([1.0; 3], |s| s.0);
                     if !scale.iter().all(|s| s.is_finite() && *s != 0.0) {
                         return Err(bad(format!("mesh `{filename}`: scale {scale:?} is not a finite, non-zero one")));
@@ -214,19 +214,45 @@ pub fn collision_shapes(
 /// A triangle mesh: vertices (m) and triangles (vertex indices).
 pub type Mesh = (Vec<[f64; 3]>, Vec<[u32; 3]>);
 
+/// Why a mesh file gives no mesh.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum MeshError {
+    /// The file cannot be read.
+    #[error("cannot read: {0}")]
+    Read(String),
+    /// Not STL, Collada or OBJ (the extension).
+    #[error("`.{0}` is not a mesh format the testbed reads (STL, Collada .dae, Wavefront .obj)")]
+    Format(String),
+    /// The file holds no vertices.
+    #[error("the file holds no vertices")]
+    Empty,
+    /// A vertex is not finite.
+    #[error("a vertex is not finite ({0:?})")]
+    NotFinite([f64; 3]),
+    /// The loader refused it.
+    #[error("not a readable {format} file: {reason}")]
+    Unreadable {
+        /// The format (`STL`).
+        format: String,
+        /// The loader's reason.
+        reason: String,
+    },
+}
+
 /// A mesh file's vertices (scaled, in metres as the file's units say) and triangles: STL,
 /// Collada (its `<unit>` applied, a `Y_UP` or `X_UP` file turned Z-up as ROS's viewers do)
 /// or Wavefront OBJ, by content and extension.
-pub fn load_mesh(path: &Path, scale: [f64; 3]) -> Result<Mesh, String> {
-    let bytes = std::fs::read(path).map_err(|e| format!("cannot read: {e}"))?;
+pub fn load_mesh(path: &Path, scale: [f64; 3]) -> Result<Mesh, MeshError> {
+    let bytes = std::fs::read(path).map_err(|e| MeshError::Read(e.to_string()))?;
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default();
     if !matches!(ext.as_str(), "stl" | "dae" | "obj") {
-        return Err(format!("`.{ext}` is not a mesh format the testbed reads (STL, Collada .dae, Wavefront .obj)"));
+        return Err(MeshError::Format(ext));
     }
     let scene = mesh_loader::Loader::default()
         .merge_meshes(true)
         .load_from_slice(&bytes, path)
-        .map_err(|e| format!("not a readable {} file: {e}", ext.to_uppercase()))?;
+        .map_err(|e| MeshError::Unreadable { format: ext.to_uppercase(), reason: e.to_string() })?;
     // Collada's up axis (mesh-loader applies the unit, not the axis)
     let up = if ext == "dae" {
         let text = String::from_utf8_lossy(&bytes[..bytes.len().min(4096)]);
@@ -256,10 +282,10 @@ pub fn load_mesh(path: &Path, scale: [f64; 3]) -> Result<Mesh, String> {
         faces.extend(m.faces.iter().map(|f| [f[0] + base, f[1] + base, f[2] + base]));
     }
     if vertices.is_empty() {
-        return Err("the file holds no vertices".into());
+        return Err(MeshError::Empty);
     }
     if let Some(v) = vertices.iter().find(|v| !v.iter().all(|x| x.is_finite())) {
-        return Err(format!("a vertex is not finite ({v:?})"));
+        return Err(MeshError::NotFinite(*v));
     }
     Ok((vertices, faces))
 }
@@ -321,7 +347,7 @@ mod tests {
         // not a mesh
         let bad = dir.join("cube.ply");
         std::fs::write(&bad, "ply\n").unwrap();
-        assert!(load_mesh(&bad, [1.0; 3]).unwrap_err().contains("not a mesh format"));
+        assert!(load_mesh(&bad, [1.0; 3]).unwrap_err().to_string().contains("not a mesh format"));
         let junk = dir.join("junk.stl");
         std::fs::write(&junk, "solid x\nfacet oops\n").unwrap();
         assert!(load_mesh(&junk, [1.0; 3]).is_err());

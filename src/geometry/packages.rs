@@ -6,6 +6,49 @@
 
 use std::path::{Path, PathBuf};
 
+/// A mesh URI that names no file, or a package folder that is not there.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum PackageError {
+    /// `package://` without a package and a path.
+    #[error("`{0}`: a package URI is package://PACKAGE/PATH")]
+    PackageUri(String),
+    /// The package was not found with that file: every place searched.
+    #[error(
+        "`{uri}`: package `{package}` not found with that file; searched {}. Name its folder with the scene's \
+         `package_paths` or --package-path",
+        if searched.is_empty() {
+            "nothing (no package paths given, AMENT_PREFIX_PATH and ROS_PACKAGE_PATH unset)".to_string()
+        } else {
+            searched.join(", ")
+        }
+    )]
+    NotFound {
+        /// The URI.
+        uri: String,
+        /// Its package.
+        package: String,
+        /// Every place looked at.
+        searched: Vec<String>,
+    },
+    /// A `file://` URI or a path that names no file.
+    #[error("`{uri}`: {how} `{}`, which is not a file", path.display())]
+    NotAFile {
+        /// The URI.
+        uri: String,
+        /// How it was read (`file URI names`, `a path relative to the URDF gives`).
+        how: &'static str,
+        /// The path it gave.
+        path: PathBuf,
+    },
+    /// Another URI scheme.
+    #[error("`{0}`: only package://, file:// and plain paths name a mesh here")]
+    Scheme(String),
+    /// A `--package-path` that is not a folder.
+    #[error("--package-path {}: not a folder", .0.display())]
+    NotAFolder(PathBuf),
+}
+
 /// Where `package://` URIs are looked for, before the environment's ROS paths.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct PackagePaths {
@@ -34,15 +77,15 @@ impl PackagePaths {
 
     /// The file `uri` names, as seen from the URDF at `urdf`. A miss names every place
     /// searched.
-    pub fn resolve(&self, uri: &str, urdf: &Path) -> Result<PathBuf, String> {
+    pub fn resolve(&self, uri: &str, urdf: &Path) -> Result<PathBuf, PackageError> {
         let here = urdf.parent().unwrap_or(Path::new("."));
-        let found = |p: PathBuf, how: &str| {
-            if p.is_file() { Ok(p) } else { Err(format!("`{uri}`: {how} `{}`, which is not a file", p.display())) }
+        let found = |p: PathBuf, how: &'static str| {
+            if p.is_file() { Ok(p) } else { Err(PackageError::NotAFile { uri: uri.into(), how, path: p }) }
         };
         if let Some(rest) = uri.strip_prefix("package://") {
             let (pkg, rel) = rest.split_once('/').unwrap_or((rest, ""));
             if pkg.is_empty() || rel.is_empty() {
-                return Err(format!("`{uri}`: a package URI is package://PACKAGE/PATH"));
+                return Err(PackageError::PackageUri(uri.into()));
             }
             let mut searched = Vec::new();
             for d in self.candidates(pkg, &mut searched) {
@@ -52,22 +95,14 @@ impl PackagePaths {
                 }
                 searched.push(format!("{} (package found, no such file)", p.display()));
             }
-            return Err(format!(
-                "`{uri}`: package `{pkg}` not found with that file; searched {}. Name its folder with the scene's \
-                 `package_paths` or --package-path",
-                if searched.is_empty() {
-                    "nothing (no package paths given, AMENT_PREFIX_PATH and ROS_PACKAGE_PATH unset)".into()
-                } else {
-                    searched.join(", ")
-                }
-            ));
+            return Err(PackageError::NotFound { uri: uri.into(), package: pkg.into(), searched });
         }
         if let Some(rest) = uri.strip_prefix("file://") {
             let p = PathBuf::from(rest);
             return found(if p.is_absolute() { p } else { here.join(p) }, "file URI names");
         }
         if uri.contains("://") {
-            return Err(format!("`{uri}`: only package://, file:// and plain paths name a mesh here"));
+            return Err(PackageError::Scheme(uri.into()));
         }
         let p = PathBuf::from(uri);
         found(if p.is_absolute() { p } else { here.join(p) }, "a path relative to the URDF gives")
@@ -120,9 +155,9 @@ impl PackagePaths {
 
 /// Puts `dirs` (a command's `--package-path`) before the folders `paths` holds; a folder that is
 /// not there is an error naming it.
-pub fn prepend(paths: &mut PackagePaths, dirs: &[PathBuf]) -> Result<(), String> {
+pub fn prepend(paths: &mut PackagePaths, dirs: &[PathBuf]) -> Result<(), PackageError> {
     if let Some(d) = dirs.iter().find(|d| !d.is_dir()) {
-        return Err(format!("--package-path {}: not a folder", d.display()));
+        return Err(PackageError::NotAFolder(d.clone()));
     }
     paths.dirs.splice(0..0, dirs.iter().cloned());
     Ok(())
@@ -198,7 +233,7 @@ mod tests {
         );
         assert_eq!(paths.resolve("mine/arm_c/m/l.stl", &urdf).unwrap(), root.join("mine/arm_c/m/l.stl"));
         // a miss names every place searched
-        let e = paths.resolve("package://arm_z/x.stl", &urdf).unwrap_err();
+        let e = paths.resolve("package://arm_z/x.stl", &urdf).unwrap_err().to_string();
         assert!(e.contains("package `arm_z` not found"), "{e}");
         assert!(
             e.contains("(--package-path / package_paths)")
@@ -206,7 +241,7 @@ mod tests {
                 && e.contains("(ROS_PACKAGE_PATH)"),
             "{e}"
         );
-        let e = paths.resolve("package://arm_a/meshes/none.stl", &urdf).unwrap_err();
+        let e = paths.resolve("package://arm_a/meshes/none.stl", &urdf).unwrap_err().to_string();
         assert!(e.contains("package found, no such file"), "{e}");
         std::fs::remove_dir_all(&root).unwrap();
     }

@@ -142,8 +142,13 @@ pub fn run_cell<O: PairObserver>(
     let mut scenes = vec![];
     for k in 0..cell.pairs.len() {
         let mut scene = pair_scene(&cell, k)?;
-        crate::geometry::packages::prepend(&mut scene.packages, package_paths).map_err(|message| {
-            crate::scene::SceneError { path: path.clone(), line: 1, field: "package_paths".into(), message }
+        crate::geometry::packages::prepend(&mut scene.packages, package_paths).map_err(|e| {
+            crate::scene::SceneError {
+                path: path.clone(),
+                line: 1,
+                field: "package_paths".into(),
+                message: e.to_string(),
+            }
         })?;
         scenes.push(scene);
     }

@@ -36,7 +36,7 @@ pub use outputs::{run_json, run_report, truth_csv, write_outputs};
 pub type TruthError = crate::calib::TransformError;
 
 /// One method's calibration and its error against the truth, or why it refused.
-pub type MethodOutcome = Result<(Calibration, TruthError), String>;
+pub type MethodOutcome = Result<(Calibration, TruthError), crate::calib::CalibError>;
 
 /// What a run produced.
 pub struct RunResult {
@@ -236,12 +236,10 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
     let per_method: Vec<_> = Method::ALL
         .iter()
         .map(|m| {
-            let r = calibrate(&pairs, &CalibOptions::with_method(*m))
-                .map(|c| {
-                    let e = TruthError::of(&c.base_a_from_base_b, &truth);
-                    (c, e)
-                })
-                .map_err(|e| e.to_string());
+            let r = calibrate(&pairs, &CalibOptions::with_method(*m)).map(|c| {
+                let e = TruthError::of(&c.base_a_from_base_b, &truth);
+                (c, e)
+            });
             (*m, r)
         })
         .collect();
@@ -288,7 +286,7 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
             (c, e)
         }
         Some((_, Ok((c, e)))) => (c.clone(), *e),
-        Some((_, Err(e))) => return Err(calib_error(e.clone())),
+        Some((_, Err(e))) => return Err(calib_error(e.to_string())),
         None => return Err(calib_error(format!("method {method} was not run"))),
     };
     // Coordination error on held-out points: base-only (nominal chains) and identified.

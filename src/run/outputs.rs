@@ -71,7 +71,7 @@ pub fn run_json(scene: &Scene, r: &RunResult) -> Value {
         .map(|(m, res)| {
             let v = match res {
                 Ok((_, e)) => json!({ "translation_mm": e.translation_mm, "rotation_deg": e.rotation_deg }),
-                Err(e) => json!({ "error": e }),
+                Err(e) => json!({ "error": e.to_string() }),
             };
             (m.name().to_string(), v)
         })

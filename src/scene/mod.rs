@@ -15,7 +15,7 @@ pub use locate::locate;
 pub(crate) use locate::with_override_note;
 use locate::{field_at, unclosed_array_start};
 pub(crate) use overrides::{Merged, merge_overrides};
-pub use overrides::{parse_override, set_dotted};
+pub use overrides::{OverrideError, parse_override, set_dotted};
 pub use settings::{
     Aiming, CalibrationSpec, Controller, DEFAULT_HELD_OUT_POINTS, Disturbance, FrictionProjection, GravityCompensation,
     LoadFrame, Motion, OnFailure, Physics, Pushed, RobotSpec, Sensors, SoftFloat, SoftFloatJoints,

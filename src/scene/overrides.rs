@@ -6,12 +6,56 @@ use std::path::Path;
 use super::SceneError;
 use super::locate::{field_at, unclosed_array_start};
 
+/// Why an override cannot be applied.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum OverrideError {
+    /// Not `KEY=VALUE`.
+    #[error("`{0}`: expected KEY=VALUE")]
+    Syntax(String),
+    /// The value is no TOML value (with a hint for a bare string).
+    #[error("`{value}` is not a TOML value: {reason}{hint}")]
+    NotToml {
+        /// The value as given.
+        value: String,
+        /// The TOML parser's reason.
+        reason: String,
+        /// How to quote a string, if the value looks like one.
+        hint: String,
+    },
+    /// An empty key.
+    #[error("empty key")]
+    EmptyKey,
+    /// A table on the key's path that the scene lacks.
+    #[error("no table `{0}` in the scene")]
+    NoTable(String),
+    /// A key the scene lacks.
+    #[error("no key `{0}` in the scene (only existing keys can be swept)")]
+    NoKey(String),
+    /// A value of another type than the scene's.
+    #[error("`{value}` has another type than the scene's {found}")]
+    Type {
+        /// The value as given.
+        value: String,
+        /// The scene's value's TOML type.
+        found: &'static str,
+    },
+    /// A fractional value for an integer key.
+    #[error("`{value}` is not a whole number, and `{key}` is an integer")]
+    NotWhole {
+        /// The value as given.
+        value: String,
+        /// The key.
+        key: String,
+    },
+}
+
 /// One `KEY=VALUE` override (`--set`, a `[stress]` table's `set`): the dotted key and the
 /// TOML value, both trimmed.
-pub fn parse_override(kv: &str) -> Result<(String, String), String> {
+pub fn parse_override(kv: &str) -> Result<(String, String), OverrideError> {
     match kv.split_once('=') {
         Some((k, v)) if !k.trim().is_empty() => Ok((k.trim().to_string(), v.trim().to_string())),
-        _ => Err(format!("`{kv}`: expected KEY=VALUE")),
+        _ => Err(OverrideError::Syntax(kv.to_string())),
     }
 }
 
@@ -76,31 +120,30 @@ pub(crate) struct Merged {
 }
 
 /// Replaces the value at a dotted key (which must exist) by a TOML value given as text.
-pub fn set_dotted(doc: &mut toml::Table, key: &str, value: &str) -> Result<(), String> {
+pub fn set_dotted(doc: &mut toml::Table, key: &str, value: &str) -> Result<(), OverrideError> {
+    let not_toml = |reason: String| {
+        let bare = !value.is_empty()
+            && value.chars().next().is_some_and(|c| c.is_alphabetic())
+            && !matches!(value, "true" | "false" | "inf" | "nan");
+        let hint =
+            if bare { format!(" (a string is quoted in TOML: --set '{key}=\"{value}\"')") } else { String::new() };
+        OverrideError::NotToml { value: value.to_string(), reason, hint }
+    };
     let parsed: toml::Value = toml::from_str::<toml::Table>(&format!("v = {value}"))
-        .map_err(|e| {
-            let bare = !value.is_empty()
-                && value.chars().next().is_some_and(|c| c.is_alphabetic())
-                && !matches!(value, "true" | "false" | "inf" | "nan");
-            let hint =
-                if bare { format!(" (a string is quoted in TOML: --set '{key}=\"{value}\"')") } else { String::new() };
-            format!("`{value}` is not a TOML value: {}{hint}", e.message().trim().replace('\n', "; "))
-        })?
+        .map_err(|e| not_toml(e.message().trim().replace('\n', "; ")))?
         .remove("v")
-        .ok_or("no value")?;
+        .ok_or_else(|| not_toml("no value".into()))?;
     let mut parts: Vec<&str> = key.split('.').collect();
-    let last = parts.pop().ok_or("empty key")?;
+    let last = parts.pop().ok_or(OverrideError::EmptyKey)?;
     let mut table = doc;
     for p in parts {
-        table =
-            table.get_mut(p).and_then(|v| v.as_table_mut()).ok_or_else(|| format!("no table `{p}` in the scene"))?;
+        table = table.get_mut(p).and_then(|v| v.as_table_mut()).ok_or_else(|| OverrideError::NoTable(p.into()))?;
     }
-    let slot =
-        table.get_mut(last).ok_or_else(|| format!("no key `{last}` in the scene (only existing keys can be swept)"))?;
+    let slot = table.get_mut(last).ok_or_else(|| OverrideError::NoKey(last.into()))?;
     if std::mem::discriminant(slot) != std::mem::discriminant(&parsed)
         && !(slot.is_float() && parsed.is_integer() || slot.is_integer() && parsed.is_float())
     {
-        return Err(format!("`{value}` has another type than the scene's {}", slot.type_str()));
+        return Err(OverrideError::Type { value: value.to_string(), found: slot.type_str() });
     }
     *slot = match (&*slot, parsed) {
         (toml::Value::Float(_), toml::Value::Integer(i)) => toml::Value::Float(i as f64),
@@ -109,7 +152,7 @@ pub fn set_dotted(doc: &mut toml::Table, key: &str, value: &str) -> Result<(), S
             if x.fract() == 0.0 && x.abs() < 9.0e15 {
                 toml::Value::Integer(x as i64)
             } else {
-                return Err(format!("`{value}` is not a whole number, and `{key}` is an integer"));
+                return Err(OverrideError::NotWhole { value: value.to_string(), key: key.to_string() });
             }
         }
         (_, v) => v,
