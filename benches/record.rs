@@ -8,7 +8,8 @@ use std::path::Path;
 use criterion::{Criterion, criterion_group, criterion_main};
 use handclasp::calib::Method;
 use handclasp::record::{Recorder, Sink, open};
-use handclasp::run::{run_report, run_scene};
+use handclasp::report::run_report;
+use handclasp::run::run_scene;
 use handclasp::scene::load_scene;
 use handclasp::sim::NoObserver;
 

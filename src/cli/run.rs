@@ -7,7 +7,8 @@ use std::process::ExitCode;
 use clap::Args;
 
 use crate::calib::Method;
-use crate::run::{run_report, run_scene, write_outputs};
+use crate::report::{run_report, write_outputs};
+use crate::run::run_scene;
 use crate::scene::load_scene;
 use crate::sim::{Cell, Event, Observer};
 
@@ -221,8 +222,8 @@ fn run_cell(args: &RunArgs) -> anyhow::Result<ExitCode> {
     if observers.progress.terminal {
         eprintln!();
     }
-    let report = crate::run::cell_run_report(&r);
-    if let Err(e) = crate::run::write_cell_outputs(&out, &r) {
+    let report = crate::report::cell_run_report(&r);
+    if let Err(e) = crate::report::write_cell_outputs(&out, &r) {
         discard(observers);
         return Err(e.into());
     }

@@ -43,7 +43,7 @@ pub(crate) fn run(args: &ValidateArgs) -> anyhow::Result<ExitCode> {
         eprintln!();
     }
     let report = report?;
-    out!("{}", report.table());
+    out!("{}", crate::report::validate_table(&report));
     if let Some(path) = &args.json {
         let text = serde_json::to_string_pretty(&report)?;
         crate::output::write_atomic(path, text + "\n")?;

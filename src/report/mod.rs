@@ -1,15 +1,28 @@
-//! What a person or a program reads of a calibration: the terminal report and the JSON file.
+//! What a person or a program reads: the terminal reports, the JSON and CSV files of a
+//! calibration, a run (`run`, `run_cell`) and a validation (`validate`).
 
 mod cell;
 mod identify;
 mod json;
 pub mod ros;
+#[cfg(feature = "sim")]
+mod run;
+#[cfg(feature = "sim")]
+mod run_cell;
 mod text;
+#[cfg(feature = "sim")]
+mod validate;
 
 pub use cell::{CellJson, LoopJson, cell_identification_json, cell_identification_text, cell_json, cell_text};
 pub use identify::{IdentifiedJson, identification_text, identified_json};
 pub use json::{CalibrationJson, TransformJson, calibration_json};
+#[cfg(feature = "sim")]
+pub use run::{run_json, run_report, truth_csv, write_outputs};
+#[cfg(feature = "sim")]
+pub use run_cell::{cell_run_json, cell_run_report, cell_truth_csv, write_cell_outputs};
 pub use text::{format_transform, text_report};
+#[cfg(feature = "sim")]
+pub use validate::validate_table;
 
 /// Writes any serialisable document as pretty JSON, creating the parent folder.
 pub fn write_json<T: serde::Serialize>(path: &std::path::Path, doc: &T) -> Result<(), crate::output::OutputError> {

@@ -7,7 +7,6 @@
 mod bag;
 mod cell;
 mod coordination;
-mod outputs;
 
 use std::time::Instant;
 
@@ -23,14 +22,10 @@ use crate::scene::Scene;
 use crate::sim::{Cell, Observer, SimRun, run_clasps};
 
 pub use bag::{JOINT_STATE_RATE_HZ, JointStateLog, Tee};
-pub use cell::{
-    CellRun, PairObserver, SOLUTIONS, cell_run_json, cell_run_report, cell_truth_csv, run_cell, run_cell_file,
-    write_cell_outputs,
-};
+pub use cell::{CellRun, PairObserver, SOLUTIONS, run_cell, run_cell_file};
 pub use coordination::{
     CellModel, CoordinationError, OwnedTrueRobot, PairTruth, TrueRobot, WindUp, coordination_error, held_out_points,
 };
-pub use outputs::{run_json, run_report, truth_csv, write_outputs};
 
 /// Errors of one estimate against the truth.
 pub type TruthError = crate::calib::TransformError;

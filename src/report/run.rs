@@ -1,5 +1,5 @@
 //! The files a run writes: `readings.csv` (the real-robot format), `truth.csv`, `result.json`,
-//! and the terminal report.
+//! and the terminal report (the report stage of `run`).
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -7,9 +7,9 @@ use std::path::Path;
 use crate::output::{OutputError, json_text};
 use serde_json::{Value, json};
 
-use super::RunResult;
+use super::{TransformJson, calibration_json, format_transform, text_report};
 use crate::data::write_readings;
-use crate::report::{TransformJson, calibration_json, format_transform, text_report};
+use crate::run::RunResult;
 use crate::scene::Scene;
 
 /// `truth.csv`: per clasp ground truth (mm, N, s; world frame).
@@ -133,7 +133,7 @@ pub fn run_json(scene: &Scene, r: &RunResult) -> Value {
         );
         o.insert(
             "identified".into(),
-            serde_json::to_value(crate::report::identified_json(&r.identification, &r.chains.0, &r.chains.1))
+            serde_json::to_value(super::identified_json(&r.identification, &r.chains.0, &r.chains.1))
                 .unwrap_or(Value::Null),
         );
         o.insert(
@@ -205,7 +205,7 @@ pub fn run_report(scene: &Scene, r: &RunResult) -> String {
     }
     s.push('\n');
     s.push_str(&text_report(&r.calibration));
-    s.push_str(&crate::report::identification_text(&r.identification, &r.chains.0, &r.chains.1));
+    s.push_str(&super::identification_text(&r.identification, &r.chains.0, &r.chains.1));
     let _ = writeln!(s, "\ntruth base_a_from_base_b:");
     s.push_str(&format_transform(&r.truth, "base_a", "base_b", "  "));
     let _ = writeln!(s, "errors against the truth:");
