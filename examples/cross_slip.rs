@@ -1,5 +1,5 @@
 //! Does a sliding contact's friction point against its slip? Slides the three rigs of
-//! `handclasp::validate::cross_slip` (a free rigid block, and a block on a multibody with a
+//! `handclasp::sim::cross_slip` (a free rigid block, and a block on a multibody with a
 //! heavy x or a heavy y stage) at a scene's physics, and prints where the slip and the
 //! friction point, against Coulomb (friction against the slip) and against Rapier's
 //! projection weighted by the contact's effective masses.
@@ -10,7 +10,7 @@
 use std::path::Path;
 
 use handclasp::scene::load_scene;
-use handclasp::validate::cross_slip::{Rig, angle_between, cross_slip};
+use handclasp::sim::cross_slip::{Rig, angle_between, cross_slip};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();

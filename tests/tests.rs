@@ -23,6 +23,7 @@ mod real_arms;
 #[cfg(feature = "record")]
 mod recording;
 mod scene_files;
+mod scene_reference;
 #[cfg(feature = "sim")]
 mod sim_encoders;
 #[cfg(feature = "sim")]
