@@ -455,7 +455,7 @@ pub fn load_cell_with(path: &Path, overrides: &[(String, String)]) -> Result<Cel
     };
     let identify: crate::calib::ParamSet = match file.calibration.as_ref().and_then(|c| c.identify.as_ref()) {
         None => Default::default(),
-        Some(words) => words.join(",").parse().map_err(|e: String| err("calibration.identify", e))?,
+        Some(words) => crate::calib::ParamSet::from_words(words).map_err(|e| err("calibration.identify", e))?,
     };
     if identify.compliance {
         return Err(err(

@@ -78,8 +78,16 @@ impl std::str::FromStr for ParamSet {
     /// A comma-separated list of `joint-offsets`, `link-lengths` and `joint-compliance`; `none`
     /// (or nothing) is base only.
     fn from_str(s: &str) -> Result<Self, Self::Err> {
+        ParamSet::from_words(&[s])
+    }
+}
+
+impl ParamSet {
+    /// The set a list of names makes (a scene's `identify = ["joint-offsets", ...]`; a name
+    /// may itself be a comma-separated list, as on the command line).
+    pub fn from_words<S: AsRef<str>>(words: &[S]) -> Result<ParamSet, String> {
         let mut set = ParamSet::default();
-        for word in s.split(',').map(str::trim).filter(|w| !w.is_empty()) {
+        for word in words.iter().flat_map(|w| w.as_ref().split(',')).map(str::trim).filter(|w| !w.is_empty()) {
             match word {
                 "joint-offsets" => set.zero_offsets = true,
                 "link-lengths" => set.link_lengths = true,
