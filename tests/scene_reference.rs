@@ -145,7 +145,10 @@ fn scene_reference_is_generated_from_the_scene_structs() {
         std::fs::write(&path, &text).unwrap();
     }
     let on_disk = std::fs::read_to_string(&path).unwrap_or_default();
-    assert!(on_disk == text, "docs/scene.md differs from src/scene/file.rs: run `HANDCLASP_WRITE_DOCS=1 cargo test --release scene_reference`");
+    assert!(
+        on_disk == text,
+        "docs/scene.md differs from src/scene/file.rs: run `HANDCLASP_WRITE_DOCS=1 cargo test --release scene_reference`"
+    );
 }
 
 #[test]
