@@ -110,11 +110,11 @@ fn main() -> anyhow::Result<()> {
     let overrides =
         args[1..].iter().map(|a| parse_override(a)).collect::<Result<Vec<_>, _>>().map_err(anyhow::Error::msg)?;
     let scene = load_scene(Path::new(scene_path), &overrides)?;
-    let mut cell = Cell::new(&scene)?;
+    let mut cell = Cell::new(&handclasp::sim::SimSettings::of(&scene))?;
     let plans =
         plan_all(&cell.a().nominal, &cell.b().nominal, &scene.plan_settings()).map_err(|e| scene.plan_error(e))?;
     let mut trace = Trace::default();
-    if let Err(f) = run_clasps(&mut cell, &scene, &plans, &mut trace) {
+    if let Err(f) = run_clasps(&mut cell, &handclasp::sim::SimSettings::of(&scene), &plans, &mut trace) {
         anyhow::bail!("clasp {}: {}", f.clasp, f.message);
     }
     Ok(())

@@ -21,7 +21,7 @@ fn first_steps(scene: &Path, set: &[(&str, &str)]) -> Result<bool, String> {
     // (the simulation's refusal as it reads)
     let o: Vec<(String, String)> = set.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
     let scene = load_scene(scene, &o).unwrap();
-    let mut cell = Cell::new(&scene).unwrap();
+    let mut cell = Cell::new(&handclasp::sim::SimSettings::of(&scene)).unwrap();
     let mut touched = false;
     for _ in 0..3 {
         cell.step().map_err(|d| d.to_string())?;
@@ -231,7 +231,7 @@ fn an_arms_own_joint_off_the_chain_is_held_not_taken_for_a_gripper_finger() {
     let path = dir.join("slide.toml");
     std::fs::write(&path, scene).unwrap();
     let scene = load_scene(&path, &[]).unwrap();
-    let mut cell = Cell::new(&scene).unwrap();
+    let mut cell = Cell::new(&handclasp::sim::SimSettings::of(&scene)).unwrap();
     assert!(cell.a().fingers().is_empty(), "robot A has no gripper fingers");
     let slide = cell.a().sim.dofs["hand_slide"];
     // 1 s with the wrist turning the slide through gravity's direction: held at 0 within

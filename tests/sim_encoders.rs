@@ -17,7 +17,7 @@ fn scene(overrides: &[(&str, &str)]) -> Scene {
 
 /// A cell after `seconds` at home.
 fn settled(s: &Scene, seconds: f64) -> Cell {
-    let mut cell = Cell::new(s).unwrap();
+    let mut cell = Cell::new(&handclasp::sim::SimSettings::of(s)).unwrap();
     let steps = (seconds / s.physics.dt_s).round() as usize;
     for _ in 0..steps {
         cell.step().unwrap();

@@ -296,7 +296,8 @@ fn every_scene_loads_and_its_clasps_are_planned() {
             continue;
         }
         let scene = load_scene(&path, &[]).unwrap_or_else(|e| panic!("{e}"));
-        let cell = handclasp::sim::Cell::new(&scene).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let cell = handclasp::sim::Cell::new(&handclasp::sim::SimSettings::of(&scene))
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         let plans = handclasp::plan::plan_all(&cell.a().nominal, &cell.b().nominal, &scene.plan_settings())
             .unwrap_or_else(|e| panic!("{e}"));
         assert!(plans.len() >= 4, "{}", path.display());

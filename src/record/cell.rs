@@ -202,7 +202,7 @@ impl PairObserver for CellRecorder {
             }
             match crate::plan::RobotGeometry::new(by, &model, &scene.packages, spec.collision) {
                 Ok(g) => {
-                    let q = crate::sim::bystander_joints(spec, scene);
+                    let q = crate::sim::bystander_joints(spec, &scene.sensors);
                     let links: Vec<(String, Isometry3<f64>)> =
                         g.link_poses(&q, 0.0).into_iter().map(|(n, x)| (n, spec.world_from_base * x)).collect();
                     self.inner.log_still(&path, &links);

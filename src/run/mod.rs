@@ -198,7 +198,8 @@ impl std::fmt::Display for Model {
 /// Runs a scene with `method` for the verdict.
 pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -> Result<RunResult, RunError> {
     let start = Instant::now();
-    let mut cell = Cell::new(scene)?;
+    let sim_settings = crate::sim::SimSettings::of(scene);
+    let mut cell = Cell::new(&sim_settings).map_err(|e| e.located(scene))?;
     let plan_settings = scene.plan_settings();
     let plans = plan_all(&cell.a().nominal, &cell.b().nominal, &plan_settings).map_err(|e| scene.plan_error(e))?;
     let planned: Vec<(Vec<f64>, Vec<f64>)> = plans.iter().map(|p| (p.q_a.clone(), p.q_b_clasp().to_vec())).collect();
@@ -213,7 +214,7 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
     );
     let truth_now = scene.truth_base_a_from_base_b();
     let mut judge = Judge { inner: observer, truth: truth_now, clasps: Vec::new() };
-    let sim = run_clasps(&mut cell, scene, &plans, &mut judge).map_err(RunError::Clasp)?;
+    let sim = run_clasps(&mut cell, &sim_settings, &plans, &mut judge).map_err(RunError::Clasp)?;
     let readings = JointReadings {
         clasps: sim
             .records

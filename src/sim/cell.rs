@@ -7,8 +7,10 @@ use rapier3d::prelude::*;
 
 use super::SimError;
 use super::robot::{Robot, colliders_of, is_tool_link};
+use super::settings::SimSettings;
 use super::world::{Diverged, DivergedState, world_for};
-use crate::scene::{GravityCompensation, Pushed, RobotSpec, Scene};
+use crate::plan::SettingError;
+use crate::scene::{GravityCompensation, Pushed, RobotSpec, Sensors};
 
 /// The cell.
 pub struct Cell {
@@ -48,8 +50,8 @@ pub struct Cell {
 }
 
 /// A bystander's true joint values at its home (its encoders read `home_rad`).
-pub fn bystander_joints(spec: &RobotSpec, scene: &Scene) -> Vec<f64> {
-    if scene.sensors.kinematic_errors {
+pub fn bystander_joints(spec: &RobotSpec, sensors: &Sensors) -> Vec<f64> {
+    if sensors.kinematic_errors {
         spec.home.iter().zip(&spec.zero_offsets_rad).map(|(q, o)| q - o).collect()
     } else {
         spec.home.clone()
@@ -60,13 +62,13 @@ pub fn bystander_joints(spec: &RobotSpec, scene: &Scene) -> Vec<f64> {
 pub(super) fn bystander(
     world: &mut PhysicsWorld,
     spec: &RobotSpec,
-    scene: &Scene,
+    settings: &SimSettings,
     name: &str,
 ) -> Result<Vec<ColliderHandle>, SimError> {
     let model = spec.model().map_err(|e| SimError::Model { robot: name.into(), message: e.to_string() })?;
-    let geometry = crate::plan::RobotGeometry::new(name, &model, &scene.packages, spec.collision)
+    let geometry = crate::plan::RobotGeometry::new(name, &model, &settings.packages, spec.collision)
         .map_err(|e| SimError::Model { robot: name.into(), message: e.to_string() })?;
-    let q = bystander_joints(spec, scene);
+    let q = bystander_joints(spec, &settings.sensors);
     Ok(geometry
         .shapes_at(&q, 0.0)
         .into_iter()
@@ -80,46 +82,49 @@ pub(super) fn bystander(
 
 impl Cell {
     /// Builds the cell of a scene.
-    pub fn new(scene: &Scene) -> Result<Cell, SimError> {
-        let mut world = world_for(&scene.physics);
-        let p = &scene.physics;
-        let a = Robot::new(&mut world, &scene.a, scene, "A")?;
-        let b = Robot::new(&mut world, &scene.b, scene, "B")?;
+    pub fn new(settings: &SimSettings) -> Result<Cell, SimError> {
+        let mut world = world_for(&settings.physics);
+        let p = &settings.physics;
+        let a = Robot::new(&mut world, &settings.a, settings, "A")?;
+        let b = Robot::new(&mut world, &settings.b, settings, "B")?;
         if b.fingers.is_empty() {
             return Err(SimError::Model {
                 robot: "B".into(),
-                message: format!("the tool `{}` has no prismatic finger joint to clasp with", scene.b.tool.display()),
+                message: format!(
+                    "the tool `{}` has no prismatic finger joint to clasp with",
+                    settings.b.tool.display()
+                ),
             });
         }
-        if let Some(f) = b.fingers.iter().find(|f| scene.controller.grip_force_n > f.max_force) {
-            return Err(SimError::Scene(scene.error(
+        if let Some(f) = b.fingers.iter().find(|f| settings.controller.grip_force_n > f.max_force) {
+            return Err(SimError::Setting(SettingError::new(
                 "controller.grip_force_n",
                 format!(
                     "{} N is more than finger joint `{}` of `{}` can push ({} N, its URDF effort limit)",
-                    scene.controller.grip_force_n,
+                    settings.controller.grip_force_n,
                     f.name,
-                    scene.b.tool.display(),
+                    settings.b.tool.display(),
                     f.max_force
                 ),
             )));
         }
         let seated_stroke_m =
-            crate::plan::seated_stroke_m(&a.nominal, &b.nominal, &scene.packages).map_err(|e| match e {
+            crate::plan::seated_stroke_m(&a.nominal, &b.nominal, &settings.packages).map_err(|e| match e {
                 crate::plan::PlanError::Geometry { robot, link, message } => {
                     SimError::Model { robot, message: format!("the clasp cannot seat: link `{link}`: {message}") }
                 }
                 e => SimError::Model { robot: "B".into(), message: format!("the clasp cannot seat: {e}") },
             })?;
-        if let Some(stated) = scene.controller.seated_stroke_m
+        if let Some(stated) = settings.controller.seated_stroke_m
             && (stated - seated_stroke_m).abs() > crate::plan::SEATED_STROKE_TOLERANCE_M
         {
-            return Err(SimError::Scene(scene.error(
+            return Err(SimError::Setting(SettingError::new(
                 "controller.seated_stroke_m",
                 format!(
                     "{stated} m, but the fingers of `{}` seat the ball of `{}` at {seated_stroke_m:.5} m (from \
                      their collision geometry): leave the key out, or correct it",
-                    scene.b.tool.display(),
-                    scene.a.tool.display()
+                    settings.b.tool.display(),
+                    settings.a.tool.display()
                 ),
             )));
         }
@@ -143,14 +148,14 @@ impl Cell {
             }
         }
         let mut cell = Cell {
-            packages: scene.packages.clone(),
+            packages: settings.packages.clone(),
             world,
             a,
             b,
             time_s: 0.0,
             steps: 0,
-            stiffness: scene.controller.arm_stiffness,
-            damping: scene.controller.arm_damping,
+            stiffness: settings.controller.arm_stiffness,
+            damping: settings.controller.arm_damping,
             gravity: p.gravity,
             probe_colliders,
             finger_colliders,
@@ -160,11 +165,11 @@ impl Cell {
             seated_stroke_m,
             bystanders: Vec::new(),
         };
-        for (name, spec) in &scene.bystanders {
-            let colliders = bystander(&mut cell.world, spec, scene, name)?;
+        for (name, spec) in &settings.bystanders {
+            let colliders = bystander(&mut cell.world, spec, settings, name)?;
             cell.bystanders.push((name.clone(), colliders));
         }
-        if scene.controller.gravity_compensation == GravityCompensation::Always {
+        if settings.controller.gravity_compensation == GravityCompensation::Always {
             cell.a.gravity_ff = true;
             cell.b.gravity_ff = true;
         }

@@ -15,6 +15,7 @@ pub mod rig;
 mod robot;
 mod sensors;
 mod sequence;
+mod settings;
 mod timing;
 mod truth;
 mod vendored;
@@ -27,6 +28,7 @@ pub use events::{Event, Judgement, NoObserver, Observer, Phase};
 pub use outcome::{ClaspFailure, ClaspRecord, FailureKind};
 pub use robot::{Finger, Robot};
 pub use sequence::{SimRun, run_clasps, running_estimate};
+pub use settings::SimSettings;
 pub use timing::StepTimer;
 pub use truth::{ClaspTruth, SlipMeter, clasp_frame, probe_centre, probe_in_fingers};
 pub use world::{Diverged, DivergedState, world_diverged, world_for};
@@ -46,6 +48,10 @@ pub enum SimError {
     /// A scene field the simulator checks against the models is wrong.
     #[error(transparent)]
     Scene(#[from] crate::scene::SceneError),
+    /// A setting the testbed cannot use, by its field ([`SimError::located`] places it on
+    /// the scene file's line).
+    #[error(transparent)]
+    Setting(#[from] crate::plan::SettingError),
     /// The simulation of an experiment diverged: its measurement would be no measurement.
     #[error("{experiment}: the simulation diverged ({message})")]
     Diverged {

@@ -5,9 +5,10 @@
 use nalgebra::{Isometry3, Vector3};
 use rapier3d::prelude::*;
 
+use super::settings::SimSettings;
 use super::{SimArm, SimError};
 use crate::kinematics::{Chain, GravityModel, RobotModel};
-use crate::scene::{RobotSpec, Scene};
+use crate::scene::RobotSpec;
 
 /// One robot: its nominal model (what the controller and the calibration know), its true
 /// model (what the physics simulates), and its simulated body.
@@ -214,7 +215,7 @@ impl Robot {
     pub(super) fn new(
         world: &mut PhysicsWorld,
         spec: &RobotSpec,
-        scene: &Scene,
+        settings: &SimSettings,
         label: &str,
     ) -> Result<Robot, SimError> {
         let model_err =
@@ -227,7 +228,7 @@ impl Robot {
             });
         }
         check_masses(&nominal, label)?;
-        let on = scene.sensors.kinematic_errors;
+        let on = settings.sensors.kinematic_errors;
         let errors: Vec<f64> = if on { spec.link_length_errors_m.clone() } else { vec![0.0; spec.home.len()] };
         let zero_offsets = if on { spec.zero_offsets_rad.clone() } else { vec![0.0; spec.home.len()] };
         let mut true_robot = perturbed(&nominal, &errors);
@@ -256,7 +257,7 @@ impl Robot {
             robot: true_robot,
             ..nominal.clone()
         };
-        let shapes = crate::geometry::collision_shapes(&nominal, &scene.packages, spec.collision)
+        let shapes = crate::geometry::collision_shapes(&nominal, &settings.packages, spec.collision)
             .map_err(|e| SimError::Model { robot: label.into(), message: e.to_string() })?;
         let sim = SimArm::insert(world, &truth, spec.world_from_base, label, &shapes)?;
         let tcp_body = body_of(&truth.robot, &sim, truth.chain.tip())?;
@@ -278,9 +279,9 @@ impl Robot {
                     && let Some(l) = mb.link_mut(link)
                 {
                     let (k, c) = if j.joint_type == urdf_rs::JointType::Prismatic {
-                        (scene.controller.finger_stiffness, scene.controller.finger_damping)
+                        (settings.controller.finger_stiffness, settings.controller.finger_damping)
                     } else {
-                        (scene.controller.arm_stiffness, scene.controller.arm_damping)
+                        (settings.controller.arm_stiffness, settings.controller.arm_damping)
                     };
                     let hold = 0f64.clamp(j.limit.lower.min(j.limit.upper), j.limit.upper.max(j.limit.lower));
                     let data = &mut l.joint.data;
@@ -303,9 +304,9 @@ impl Robot {
                     target: j.limit.lower,
                     applied_target: j.limit.lower,
                     target_vel: 0.0,
-                    stiffness: scene.controller.finger_stiffness,
-                    damping: scene.controller.finger_damping,
-                    sync: (scene.controller.finger_sync_stiffness, scene.controller.finger_sync_damping),
+                    stiffness: settings.controller.finger_stiffness,
+                    damping: settings.controller.finger_damping,
+                    sync: (settings.controller.finger_sync_stiffness, settings.controller.finger_sync_damping),
                     max_force: if j.limit.effort > 0.0 { j.limit.effort } else { 40.0 },
                     link: j.child.link.clone(),
                     colliders: colliders_of(world, &sim, Some(std::slice::from_ref(&j.child.link))),

@@ -21,9 +21,10 @@ use rand_chacha::ChaCha8Rng;
 use super::cell::{Cell, Which};
 use super::events::{Event, Observer, Phase};
 use super::outcome::{ClaspFailure, ClaspRecord, FailureKind};
+use super::settings::SimSettings;
 use super::truth::{ClaspTruth, clasp_frame, grip_force, probe_centre};
 use crate::plan::{ClaspPlan, Trajectory, joint_move, plan_b, smoothstep};
-use crate::scene::{Controller, LoadFrame, OnFailure, Pushed, Scene};
+use crate::scene::{Controller, LoadFrame, OnFailure, Pushed};
 
 /// How far short of their seated stroke the fingers may stand at a settled clasp (m): the
 /// default cell's seated clasps stand 0.03-0.05 mm beyond it (the contacts' softness), and a
@@ -196,9 +197,9 @@ impl<O: Observer> Runner<'_, O> {
     /// position (see [`Robot::grip_force_n`](super::Robot)), so the grip force stays the
     /// commanded one however far the probe travels while it centres, and the fingers stay
     /// synchronised, as a parallel gripper's.
-    fn close(&mut self, scene: &Scene) -> Result<(), (FailureKind, String)> {
+    fn close(&mut self, settings: &SimSettings) -> Result<(), (FailureKind, String)> {
         let dt = self.cell.world.integration_parameters.dt as f64;
-        let speed = scene.controller.finger_speed_m_s;
+        let speed = settings.controller.finger_speed_m_s;
         let nf = self.cell.b.fingers().len();
         let mut touched: Vec<Option<f64>> = vec![None; nf];
         let limit = (0.5 / speed / dt) as usize;
@@ -215,7 +216,7 @@ impl<O: Observer> Runner<'_, O> {
                 }
             }
             if touched.iter().all(Option::is_some) {
-                self.cell.b.grip(scene.controller.grip_force_n);
+                self.cell.b.grip(settings.controller.grip_force_n);
                 return Ok(());
             }
             self.step()?;
@@ -225,9 +226,9 @@ impl<O: Observer> Runner<'_, O> {
 
     /// Steps until the clasp point and the fingers rest: every one of
     /// [`Cell::settle_coords`] changes less than `settle_threshold` (m) over the window.
-    fn settle(&mut self, scene: &Scene) -> Result<f64, (FailureKind, String)> {
+    fn settle(&mut self, settings: &SimSettings) -> Result<f64, (FailureKind, String)> {
         let dt = self.cell.world.integration_parameters.dt as f64;
-        let window = (scene.motion.settle_window_s / dt).ceil() as usize;
+        let window = (settings.motion.settle_window_s / dt).ceil() as usize;
         let mut history: std::collections::VecDeque<Vec<f64>> = std::collections::VecDeque::new();
         let start = self.cell.time_s;
         loop {
@@ -240,12 +241,12 @@ impl<O: Observer> Runner<'_, O> {
                 let first = &history[0];
                 let settled = history
                     .iter()
-                    .all(|h| h.iter().zip(first).all(|(a, b)| (a - b).abs() < scene.motion.settle_threshold));
+                    .all(|h| h.iter().zip(first).all(|(a, b)| (a - b).abs() < settings.motion.settle_threshold));
                 if settled {
                     return Ok(self.cell.time_s - start);
                 }
             }
-            if self.cell.time_s - start > scene.motion.settle_timeout_s {
+            if self.cell.time_s - start > settings.motion.settle_timeout_s {
                 let first = &history[0];
                 let last = &history[history.len() - 1];
                 let (worst, change) = last
@@ -259,9 +260,9 @@ impl<O: Observer> Runner<'_, O> {
                     FailureKind::NoSettling,
                     format!(
                         "not settled after {:.2} s: {name} still moved {:.1} um in the last {:.2} s",
-                        scene.motion.settle_timeout_s,
+                        settings.motion.settle_timeout_s,
                         change * 1e6,
-                        scene.motion.settle_window_s
+                        settings.motion.settle_window_s
                     ),
                 ));
             }
@@ -271,7 +272,7 @@ impl<O: Observer> Runner<'_, O> {
     /// One clasp, phase by phase ([`Phase::SEQUENCE`]), each announced to the observer.
     fn clasp(
         &mut self,
-        scene: &Scene,
+        settings: &SimSettings,
         plan: &ClaspPlan,
         rng: &mut ChaCha8Rng,
         concurrent: bool,
@@ -283,7 +284,7 @@ impl<O: Observer> Runner<'_, O> {
                 self.cell.b.command(),
                 &plan.q_b_far,
                 &self.cell.b.nominal.chain,
-                scene.motion.speed_scale,
+                settings.motion.speed_scale,
             ),
             probe_in_clasp_0: Point3::origin(),
             float_start_s: 0.0,
@@ -291,7 +292,7 @@ impl<O: Observer> Runner<'_, O> {
         };
         for phase in Phase::SEQUENCE {
             self.observer.event(self.cell, &Event::Phase { clasp: &plan.id, phase });
-            self.timed(phase, |r| r.phase(phase, scene, plan, rng, concurrent, &mut state))?;
+            self.timed(phase, |r| r.phase(phase, settings, plan, rng, concurrent, &mut state))?;
         }
         state.record.ok_or_else(|| (FailureKind::NoContact, "the clasp was never read".into()))
     }
@@ -308,14 +309,14 @@ impl<O: Observer> Runner<'_, O> {
     fn phase(
         &mut self,
         phase: Phase,
-        scene: &Scene,
+        settings: &SimSettings,
         plan: &ClaspPlan,
         rng: &mut ChaCha8Rng,
         concurrent: bool,
         state: &mut ClaspState,
     ) -> Result<(), (FailureKind, String)> {
-        let speed = scene.motion.speed_scale;
-        let d = &scene.disturbance;
+        let speed = settings.motion.speed_scale;
+        let d = &settings.disturbance;
         // a direction in the clasp frame is taken where the clasp is when the load starts
         let to_world = match d.frame {
             LoadFrame::World => nalgebra::UnitQuaternion::identity(),
@@ -346,36 +347,36 @@ impl<O: Observer> Runner<'_, O> {
             }
             Phase::StandOff => {
                 let b_near = joint_move(&plan.q_b_far, &plan.q_b_standoff, &self.cell.b.nominal.chain, speed);
-                self.set_fingers(scene.controller.finger_open_m);
+                self.set_fingers(settings.controller.finger_open_m);
                 self.moves(None, Some(b_near), true)?;
                 self.hold(0.05)?;
             }
             Phase::Approach => {
-                self.follow(&plan.q_b_standoff.clone(), &plan.approach, scene.motion.approach_s, true)?;
+                self.follow(&plan.q_b_standoff.clone(), &plan.approach, settings.motion.approach_s, true)?;
             }
             Phase::Close => {
-                self.close(scene)?;
+                self.close(settings)?;
                 state.probe_in_clasp_0 = clasp_frame(self.cell).inverse() * probe_centre(self.cell);
             }
             Phase::Float => {
                 self.sliding = Some(Default::default());
-                self.cell.set_soft_float(&scene.controller, true);
+                self.cell.set_soft_float(&settings.controller, true);
                 state.float_start_s = self.cell.time_s;
                 // a steady load acts from the start of the float; a knock (impulse), a ramp and
                 // A's shift come once the clasp has settled, and the clasp settles again after them
                 if d.loads() && d.impulse_s.is_none() && d.ramp_s.is_none() {
                     self.load = Some(load(None, None));
                 }
-                self.settle(scene)?;
+                self.settle(settings)?;
                 // seated: the float's reference moves to where B now is (bumpless: its
                 // command becomes its encoders' reading), so that the float's spring no
                 // longer presses the probe into one side of the grooves; B holds there in its
                 // seated float mode, and the clasp settles again
                 let here = self.cell.b.q_encoder(&self.cell.world);
                 self.cell.b.set_command(&here);
-                let seated = Controller { soft_float: scene.controller.seated_float, ..scene.controller.clone() };
+                let seated = Controller { soft_float: settings.controller.seated_float, ..settings.controller.clone() };
                 self.cell.set_soft_float(&seated, true);
-                self.settle(scene)?;
+                self.settle(settings)?;
             }
             Phase::Disturb => {
                 if d.loads()
@@ -399,13 +400,13 @@ impl<O: Observer> Runner<'_, O> {
             }
             Phase::Resettle => {
                 if d.impulse_s.is_some() || d.ramp_s.is_some() || plan.q_a_shifted.is_some() {
-                    self.settle(scene)?;
+                    self.settle(settings)?;
                 }
             }
             Phase::Read => {
                 let settle_s = self.cell.time_s - state.float_start_s;
-                let q_a = self.cell.read_encoders(Which::A, &scene.sensors, rng);
-                let q_b = self.cell.read_encoders(Which::B, &scene.sensors, rng);
+                let q_a = self.cell.read_encoders(Which::A, &settings.sensors, rng);
+                let q_b = self.cell.read_encoders(Which::B, &settings.sensors, rng);
                 let probe_world = probe_centre(self.cell);
                 let clasp_world = Point3::from(clasp_frame(self.cell).translation.vector);
                 let probe_in_clasp = clasp_frame(self.cell).inverse() * probe_world;
@@ -423,7 +424,7 @@ impl<O: Observer> Runner<'_, O> {
                 let mean_stroke = fingers.iter().map(|f| self.cell.b.sim.coord(&self.cell.world, &f.dof)).sum::<f64>()
                     / fingers.len().max(1) as f64;
                 let short_m = self.cell.seated_stroke_m - mean_stroke;
-                if scene.motion.reject_unseated && short_m > SEAT_TOLERANCE_M {
+                if settings.motion.reject_unseated && short_m > SEAT_TOLERANCE_M {
                     return Err((
                         FailureKind::NotSeated,
                         format!(
@@ -450,20 +451,20 @@ impl<O: Observer> Runner<'_, O> {
                 self.observer.event(self.cell, &Event::Read(&record));
                 state.record = Some(record);
             }
-            Phase::Release => self.release(scene, plan)?,
-            Phase::Recover => self.recover(scene, plan)?,
+            Phase::Release => self.release(settings, plan)?,
+            Phase::Recover => self.recover(settings, plan)?,
         }
         Ok(())
     }
 
     /// Ends the load and the float: B is commanded where its encoders say it is (bumpless),
     /// stiff again; returns that command.
-    fn stiffen_where_b_is(&mut self, scene: &Scene) -> Vec<f64> {
+    fn stiffen_where_b_is(&mut self, settings: &SimSettings) -> Vec<f64> {
         self.load = None;
         self.sliding = None;
         let here = self.cell.b.q_encoder(&self.cell.world);
         self.cell.b.set_command(&here);
-        self.cell.set_soft_float(&scene.controller, false);
+        self.cell.set_soft_float(&settings.controller, false);
         here
     }
 
@@ -474,15 +475,15 @@ impl<O: Observer> Runner<'_, O> {
 
     /// After a failed try: B stiff where it is, fingers open, no load, then back to the
     /// stand-off, the far stand-off and home, out of A's way.
-    fn recover(&mut self, scene: &Scene, plan: &ClaspPlan) -> Result<(), (FailureKind, String)> {
-        self.stiffen_where_b_is(scene);
+    fn recover(&mut self, settings: &SimSettings, plan: &ClaspPlan) -> Result<(), (FailureKind, String)> {
+        self.stiffen_where_b_is(settings);
         self.set_fingers(0.0);
         self.hold(0.15)?;
         let chain = &self.cell.b.nominal.chain;
-        let speed = scene.motion.speed_scale;
+        let speed = settings.motion.speed_scale;
         let back = joint_move(self.cell.b.command(), &plan.q_b_standoff, chain, speed);
         let far = joint_move(&plan.q_b_standoff, &plan.q_b_far, chain, speed);
-        let home = joint_move(&plan.q_b_far, &scene.b.home, chain, speed);
+        let home = joint_move(&plan.q_b_far, &settings.b.home, chain, speed);
         for m in [back, far, home] {
             self.moves(None, Some(m), false)?;
         }
@@ -490,20 +491,21 @@ impl<O: Observer> Runner<'_, O> {
     }
 
     /// Bumpless stiffening where B is, open, retreat to the stand-off.
-    fn release(&mut self, scene: &Scene, plan: &ClaspPlan) -> Result<(), (FailureKind, String)> {
-        let here = self.stiffen_where_b_is(scene);
-        self.set_fingers(scene.controller.finger_open_m);
+    fn release(&mut self, settings: &SimSettings, plan: &ClaspPlan) -> Result<(), (FailureKind, String)> {
+        let here = self.stiffen_where_b_is(settings);
+        self.set_fingers(settings.controller.finger_open_m);
         self.hold(0.1)?;
         let back: Vec<Vec<f64>> =
             plan.approach.iter().rev().skip(1).cloned().chain([plan.q_b_standoff.clone()]).collect();
-        self.follow(&here, &back, scene.motion.approach_s * 0.5, false)?;
+        self.follow(&here, &back, settings.motion.approach_s * 0.5, false)?;
         // B backs off to the far stand-off; unless it moves on from there with A's next move,
         // it waits at home, out of A's way, while A moves.
         let far =
-            joint_move(self.cell.b.command(), &plan.q_b_far, &self.cell.b.nominal.chain, scene.motion.speed_scale);
+            joint_move(self.cell.b.command(), &plan.q_b_far, &self.cell.b.nominal.chain, settings.motion.speed_scale);
         self.moves(None, Some(far), false)?;
-        if !scene.motion.concurrent_moves {
-            let home = joint_move(&plan.q_b_far, &scene.b.home, &self.cell.b.nominal.chain, scene.motion.speed_scale);
+        if !settings.motion.concurrent_moves {
+            let home =
+                joint_move(&plan.q_b_far, &settings.b.home, &self.cell.b.nominal.chain, settings.motion.speed_scale);
             self.moves(None, Some(home), false)?;
         }
         Ok(())
@@ -514,9 +516,9 @@ impl<O: Observer> Runner<'_, O> {
 /// has been made; then the nominal rotation with the translation refitted to the clasps so
 /// far; from `full_estimate_after` clasps on, the whole transform (SVD). The readings go
 /// through the nominal models only, as on a real controller: no truth here.
-pub fn running_estimate(cell: &Cell, scene: &Scene, records: &[ClaspRecord]) -> Isometry3<f64> {
-    let nominal = scene.nominal_base_a_from_base_b;
-    if !scene.aiming.running_estimate || records.is_empty() {
+pub fn running_estimate(cell: &Cell, settings: &SimSettings, records: &[ClaspRecord]) -> Isometry3<f64> {
+    let nominal = settings.nominal_base_a_from_base_b;
+    if !settings.aiming.running_estimate || records.is_empty() {
         return nominal;
     }
     let pairs: Vec<crate::calib::ClaspPair> = records
@@ -527,7 +529,7 @@ pub fn running_estimate(cell: &Cell, scene: &Scene, records: &[ClaspRecord]) -> 
             crate::calib::ClaspPair::new(r.id.clone(), p_in_a, p_in_b)
         })
         .collect();
-    if pairs.len() >= scene.aiming.full_estimate_after
+    if pairs.len() >= settings.aiming.full_estimate_after
         && let Ok(c) =
             crate::calib::calibrate(&pairs, &crate::calib::CalibOptions::with_method(crate::calib::Method::Svd))
     {
@@ -544,11 +546,11 @@ pub fn running_estimate(cell: &Cell, scene: &Scene, records: &[ClaspRecord]) -> 
 /// `motion.retries` times from its stand-off.
 pub fn run_clasps<O: Observer>(
     cell: &mut Cell,
-    scene: &Scene,
+    settings: &SimSettings,
     plans: &[ClaspPlan],
     observer: &mut O,
 ) -> Result<SimRun, ClaspFailure> {
-    let mut rng = ChaCha8Rng::seed_from_u64(scene.seed ^ 0x5E45_0125);
+    let mut rng = ChaCha8Rng::seed_from_u64(settings.seed ^ 0x5E45_0125);
     let mut records = Vec::new();
     let mut failures = Vec::new();
     let mut done = Vec::with_capacity(plans.len());
@@ -559,16 +561,23 @@ pub fn run_clasps<O: Observer>(
     let mut floated_b = Vector3::zeros();
     // The plan met the full margin through the nominal guess; an estimate moves the same
     // target by millimetres, so half the margin still keeps it clear of the limits.
-    let margin = 0.5 * scene.limits.limit_margin_rad;
-    let plan_motion = scene.plan_motion();
+    let margin = 0.5 * settings.limits.limit_margin_rad;
+    let plan_motion = settings.plan_motion();
     let replan = |cell: &Cell, plan: &mut ClaspPlan, estimate: &Isometry3<f64>, what: &str| {
-        plan_b(&cell.b.nominal.chain, (&plan_motion, &scene.limits), &plan.probe_in_a, estimate, &plan.q_b_far, margin)
-            .map(|b| {
-                plan.q_b_far = b.q_far;
-                plan.q_b_standoff = b.q_standoff;
-                plan.approach = b.approach;
-            })
-            .map_err(|m| (FailureKind::Unreachable, format!("{what}: {m}")))
+        plan_b(
+            &cell.b.nominal.chain,
+            (&plan_motion, &settings.limits),
+            &plan.probe_in_a,
+            estimate,
+            &plan.q_b_far,
+            margin,
+        )
+        .map(|b| {
+            plan.q_b_far = b.q_far;
+            plan.q_b_standoff = b.q_standoff;
+            plan.approach = b.approach;
+        })
+        .map_err(|m| (FailureKind::Unreachable, format!("{what}: {m}")))
     };
     // the base estimate shifted so that B aims `shift` (base B) further than it would
     let shifted = |estimate: Isometry3<f64>, shift: &Vector3<f64>| {
@@ -581,10 +590,10 @@ pub fn run_clasps<O: Observer>(
         runner.observer.event(runner.cell, &Event::Started { k, n: plans.len(), clasp: &planned.id });
         let mut plan = planned.clone();
         let mut outcome = Ok(());
-        let mut estimate = running_estimate(runner.cell, scene, &records);
-        if scene.aiming.running_estimate && !records.is_empty() {
+        let mut estimate = running_estimate(runner.cell, settings, &records);
+        if settings.aiming.running_estimate && !records.is_empty() {
             outcome = replan(runner.cell, &mut plan, &estimate, "through the running estimate");
-        } else if scene.aiming.running_estimate && floated_b != Vector3::zeros() {
+        } else if settings.aiming.running_estimate && floated_b != Vector3::zeros() {
             estimate = shifted(estimate, &floated_b);
             outcome = replan(runner.cell, &mut plan, &estimate, "through where earlier floats moved B");
         }
@@ -594,13 +603,13 @@ pub fn run_clasps<O: Observer>(
                 break Err(e);
             }
             // a retry moves the arms one after the other, whatever the scene says
-            match runner.clasp(scene, &plan, &mut rng, scene.motion.concurrent_moves && tries == 0) {
+            match runner.clasp(settings, &plan, &mut rng, settings.motion.concurrent_moves && tries == 0) {
                 Ok(r) => break Ok(r),
                 Err((kind, message)) => {
                     // a clasp that touched and was still centring when it timed out: its float
                     // moved B toward the probe, so the next try aims where B has got to
                     let centring = matches!(kind, FailureKind::NoSettling | FailureKind::NotSeated);
-                    let floated = (centring && scene.aiming.running_estimate).then(|| {
+                    let floated = (centring && settings.aiming.running_estimate).then(|| {
                         let chain = &runner.cell.b.nominal.chain;
                         let now = chain.base_from_tip(&runner.cell.b.q_encoder(&runner.cell.world));
                         now.translation.vector - chain.base_from_tip(plan.q_b_clasp()).translation.vector
@@ -611,15 +620,15 @@ pub fn run_clasps<O: Observer>(
                         floated_b += d;
                     }
                     if kind == FailureKind::Diverged
-                        || scene.motion.on_failure == OnFailure::Fail
-                        || tries >= scene.motion.retries
+                        || settings.motion.on_failure == OnFailure::Fail
+                        || tries >= settings.motion.retries
                     {
                         break Err((kind, message));
                     }
                     tries += 1;
                     runner.observer.event(runner.cell, &Event::Retry { clasp: &plan.id, kind, message: &message });
                     runner.observer.event(runner.cell, &Event::Phase { clasp: &plan.id, phase: Phase::Recover });
-                    outcome = runner.timed(Phase::Recover, |r| r.recover(scene, &plan));
+                    outcome = runner.timed(Phase::Recover, |r| r.recover(settings, &plan));
                     if let (Ok(()), Some(d)) = (&outcome, floated) {
                         estimate = shifted(estimate, &d);
                         outcome = replan(runner.cell, &mut plan, &estimate, "through where the float moved B");
@@ -634,16 +643,14 @@ pub fn run_clasps<O: Observer>(
                 let message = if tries > 0 { format!("{message} (after {tries} retries)") } else { message };
                 let failure = ClaspFailure { clasp: plan.id.clone(), kind, message };
                 runner.observer.event(runner.cell, &Event::Failed(&failure));
-                if scene.motion.on_failure == OnFailure::Fail || kind == FailureKind::Diverged {
+                if settings.motion.on_failure == OnFailure::Fail || kind == FailureKind::Diverged {
                     return Err(failure);
                 }
                 failures.push(failure);
                 runner.observer.event(runner.cell, &Event::Phase { clasp: &plan.id, phase: Phase::Recover });
-                runner.timed(Phase::Recover, |r| r.recover(scene, &plan)).map_err(|(kind, message)| ClaspFailure {
-                    clasp: plan.id.clone(),
-                    kind,
-                    message,
-                })?;
+                runner
+                    .timed(Phase::Recover, |r| r.recover(settings, &plan))
+                    .map_err(|(kind, message)| ClaspFailure { clasp: plan.id.clone(), kind, message })?;
             }
         }
     }

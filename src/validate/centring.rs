@@ -10,7 +10,7 @@ use super::protocol::{
 use super::{Axis, Experiment, ExperimentId, ToleranceKind, Unit};
 use crate::scene::{Disturbance, Scene, SoftFloat};
 use crate::sim::rig::{arm_mass_matrix, finger_mass_kg, finger_side};
-use crate::sim::{Cell, Event, Observer, Phase, SimError, clasp_frame, probe_centre, run_clasps};
+use crate::sim::{Cell, Event, Observer, Phase, SimError, SimSettings, clasp_frame, probe_centre, run_clasps};
 
 /// Where the probe ends up when it starts off centre (see [`clasp_centring`]).
 #[derive(Default)]
@@ -266,7 +266,10 @@ pub(super) fn clasp_centring(scene: &Scene) -> Result<Vec<Experiment>, SimError>
         plan.q_b_standoff = b.q_standoff;
         plan.approach = b.approach;
         let mut trace = CentringTrace::default();
-        clasp_ran(run_clasps(&mut cell, &one, std::slice::from_ref(&plan), &mut trace), "clasp-centring")?;
+        clasp_ran(
+            run_clasps(&mut cell, &SimSettings::of(&one), std::slice::from_ref(&plan), &mut trace),
+            "clasp-centring",
+        )?;
         let rest_mm = trace.rest_m.map_or(f64::NAN, |m| m.norm() * 1e3);
         let tolerance_mm = CENTRED_REST_MM.max(rest_dead_band_mm(scene, &cell));
         out.push(Experiment::new(

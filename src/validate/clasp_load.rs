@@ -7,7 +7,9 @@ use super::protocol::{SLIP_ONSET_M, clasp_ran, first_clasp};
 use super::{Axis, Experiment, ExperimentId, ToleranceKind, Unit};
 use crate::scene::{Disturbance, LoadFrame, Pushed, Scene};
 use crate::sim::rig::grip_contact_forces;
-use crate::sim::{Cell, Event, Observer, Phase, SimError, clasp_frame, probe_centre, probe_in_fingers, run_clasps};
+use crate::sim::{
+    Cell, Event, Observer, Phase, SimError, SimSettings, clasp_frame, probe_centre, probe_in_fingers, run_clasps,
+};
 
 /// One physics step of a clasp under a load (see [`clasp_under_load`]).
 #[derive(Debug, Clone, PartialEq)]
@@ -121,7 +123,10 @@ pub fn clasp_under_load(
         };
     })?;
     let mut trace = LoadTrace::default();
-    clasp_ran(run_clasps(&mut cell, &one, std::slice::from_ref(&plan), &mut trace), "clasp under load")?;
+    clasp_ran(
+        run_clasps(&mut cell, &SimSettings::of(&one), std::slice::from_ref(&plan), &mut trace),
+        "clasp under load",
+    )?;
     Ok(trace.samples)
 }
 

@@ -5,7 +5,7 @@ use nalgebra::Vector3;
 use super::protocol::{cell_step, first_clasp};
 use super::{Axis, Experiment, ExperimentId, ToleranceKind, Unit};
 use crate::scene::{Pushed, Scene, SoftFloat, SoftFloatJoints};
-use crate::sim::{Cell, SimError, Which};
+use crate::sim::{Cell, SimError, SimSettings, Which};
 
 /// `float-compliance` (per gripper axis): B floating at its first clasp's stand-off, free of
 /// any contact, a 0.5 N force at its clasp centre along one of the gripper's axes. The static
@@ -33,7 +33,7 @@ pub(super) fn float_compliance(scene: &Scene) -> Result<Vec<Experiment>, SimErro
     // close to a singularity, where the float settles too slowly to measure)
     let q_b = first_clasp(scene, |_| {})?.2.q_b_standoff;
     let deflect = |k: usize, sign: f64| -> Result<(f64, Cell, Vector3<f64>), SimError> {
-        let mut cell = Cell::new(scene)?;
+        let mut cell = Cell::new(&SimSettings::of(scene)).map_err(|e| e.located(scene))?;
         cell.place_arm(Which::B, &q_b);
         step(&mut cell, (0.5 / dt) as usize)?;
         cell.set_soft_float(&scene.controller, true);
@@ -156,7 +156,7 @@ pub(super) fn arm_stiffness(scene: &Scene) -> Result<Vec<Experiment>, SimError> 
     let dt = scene.physics.dt_s;
     let q_a = first_clasp(scene, |_| {})?.2.q_a;
     let deflect = |dir: Vector3<f64>| -> Result<f64, SimError> {
-        let mut cell = Cell::new(scene)?;
+        let mut cell = Cell::new(&SimSettings::of(scene)).map_err(|e| e.located(scene))?;
         cell.place_arm(Which::A, &q_a);
         for _ in 0..(1.0 / dt).ceil() as usize {
             cell_step(&mut cell, "arm-stiffness")?;
@@ -168,7 +168,7 @@ pub(super) fn arm_stiffness(scene: &Scene) -> Result<Vec<Experiment>, SimError> 
         }
         Ok((cell.a().tcp_world(cell.physics()).translation.vector - start).dot(&dir))
     };
-    let cell = Cell::new(scene)?;
+    let cell = Cell::new(&SimSettings::of(scene)).map_err(|e| e.located(scene))?;
     let j = cell.a().nominal.chain.jacobian(&q_a);
     let gravity = gravity_stiffness(cell.a(), &q_a, &scene.physics.gravity);
     let mut out = Vec::new();

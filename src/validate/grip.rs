@@ -6,7 +6,7 @@ use super::protocol::{clasp_ran, first_clasp};
 use super::{Experiment, ExperimentId, ToleranceKind, Unit};
 use crate::scene::Scene;
 use crate::sim::rig::finger_contact_forces;
-use crate::sim::{Cell, Event, Observer, SimError, run_clasps};
+use crate::sim::{Cell, Event, Observer, SimError, SimSettings, run_clasps};
 
 /// Records the finger forces along the closing axis at the first clasp's readings.
 pub(super) struct GripProbe {
@@ -40,7 +40,7 @@ impl Observer for GripProbe {
 pub(super) fn grip_force(scene: &Scene) -> Result<Experiment, SimError> {
     let (one, mut cell, plan) = first_clasp(scene, |s| s.motion.retries = 1)?;
     let mut probe = GripProbe { measured: None };
-    clasp_ran(run_clasps(&mut cell, &one, std::slice::from_ref(&plan), &mut probe), "grip-force")?;
+    clasp_ran(run_clasps(&mut cell, &SimSettings::of(&one), std::slice::from_ref(&plan), &mut probe), "grip-force")?;
     let measured = probe.measured.unwrap_or(f64::NAN);
     Ok(Experiment::new(
         ExperimentId::GripForce,

@@ -3,7 +3,7 @@
 
 use crate::plan::{ClaspPlan, plan_all};
 use crate::scene::Scene;
-use crate::sim::{Cell, SimError};
+use crate::sim::{Cell, SimError, SimSettings};
 
 /// Steps a rig's world and refuses a step that leaves physics, naming the experiment and the
 /// simulated time: a diverged rig's numbers are no measurement.
@@ -55,7 +55,7 @@ pub(super) fn cell_step(cell: &mut Cell, row: &str) -> Result<(), SimError> {
 pub(super) fn first_clasp(scene: &Scene, edit: impl FnOnce(&mut Scene)) -> Result<(Scene, Cell, ClaspPlan), SimError> {
     let mut one = scene.clone();
     edit(&mut one);
-    let cell = Cell::new(&one)?;
+    let cell = Cell::new(&SimSettings::of(&one)).map_err(|e| e.located(&one))?;
     let model_err = |message: String| SimError::Model { robot: "B".into(), message };
     let plans = plan_all(&cell.a().nominal, &cell.b().nominal, &one.plan_settings())
         .map_err(|e| model_err(one.plan_error(e).to_string()))?;
