@@ -322,3 +322,34 @@ fn a_campaign_knows_what_it_holds() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(table.contains("PARTIAL: 1 of 2 planned"), "{table}");
 }
+
+#[test]
+fn every_trial_runs_from_the_scene_text_the_campaign_was_defined_with() {
+    // the scene read once: a trial after the file is overwritten runs the campaign's scene,
+    // bit for bit the trial of the untouched file
+    let dir = scratch("stress-text-once");
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("scene.toml");
+    let text = std::fs::read_to_string("scenes/default.toml").unwrap();
+    let text = text.replace("../robots/", &format!("{}/robots/", env!("CARGO_MANIFEST_DIR")));
+    std::fs::write(&scene, &text).unwrap();
+    let fixed = vec![("clasps.count".to_string(), "4".to_string())];
+    let define =
+        || handclasp::stress::Campaign::define(&scene, "default".into(), 2011, &[], fixed.clone(), vec![], 1).unwrap();
+    let c = define();
+    let t = &c.trials(None)[0];
+    let before = handclasp::stress::run_trial(&c, t);
+    assert!(before.error.is_none(), "{:?}", before.error);
+    std::fs::write(&scene, "this is no scene").unwrap();
+    let after = handclasp::stress::run_trial(&c, t);
+    assert!(after.error.is_none(), "the trial read the file again: {:?}", after.error);
+    let json = |r: &handclasp::stress::TrialResult| {
+        let mut v = serde_json::to_value(r).unwrap();
+        v.as_object_mut().unwrap().retain(|k, _| !k.contains("wall"));
+        v
+    };
+    assert_eq!(json(&before), json(&after));
+    // a campaign defined from the overwritten file refuses it, naming the file
+    let bad = handclasp::stress::run_trial(&define(), t);
+    assert!(bad.error.as_deref().is_some_and(|e| e.contains("scene.toml")), "{:?}", bad.error);
+}

@@ -254,6 +254,11 @@ pub fn load_cell_with(path: &Path, overrides: &[(String, String)]) -> Result<Cel
         field: "(file)".into(),
         message: e.to_string(),
     })?;
+    load_cell_from(path, source, overrides)
+}
+
+/// [`load_cell_with`] of a cell file's text already read (a campaign's, read once).
+pub fn load_cell_from(path: &Path, source: String, overrides: &[(String, String)]) -> Result<Cell, SceneError> {
     let super::Merged { seed, rest, text } = super::merge_overrides(path, &source, overrides, locate_cell)?;
     let err = |field: &str, message: String| SceneError {
         path: path.into(),

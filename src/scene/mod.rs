@@ -210,6 +210,12 @@ pub fn load_scene(path: &Path, overrides: &[(String, String)]) -> Result<Scene, 
         field: "(file)".into(),
         message: format!("cannot read: {e}"),
     })?;
+    load_scene_from(path, text, overrides)
+}
+
+/// [`load_scene`] of a scene file's text already read (a campaign reads its scene once, the
+/// bytes its fingerprint is of, and gives every trial its overrides on that text).
+pub fn load_scene_from(path: &Path, text: String, overrides: &[(String, String)]) -> Result<Scene, SceneError> {
     if cell::is_cell(&text) {
         return Err(SceneError {
             path: path.into(),

@@ -55,7 +55,7 @@ impl SimSettings {
             controller: scene.controller.clone(),
             motion: scene.motion.clone(),
             sensors: scene.sensors.clone(),
-            aiming: scene.aiming.clone(),
+            aiming: scene.aiming,
             disturbance: scene.disturbance.clone(),
             limits: scene.limits.clone(),
         }

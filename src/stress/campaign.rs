@@ -88,6 +88,12 @@ pub struct Campaign {
     /// contents are in the identity already).
     #[serde(default)]
     pub cell: bool,
+    /// The scene file's text as read when the campaign was defined (the bytes of its `scene`
+    /// digest): every trial applies its overrides to this, not to the file as it is later
+    /// (`None` where it was not read, or is no UTF-8: the trials then read the file and say
+    /// why it cannot be).
+    #[serde(skip)]
+    pub scene_text: Option<String>,
 }
 
 /// The hash of one file's bytes, hex.
@@ -135,6 +141,9 @@ impl Campaign {
         for (field, path) in &input_files {
             inputs.insert(field.clone(), file_digest(path)?);
         }
+        // the scene's text, read once; a change since its digest was taken fails the campaign
+        // at its end as any input's does
+        let scene_text = std::fs::read(scene_path).ok().and_then(|b| String::from_utf8(b).ok());
         let mut c = Campaign {
             scene: scene_path.to_path_buf(),
             scene_name,
@@ -147,9 +156,29 @@ impl Campaign {
             fingerprint: String::new(),
             input_files,
             cell: false,
+            scene_text,
         };
         c.fingerprint = c.compute_fingerprint();
         Ok(c)
+    }
+
+    /// The scene with `overrides`, from the text read when the campaign was defined.
+    pub fn load_scene(&self, overrides: &[(String, String)]) -> Result<crate::scene::Scene, crate::scene::SceneError> {
+        match &self.scene_text {
+            Some(text) => crate::scene::load_scene_from(&self.scene, text.clone(), overrides),
+            None => crate::scene::load_scene(&self.scene, overrides),
+        }
+    }
+
+    /// The cell with `overrides`, likewise.
+    pub fn load_cell(
+        &self,
+        overrides: &[(String, String)],
+    ) -> Result<crate::scene::cell::Cell, crate::scene::SceneError> {
+        match &self.scene_text {
+            Some(text) => crate::scene::cell::load_cell_from(&self.scene, text.clone(), overrides),
+            None => crate::scene::cell::load_cell_with(&self.scene, overrides),
+        }
     }
 
     /// The hash of everything but the scene's path and the fingerprint itself.
@@ -294,6 +323,7 @@ mod tests {
             fingerprint: String::new(),
             input_files: Vec::new(),
             cell: false,
+            scene_text: None,
         };
         assert_eq!(c.grid_len(), 8);
         assert_eq!(c.grid_point(1)[1].1, 8.0);

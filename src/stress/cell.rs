@@ -14,7 +14,6 @@ use crate::run::run_cell;
 
 /// Every solution a cell trial may hold, in the order the tables show them.
 const SOLUTIONS: [&str; 4] = ["joint", "direct", "chained", "identified"];
-use crate::scene::cell::load_cell_with;
 use crate::sim::NoObserver;
 
 /// One loop check of a trial: the cell report's.
@@ -54,7 +53,7 @@ pub struct CellTrial {
 
 /// Runs one trial of a cell campaign.
 pub fn run_cell_trial(c: &Campaign, t: &TrialSpec, mut out: TrialResult) -> TrialResult {
-    let cell = match load_cell_with(&c.scene, &super::trial_overrides(c, t)) {
+    let cell = match c.load_cell(&super::trial_overrides(c, t)) {
         Ok(cell) => cell,
         Err(e) => {
             out.error = Some(e.to_string());

@@ -25,7 +25,6 @@ pub use summary::{Row, summarize, summary_csv, summary_md, write_summary};
 
 use crate::calib::Method;
 use crate::run::run_scene;
-use crate::scene::load_scene;
 use crate::sim::NoObserver;
 
 pub use crate::scene::StressTable;
@@ -87,7 +86,7 @@ pub fn run_trial(c: &Campaign, t: &TrialSpec) -> TrialResult {
     if c.cell {
         return cell::run_cell_trial(c, t, out);
     }
-    let scene = match load_scene(&c.scene, &trial_overrides(c, t)) {
+    let scene = match c.load_scene(&trial_overrides(c, t)) {
         Ok(s) => s,
         Err(e) => {
             out.error = Some(e.to_string());
@@ -154,7 +153,7 @@ pub fn run_campaign(
         && c.cell
     {
         let check = |o: &[(String, String)]| -> Result<(), StressError> {
-            let cell = crate::scene::cell::load_cell_with(&c.scene, o)?;
+            let cell = c.load_cell(o)?;
             for k in 0..cell.pairs.len() {
                 crate::scene::cell::pair_scene(&cell, k)?;
             }
@@ -169,12 +168,12 @@ pub fn run_campaign(
             }
         }
     } else if let Some(first) = all.first() {
-        load_scene(&c.scene, &trial_overrides(c, first))?;
+        c.load_scene(&trial_overrides(c, first))?;
         for s in &c.sweeps {
             for v in &s.values {
                 let mut o = c.fixed.clone();
                 o.push((s.key.clone(), format!("{v:?}")));
-                load_scene(&c.scene, &o)?;
+                c.load_scene(&o)?;
             }
         }
     }
