@@ -30,8 +30,8 @@ pub use gan_dai::{gan_dai, preliminary_rotation};
 pub use horn::horn;
 pub use identify::{
     INDEPENDENT_MIN, Identification, IdentifyOptions, JointClasp, KinematicPrior, Param, ParamEstimate, ParamKind,
-    ParamSet, RESIDUAL_TEST_P, ResidualTest, Side, Unidentifiable, chi_square_tail, clasp_jacobian, determinable,
-    determinable_at, f_distribution_tail, identify, param_name, parameters,
+    ParamSet, RESIDUAL_TEST_P, ResidualTest, Side, Unidentifiable, UnknownParamSet, chi_square_tail, clasp_jacobian,
+    determinable, determinable_at, f_distribution_tail, identify, param_name, parameters,
 };
 pub use problem::{
     COINCIDENT_M, ClaspPair, Conditioning, DEGENERATE_RELATIVE, MAX_REACH_M, MAX_RMS_RESIDUAL_M,

@@ -177,7 +177,7 @@ fn emit(args: &CalibrateArgs, cal: &crate::calib::Calibration) -> anyhow::Result
     Ok(())
 }
 
-fn parse_params(s: &str) -> Result<ParamSet, String> {
+fn parse_params(s: &str) -> Result<ParamSet, crate::calib::UnknownParamSet> {
     s.parse()
 }
 

@@ -460,7 +460,9 @@ pub fn load_cell_from(path: &Path, source: String, overrides: &[(String, String)
     };
     let identify: crate::calib::ParamSet = match file.calibration.as_ref().and_then(|c| c.identify.as_ref()) {
         None => Default::default(),
-        Some(words) => crate::calib::ParamSet::from_words(words).map_err(|e| err("calibration.identify", e))?,
+        Some(words) => {
+            crate::calib::ParamSet::from_words(words).map_err(|e| err("calibration.identify", e.to_string()))?
+        }
     };
     if identify.compliance {
         return Err(err(

@@ -519,7 +519,7 @@ pub(super) fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, S
     let calibration = {
         let cf = f.calibration.clone().unwrap_or_default();
         let identify = crate::calib::ParamSet::from_words(cf.identify.as_deref().unwrap_or(&[]))
-            .map_err(|e| c.err("calibration.identify", e))?;
+            .map_err(|e| c.err("calibration.identify", e.to_string()))?;
         let prior = match (cf.joint_offset_sigma_deg, cf.link_length_sigma_mm, cf.joint_compliance_sigma_urad_per_nm) {
             (None, None, None) => None,
             (o, l, k) => Some(crate::calib::KinematicPrior {

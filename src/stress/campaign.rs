@@ -19,33 +19,74 @@ pub struct Sweep {
     pub values: Vec<f64>,
 }
 
+/// Why a sweep's text is no sweep (`text` as given).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SweepError {
+    /// Not `KEY=START:STOP:COUNT` or `KEY=VALUE`.
+    #[error("`{0}`: expected KEY=START:STOP:COUNT")]
+    Syntax(String),
+    /// No key before `=`.
+    #[error("`{0}`: empty key")]
+    EmptyKey(String),
+    /// A value that is no finite number.
+    #[error("`{text}`: `{value}` is not a number")]
+    NotANumber {
+        /// The sweep as given.
+        text: String,
+        /// The value.
+        value: String,
+    },
+    /// A count that is no whole number.
+    #[error("`{text}`: COUNT `{count}` is not a whole number")]
+    Count {
+        /// The sweep as given.
+        text: String,
+        /// The count.
+        count: String,
+    },
+    /// A count of 0.
+    #[error("`{0}`: COUNT must be at least 1")]
+    Zero(String),
+    /// More values than one key may take.
+    #[error("`{text}`: COUNT {count} is more than {MAX_SWEEP_POINTS} values of one key")]
+    TooMany {
+        /// The sweep as given.
+        text: String,
+        /// The count.
+        count: usize,
+    },
+}
+
 impl Sweep {
     /// Parses `KEY=START:STOP:COUNT` (or `KEY=VALUE` for a single value).
-    pub fn parse(text: &str) -> Result<Sweep, String> {
-        let (key, range) = text.split_once('=').ok_or_else(|| format!("`{text}`: expected KEY=START:STOP:COUNT"))?;
+    pub fn parse(text: &str) -> Result<Sweep, SweepError> {
+        let (key, range) = text.split_once('=').ok_or_else(|| SweepError::Syntax(text.into()))?;
         let key = key.trim().to_string();
         if key.is_empty() {
-            return Err(format!("`{text}`: empty key"));
+            return Err(SweepError::EmptyKey(text.into()));
         }
         let parts: Vec<&str> = range.split(':').map(str::trim).collect();
         let num = |s: &str| {
-            s.parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| format!("`{text}`: `{s}` is not a number"))
+            s.parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| SweepError::NotANumber { text: text.into(), value: s.into() })
         };
         let values = match parts.as_slice() {
             [v] => vec![num(v)?],
             [a, b, n] => {
                 let (a, b) = (num(a)?, num(b)?);
-                let n: usize = n.parse().map_err(|_| format!("`{text}`: COUNT `{n}` is not a whole number"))?;
-                match n {
-                    0 => return Err(format!("`{text}`: COUNT must be at least 1")),
-                    n if n > MAX_SWEEP_POINTS => {
-                        return Err(format!("`{text}`: COUNT {n} is more than {MAX_SWEEP_POINTS} values of one key"));
-                    }
+                let count: usize =
+                    n.parse().map_err(|_| SweepError::Count { text: text.into(), count: n.to_string() })?;
+                match count {
+                    0 => return Err(SweepError::Zero(text.into())),
+                    count if count > MAX_SWEEP_POINTS => return Err(SweepError::TooMany { text: text.into(), count }),
                     1 => vec![a],
-                    _ => (0..n).map(|i| a + (b - a) * i as f64 / (n - 1) as f64).collect(),
+                    _ => (0..count).map(|i| a + (b - a) * i as f64 / (count - 1) as f64).collect(),
                 }
             }
-            _ => return Err(format!("`{text}`: expected KEY=START:STOP:COUNT")),
+            _ => return Err(SweepError::Syntax(text.into())),
         };
         Ok(Sweep { key, values })
     }

@@ -16,7 +16,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::output::OutputError;
 
-pub use campaign::{Campaign, MAX_SWEEP_POINTS, MAX_TRIALS, Sweep, TrialSpec};
+pub use campaign::{Campaign, MAX_SWEEP_POINTS, MAX_TRIALS, Sweep, SweepError, TrialSpec};
 pub use cell::{CellTrial, LoopTrial, PairTrial, cell_error_series, cell_summary_csv, cell_summary_md};
 pub use plot::{bands, compare_cdf, key_values};
 pub use stats::{SOLVERS, percentile};

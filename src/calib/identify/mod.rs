@@ -47,7 +47,7 @@ use model::{Problem, State, check_clasps, linearise, robust_scale, solve_lm};
 use params::universe;
 pub use params::{
     Identification, IdentifyOptions, JointClasp, KinematicPrior, Param, ParamEstimate, ParamKind, ParamSet,
-    ResidualTest, Side, Unidentifiable, param_name,
+    ResidualTest, Side, Unidentifiable, UnknownParamSet, param_name,
 };
 
 /// The p-value below which the residual test reports unmodelled kinematic error.

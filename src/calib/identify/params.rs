@@ -73,8 +73,15 @@ impl ParamSet {
     pub const ALL: ParamSet = ParamSet { zero_offsets: true, link_lengths: true, compliance: true };
 }
 
+/// A name that is no parameter set.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "unknown parameter set `{0}` (expected joint-offsets, link-lengths, joint-compliance or none, comma-separated)"
+)]
+pub struct UnknownParamSet(pub String);
+
 impl std::str::FromStr for ParamSet {
-    type Err = String;
+    type Err = UnknownParamSet;
     /// A comma-separated list of `joint-offsets`, `link-lengths` and `joint-compliance`; `none`
     /// (or nothing) is base only.
     fn from_str(s: &str) -> Result<Self, Self::Err> {
@@ -85,7 +92,7 @@ impl std::str::FromStr for ParamSet {
 impl ParamSet {
     /// The set a list of names makes (a scene's `identify = ["joint-offsets", ...]`; a name
     /// may itself be a comma-separated list, as on the command line).
-    pub fn from_words<S: AsRef<str>>(words: &[S]) -> Result<ParamSet, String> {
+    pub fn from_words<S: AsRef<str>>(words: &[S]) -> Result<ParamSet, UnknownParamSet> {
         let mut set = ParamSet::default();
         for word in words.iter().flat_map(|w| w.as_ref().split(',')).map(str::trim).filter(|w| !w.is_empty()) {
             match word {
@@ -93,11 +100,7 @@ impl ParamSet {
                 "link-lengths" => set.link_lengths = true,
                 "joint-compliance" => set.compliance = true,
                 "none" => {}
-                other => {
-                    return Err(format!(
-                        "unknown parameter set `{other}` (expected joint-offsets, link-lengths, joint-compliance or none, comma-separated)"
-                    ));
-                }
+                other => return Err(UnknownParamSet(other.to_string())),
             }
         }
         Ok(set)
