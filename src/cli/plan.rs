@@ -6,12 +6,12 @@ use std::process::ExitCode;
 
 use anyhow::Context as _;
 use clap::Args;
-use serde::Serialize;
 
 use crate::calib::ParamSet;
 use crate::data::read_readings;
 use crate::kinematics::RobotModel;
-use crate::plan::{Criterion, Design, DesignSettings, PoolStats, Sigma, design_clasps};
+use crate::plan::{Criterion, DesignSettings, design_clasps};
+use crate::report::{PlanReport, plan_csv, plan_json, plan_text};
 use crate::scene::{ClaspChoice, ClaspTargets, load_scene};
 
 /// Plan clasps: candidates both robots reach without collision, the best N by a design
@@ -65,37 +65,6 @@ pub struct PlanArgs {
     pub json: Option<PathBuf>,
 }
 
-#[derive(Serialize)]
-struct PlanJson<'a> {
-    scene: &'a str,
-    criterion: Criterion,
-    estimated: &'a [String],
-    candidates: PoolStats,
-    clasps_made: usize,
-    clasps: Vec<ClaspJson>,
-    predicted_noise_1sigma: Sigma,
-    predicted_clasp_1sigma: Sigma,
-    predicted_1sigma: Sigma,
-    until: Option<UntilJson>,
-}
-
-#[derive(Serialize)]
-struct UntilJson {
-    translation_mm: f64,
-    rotation_deg: f64,
-    met: bool,
-    clasps_needed: Option<usize>,
-    progression: Vec<(usize, Sigma)>,
-}
-
-#[derive(Serialize)]
-struct ClaspJson {
-    clasp: String,
-    point_in_a_m: [f64; 3],
-    q_a: Vec<f64>,
-    q_b: Vec<f64>,
-}
-
 pub(crate) fn parse_until(s: &str) -> anyhow::Result<(f64, f64)> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     let bad = || anyhow::anyhow!("--until {s}: expected TRANS_MM,ROT_DEG (two positive numbers)");
@@ -108,43 +77,6 @@ pub(crate) fn parse_until(s: &str) -> anyhow::Result<(f64, f64)> {
         return Err(bad());
     }
     Ok((t, r))
-}
-
-pub(crate) fn sigma_line(label: &str, s: &Sigma) -> String {
-    format!(
-        "  {label:<20} translation {:.4} mm (x {:.4}, y {:.4}, z {:.4})   rotation {:.5} deg (x {:.5}, y {:.5}, z {:.5})\n",
-        s.translation_rss_mm,
-        s.translation_mm[0],
-        s.translation_mm[1],
-        s.translation_mm[2],
-        s.rotation_rss_deg,
-        s.rotation_deg[0],
-        s.rotation_deg[1],
-        s.rotation_deg[2]
-    )
-}
-
-/// The plan CSV: `clasp, a.<joint>..., b.<joint>..., x_m, y_m, z_m`; B's joints at the clasp
-/// (the end of its approach).
-fn plan_csv(design: &Design, a: &RobotModel, b: &RobotModel) -> String {
-    let mut out = String::from("clasp");
-    for j in a.chain.joints() {
-        out += &format!(",a.{}", j.name);
-    }
-    for j in b.chain.joints() {
-        out += &format!(",b.{}", j.name);
-    }
-    out += ",x_m,y_m,z_m\n";
-    for p in &design.plans {
-        out += &p.id;
-        let qb = p.q_b_clasp();
-        for v in p.q_a.iter().chain(qb) {
-            out += &format!(",{v}");
-        }
-        let t = p.target_in_a;
-        out += &format!(",{},{},{}\n", t.x, t.y, t.z);
-    }
-    out
 }
 
 /// `--count` within bounds.
@@ -234,97 +166,24 @@ pub(crate) fn run(args: &PlanArgs) -> anyhow::Result<ExitCode> {
     }
     let elapsed = started.elapsed().as_secs_f64();
 
-    let mut text = String::new();
-    let s = &design.pool;
-    text += &format!(
-        "scene: {}   criterion: {}   candidates: {} drawn, {} unreachable with margins, {} too near A on B's moves, {} kept ({:.1} s)\n",
-        scene.name, criterion, s.drawn, s.unreachable, s.collision, s.kept, elapsed
-    );
-    if !s.unreachable_by.is_empty() {
-        let why: Vec<String> = s.unreachable_by.iter().map(|(w, n)| format!("{n} {w}")).collect();
-        text += &format!("unreachable: {}\n", why.join("; "));
-    }
-    if s.replaced > 0 {
-        text += &format!("{} chosen clasps replaced: A's move to them came within the clearance\n", s.replaced);
-    }
-    text += &format!(
-        "model: base transform{}{}\n",
-        if design.estimated.is_empty() { "" } else { " + " },
-        if design.estimated.is_empty() {
-            String::new()
-        } else {
-            format!("{} kinematic parameters", design.estimated.len())
-        }
-    );
-    if !made.is_empty() {
-        text += &format!(
-            "clasps already made: {} (from {})\n",
-            made.len(),
-            args.after.as_ref().map_or(String::new(), |p| p.display().to_string())
-        );
-    }
-    text += &format!("planned clasps: {}\n", design.plans.len());
-    text += "  clasp      x_m      y_m      z_m\n";
-    for p in &design.plans {
-        let t = p.target_in_a;
-        text += &format!("  {:>5} {:>8.4} {:>8.4} {:>8.4}\n", p.id, t.x, t.y, t.z);
-    }
-    text += &format!("predicted 1-sigma of the base transform with {} clasps:\n", made.len() + design.plans.len());
-    let noise = design.prediction.noise_1sigma();
-    let clasp = design.prediction.clasp_1sigma();
-    let total = design.prediction.total_1sigma();
-    text += &sigma_line("clasp noise (CRB)", &noise);
-    text += &sigma_line("+ clasp offset", &clasp);
-    text += &sigma_line("+ kinematic prior", &total);
-    text += "  (noise: the random misalignment and the encoders; offset: a constant offset of the clasp centre, clasps.clasp_offset_sigma_mm;\n   kinematic prior: the errors the [calibration] prior states of the parameters not estimated)\n";
-    let mut until_json = None;
-    let mut code = ExitCode::SUCCESS;
-    if let Some((t, r)) = until {
-        let met = design.target_met == Some(true);
-        let needed = met.then(|| made.len() + design.plans.len());
-        text += &format!("target {t} mm, {r} deg: ");
-        match needed {
-            Some(n) => text += &format!("met with {n} clasps ({} planned)\n", design.plans.len()),
-            None => {
-                text += &format!("not met with {} clasps (the most --count allows)\n", made.len() + design.plans.len());
-                code = ExitCode::from(super::EXIT_TOLERANCE);
-            }
-        }
-        until_json = Some(UntilJson {
-            translation_mm: t,
-            rotation_deg: r,
-            met,
-            clasps_needed: needed,
-            progression: design.progression.clone(),
-        });
-    }
+    let report = PlanReport {
+        scene: &scene.name,
+        criterion,
+        design: &design,
+        made: made.len(),
+        after: args.after.as_deref(),
+        elapsed_s: elapsed,
+        until,
+    };
+    let (mut text, target_met) = plan_text(&report);
+    let code = if target_met == Some(false) { ExitCode::from(super::EXIT_TOLERANCE) } else { ExitCode::SUCCESS };
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     }
     crate::output::write_atomic(&args.out, plan_csv(&design, &a, &b))?;
     text += &format!("wrote {}", args.out.display());
     if let Some(j) = &args.json {
-        let json = PlanJson {
-            scene: &scene.name,
-            criterion,
-            estimated: &design.estimated,
-            candidates: design.pool.clone(),
-            clasps_made: made.len(),
-            clasps: design
-                .plans
-                .iter()
-                .map(|p| ClaspJson {
-                    clasp: p.id.clone(),
-                    point_in_a_m: [p.target_in_a.x, p.target_in_a.y, p.target_in_a.z],
-                    q_a: p.q_a.clone(),
-                    q_b: p.q_b_clasp().to_vec(),
-                })
-                .collect(),
-            predicted_noise_1sigma: noise,
-            predicted_clasp_1sigma: clasp,
-            predicted_1sigma: total,
-            until: until_json,
-        };
+        let json = plan_json(&report);
         if let Some(dir) = j.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
         }

@@ -12,9 +12,10 @@ use std::process::ExitCode;
 use anyhow::Context as _;
 use serde_json::json;
 
-use super::plan::{PlanArgs, sigma_line};
+use super::plan::PlanArgs;
 use crate::data::{CellReading, write_cell_readings};
 use crate::plan::{Criterion, DesignSettings, design_clasps};
+use crate::report::sigma_line;
 use crate::scene::cell::{load_cell_with, pair_scene};
 use crate::scene::{ClaspChoice, ClaspTargets};
 

@@ -4,6 +4,7 @@
 mod cell;
 mod identify;
 mod json;
+mod plan;
 pub mod ros;
 #[cfg(feature = "sim")]
 mod run;
@@ -16,6 +17,7 @@ mod validate;
 pub use cell::{CellJson, LoopJson, cell_identification_json, cell_identification_text, cell_json, cell_text};
 pub use identify::{IdentifiedJson, identification_text, identified_json};
 pub use json::{CalibrationJson, TransformJson, calibration_json};
+pub use plan::{ClaspJson, PlanJson, PlanReport, UntilJson, plan_csv, plan_json, plan_text, sigma_line};
 #[cfg(feature = "sim")]
 pub use run::{run_json, run_report, truth_csv, write_outputs};
 #[cfg(feature = "sim")]
