@@ -369,7 +369,7 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
         poses: points.clone(),
     };
     let made: Vec<(Vec<f64>, Vec<f64>)> = sim.records.iter().map(|r| (r.q_a.clone(), r.q_b.clone())).collect();
-    let predicted = crate::plan::predict(&cell.a().nominal, &cell.b().nominal, &scene.plan_settings(), &made);
+    let predicted = crate::plan::predict(&cell.a().nominal, &cell.b().nominal, &plan_settings, &made);
     Ok(RunResult {
         geometry_notes: cell
             .a()

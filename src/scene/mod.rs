@@ -163,13 +163,7 @@ impl Scene {
 
     /// The parts of `[motion]` the plan sets.
     pub fn plan_motion(&self) -> crate::plan::PlanMotion {
-        let m = &self.motion;
-        crate::plan::PlanMotion {
-            speed_scale: m.speed_scale,
-            standoff_m: m.standoff_m,
-            approach_waypoints: m.approach_waypoints,
-            concurrent_moves: m.concurrent_moves,
-        }
+        self.motion.plan_motion()
     }
 
     /// A plan error with a setting's field located in this scene's file.

@@ -190,6 +190,18 @@ pub struct Motion {
     pub reject_unseated: bool,
 }
 
+impl Motion {
+    /// The parts of the motion the plan sets (B's stand-off, approach and speeds).
+    pub fn plan_motion(&self) -> crate::plan::PlanMotion {
+        crate::plan::PlanMotion {
+            speed_scale: self.speed_scale,
+            standoff_m: self.standoff_m,
+            approach_waypoints: self.approach_waypoints,
+            concurrent_moves: self.concurrent_moves,
+        }
+    }
+}
+
 /// How B aims at A's probe.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Aiming {

@@ -63,13 +63,7 @@ impl SimSettings {
 
     /// The parts of the motion B's re-planned approach takes.
     pub fn plan_motion(&self) -> PlanMotion {
-        let m = &self.motion;
-        PlanMotion {
-            speed_scale: m.speed_scale,
-            standoff_m: m.standoff_m,
-            approach_waypoints: m.approach_waypoints,
-            concurrent_moves: m.concurrent_moves,
-        }
+        self.motion.plan_motion()
     }
 }
 

@@ -301,3 +301,27 @@ impl Store {
         self.file.sync_data().at(&self.path, "sync")
     }
 }
+
+#[cfg(test)]
+mod failed_clasp_tests {
+    use super::FailedClasp;
+    use crate::sim::FailureKind;
+
+    #[test]
+    fn a_failed_clasp_is_stored_as_its_old_string_and_read_back() {
+        for kind in FailureKind::ALL {
+            for pair in [None, Some("kr6/ur5e".to_string())] {
+                let f = FailedClasp { pair: pair.clone(), clasp: "c12".into(), kind };
+                let stored = serde_json::to_string(&f).unwrap();
+                let expected = match &pair {
+                    Some(p) => format!("\"{p} c12: {kind}\""),
+                    None => format!("\"c12: {kind}\""),
+                };
+                assert_eq!(stored, expected);
+                assert_eq!(serde_json::from_str::<FailedClasp>(&stored).unwrap(), f);
+            }
+        }
+        assert!(serde_json::from_str::<FailedClasp>("\"c1: melted\"").is_err());
+        assert!(serde_json::from_str::<FailedClasp>("\"no kind\"").is_err());
+    }
+}
