@@ -13,7 +13,7 @@ H="$CARGO_TARGET_DIR/release/handclasp"
 O=out/cells
 mkdir -p "$O"
 sed 's/probe_tcp_error_mm = \[0.0, 0.0, 0.0\]/probe_tcp_error_mm = [0.0, 2.0, 0.0]/' scenes/three_robots.toml > scenes/.cells-faulty.toml
-sed 's/^kinematic_errors = true/kinematic_errors = false/; s/^joint_stiffness = 200000.0/joint_stiffness = 0.0/' \
+sed 's/^kinematic_errors = true/kinematic_errors = false/; s/^joint_stiffness_nm_per_rad = 200000.0/joint_stiffness_nm_per_rad = 0.0/' \
   scenes/.cells-faulty.toml > scenes/.cells-faulty-noise-only.toml
 sed '/^\[calibration\]/,/^$/d' scenes/three_robots.toml > scenes/.cells-noprior.toml
 trap 'rm -f scenes/.cells-faulty.toml scenes/.cells-faulty-noise-only.toml scenes/.cells-noprior.toml' EXIT
@@ -175,7 +175,7 @@ MD
 show "$H" run scenes/.cells-faulty.toml --out $O/faulty
 cat <<'MD'
 
-With misalignment and sensor noise only (kinematic errors off, `sensors.joint_stiffness = 0`:
+With misalignment and sensor noise only (kinematic errors off, `sensors.joint_stiffness_nm_per_rad = 0`:
 no gearbox wind-up), the faulty pair's residuals stand out and it is named:
 
 MD

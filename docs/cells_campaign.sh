@@ -9,7 +9,7 @@
 # v1 kinematic errors off            v2 v1 + a 2 mm probe TCP error on kr6
 # v3 every error (the scene as shipped, its [calibration] prior)
 # v4 v3 + the TCP error              v5 v3 + identify joint-offsets, link-lengths
-# v6 misalignment and sensor noise only (kinematic errors off, joint_stiffness = 0: no wind-up)
+# v6 misalignment and sensor noise only (kinematic errors off, joint_stiffness_nm_per_rad = 0: no wind-up)
 # v7 v6 + the TCP error              v8 v4 + identify joint-offsets, link-lengths
 # The TCP error is 2 mm along the probe TCP's x, y and z axis, a third of the trials each.
 set -euo pipefail
@@ -24,7 +24,7 @@ cp "$CARGO_TARGET_DIR/release/handclasp" "$O/handclasp"
 H="$O/handclasp"
 C=scenes/three_robots.toml
 off=(--set sensors.kinematic_errors=false)
-quiet=(--set sensors.kinematic_errors=false --set sensors.joint_stiffness=0.0)
+quiet=(--set sensors.kinematic_errors=false --set sensors.joint_stiffness_nm_per_rad=0.0)
 ident=(--set 'calibration.identify=["joint-offsets", "link-lengths"]')
 campaign() { # name trials args...
   local name=$1 n=$2

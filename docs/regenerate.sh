@@ -49,7 +49,7 @@ keep seeds_1_3 bash -c "for s in 1 2 3; do $H run scenes/default.toml --seed \$s
 # trials from another binary or another default would be mixed in)
 rm -rf out/seeds out/plan_campaign out/slip_stress out/slip_capacity
 keep seeds "$H" stress scenes/default.toml --trials 100 --out out/seeds
-NOISE=(--set sensors.kinematic_errors=false --set sensors.joint_stiffness=0 --set calibration.joint_offset_sigma_deg=0
+NOISE=(--set sensors.kinematic_errors=false --set sensors.joint_stiffness_nm_per_rad=0 --set calibration.joint_offset_sigma_deg=0
   --set calibration.link_length_sigma_mm=0 --set calibration.joint_compliance_sigma_urad_per_nm=0)
 for p in random d-optimal a-optimal; do
   keep "plan_$p" "$H" stress scenes/default.toml --trials 50 --set "clasps.plan=\"$p\"" --out "out/plan_campaign/$p"

@@ -21,8 +21,8 @@ const FLOORS: &[&[&str]] = &[
     &["sim", "cell", "streams"],
     &["validate"],
     &["run"],
-    &["report"],
     &["stress"],
+    &["report"],
     &["record"],
     &["cli"],
 ];

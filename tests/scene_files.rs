@@ -108,3 +108,46 @@ fn a_load_in_the_clasp_frame_is_sized_by_the_clasp_capacity_and_checked() {
     let e = load_scene(&both, &[]).unwrap_err().to_string();
     assert!(e.contains("disturbance.direction_gripper:") && e.contains("not both"), "{e}");
 }
+
+/// A file written before the keys carried their units still loads, to the same settings, and
+/// says so; `--set` finds a renamed key by either name, and an error at it names its line.
+#[test]
+fn a_key_under_its_former_name_still_loads_and_is_named() {
+    let now = edited("now.toml", "name = ", "name = ");
+    let text = std::fs::read_to_string(&now).unwrap();
+    let mut old: Vec<String> = text.lines().map(str::to_string).collect();
+    for (former, current) in handclasp::scene::RENAMED_KEYS {
+        let (f, c) = (former.split_once('.').unwrap().1, current.split_once('.').unwrap().1);
+        for l in old.iter_mut().filter(|l| l.starts_with(&format!("{c} ="))) {
+            *l = l.replacen(c, f, 1);
+        }
+    }
+    let old = old.join("\n") + "\n";
+    assert_ne!(old, text, "the default scene uses no renamed key");
+    let before = edited("before.toml", "name = ", "name = ");
+    std::fs::write(&before, old).unwrap();
+    let (a, b) = (load_scene(&now, &[]).unwrap(), load_scene(&before, &[]).unwrap());
+    assert!(a.notes.is_empty(), "{:?}", a.notes);
+    assert!(
+        b.notes.iter().any(|n| n.contains("`controller.arm_stiffness` is now `controller.arm_stiffness_nm_per_rad`")),
+        "{:?}",
+        b.notes
+    );
+    assert_eq!(
+        (a.controller.clone(), a.motion.clone(), a.sensors.clone()),
+        (b.controller.clone(), b.motion.clone(), b.sensors.clone())
+    );
+    // --set by either name, on a file written with either name
+    for p in [&now, &before] {
+        for key in ["controller.arm_stiffness", "controller.arm_stiffness_nm_per_rad"] {
+            let s = load_scene(p, &set(&[(key, "123456.0")])).unwrap();
+            assert_eq!(s.controller.arm_stiffness_nm_per_rad, 123456.0, "{key} on {}", p.display());
+        }
+        // a bad value at a renamed key: its line as written, its current name, the override said
+        let written = if p == &now { "arm_stiffness_nm_per_rad =" } else { "arm_stiffness =" };
+        let line = line_of(p, written);
+        let e = load_scene(p, &set(&[("controller.arm_stiffness", "-1.0")])).unwrap_err().to_string();
+        let want = format!("{}:{line}: controller.arm_stiffness_nm_per_rad:", p.display());
+        assert!(e.starts_with(&want) && e.contains("override `controller.arm_stiffness=-1.0`"), "`{e}`, want `{want}`");
+    }
+}

@@ -134,7 +134,35 @@ fn reference() -> (String, Vec<String>) {
     );
     let mut keys = Vec::new();
     render(&mut out, "", "SceneFile", &known, &mut keys);
+    out.push_str(
+        "\n## Renamed keys\n\nKeys renamed to carry their units. A file with a former name still loads, with a note \
+         saying the new one; `--set` and sweeps take either name.\n\n| former | now |\n|---|---|\n",
+    );
+    for (former, current) in handclasp::scene::RENAMED_KEYS {
+        out.push_str(&format!("| `{former}` | `{current}` |\n"));
+    }
     (out, keys)
+}
+
+/// Every `#[serde(alias = "...")]` of `file.rs` is a renamed key the reader knows, and back.
+#[test]
+fn every_alias_of_the_file_structs_is_a_renamed_key() {
+    let src = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("src/scene/file.rs")).unwrap();
+    let lines: Vec<&str> = src.lines().map(str::trim).collect();
+    let mut aliases = Vec::new();
+    for (i, l) in lines.iter().enumerate() {
+        if let Some(a) = l.strip_prefix("#[serde(alias = \"").and_then(|a| a.strip_suffix("\")]")) {
+            let field = lines[i + 1..].iter().find_map(|l| l.strip_prefix("pub ")).expect("a field after the alias");
+            aliases.push((a.to_string(), field.split(':').next().unwrap().to_string()));
+        }
+    }
+    let mut known: Vec<(String, String)> = handclasp::scene::RENAMED_KEYS
+        .iter()
+        .map(|(f, c)| (f.rsplit('.').next().unwrap().to_string(), c.rsplit('.').next().unwrap().to_string()))
+        .collect();
+    aliases.sort();
+    known.sort();
+    assert_eq!(aliases, known);
 }
 
 #[test]

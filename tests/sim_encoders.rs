@@ -37,7 +37,11 @@ fn encoders_read_joint_plus_offset_plus_wind_up_in_whole_counts() {
         let g = robot.sim.world_from_base.rotation.inverse() * s.physics.gravity;
         let hold = robot.true_gravity_torques(&q, &g);
         // rigid gearboxes, no noise: the joint plus its zero offset, rounded to a count
-        let rigid = handclasp::scene::Sensors { joint_stiffness: 0.0, encoder_noise_counts: 0.0, ..s.sensors.clone() };
+        let rigid = handclasp::scene::Sensors {
+            joint_stiffness_nm_per_rad: 0.0,
+            encoder_noise_counts: 0.0,
+            ..s.sensors.clone()
+        };
         let r = cell.read_encoders(which, &rigid, &mut rng);
         for i in 0..q.len() {
             let want = q[i] + robot.zero_offsets[i];
@@ -49,7 +53,7 @@ fn encoders_read_joint_plus_offset_plus_wind_up_in_whole_counts() {
         let wound = handclasp::scene::Sensors { encoder_noise_counts: 0.0, ..s.sensors.clone() };
         let r = cell.read_encoders(which, &wound, &mut rng);
         for i in 0..q.len() {
-            let want = q[i] + robot.zero_offsets[i] + hold[i] / s.sensors.joint_stiffness;
+            let want = q[i] + robot.zero_offsets[i] + hold[i] / s.sensors.joint_stiffness_nm_per_rad;
             assert!((r[i] - want).abs() <= 0.5 * count * (1.0 + 1e-9), "{which:?} joint {i}: {} vs {want}", r[i]);
         }
         assert!(hold.iter().any(|t| t.abs() > 10.0), "{which:?}: no joint holds a load at home: {hold:?}");
@@ -70,7 +74,7 @@ fn encoders_read_joint_plus_offset_plus_wind_up_in_whole_counts() {
 }
 
 fn rigid_with_noise(s: &Scene) -> handclasp::scene::Sensors {
-    handclasp::scene::Sensors { joint_stiffness: 0.0, ..s.sensors.clone() }
+    handclasp::scene::Sensors { joint_stiffness_nm_per_rad: 0.0, ..s.sensors.clone() }
 }
 
 #[test]
@@ -130,7 +134,7 @@ fn gravity_compensation_removes_exactly_the_gravity_sag() {
         let hold = rn.true_gravity_torques(&qn, &g);
         for i in 0..qa.len() {
             let sag = qn[i] - qa[i];
-            let predicted = -hold[i] / s.controller.arm_stiffness;
+            let predicted = -hold[i] / s.controller.arm_stiffness_nm_per_rad;
             if predicted.abs() > 1e-5 {
                 assert!(
                     (sag / predicted - 1.0).abs() < 0.02,

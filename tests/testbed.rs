@@ -249,7 +249,7 @@ fn without_model_errors_the_error_is_explained_by_the_misalignment() {
         ("sensors.kinematic_errors", "false"),
         ("sensors.encoder_noise_counts", "0.0"),
         ("sensors.encoder_counts_per_rev", "0.0"),
-        ("sensors.joint_stiffness", "0.0"),
+        ("sensors.joint_stiffness_nm_per_rad", "0.0"),
     ]);
     let n = r.sim.records.len() as f64;
     let rms = (r.sim.records.iter().map(|c| c.truth.misalignment_m.norm_squared()).sum::<f64>() / n).sqrt();
@@ -479,7 +479,7 @@ fn validate_compares_the_physics_with_mechanics() {
     // (`physics.stabilization_iterations = 0`: with its relaxation pass +z held 0.36 of the
     // capacity), contact recycling (`physics.contact_recycle_mm`: without it the held probe
     // crept 1.4-5.9 um/s) and joint servos that converge (`physics.pgs_iterations`, 5 or more,
-    // 8 now, with `controller.arm_damping = 1500`: at 1 pass and 4000 N m s/rad A gave way
+    // 8 now, with `controller.arm_damping_nms_per_rad = 1500`: at 1 pass and 4000 N m s/rad A gave way
     // 5-13 times its gains and -y slipped at 0.80 of 2F).
     let dir = scratch("validate");
     let json = dir.join("validate.json");
@@ -550,7 +550,7 @@ fn validate_fails_with_exit_1_where_the_arm_servos_do_not_converge() {
         "--set",
         "physics.pgs_iterations=1",
         "--set",
-        "controller.arm_damping=4000.0",
+        "controller.arm_damping_nms_per_rad=4000.0",
         "--json",
         json.to_str().unwrap(),
     ]);

@@ -263,7 +263,7 @@ pub(crate) fn load_pair(args: &CalibrateArgs) -> anyhow::Result<(RobotModel, Rob
 fn load_both(args: &CalibrateArgs) -> anyhow::Result<(RobotModel, RobotModel)> {
     // a scene's robots with its links and mount; the flags name links over them
     if let Some(path) = &args.scene {
-        let scene = crate::scene::load_scene(path, &[])?;
+        let scene = super::load_scene(path, &[])?;
         let load =
             |r: &crate::scene::RobotSpec, base: &Option<String>, tip: &Option<String>, flange: &Option<String>| {
                 let spec = ChainSpec {

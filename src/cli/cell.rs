@@ -14,7 +14,9 @@ use crate::data::{parse_cell_readings, write_cell_readings};
 use crate::scene::cell::{Cell, load_cell};
 
 fn cell_of(path: &Path) -> anyhow::Result<Cell> {
-    Ok(load_cell(path)?)
+    let cell = load_cell(path)?;
+    super::say_notes(path, &cell.notes);
+    Ok(cell)
 }
 
 /// `calibrate --cell CELL --readings CSV`.

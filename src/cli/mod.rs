@@ -123,6 +123,23 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
 }
 
 /// Whether a scene argument names a cell file (robots by name) rather than a two-robot scene.
+/// [`crate::scene::load_scene`], saying the reader's notes (a key under its former name).
+fn load_scene(
+    path: &std::path::Path,
+    overrides: &[(String, String)],
+) -> Result<crate::scene::Scene, crate::scene::SceneError> {
+    let scene = crate::scene::load_scene(path, overrides)?;
+    say_notes(path, &scene.notes);
+    Ok(scene)
+}
+
+/// The reader's notes on a scene or cell file, on stderr.
+fn say_notes(path: &std::path::Path, notes: &[String]) {
+    for n in notes {
+        eprintln!("note: {}: {n}", path.display());
+    }
+}
+
 fn is_cell_file(path: &std::path::Path) -> bool {
     std::fs::read_to_string(path).is_ok_and(|t| crate::scene::cell::is_cell(&t))
 }

@@ -7,12 +7,13 @@ use std::process::ExitCode;
 use anyhow::Context as _;
 use clap::Args;
 
+use super::load_scene;
 use crate::calib::ParamSet;
 use crate::data::read_readings;
 use crate::kinematics::RobotModel;
 use crate::plan::{Criterion, DesignSettings, design_clasps};
 use crate::report::{PlanReport, plan_csv, plan_json, plan_text};
-use crate::scene::{ClaspChoice, ClaspTargets, load_scene};
+use crate::scene::{ClaspChoice, ClaspTargets};
 
 /// Plan clasps: candidates both robots reach without collision, the best N by a design
 /// criterion, the predicted 1-sigma, and a CSV of joint targets an operator can teach from.

@@ -32,6 +32,7 @@ pub(crate) fn run(args: &PlanArgs) -> anyhow::Result<ExitCode> {
     }
     overrides.extend(args.set.iter().cloned());
     let cell = load_cell_with(&args.scene, &overrides)?;
+    super::say_notes(&args.scene, &cell.notes);
     let until = args.until.as_deref().map(super::plan::parse_until).transpose()?;
     let terminal = std::io::stderr().is_terminal();
     let mut text = format!(

@@ -76,7 +76,7 @@ pub struct ReadingsArgs {
 
 fn models(args: &ReadingsArgs) -> anyhow::Result<(RobotModel, RobotModel)> {
     if let Some(p) = &args.scene {
-        let s = crate::scene::load_scene(p, &[])?;
+        let s = super::load_scene(p, &[])?;
         return Ok((s.a.model().context("robot A")?, s.b.model().context("robot B")?));
     }
     let a = args.robot_a.clone().context("give --scene or --robot-a and --robot-b")?;

@@ -6,10 +6,10 @@ use std::process::ExitCode;
 
 use clap::Args;
 
+use super::load_scene;
 use crate::calib::Method;
 use crate::report::{run_report, write_outputs};
 use crate::run::run_scene;
-use crate::scene::load_scene;
 use crate::sim::{Cell, Event, Observer};
 
 /// Run a scene: simulate the handclasps, calibrate from the readings, compare with the truth.
@@ -182,6 +182,7 @@ fn run_cell(args: &RunArgs) -> anyhow::Result<ExitCode> {
     }
     overrides.extend(args.set.iter().cloned());
     let cell = crate::scene::cell::load_cell_with(&args.scene, &overrides)?;
+    super::say_notes(&args.scene, &cell.notes);
     if let Some(d) = args.package_path.iter().find(|d| !d.is_dir()) {
         anyhow::bail!("--package-path {}: not a folder", d.display());
     }

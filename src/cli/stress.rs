@@ -7,8 +7,9 @@ use std::time::Instant;
 use anyhow::Context as _;
 use clap::{Args, Subcommand};
 
-use crate::scene::load_scene;
-use crate::stress::{Campaign, StressTable, Sweep, merge, run_campaign, write_summary};
+use super::load_scene;
+use crate::report::stress::write_summary;
+use crate::stress::{Campaign, StressTable, Sweep, merge, run_campaign};
 
 /// Stress-test the calibration: many seeded scene runs over a grid of swept scene keys.
 #[derive(Debug, Args)]
@@ -135,6 +136,7 @@ pub fn campaign(args: &StressArgs) -> anyhow::Result<Campaign> {
 /// keys; a cell file has no `[stress]` table.
 fn cell_campaign(args: &StressArgs, path: &std::path::Path) -> anyhow::Result<Campaign> {
     let cell = crate::scene::cell::load_cell(path)?;
+    super::say_notes(path, &cell.notes);
     let sweeps = args
         .sweep
         .iter()
@@ -179,9 +181,9 @@ pub(crate) fn run(args: &StressArgs) -> anyhow::Result<ExitCode> {
     }
     if let Some(StressSub::Compare { dirs, out }) = &args.merge {
         let rows = dirs.iter().map(|d| crate::stress::Comparison::of(d)).collect::<Result<Vec<_>, _>>()?;
-        out!("{}", crate::stress::comparison_md(&rows));
+        out!("{}", crate::report::stress::comparison_md(&rows));
         let series: Vec<(String, Vec<f64>)> = rows.iter().map(|r| (r.label.clone(), r.errors_mm.clone())).collect();
-        crate::stress::compare_cdf(out, &series).with_context(|| format!("{}: cannot draw", out.display()))?;
+        crate::report::stress::compare_cdf(out, &series).with_context(|| format!("{}: cannot draw", out.display()))?;
         outln!("wrote {}", out.display());
         return Ok(ExitCode::SUCCESS);
     }

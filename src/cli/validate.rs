@@ -5,7 +5,7 @@ use std::process::ExitCode;
 
 use clap::Args;
 
-use crate::scene::load_scene;
+use super::load_scene;
 use crate::validate::validate_with_progress;
 
 /// Run canonical experiments (a block's slip onset and hold drift, the grip force, B's float

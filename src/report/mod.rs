@@ -10,6 +10,8 @@ pub mod ros;
 mod run;
 #[cfg(feature = "sim")]
 mod run_cell;
+#[cfg(feature = "sim")]
+pub mod stress;
 mod text;
 #[cfg(feature = "sim")]
 mod validate;

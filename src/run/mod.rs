@@ -291,7 +291,7 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
     // the truth winds the gearboxes up as the encoder model does (true masses, physical joints)
     let true_hold_a = |q: &[f64]| cell.a().true_gravity_torques(q, &g_a);
     let true_hold_b = |q: &[f64]| cell.b().true_gravity_torques(q, &g_b);
-    let k_joint = scene.sensors.joint_stiffness;
+    let k_joint = scene.sensors.joint_stiffness_nm_per_rad;
     fn true_robot<'a>(
         robot: &'a crate::sim::Robot,
         home: &'a [f64],

@@ -206,6 +206,8 @@ pub struct Cell {
     /// The kinematic prior `[calibration]` states: 1-sigma of every joint's zero offset (rad)
     /// and of every joint origin's length (m), when either is given.
     pub prior: Option<(f64, f64)>,
+    /// What the reader noticed and accepted (a key under its former name), for the CLI to say.
+    pub notes: Vec<String>,
 }
 
 impl Cell {
@@ -474,7 +476,10 @@ pub fn load_cell_from(path: &Path, source: String, overrides: &[(String, String)
         .name
         .clone()
         .unwrap_or_else(|| path.file_stem().map_or("cell".into(), |s| s.to_string_lossy().into_owned()));
+    let notes =
+        toml::from_str::<toml::Table>(&text).map(|doc| super::renamed::former_names_used(&doc)).unwrap_or_default();
     Ok(Cell {
+        notes,
         path: path.into(),
         name,
         file_seed: file.seed.unwrap_or(0),

@@ -175,9 +175,9 @@ pub const MAX_APPROACH_ERROR_MM: f64 = 50.0;
 pub const MAX_APPROACH_ERROR_DEG: f64 = 5.0;
 
 /// The fingers' synchronising servo's stiffness by default, as a multiple of a finger's own
-/// (`controller.finger_sync_stiffness`, N/m).
+/// (`controller.finger_sync_stiffness_n_per_m`, N/m).
 pub const DEFAULT_SYNC_STIFFNESS_X: f64 = 5.0;
-/// Its damping by default, as a multiple of a finger's (`controller.finger_sync_damping`, N s/m).
+/// Its damping by default, as a multiple of a finger's (`controller.finger_sync_damping_ns_per_m`, N s/m).
 pub const DEFAULT_SYNC_DAMPING_X: f64 = 2.5;
 /// Salts the scene's seed for the nominal guess's random directions (each seeded draw of a
 /// scene has its own salt, so that the draws are independent).
@@ -394,22 +394,22 @@ pub(super) fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, S
     let controller = Controller {
         soft_float: float_of(k.soft_float)?,
         seated_float: float_of(k.seated_float.unwrap_or(k.soft_float))?,
-        arm_stiffness: c.positive("controller.arm_stiffness", k.arm_stiffness)?,
-        arm_damping: c.non_negative("controller.arm_damping", k.arm_damping)?,
+        arm_stiffness_nm_per_rad: c.positive("controller.arm_stiffness_nm_per_rad", k.arm_stiffness_nm_per_rad)?,
+        arm_damping_nms_per_rad: c.non_negative("controller.arm_damping_nms_per_rad", k.arm_damping_nms_per_rad)?,
         soft_float_scale: c.positive("controller.soft_float_scale", k.soft_float_scale)?,
         soft_float_damping_scale: c.positive("controller.soft_float_damping_scale", k.soft_float_damping_scale)?,
         soft_float_joints: k.soft_float_joints,
         gravity_compensation: k.gravity_compensation,
-        finger_stiffness: c.positive("controller.finger_stiffness", k.finger_stiffness)?,
-        finger_damping: c.non_negative("controller.finger_damping", k.finger_damping)?,
+        finger_stiffness_n_per_m: c.positive("controller.finger_stiffness_n_per_m", k.finger_stiffness_n_per_m)?,
+        finger_damping_ns_per_m: c.non_negative("controller.finger_damping_ns_per_m", k.finger_damping_ns_per_m)?,
         grip_force_n: c.positive("controller.grip_force_n", k.grip_force_n)?,
-        finger_sync_stiffness: c.positive(
-            "controller.finger_sync_stiffness",
-            k.finger_sync_stiffness.unwrap_or(DEFAULT_SYNC_STIFFNESS_X * k.finger_stiffness),
+        finger_sync_stiffness_n_per_m: c.positive(
+            "controller.finger_sync_stiffness_n_per_m",
+            k.finger_sync_stiffness_n_per_m.unwrap_or(DEFAULT_SYNC_STIFFNESS_X * k.finger_stiffness_n_per_m),
         )?,
-        finger_sync_damping: c.non_negative(
-            "controller.finger_sync_damping",
-            k.finger_sync_damping.unwrap_or(DEFAULT_SYNC_DAMPING_X * k.finger_damping),
+        finger_sync_damping_ns_per_m: c.non_negative(
+            "controller.finger_sync_damping_ns_per_m",
+            k.finger_sync_damping_ns_per_m.unwrap_or(DEFAULT_SYNC_DAMPING_X * k.finger_damping_ns_per_m),
         )?,
         finger_open_m: c.non_negative("controller.finger_open_m", k.finger_open_m)?,
         finger_speed_m_s: c.positive("controller.finger_speed_m_s", k.finger_speed_m_s)?,
@@ -425,7 +425,7 @@ pub(super) fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, S
         } else {
             return Err(c.err("motion.approach_waypoints", "at least 2"));
         },
-        settle_threshold: c.positive("motion.settle_threshold", m.settle_threshold)?,
+        settle_threshold_m: c.positive("motion.settle_threshold_m", m.settle_threshold_m)?,
         settle_window_s: c.positive("motion.settle_window_s", m.settle_window_s)?,
         settle_timeout_s: c.positive("motion.settle_timeout_s", m.settle_timeout_s)?,
         on_failure: m.on_failure,
@@ -445,7 +445,8 @@ pub(super) fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, S
     let sensors = Sensors {
         encoder_counts_per_rev: c.non_negative("sensors.encoder_counts_per_rev", s.encoder_counts_per_rev)?,
         encoder_noise_counts: c.non_negative("sensors.encoder_noise_counts", s.encoder_noise_counts)?,
-        joint_stiffness: c.non_negative("sensors.joint_stiffness", s.joint_stiffness)?,
+        joint_stiffness_nm_per_rad: c
+            .non_negative("sensors.joint_stiffness_nm_per_rad", s.joint_stiffness_nm_per_rad)?,
         kinematic_errors: s.kinematic_errors,
     };
     let disturbance = match &f.disturbance {
@@ -553,9 +554,13 @@ pub(super) fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, S
         }
         package_dirs.push(p);
     }
+    // a key under its former name (read by its alias): said, not refused
+    let notes =
+        toml::from_str::<toml::Table>(text).map(|doc| super::renamed::former_names_used(&doc)).unwrap_or_default();
     Ok(Scene {
         bystanders,
         field_map: Vec::new(),
+        notes,
         disturbance,
         path: path.into(),
         text: text.into(),

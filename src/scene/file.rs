@@ -214,10 +214,12 @@ pub struct PhysicsFile {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerFile {
-    /// Arm joint position gain (N m/rad).
-    pub arm_stiffness: f64,
-    /// Arm joint damping (N m s/rad).
-    pub arm_damping: f64,
+    /// Arm joint position gain (N m/rad). Formerly `arm_stiffness`, still read.
+    #[serde(alias = "arm_stiffness")]
+    pub arm_stiffness_nm_per_rad: f64,
+    /// Arm joint damping (N m s/rad). Formerly `arm_damping`, still read.
+    #[serde(alias = "arm_damping")]
+    pub arm_damping_nms_per_rad: f64,
     /// How B floats during the clasp: "joint" (its joint gains scaled by `soft_float_scale`,
     /// on `soft_float_joints`) or "cartesian" (a spring at the clasp centre with the
     /// `float_*` stiffnesses, mapped to joint torques through the Jacobian at every step).
@@ -241,19 +243,25 @@ pub struct ControllerFile {
     pub soft_float_joints: super::SoftFloatJoints,
     /// Feed-forward gravity compensation: "never", "soft-float" (while floating) or "always".
     pub gravity_compensation: super::GravityCompensation,
-    /// Finger spring stiffness (N/m).
-    pub finger_stiffness: f64,
-    /// Finger damping (N s/m).
-    pub finger_damping: f64,
+    /// Finger spring stiffness (N/m). Formerly `finger_stiffness`, still read.
+    #[serde(alias = "finger_stiffness")]
+    pub finger_stiffness_n_per_m: f64,
+    /// Finger damping (N s/m). Formerly `finger_damping`, still read.
+    #[serde(alias = "finger_damping")]
+    pub finger_damping_ns_per_m: f64,
     /// Grip force (N): applied to each finger along its closing axis while the gripper is closed.
     pub grip_force_n: f64,
     /// Stiffness (N/m) holding the closed fingers at their mean position: a parallel gripper's
-    /// synchronisation (default: 5 x finger_stiffness).
+    /// synchronisation (default: 5 x `finger_stiffness_n_per_m`). Formerly
+    /// `finger_sync_stiffness`, still read.
     #[serde(default)]
-    pub finger_sync_stiffness: Option<f64>,
-    /// Damping (N s/m) of that synchronisation (default: 2.5 x finger_damping).
+    #[serde(alias = "finger_sync_stiffness")]
+    pub finger_sync_stiffness_n_per_m: Option<f64>,
+    /// Damping (N s/m) of that synchronisation (default: 2.5 x `finger_damping_ns_per_m`).
+    /// Formerly `finger_sync_damping`, still read.
     #[serde(default)]
-    pub finger_sync_damping: Option<f64>,
+    #[serde(alias = "finger_sync_damping")]
+    pub finger_sync_damping_ns_per_m: Option<f64>,
     /// Finger position while the gripper is open (m, 0 = fully open): a pre-closed gripper
     /// closes faster but leaves a smaller opening for the probe.
     #[serde(default)]
@@ -287,8 +295,9 @@ pub struct MotionFile {
     /// IK waypoints along the approach.
     pub approach_waypoints: usize,
     /// Settling: both TCPs (through the nominal models) and the fingers must move less than
-    /// this (m) ...
-    pub settle_threshold: f64,
+    /// this (m; formerly `settle_threshold`, still read) ...
+    #[serde(alias = "settle_threshold")]
+    pub settle_threshold_m: f64,
     /// ... over a window this long (s).
     pub settle_window_s: f64,
     /// Give up settling after this long (s).
@@ -323,7 +332,9 @@ pub struct SensorsFile {
     /// Encoder noise, 1-sigma in counts.
     pub encoder_noise_counts: f64,
     /// Gearbox stiffness between the motor-side encoder and the link (N m/rad); 0 for rigid.
-    pub joint_stiffness: f64,
+    /// Formerly `joint_stiffness`, still read.
+    #[serde(alias = "joint_stiffness")]
+    pub joint_stiffness_nm_per_rad: f64,
     /// Switch the kinematic errors (zero offsets, link lengths) on or off.
     pub kinematic_errors: bool,
 }
@@ -399,7 +410,7 @@ pub struct CalibrationFile {
     pub joint_compliance_sigma_urad_per_nm: Option<f64>,
     /// A known (datasheet) gearbox stiffness of every joint (N m/rad): its wind-up under the
     /// holding torques is taken out of the readings. Not the simulated truth
-    /// (`sensors.joint_stiffness`): what the user believes.
+    /// (`sensors.joint_stiffness_nm_per_rad`): what the user believes.
     #[serde(default)]
     pub joint_stiffness_nm_per_rad: Option<f64>,
     /// Points of the shared workspace (the clasp box) where the coordination error is measured.

@@ -4,7 +4,7 @@
 /// `message`, saying which override set `field`'s value where one did (the last one wins):
 /// an error then points at the file's line, whose value is not the one in effect.
 pub(crate) fn with_override_note(overrides: &[(String, String)], field: &str, message: String) -> String {
-    let base = |f: &str| f.split('[').next().unwrap_or(f).to_string();
+    let base = |f: &str| super::renamed::current_name(f.split('[').next().unwrap_or(f)).to_string();
     match overrides.iter().rev().find(|(k, _)| base(k) == base(field)) {
         Some((k, v)) => format!("{message} (the value set by the override `{k}={v}`, not the file's)"),
         None => message,
@@ -12,12 +12,24 @@ pub(crate) fn with_override_note(overrides: &[(String, String)], field: &str, me
 }
 
 /// The 1-based line of a dotted field (`physics.dt_s`, `robots.a.arm`, `clasps.targets_m[2]`):
-/// the line of `key =` inside its `[table]`, else the table header, else 1.
+/// the line of `key =` inside its `[table]` (a renamed key under either name), else the table
+/// header, else 1.
 pub fn locate(text: &str, field: &str) -> usize {
     let (path, index) = match field.split_once('[') {
         Some((p, rest)) => (p, rest.trim_end_matches(']').parse::<usize>().ok()),
         None => (field, None),
     };
+    match find_key(text, path, index) {
+        Ok(line) => line,
+        Err(table_line) => super::renamed::other_name(path)
+            .and_then(|other| find_key(text, other, index).ok())
+            .or(table_line)
+            .unwrap_or(1),
+    }
+}
+
+/// The line of a dotted key's `key =`, or else the line of its table's header, if any.
+fn find_key(text: &str, path: &str, index: Option<usize>) -> Result<usize, Option<usize>> {
     let (table, key) = path.rsplit_once('.').unwrap_or(("", path));
     let mut in_table = table.is_empty();
     let mut table_line = None;
@@ -40,7 +52,7 @@ pub fn locate(text: &str, field: &str) -> usize {
                     let opens = body.matches('[').count();
                     let inner = if j == i { opens.saturating_sub(1) } else { opens };
                     if count + inner > k {
-                        return j + 1;
+                        return Ok(j + 1);
                     }
                     count += inner;
                     if body.contains("]]") || (j > i && body.trim() == "]") {
@@ -48,10 +60,10 @@ pub fn locate(text: &str, field: &str) -> usize {
                     }
                 }
             }
-            return i + 1;
+            return Ok(i + 1);
         }
     }
-    table_line.unwrap_or(1)
+    Err(table_line)
 }
 
 /// Where an array still open at `line` began: TOML notices a missing `]` only at a later

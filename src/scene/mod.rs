@@ -6,6 +6,7 @@ mod check;
 mod file;
 mod locate;
 mod overrides;
+mod renamed;
 mod settings;
 
 pub(crate) use check::pose;
@@ -16,6 +17,7 @@ pub(crate) use locate::with_override_note;
 use locate::{field_at, unclosed_array_start};
 pub(crate) use overrides::{Merged, merge_overrides};
 pub use overrides::{OverrideError, parse_override, set_dotted};
+pub use renamed::RENAMED_KEYS;
 pub use settings::{
     Aiming, CalibrationSpec, Controller, DEFAULT_HELD_OUT_POINTS, Disturbance, FrictionProjection, GravityCompensation,
     LoadFrame, Motion, OnFailure, Physics, Pushed, RobotSpec, Sensors, SoftFloat, SoftFloatJoints,
@@ -85,6 +87,8 @@ pub struct Scene {
     /// For a cell's pair scene: how its keys are named in the cell file (prefix to prefix),
     /// which `text` then holds; empty for a scene file.
     pub field_map: Vec<(String, String)>,
+    /// What the reader noticed and accepted (a key under its former name), for the CLI to say.
+    pub notes: Vec<String>,
     /// The nominal `base_a_from_base_b` that B uses to find A's probe.
     pub nominal_base_a_from_base_b: Isometry3<f64>,
     /// How B aims at the probe (nominal guess or running estimate).

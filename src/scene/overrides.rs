@@ -139,7 +139,13 @@ pub fn set_dotted(doc: &mut toml::Table, key: &str, value: &str) -> Result<(), O
     for p in parts {
         table = table.get_mut(p).and_then(|v| v.as_table_mut()).ok_or_else(|| OverrideError::NoTable(p.into()))?;
     }
-    let slot = table.get_mut(last).ok_or_else(|| OverrideError::NoKey(last.into()))?;
+    // a renamed key is set under whichever of its names the file uses
+    let other = super::renamed::other_name(key).and_then(|k| k.rsplit('.').next());
+    let name = match other {
+        Some(o) if !table.contains_key(last) && table.contains_key(o) => o,
+        _ => last,
+    };
+    let slot = table.get_mut(name).ok_or_else(|| OverrideError::NoKey(last.into()))?;
     if std::mem::discriminant(slot) != std::mem::discriminant(&parsed)
         && !(slot.is_float() && parsed.is_integer() || slot.is_integer() && parsed.is_float())
     {

@@ -128,9 +128,9 @@ pub struct Physics {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Controller {
     /// Arm stiffness (N m/rad).
-    pub arm_stiffness: f64,
+    pub arm_stiffness_nm_per_rad: f64,
     /// Arm damping (N m s/rad).
-    pub arm_damping: f64,
+    pub arm_damping_nms_per_rad: f64,
     /// How B floats.
     pub soft_float: SoftFloat,
     /// How B floats once the probe is seated (its reference then moved to the seated pose).
@@ -144,15 +144,15 @@ pub struct Controller {
     /// Gravity compensation.
     pub gravity_compensation: GravityCompensation,
     /// Finger stiffness (N/m).
-    pub finger_stiffness: f64,
+    pub finger_stiffness_n_per_m: f64,
     /// Finger damping (N s/m).
-    pub finger_damping: f64,
+    pub finger_damping_ns_per_m: f64,
     /// Grip force (N).
     pub grip_force_n: f64,
     /// Synchronisation stiffness of the closed fingers (N/m).
-    pub finger_sync_stiffness: f64,
+    pub finger_sync_stiffness_n_per_m: f64,
     /// Synchronisation damping of the closed fingers (N s/m).
-    pub finger_sync_damping: f64,
+    pub finger_sync_damping_ns_per_m: f64,
     /// Finger position while open (m).
     pub finger_open_m: f64,
     /// Finger closing speed (m/s).
@@ -175,7 +175,7 @@ pub struct Motion {
     /// Approach IK waypoints.
     pub approach_waypoints: usize,
     /// Settling threshold (m, at the TCPs and fingers).
-    pub settle_threshold: f64,
+    pub settle_threshold_m: f64,
     /// Settling window (s).
     pub settle_window_s: f64,
     /// Settling timeout (s).
@@ -219,7 +219,7 @@ pub struct Sensors {
     /// Noise (counts, 1 sigma).
     pub encoder_noise_counts: f64,
     /// Gearbox stiffness (N m/rad; 0: rigid).
-    pub joint_stiffness: f64,
+    pub joint_stiffness_nm_per_rad: f64,
     /// Kinematic errors on.
     pub kinematic_errors: bool,
 }

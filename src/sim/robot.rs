@@ -279,9 +279,9 @@ impl Robot {
                     && let Some(l) = mb.link_mut(link)
                 {
                     let (k, c) = if j.joint_type == urdf_rs::JointType::Prismatic {
-                        (settings.controller.finger_stiffness, settings.controller.finger_damping)
+                        (settings.controller.finger_stiffness_n_per_m, settings.controller.finger_damping_ns_per_m)
                     } else {
-                        (settings.controller.arm_stiffness, settings.controller.arm_damping)
+                        (settings.controller.arm_stiffness_nm_per_rad, settings.controller.arm_damping_nms_per_rad)
                     };
                     let hold = 0f64.clamp(j.limit.lower.min(j.limit.upper), j.limit.upper.max(j.limit.lower));
                     let data = &mut l.joint.data;
@@ -304,9 +304,12 @@ impl Robot {
                     target: j.limit.lower,
                     applied_target: j.limit.lower,
                     target_vel: 0.0,
-                    stiffness: settings.controller.finger_stiffness,
-                    damping: settings.controller.finger_damping,
-                    sync: (settings.controller.finger_sync_stiffness, settings.controller.finger_sync_damping),
+                    stiffness: settings.controller.finger_stiffness_n_per_m,
+                    damping: settings.controller.finger_damping_ns_per_m,
+                    sync: (
+                        settings.controller.finger_sync_stiffness_n_per_m,
+                        settings.controller.finger_sync_damping_ns_per_m,
+                    ),
                     max_force: if j.limit.effort > 0.0 { j.limit.effort } else { 40.0 },
                     link: j.child.link.clone(),
                     colliders: colliders_of(world, &sim, Some(std::slice::from_ref(&j.child.link))),

@@ -28,14 +28,14 @@ impl Cell {
             .enumerate()
             .map(|(i, qi)| {
                 let mut theta = qi + robot.zero_offsets[i];
-                if sensors.joint_stiffness > 0.0 {
+                if sensors.joint_stiffness_nm_per_rad > 0.0 {
                     let effort = robot.nominal.chain.joints()[i].effort;
                     // at rest the damper adds nothing
                     let mut tau = if robot.cartesian_float() { robot.float_torques[i] } else { holding[i] };
                     if effort > 0.0 {
                         tau = tau.clamp(-effort, effort);
                     }
-                    theta += tau / sensors.joint_stiffness;
+                    theta += tau / sensors.joint_stiffness_nm_per_rad;
                 }
                 if count > 0.0 {
                     theta += sensors.encoder_noise_counts * gaussian(rng) * count;

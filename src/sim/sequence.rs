@@ -225,7 +225,7 @@ impl<O: Observer> Runner<'_, O> {
     }
 
     /// Steps until the clasp point and the fingers rest: every one of
-    /// [`Cell::settle_coords`] changes less than `settle_threshold` (m) over the window.
+    /// [`Cell::settle_coords`] changes less than `settle_threshold_m` over the window.
     fn settle(&mut self, settings: &SimSettings) -> Result<f64, (FailureKind, String)> {
         let dt = self.cell.world.integration_parameters.dt as f64;
         let window = (settings.motion.settle_window_s / dt).ceil() as usize;
@@ -241,7 +241,7 @@ impl<O: Observer> Runner<'_, O> {
                 let first = &history[0];
                 let settled = history
                     .iter()
-                    .all(|h| h.iter().zip(first).all(|(a, b)| (a - b).abs() < settings.motion.settle_threshold));
+                    .all(|h| h.iter().zip(first).all(|(a, b)| (a - b).abs() < settings.motion.settle_threshold_m));
                 if settled {
                     return Ok(self.cell.time_s - start);
                 }

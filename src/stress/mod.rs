@@ -3,7 +3,6 @@
 
 mod campaign;
 mod cell;
-mod plot;
 mod stats;
 
 mod store;
@@ -17,11 +16,10 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use crate::output::OutputError;
 
 pub use campaign::{Campaign, MAX_SWEEP_POINTS, MAX_TRIALS, Sweep, SweepError, TrialSpec};
-pub use cell::{CellTrial, LoopTrial, PairTrial, cell_error_series, cell_summary_csv, cell_summary_md};
-pub use plot::{bands, compare_cdf, key_values};
-pub use stats::{SOLVERS, percentile};
+pub use cell::{CellTrial, LoopTrial, PairTrial, SOLUTIONS};
+pub use stats::{SOLVERS, bands, key_values, percentile};
 pub use store::{FailedClasp, SolverError, Stat, Store, TrialResult, check_trials, read_manifest, read_trials};
-pub use summary::{Row, summarize, summary_csv, summary_md, write_summary};
+pub use summary::{Row, summarize};
 
 use crate::calib::Method;
 use crate::run::run_scene;
@@ -354,43 +352,4 @@ impl Comparison {
             coordination_mm: trials.iter().filter_map(|t| t.coordination_mm).collect(),
         })
     }
-}
-
-/// The `stress compare` table (Markdown).
-pub fn comparison_md(rows: &[Comparison]) -> String {
-    let mut s = String::from(
-        "| campaign | trials | refined translation mm (median / p95 / max) | RMSE mm | predicted 1-sigma mm (clasp / with prior) | coordination rms mm (median / p95) | failed clasps |\n|---|---|---|---|---|---|---|\n",
-    );
-    for r in rows {
-        let mut v = r.errors_mm.clone();
-        v.sort_by(f64::total_cmp);
-        let rmse = (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt();
-        let pred = r.predicted_mm.map_or("-".to_string(), |(c, t)| format!("{c:.3} / {t:.3}"));
-        let mut c = r.coordination_mm.clone();
-        c.sort_by(f64::total_cmp);
-        let coord = if c.is_empty() {
-            "-".to_string()
-        } else {
-            format!("{:.3} / {:.3}", percentile(&c, 0.5), percentile(&c, 0.95))
-        };
-        let of = match r.completeness {
-            Some(c) if c.partial() => format!(" (PARTIAL: {} of {} planned)", c.present, c.total),
-            Some(_) => String::new(),
-            None => " (no campaign.json: completeness unknown)".into(),
-        };
-        s += &format!(
-            "| {} | {} of {}{of} | {:.3} / {:.3} / {:.3} | {:.3} | {} | {coord} | {} of {} |\n",
-            r.label,
-            r.trials.0,
-            r.trials.1,
-            percentile(&v, 0.5),
-            percentile(&v, 0.95),
-            v.last().copied().unwrap_or(f64::NAN),
-            rmse,
-            pred,
-            r.failed.0,
-            r.failed.1
-        );
-    }
-    s
 }

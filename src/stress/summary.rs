@@ -1,12 +1,8 @@
-//! Campaign summaries: per grid point and solver, the median, 95th percentile and max of the
-//! translation and rotation errors, the clasp failure rate and the median misalignment and
-//! slip; as CSV, Markdown, and PNG plots of error against each swept key.
+//! A campaign's statistics: per grid point and solver, the median, 95th percentile and max of
+//! the translation and rotation errors, the clasp failure rate and the median misalignment and
+//! slip (written as CSV, Markdown and plots by `report::stress`).
 
 use std::collections::BTreeMap;
-use std::fmt::Write as _;
-use std::path::Path;
-
-use crate::output::OutputError;
 
 use super::stats::{SOLVERS, percentile};
 use super::store::TrialResult;
@@ -109,122 +105,4 @@ pub fn summarize(trials: &[TrialResult]) -> Vec<Row> {
         }
     }
     rows
-}
-
-/// The swept keys of the rows.
-fn keys(rows: &[Row]) -> Vec<String> {
-    rows.first().map(|r| r.grid_point.keys().cloned().collect()).unwrap_or_default()
-}
-
-/// `summary.csv`.
-pub fn summary_csv(rows: &[Row]) -> String {
-    let keys = keys(rows);
-    let mut s = String::from("grid_index");
-    for k in &keys {
-        let _ = write!(s, ",{k}");
-    }
-    s.push_str(",solver,trials,translation_mm_median,translation_mm_p95,translation_mm_max,rotation_deg_median,rotation_deg_p95,rotation_deg_max,clasp_failure_rate,within_tolerance,misalignment_mm_median,misalignment_mm_p95,centring_mm_median,slip_mm_median,translation_rmse_mm,predicted_clasp_mm,predicted_mm\n");
-    for r in rows {
-        let _ = write!(s, "{}", r.grid_index);
-        for k in &keys {
-            let _ = write!(s, ",{}", r.grid_point[k]);
-        }
-        let _ = writeln!(
-            s,
-            ",{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.4},{:.4},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6}",
-            r.solver,
-            r.trials,
-            r.translation_mm[0],
-            r.translation_mm[1],
-            r.translation_mm[2],
-            r.rotation_deg[0],
-            r.rotation_deg[1],
-            r.rotation_deg[2],
-            r.failure_rate,
-            r.within_tolerance,
-            r.misalignment_mm[0],
-            r.misalignment_mm[1],
-            r.centring_mm,
-            r.slip_mm,
-            r.translation_rmse_mm,
-            r.predicted_mm[0],
-            r.predicted_mm[1]
-        );
-    }
-    s
-}
-
-/// `summary.md`: a readable table.
-pub fn summary_md(rows: &[Row], title: &str) -> String {
-    let keys = keys(rows);
-    let mut s = format!("# {title}\n\n");
-    let _ = write!(s, "|");
-    for k in &keys {
-        let _ = write!(s, " {k} |");
-    }
-    s.push_str(" solver | trials | translation mm (median / p95 / max) | rotation deg (median / p95 / max) | failed clasps | within tolerance | misalignment mm (median / p95) | centring mm | slip mm | translation RMSE mm | predicted 1-sigma mm (clasp / with prior) |\n|");
-    for _ in 0..keys.len() + 11 {
-        s.push_str("---|");
-    }
-    s.push('\n');
-    for r in rows {
-        let _ = write!(s, "|");
-        for k in &keys {
-            let _ = write!(s, " {:.4} |", r.grid_point[k]);
-        }
-        let _ = writeln!(
-            s,
-            " {} | {} | {:.3} / {:.3} / {:.3} | {:.4} / {:.4} / {:.4} | {:.1}% | {:.0}% | {:.3} / {:.3} | {:.3} | {:.4} | {:.3} | {:.3} / {:.3} |",
-            r.solver,
-            r.trials,
-            r.translation_mm[0],
-            r.translation_mm[1],
-            r.translation_mm[2],
-            r.rotation_deg[0],
-            r.rotation_deg[1],
-            r.rotation_deg[2],
-            100.0 * r.failure_rate,
-            100.0 * r.within_tolerance,
-            r.misalignment_mm[0],
-            r.misalignment_mm[1],
-            r.centring_mm,
-            r.slip_mm,
-            r.translation_rmse_mm,
-            r.predicted_mm[0],
-            r.predicted_mm[1]
-        );
-    }
-    s
-}
-
-/// Writes `summary.csv`, `summary.md` and one plot per swept key into `dir`.
-pub fn write_summary(dir: &Path, trials: &[TrialResult], title: &str) -> Result<Vec<std::path::PathBuf>, OutputError> {
-    if trials.iter().any(|t| t.cell.is_some()) {
-        crate::output::write_atomic(&dir.join("summary.csv"), super::cell_summary_csv(trials))?;
-        crate::output::write_atomic(&dir.join("summary.md"), super::cell_summary_md(trials, title))?;
-        let path = dir.join("error_cdf.png");
-        super::plot::compare_cdf(&path, &super::cell_error_series(trials))?;
-        return Ok(vec![path]);
-    }
-    let rows = summarize(trials);
-    let w = |name: &str, text: String| {
-        let p = dir.join(name);
-        crate::output::write_atomic(&p, text)
-    };
-    w("summary.csv", summary_csv(&rows))?;
-    w("summary.md", summary_md(&rows, title))?;
-    let keys: Vec<String> = trials.first().map(|t| t.grid_point.keys().cloned().collect()).unwrap_or_default();
-    let mut plots = Vec::new();
-    if keys.is_empty() && !trials.is_empty() {
-        // a campaign over seeds alone: the distribution of the error over the trials
-        let path = dir.join("error_cdf.png");
-        super::plot::error_cdf(&path, trials)?;
-        plots.push(path);
-    }
-    for key in keys {
-        let path = dir.join(format!("error_vs_{}.png", key.replace('.', "_")));
-        super::plot::error_vs_key(&path, trials, &key)?;
-        plots.push(path);
-    }
-    Ok(plots)
 }

@@ -192,7 +192,7 @@ pub(super) fn rest_dead_band_mm(scene: &Scene, cell: &Cell) -> f64 {
     let grip = scene.controller.grip_force_n;
     let Some(m_f) = finger_mass_kg(cell) else { return f64::NAN };
     let omega = 2.0 * std::f64::consts::PI * scene.physics.contact_natural_frequency_hz;
-    let weight = m_f * scene.physics.gravity.norm() / scene.controller.finger_sync_stiffness;
+    let weight = m_f * scene.physics.gravity.norm() / scene.controller.finger_sync_stiffness_n_per_m;
     let friction = 2.0 * std::f64::consts::SQRT_2 * mu * grip / (2.0 * m_f * omega * omega);
     (weight + friction) * 1e3
 }
@@ -289,15 +289,15 @@ pub(super) fn clasp_centring(scene: &Scene) -> Result<Vec<Experiment>, SimError>
                 let rig = CentringRig {
                     mass,
                     jacobian: &jacobian,
-                    damper: scene.controller.arm_damping * scene.controller.soft_float_damping_scale,
+                    damper: scene.controller.arm_damping_nms_per_rad * scene.controller.soft_float_damping_scale,
                     clasp_in_base: chain.base_from_tip(&q).rotation,
                     axis: k,
                     side: wedge_finger_side(&cell, k),
                     float_k: translation_n_per_m,
                     grip,
                     mu,
-                    sync_k: scene.controller.finger_sync_stiffness,
-                    sync_c: scene.controller.finger_sync_damping,
+                    sync_k: scene.controller.finger_sync_stiffness_n_per_m,
+                    sync_c: scene.controller.finger_sync_damping_ns_per_m,
                     sync_max: cell.b().fingers().first().map_or(f64::NAN, |f| f.max_force),
                 };
                 centring_time_s(&rig, CENTRING_OFFSET_M)

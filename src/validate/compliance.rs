@@ -74,7 +74,8 @@ pub(super) fn float_compliance(scene: &Scene) -> Result<Vec<Experiment>, SimErro
                 };
                 let base_dir = cell.b().sim.world_from_base.rotation.inverse() * dir_world;
                 let gains = |i: usize| {
-                    scene.controller.arm_stiffness * if i >= first { scene.controller.soft_float_scale } else { 1.0 }
+                    scene.controller.arm_stiffness_nm_per_rad
+                        * if i >= first { scene.controller.soft_float_scale } else { 1.0 }
                 };
                 let gravity = gravity_stiffness(cell.b(), &q, &scene.physics.gravity);
                 compliance_along(&j, &base_dir, gains, &gravity) * force_n
@@ -177,7 +178,8 @@ pub(super) fn arm_stiffness(scene: &Scene) -> Result<Vec<Experiment>, SimError> 
         // each deflection is measured along its own force: their mean cancels gravity's sag
         let moved = 0.5 * (deflect(dir)? + deflect(-dir)?);
         let base_dir = cell.a().sim.world_from_base.rotation.inverse() * dir;
-        let predicted = compliance_along(&j, &base_dir, |_| scene.controller.arm_stiffness, &gravity) * force_n;
+        let predicted =
+            compliance_along(&j, &base_dir, |_| scene.controller.arm_stiffness_nm_per_rad, &gravity) * force_n;
         out.push(Experiment::new(
             ExperimentId::ArmStiffness,
             Some(Axis::Along(k)),

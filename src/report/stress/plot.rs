@@ -7,17 +7,15 @@ use std::sync::Once;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
-use super::stats::{SOLVERS, percentile};
-use super::store::TrialResult;
-use crate::calib::Method;
 use crate::output::OutputError;
+use crate::stress::{SOLVERS, TrialResult, bands, key_values};
 
 static FONT: Once = Once::new();
 
 /// DejaVu Sans, shipped in `assets/` (its licence beside it), so plots need no system fonts.
 fn register_font() {
     FONT.call_once(|| {
-        let bytes: &'static [u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+        let bytes: &'static [u8] = include_bytes!("../../../assets/DejaVuSans.ttf");
         // invariant: the shipped font file is valid TrueType
         if plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_err() {
             unreachable!("the shipped font is valid TrueType");
@@ -31,31 +29,6 @@ fn plot_error(path: &Path, e: Box<dyn std::error::Error>) -> OutputError {
 
 const COLORS: [RGBColor; 4] =
     [RGBColor(214, 39, 40), RGBColor(31, 119, 180), RGBColor(44, 160, 44), RGBColor(148, 103, 189)];
-
-/// The distinct values of a swept key, ascending.
-pub fn key_values(trials: &[TrialResult], key: &str) -> Vec<f64> {
-    let mut xs: Vec<f64> = trials.iter().filter_map(|t| t.grid_point.get(key).copied()).collect();
-    xs.sort_by(f64::total_cmp);
-    xs.dedup();
-    xs
-}
-
-/// A solver's translation error (mm) against `key`: (value, p5, median, p95) for every value
-/// with a calibration, trials of grid points that share the value pooled.
-pub fn bands(trials: &[TrialResult], key: &str, solver: Method) -> Vec<(f64, f64, f64, f64)> {
-    key_values(trials, key)
-        .iter()
-        .filter_map(|x| {
-            let mut v: Vec<f64> = trials
-                .iter()
-                .filter(|t| t.grid_point.get(key) == Some(x))
-                .filter_map(|t| t.solvers.get(&solver).map(|e| e.translation_mm))
-                .collect();
-            v.sort_by(f64::total_cmp);
-            (!v.is_empty()).then(|| (*x, percentile(&v, 0.05), percentile(&v, 0.5), percentile(&v, 0.95)))
-        })
-        .collect()
-}
 
 /// Translation error (mm) against `key`.
 pub fn error_vs_key(path: &Path, trials: &[TrialResult], key: &str) -> Result<(), OutputError> {
