@@ -22,7 +22,8 @@ fn main() {
         args[7..].iter().map(|a| handclasp::scene::parse_override(a).unwrap_or_else(|e| panic!("{e}"))).collect();
     let scene = load_scene(Path::new(&args[0]), &overrides).unwrap_or_else(|e| panic!("{e}"));
     let dir = Vector3::new(num(1), num(2), num(3));
-    let samples = clasp_under_load(&scene, dir, num(4), num(5), num(6)).unwrap_or_else(|e| panic!("{e}"));
+    let samples = clasp_under_load(&handclasp::validate::ValidateSettings::of(&scene), dir, num(4), num(5), num(6))
+        .unwrap_or_else(|e| panic!("{e}"));
     let every = std::env::var("CLASP_LOAD_EVERY").ok().and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.5);
     let mut next = 0.0;
     for s in &samples {

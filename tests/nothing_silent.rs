@@ -435,6 +435,11 @@ fn the_seated_stroke_follows_the_probe_and_gripper_geometry() {
     assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
     let line = line_of(&p, "seated_stroke_m = 0.03");
     assert!(stderr(&out).contains(&format!(":{line}: controller.seated_stroke_m:")), "{}", stderr(&out));
+    // and so does `validate`, whose experiments take the testbed's typed settings: the CLI
+    // places the field the testbed names on the file's line
+    let out = handclasp(&["validate", p.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains(&format!(":{line}: controller.seated_stroke_m:")), "{}", stderr(&out));
 }
 
 #[test]

@@ -451,7 +451,14 @@ fn a_held_clasp_does_not_slip_and_its_slip_reading_stays_put() {
     // sliding here (20-35 um/s at every contact while no pose changed), 35 um over this
     // test's last second; the tolerance, 0.5 um over 1 s, is half the validate's 1 um/s.
     let scene = load_scene(Path::new("scenes/default.toml"), &[]).unwrap();
-    let samples = handclasp::validate::clasp_under_load(&scene, nalgebra::Vector3::x(), 0.001, 0.5, 2.0).unwrap();
+    let samples = handclasp::validate::clasp_under_load(
+        &handclasp::validate::ValidateSettings::of(&scene),
+        nalgebra::Vector3::x(),
+        0.001,
+        0.5,
+        2.0,
+    )
+    .unwrap();
     let at = |t: f64| samples.iter().find(|s| s.t_s >= t).unwrap_or_else(|| panic!("no sample at {t} s"));
     let (a, b) = (at(1.5), samples.last().unwrap());
     assert!(b.t_s >= 2.4, "the hold ran {} s", b.t_s);

@@ -32,7 +32,8 @@ pub(crate) fn run(args: &ValidateArgs) -> anyhow::Result<ExitCode> {
     let scene = load_scene(&args.scene, &args.set)?;
     use std::io::IsTerminal as _;
     let terminal = std::io::stderr().is_terminal();
-    let report = validate_with_progress(&scene, &mut |stage, k, n| {
+    let settings = crate::validate::ValidateSettings::of(&scene);
+    let report = validate_with_progress(&settings, &mut |stage, k, n| {
         if terminal {
             eprint!("\r\x1b[2Kvalidate {}/{n}: {stage}", k + 1);
         } else {
@@ -42,7 +43,8 @@ pub(crate) fn run(args: &ValidateArgs) -> anyhow::Result<ExitCode> {
     if terminal {
         eprintln!();
     }
-    let report = report?;
+    // a setting the testbed refuses: named on the scene file's line
+    let report = report.map_err(|e| e.located(&scene))?;
     out!("{}", crate::report::validate_table(&report));
     if let Some(path) = &args.json {
         let text = serde_json::to_string_pretty(&report)?;

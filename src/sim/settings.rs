@@ -61,6 +61,11 @@ impl SimSettings {
         }
     }
 
+    /// The true `base_a_from_base_b` (the bases' poses in the world).
+    pub fn truth_base_a_from_base_b(&self) -> Isometry3<f64> {
+        self.a.world_from_base.inverse() * self.b.world_from_base
+    }
+
     /// The parts of the motion B's re-planned approach takes.
     pub fn plan_motion(&self) -> PlanMotion {
         self.motion.plan_motion()

@@ -3,9 +3,9 @@
 
 use nalgebra::Vector3;
 
+use super::ValidateSettings;
 use super::protocol::{SLIP_ONSET_M, Watch};
 use super::{Experiment, ExperimentId, ToleranceKind, Unit};
-use crate::scene::Scene;
 use crate::sim::SimError;
 use crate::sim::rig::{BlockRig, WedgeRig};
 
@@ -57,12 +57,12 @@ pub(super) fn push_protocol(
 /// friction x probe friction (the clasp's), pushed horizontally at its centre of mass.
 /// Coulomb: it stays while the push is below `mu m g` and slides above; onset within 10%,
 /// hold drift below 1 um/s.
-pub(super) fn block_experiments(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
-    let mu = scene.physics.finger_friction * scene.physics.probe_friction;
-    let g = scene.physics.gravity.norm();
-    let mut rig = BlockRig::new(&scene.physics, mu);
+pub(super) fn block_experiments(s: &ValidateSettings) -> Result<Vec<Experiment>, SimError> {
+    let mu = s.sim.physics.finger_friction * s.sim.physics.probe_friction;
+    let g = s.sim.physics.gravity.norm();
+    let mut rig = BlockRig::new(&s.sim.physics, mu);
     let capacity = mu * 1.0 * g;
-    let (onset, drift_um_s) = push_protocol(&mut rig, capacity, scene.physics.dt_s, "block-slip-onset", |_| {})?;
+    let (onset, drift_um_s) = push_protocol(&mut rig, capacity, s.sim.physics.dt_s, "block-slip-onset", |_| {})?;
     Ok(vec![
         Experiment::new(
             ExperimentId::BlockSlipOnset,
@@ -90,14 +90,14 @@ pub(super) fn block_experiments(scene: &Scene) -> Result<Vec<Experiment>, SimErr
 /// down with the scene's grip force `N`, applied as a force pair between the finger and its
 /// root (as the gripper's drive). Friction `mu` at both faces, and the finger cannot follow
 /// the block sideways, so Coulomb's onset is `mu (m g + N) + mu N`; 10%.
-pub(super) fn finger_slip_onset(scene: &Scene) -> Result<Experiment, SimError> {
-    let mu = scene.physics.finger_friction * scene.physics.probe_friction;
-    let g = scene.physics.gravity.norm();
-    let press = scene.controller.grip_force_n;
-    let mut rig = BlockRig::new(&scene.physics, mu);
+pub(super) fn finger_slip_onset(s: &ValidateSettings) -> Result<Experiment, SimError> {
+    let mu = s.sim.physics.finger_friction * s.sim.physics.probe_friction;
+    let g = s.sim.physics.gravity.norm();
+    let press = s.sim.controller.grip_force_n;
+    let mut rig = BlockRig::new(&s.sim.physics, mu);
     let finger = rig.add_pressing_finger(press);
     let capacity = mu * (1.0 * g + press) + mu * press;
-    let (onset, _) = push_protocol(&mut rig, capacity, scene.physics.dt_s, "finger-slip-onset", |w| w.press(&finger))?;
+    let (onset, _) = push_protocol(&mut rig, capacity, s.sim.physics.dt_s, "finger-slip-onset", |w| w.press(&finger))?;
     Ok(Experiment::new(
         ExperimentId::FingerSlipOnset,
         None,
@@ -118,12 +118,12 @@ pub(super) fn finger_slip_onset(scene: &Scene) -> Result<Experiment, SimError> {
 /// holds until `F (1 + mu) / (1 - mu)`; the onset (the push when the finger has opened by
 /// 50 um) against it; 10%. The clasp's pull-out across a groove adds the other
 /// finger's friction to this.
-pub(super) fn finger_wedge_onset(scene: &Scene) -> Result<Experiment, SimError> {
-    let mu = scene.physics.finger_friction * scene.physics.probe_friction;
-    let grip = scene.controller.grip_force_n;
+pub(super) fn finger_wedge_onset(s: &ValidateSettings) -> Result<Experiment, SimError> {
+    let mu = s.sim.physics.finger_friction * s.sim.physics.probe_friction;
+    let grip = s.sim.controller.grip_force_n;
     let capacity = if mu < 1.0 { grip * (1.0 + mu) / (1.0 - mu) } else { f64::INFINITY };
-    let mut w = WedgeRig::new(&scene.physics);
-    let dt = scene.physics.dt_s;
+    let mut w = WedgeRig::new(&s.sim.physics);
+    let dt = s.sim.physics.dt_s;
     let settle = (1.0 / dt) as usize;
     let ramp = (12.0 / dt) as usize;
     let mut y0 = 0.0;

@@ -4,13 +4,14 @@
 
 use nalgebra::Vector3;
 
+use super::ValidateSettings;
 use super::protocol::{
     CENTRED_M, CENTRED_REST_MM, CENTRING_MODEL_STEP_S, CENTRING_OFFSET_M, CENTRING_TIMEOUT_S, clasp_ran, first_clasp,
 };
 use super::{Axis, Experiment, ExperimentId, ToleranceKind, Unit};
-use crate::scene::{Disturbance, Scene, SoftFloat};
+use crate::scene::{Disturbance, SoftFloat};
 use crate::sim::rig::{arm_mass_matrix, finger_mass_kg, finger_side};
-use crate::sim::{Cell, Event, Observer, Phase, SimError, SimSettings, clasp_frame, probe_centre, run_clasps};
+use crate::sim::{Cell, Event, Observer, Phase, SimError, clasp_frame, probe_centre, run_clasps};
 
 /// Where the probe ends up when it starts off centre (see [`clasp_centring`]).
 #[derive(Default)]
@@ -187,12 +188,12 @@ pub(super) fn centring_path(rig: &CentringRig, offset: f64) -> Vec<(f64, f64, f6
 /// friction 0.2-1.0 and grip 4-16 N the probe rested at about 0.013 mm plus 0.0096 mm per N
 /// of `mu F` (this bound: 0.012 plus 0.0124), past the 0.05 mm from `mu F` = 3.8 N (0.051 mm
 /// at 3.84 N and 0.060 at 4.8 N, where this gives 0.060 and 0.072).
-pub(super) fn rest_dead_band_mm(scene: &Scene, cell: &Cell) -> f64 {
-    let mu = scene.physics.finger_friction * scene.physics.probe_friction;
-    let grip = scene.controller.grip_force_n;
+pub(super) fn rest_dead_band_mm(s: &ValidateSettings, cell: &Cell) -> f64 {
+    let mu = s.sim.physics.finger_friction * s.sim.physics.probe_friction;
+    let grip = s.sim.controller.grip_force_n;
     let Some(m_f) = finger_mass_kg(cell) else { return f64::NAN };
-    let omega = 2.0 * std::f64::consts::PI * scene.physics.contact_natural_frequency_hz;
-    let weight = m_f * scene.physics.gravity.norm() / scene.controller.finger_sync_stiffness_n_per_m;
+    let omega = 2.0 * std::f64::consts::PI * s.sim.physics.contact_natural_frequency_hz;
+    let weight = m_f * s.sim.physics.gravity.norm() / s.sim.controller.finger_sync_stiffness_n_per_m;
     let friction = 2.0 * std::f64::consts::SQRT_2 * mu * grip / (2.0 * m_f * omega * omega);
     (weight + friction) * 1e3
 }
@@ -229,12 +230,12 @@ pub(super) fn rest_dead_band_mm(scene: &Scene, cell: &Cell) -> f64 {
 ///   x where the probe took 0.117, and 0.42 along z against 0.37: along x B's arm has the
 ///   least damping, and its time constant `M / C` there (about 0.05 s) is half the motion's.
 ///   25%. Only for the Cartesian float.
-pub(super) fn clasp_centring(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
+pub(super) fn clasp_centring(s: &ValidateSettings) -> Result<Vec<Experiment>, SimError> {
     let mut out = Vec::new();
-    let mu = scene.physics.finger_friction * scene.physics.probe_friction;
-    let grip = scene.controller.grip_force_n;
+    let mu = s.sim.physics.finger_friction * s.sim.physics.probe_friction;
+    let grip = s.sim.controller.grip_force_n;
     for k in [0, 2] {
-        let (one, mut cell, mut plan) = first_clasp(scene, |one| {
+        let (one, mut cell, mut plan) = first_clasp(s, |one| {
             one.motion.retries = 0;
             // the slowest centring in the box of settings (finger friction 1.0 with a 4 N
             // grip: 4.4 s by the model along z, 4.9 s measured) must end inside the settling
@@ -266,12 +267,9 @@ pub(super) fn clasp_centring(scene: &Scene) -> Result<Vec<Experiment>, SimError>
         plan.q_b_standoff = b.q_standoff;
         plan.approach = b.approach;
         let mut trace = CentringTrace::default();
-        clasp_ran(
-            run_clasps(&mut cell, &SimSettings::of(&one), std::slice::from_ref(&plan), &mut trace),
-            "clasp-centring",
-        )?;
+        clasp_ran(run_clasps(&mut cell, &one, std::slice::from_ref(&plan), &mut trace), "clasp-centring")?;
         let rest_mm = trace.rest_m.map_or(f64::NAN, |m| m.norm() * 1e3);
-        let tolerance_mm = CENTRED_REST_MM.max(rest_dead_band_mm(scene, &cell));
+        let tolerance_mm = CENTRED_REST_MM.max(rest_dead_band_mm(s, &cell));
         out.push(Experiment::new(
             ExperimentId::ClaspCentring,
             Some(Axis::Along(k)),
@@ -281,7 +279,7 @@ pub(super) fn clasp_centring(scene: &Scene) -> Result<Vec<Experiment>, SimError>
             tolerance_mm,
             ToleranceKind::Absolute,
         ));
-        if let SoftFloat::Cartesian { translation_n_per_m, .. } = scene.controller.soft_float {
+        if let SoftFloat::Cartesian { translation_n_per_m, .. } = s.sim.controller.soft_float {
             let q = plan.q_b_clasp().to_vec();
             let chain = &cell.b().nominal.chain;
             let jacobian = chain.jacobian(&q);
@@ -289,15 +287,15 @@ pub(super) fn clasp_centring(scene: &Scene) -> Result<Vec<Experiment>, SimError>
                 let rig = CentringRig {
                     mass,
                     jacobian: &jacobian,
-                    damper: scene.controller.arm_damping_nms_per_rad * scene.controller.soft_float_damping_scale,
+                    damper: s.sim.controller.arm_damping_nms_per_rad * s.sim.controller.soft_float_damping_scale,
                     clasp_in_base: chain.base_from_tip(&q).rotation,
                     axis: k,
                     side: wedge_finger_side(&cell, k),
                     float_k: translation_n_per_m,
                     grip,
                     mu,
-                    sync_k: scene.controller.finger_sync_stiffness_n_per_m,
-                    sync_c: scene.controller.finger_sync_damping_ns_per_m,
+                    sync_k: s.sim.controller.finger_sync_stiffness_n_per_m,
+                    sync_c: s.sim.controller.finger_sync_damping_ns_per_m,
                     sync_max: cell.b().fingers().first().map_or(f64::NAN, |f| f.max_force),
                 };
                 centring_time_s(&rig, CENTRING_OFFSET_M)

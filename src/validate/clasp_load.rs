@@ -3,13 +3,12 @@
 
 use nalgebra::Vector3;
 
+use super::ValidateSettings;
 use super::protocol::{SLIP_ONSET_M, clasp_ran, first_clasp};
 use super::{Axis, Experiment, ExperimentId, ToleranceKind, Unit};
-use crate::scene::{Disturbance, LoadFrame, Pushed, Scene};
+use crate::scene::{Disturbance, LoadFrame, Pushed};
 use crate::sim::rig::grip_contact_forces;
-use crate::sim::{
-    Cell, Event, Observer, Phase, SimError, SimSettings, clasp_frame, probe_centre, probe_in_fingers, run_clasps,
-};
+use crate::sim::{Cell, Event, Observer, Phase, SimError, clasp_frame, probe_centre, probe_in_fingers, run_clasps};
 
 /// One physics step of a clasp under a load (see [`clasp_under_load`]).
 #[derive(Debug, Clone, PartialEq)]
@@ -101,13 +100,13 @@ impl Observer for LoadTrace {
 /// load released it (0.17 mm) at 0.59 of the capacity; seated from the exact aim it pulls
 /// out at 1.03. docs/validate.md.
 pub fn clasp_under_load(
-    scene: &Scene,
+    s: &ValidateSettings,
     direction: Vector3<f64>,
     force_n: f64,
     ramp_s: f64,
     hold_s: f64,
 ) -> Result<Vec<LoadSample>, SimError> {
-    let (one, mut cell, plan) = first_clasp(scene, |one| {
+    let (one, mut cell, plan) = first_clasp(s, |one| {
         one.motion.retries = 0;
         one.sensors.kinematic_errors = false;
         one.nominal_base_a_from_base_b = one.truth_base_a_from_base_b();
@@ -123,10 +122,7 @@ pub fn clasp_under_load(
         };
     })?;
     let mut trace = LoadTrace::default();
-    clasp_ran(
-        run_clasps(&mut cell, &SimSettings::of(&one), std::slice::from_ref(&plan), &mut trace),
-        "clasp under load",
-    )?;
+    clasp_ran(run_clasps(&mut cell, &one, std::slice::from_ref(&plan), &mut trace), "clasp under load")?;
     Ok(trace.samples)
 }
 
@@ -165,9 +161,9 @@ pub fn slip_onset_n(samples: &[LoadSample], capacity_n: f64) -> f64 {
 }
 
 /// The clasp's predicted capacity (N) along each clasp axis at the scene's grip and friction.
-pub(super) fn predicted_capacity(scene: &Scene) -> [f64; 3] {
-    let mu = scene.physics.finger_friction * scene.physics.probe_friction;
-    crate::gripper::clasp_capacity_n(scene.controller.grip_force_n, mu)
+pub(super) fn predicted_capacity(s: &ValidateSettings) -> [f64; 3] {
+    let mu = s.sim.physics.finger_friction * s.sim.physics.probe_friction;
+    crate::gripper::clasp_capacity_n(s.sim.controller.grip_force_n, mu)
 }
 
 /// `clasp-pull-out` and `clasp-hold-drift`, for each sense of each clasp axis (`+x`, `-x`,
@@ -182,13 +178,13 @@ pub(super) fn predicted_capacity(scene: &Scene) -> [f64; 3] {
 /// Hold drift: the same clasp loaded along the signed axis at 80% of the predicted capacity,
 /// reached in 1 s and held 5 s; the probe's drift in the fingers' frames over the last 3 s
 /// (mean over the fingers), below 1 um/s.
-pub(super) fn clasp_load_experiments(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
-    let capacity = predicted_capacity(scene);
+pub(super) fn clasp_load_experiments(s: &ValidateSettings) -> Result<Vec<Experiment>, SimError> {
+    let capacity = predicted_capacity(s);
     let mut pull = Vec::new();
     let mut hold = Vec::new();
     for (k, &c) in capacity.iter().enumerate() {
         for (sign, name) in [(1.0, Axis::Plus(k)), (-1.0, Axis::Minus(k))] {
-            let samples = clasp_under_load(scene, Vector3::ith(k, sign), 1.5 * c, 12.0, 0.0)?;
+            let samples = clasp_under_load(s, Vector3::ith(k, sign), 1.5 * c, 12.0, 0.0)?;
             let onset = slip_onset_n(&samples, c);
             pull.push(Experiment::new(
                 ExperimentId::ClaspPullOut,
@@ -200,7 +196,7 @@ pub(super) fn clasp_load_experiments(scene: &Scene) -> Result<Vec<Experiment>, S
                 ToleranceKind::Relative,
             ));
             let (ramp_s, hold_s) = (1.0, 5.0);
-            let samples = clasp_under_load(scene, Vector3::ith(k, sign), 0.8 * c, ramp_s, hold_s)?;
+            let samples = clasp_under_load(s, Vector3::ith(k, sign), 0.8 * c, ramp_s, hold_s)?;
             let end = ramp_s + hold_s - 0.05;
             let drift_um_s = hold_drift_um_s(&samples, end - 3.0, end);
             hold.push(Experiment::new(

@@ -2,10 +2,11 @@
 
 use nalgebra::Vector3;
 
+use super::ValidateSettings;
 use super::protocol::{cell_step, first_clasp};
 use super::{Axis, Experiment, ExperimentId, ToleranceKind, Unit};
-use crate::scene::{Pushed, Scene, SoftFloat, SoftFloatJoints};
-use crate::sim::{Cell, SimError, SimSettings, Which};
+use crate::scene::{Pushed, SoftFloat, SoftFloatJoints};
+use crate::sim::{Cell, SimError, Which};
 
 /// `float-compliance` (per gripper axis): B floating at its first clasp's stand-off, free of
 /// any contact, a 0.5 N force at its clasp centre along one of the gripper's axes. The static
@@ -17,10 +18,10 @@ use crate::sim::{Cell, SimError, SimSettings, Which};
 /// y at the default clasp was 1.53 mm where B gave 1.77). 10%. Each load acts until the
 /// deflection rests (the float's slowest time constant is seconds: its joint damping is
 /// heavy along directions that need large wrist motion).
-pub(super) fn float_compliance(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
+pub(super) fn float_compliance(s: &ValidateSettings) -> Result<Vec<Experiment>, SimError> {
     let force_n = 0.5;
     let mut out = Vec::new();
-    let dt = scene.physics.dt_s;
+    let dt = s.sim.physics.dt_s;
     let step = |cell: &mut Cell, n: usize| -> Result<(), SimError> {
         for _ in 0..n {
             cell_step(cell, "float-compliance")?;
@@ -31,12 +32,12 @@ pub(super) fn float_compliance(scene: &Scene) -> Result<Vec<Experiment>, SimErro
     // difference, so that a static offset of the float (the gravity model's residual) cancels
     // B floats where it works: at the first planned clasp's stand-off (its home pose is
     // close to a singularity, where the float settles too slowly to measure)
-    let q_b = first_clasp(scene, |_| {})?.2.q_b_standoff;
+    let q_b = first_clasp(s, |_| {})?.2.q_b_standoff;
     let deflect = |k: usize, sign: f64| -> Result<(f64, Cell, Vector3<f64>), SimError> {
-        let mut cell = Cell::new(&SimSettings::of(scene)).map_err(|e| e.located(scene))?;
+        let mut cell = Cell::new(&s.sim)?;
         cell.place_arm(Which::B, &q_b);
         step(&mut cell, (0.5 / dt) as usize)?;
-        cell.set_soft_float(&scene.controller, true);
+        cell.set_soft_float(&s.sim.controller, true);
         let tcp0 = cell.b().tcp_world(cell.physics());
         let dir_world = tcp0.rotation * Vector3::ith(k, 1.0);
         cell.set_load(Some((Pushed::Gripper, dir_world * (sign * force_n), Vector3::zeros())));
@@ -61,23 +62,23 @@ pub(super) fn float_compliance(scene: &Scene) -> Result<Vec<Experiment>, SimErro
         let (plus, cell, dir_world) = deflect(k, 1.0)?;
         let (minus, _, _) = deflect(k, -1.0)?;
         let moved = 0.5 * (plus - minus);
-        let predicted = match scene.controller.soft_float {
+        let predicted = match s.sim.controller.soft_float {
             SoftFloat::Cartesian { translation_n_per_m, .. } => force_n / translation_n_per_m[k],
             SoftFloat::Joint => {
                 let q = cell.b().q_encoder(cell.physics());
                 let chain = &cell.b().nominal.chain;
                 let j = chain.jacobian(&q);
                 let n = q.len();
-                let first = match scene.controller.soft_float_joints {
+                let first = match s.sim.controller.soft_float_joints {
                     SoftFloatJoints::Wrist => n.saturating_sub(3),
                     SoftFloatJoints::All => 0,
                 };
                 let base_dir = cell.b().sim.world_from_base.rotation.inverse() * dir_world;
                 let gains = |i: usize| {
-                    scene.controller.arm_stiffness_nm_per_rad
-                        * if i >= first { scene.controller.soft_float_scale } else { 1.0 }
+                    s.sim.controller.arm_stiffness_nm_per_rad
+                        * if i >= first { s.sim.controller.soft_float_scale } else { 1.0 }
                 };
-                let gravity = gravity_stiffness(cell.b(), &q, &scene.physics.gravity);
+                let gravity = gravity_stiffness(cell.b(), &q, &s.sim.physics.gravity);
                 compliance_along(&j, &base_dir, gains, &gravity) * force_n
             }
         };
@@ -152,12 +153,12 @@ pub(super) fn gravity_stiffness(
 /// chain of stiff, heavily damped servos converges only over several passes: at one pass per
 /// substep and the damping of 4000 N m s/rad this arm deflected 5 to 13 times the prediction
 /// (docs/validate.md), and the clasp's pull-out along -y fell to 0.80 of its capacity.
-pub(super) fn arm_stiffness(scene: &Scene) -> Result<Vec<Experiment>, SimError> {
+pub(super) fn arm_stiffness(s: &ValidateSettings) -> Result<Vec<Experiment>, SimError> {
     let force_n = 10.0;
-    let dt = scene.physics.dt_s;
-    let q_a = first_clasp(scene, |_| {})?.2.q_a;
+    let dt = s.sim.physics.dt_s;
+    let q_a = first_clasp(s, |_| {})?.2.q_a;
     let deflect = |dir: Vector3<f64>| -> Result<f64, SimError> {
-        let mut cell = Cell::new(&SimSettings::of(scene)).map_err(|e| e.located(scene))?;
+        let mut cell = Cell::new(&s.sim)?;
         cell.place_arm(Which::A, &q_a);
         for _ in 0..(1.0 / dt).ceil() as usize {
             cell_step(&mut cell, "arm-stiffness")?;
@@ -169,9 +170,9 @@ pub(super) fn arm_stiffness(scene: &Scene) -> Result<Vec<Experiment>, SimError> 
         }
         Ok((cell.a().tcp_world(cell.physics()).translation.vector - start).dot(&dir))
     };
-    let cell = Cell::new(&SimSettings::of(scene)).map_err(|e| e.located(scene))?;
+    let cell = Cell::new(&s.sim)?;
     let j = cell.a().nominal.chain.jacobian(&q_a);
-    let gravity = gravity_stiffness(cell.a(), &q_a, &scene.physics.gravity);
+    let gravity = gravity_stiffness(cell.a(), &q_a, &s.sim.physics.gravity);
     let mut out = Vec::new();
     for k in 0..3 {
         let dir = Vector3::ith(k, 1.0);
@@ -179,7 +180,7 @@ pub(super) fn arm_stiffness(scene: &Scene) -> Result<Vec<Experiment>, SimError> 
         let moved = 0.5 * (deflect(dir)? + deflect(-dir)?);
         let base_dir = cell.a().sim.world_from_base.rotation.inverse() * dir;
         let predicted =
-            compliance_along(&j, &base_dir, |_| scene.controller.arm_stiffness_nm_per_rad, &gravity) * force_n;
+            compliance_along(&j, &base_dir, |_| s.sim.controller.arm_stiffness_nm_per_rad, &gravity) * force_n;
         out.push(Experiment::new(
             ExperimentId::ArmStiffness,
             Some(Axis::Along(k)),

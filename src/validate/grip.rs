@@ -2,11 +2,11 @@
 
 use nalgebra::Vector3;
 
+use super::ValidateSettings;
 use super::protocol::{clasp_ran, first_clasp};
 use super::{Experiment, ExperimentId, ToleranceKind, Unit};
-use crate::scene::Scene;
 use crate::sim::rig::finger_contact_forces;
-use crate::sim::{Cell, Event, Observer, SimError, SimSettings, run_clasps};
+use crate::sim::{Cell, Event, Observer, SimError, run_clasps};
 
 /// Records the finger forces along the closing axis at the first clasp's readings.
 pub(super) struct GripProbe {
@@ -37,16 +37,16 @@ impl Observer for GripProbe {
 
 /// `grip-force`: the scene's gripper closed on the probe at its first clasp; the mean contact
 /// force of a finger along the closing axis against the commanded grip force; 5%.
-pub(super) fn grip_force(scene: &Scene) -> Result<Experiment, SimError> {
-    let (one, mut cell, plan) = first_clasp(scene, |s| s.motion.retries = 1)?;
+pub(super) fn grip_force(s: &ValidateSettings) -> Result<Experiment, SimError> {
+    let (one, mut cell, plan) = first_clasp(s, |s| s.motion.retries = 1)?;
     let mut probe = GripProbe { measured: None };
-    clasp_ran(run_clasps(&mut cell, &SimSettings::of(&one), std::slice::from_ref(&plan), &mut probe), "grip-force")?;
+    clasp_ran(run_clasps(&mut cell, &one, std::slice::from_ref(&plan), &mut probe), "grip-force")?;
     let measured = probe.measured.unwrap_or(f64::NAN);
     Ok(Experiment::new(
         ExperimentId::GripForce,
         None,
         measured,
-        scene.controller.grip_force_n,
+        s.sim.controller.grip_force_n,
         Unit::Newton,
         0.05,
         ToleranceKind::Relative,

@@ -17,6 +17,7 @@ mod clasp_load;
 mod compliance;
 mod grip;
 mod protocol;
+mod settings;
 
 pub use crate::sim::cross_slip;
 use block::{block_experiments, finger_slip_onset, finger_wedge_onset};
@@ -25,10 +26,10 @@ use clasp_load::clasp_load_experiments;
 pub use clasp_load::{LoadSample, clasp_under_load, slip_onset_n};
 use compliance::{arm_stiffness, float_compliance};
 use grip::grip_force;
+pub use settings::ValidateSettings;
 
 use serde::Serialize;
 
-use crate::scene::Scene;
 use crate::sim::SimError;
 
 /// How a tolerance is meant.
@@ -215,12 +216,15 @@ impl Report {
 }
 
 /// Runs every built experiment at the scene's physics.
-pub fn validate(scene: &Scene) -> Result<Report, SimError> {
-    validate_with_progress(scene, &mut |_, _, _| {})
+pub fn validate(s: &ValidateSettings) -> Result<Report, SimError> {
+    validate_with_progress(s, &mut |_, _, _| {})
 }
 
 /// [`validate`], telling `progress` each stage as it starts: `(stage, index, stages)`.
-pub fn validate_with_progress(scene: &Scene, progress: &mut dyn FnMut(&str, usize, usize)) -> Result<Report, SimError> {
+pub fn validate_with_progress(
+    s: &ValidateSettings,
+    progress: &mut dyn FnMut(&str, usize, usize),
+) -> Result<Report, SimError> {
     const STAGES: [&str; 8] = [
         "block on a plate",
         "block under a finger",
@@ -237,22 +241,22 @@ pub fn validate_with_progress(scene: &Scene, progress: &mut dyn FnMut(&str, usiz
         stage += 1;
     };
     next(progress);
-    let mut experiments = block_experiments(scene)?;
+    let mut experiments = block_experiments(s)?;
     next(progress);
-    experiments.push(finger_slip_onset(scene)?);
+    experiments.push(finger_slip_onset(s)?);
     next(progress);
-    experiments.push(finger_wedge_onset(scene)?);
+    experiments.push(finger_wedge_onset(s)?);
     next(progress);
-    experiments.push(grip_force(scene)?);
+    experiments.push(grip_force(s)?);
     next(progress);
-    experiments.extend(float_compliance(scene)?);
+    experiments.extend(float_compliance(s)?);
     next(progress);
-    experiments.extend(arm_stiffness(scene)?);
+    experiments.extend(arm_stiffness(s)?);
     next(progress);
-    experiments.extend(clasp_load_experiments(scene)?);
+    experiments.extend(clasp_load_experiments(s)?);
     next(progress);
-    experiments.extend(clasp_centring(scene)?);
-    Ok(Report { scene: scene.name.clone(), experiments })
+    experiments.extend(clasp_centring(s)?);
+    Ok(Report { scene: s.name.clone(), experiments })
 }
 
 #[cfg(test)]
@@ -313,7 +317,7 @@ pub(crate) mod tests {
         let overrides = [("controller.soft_float".to_string(), "\"joint\"".to_string())];
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/default.toml");
         let scene = crate::scene::load_scene(&path, &overrides).unwrap();
-        let rows = super::compliance::float_compliance(&scene).unwrap();
+        let rows = super::compliance::float_compliance(&super::ValidateSettings::of(&scene)).unwrap();
         assert_eq!(rows.len(), 3);
         for r in &rows {
             assert!(r.pass, "{:?}: {} mm against {} mm", r.axis, r.measured, r.predicted);
@@ -331,7 +335,7 @@ pub(crate) mod tests {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/default.toml");
         let scene = crate::scene::load_scene(&path, &overrides).unwrap();
         assert!(scene.motion.settle_timeout_s < 4.4);
-        let rows = super::centring::clasp_centring(&scene).unwrap();
+        let rows = super::centring::clasp_centring(&super::ValidateSettings::of(&scene)).unwrap();
         let time_z = rows
             .iter()
             .find(|r| r.name == super::ExperimentId::ClaspCentringTime && r.axis == Some(super::Axis::Along(2)))

@@ -1,8 +1,8 @@
 //! What every experiment shares: the named constants of its protocol, the step watch that
 //! refuses a diverged rig, and the scene's first clasp as the clasp rows run it.
 
+use super::ValidateSettings;
 use crate::plan::{ClaspPlan, plan_all};
-use crate::scene::Scene;
 use crate::sim::{Cell, SimError, SimSettings};
 
 /// Steps a rig's world and refuses a step that leaves physics, naming the experiment and the
@@ -50,15 +50,21 @@ pub(super) fn cell_step(cell: &mut Cell, row: &str) -> Result<(), SimError> {
     cell.step().map_err(|d| SimError::Diverged { experiment: row.into(), message: d.to_string() })
 }
 
-/// A scene as one clasp experiment runs it (`edit` applied to a copy), its cell, and its first
-/// planned clasp.
-pub(super) fn first_clasp(scene: &Scene, edit: impl FnOnce(&mut Scene)) -> Result<(Scene, Cell, ClaspPlan), SimError> {
-    let mut one = scene.clone();
+/// The settings as one clasp experiment runs them (`edit` applied to a copy of the testbed's,
+/// and the planner's made to agree with them), its cell, and its first planned clasp.
+pub(super) fn first_clasp(
+    s: &ValidateSettings,
+    edit: impl FnOnce(&mut SimSettings),
+) -> Result<(SimSettings, Cell, ClaspPlan), SimError> {
+    let mut one = s.sim.clone();
     edit(&mut one);
-    let cell = Cell::new(&SimSettings::of(&one)).map_err(|e| e.located(&one))?;
+    let plan_settings = s.plan_for(&one);
+    let cell = Cell::new(&one)?;
     let model_err = |message: String| SimError::Model { robot: "B".into(), message };
-    let plans = plan_all(&cell.a().nominal, &cell.b().nominal, &one.plan_settings())
-        .map_err(|e| model_err(one.plan_error(e).to_string()))?;
+    let plans = plan_all(&cell.a().nominal, &cell.b().nominal, &plan_settings).map_err(|e| match e {
+        crate::plan::PlanError::Setting(e) => SimError::Setting(e),
+        other => model_err(other.to_string()),
+    })?;
     let plan = plans.into_iter().next().ok_or_else(|| model_err("the scene plans no clasp".into()))?;
     Ok((one, cell, plan))
 }
