@@ -25,7 +25,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             let mut rec = Recorder::new(open(&Sink::File(rrd.clone())).expect("sink"), false);
             let r = run_scene(&scene, Method::Refined, &mut rec).expect("run");
-            assert!(rec.finish(&run_report(&scene, &r)).is_none());
+            assert!(rec.finish(&run_report(&handclasp::run::RunSettings::of(&scene), &r)).is_none());
         })
     });
     g.finish();

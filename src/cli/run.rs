@@ -9,7 +9,6 @@ use clap::Args;
 use super::load_scene;
 use crate::calib::Method;
 use crate::report::{run_report, write_outputs};
-use crate::run::run_scene;
 use crate::sim::{Cell, Event, Observer};
 
 /// Run a scene: simulate the handclasps, calibrate from the readings, compare with the truth.
@@ -109,7 +108,8 @@ pub(crate) fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         }
         None => None,
     };
-    let mut bag = args.bag.as_ref().map(|_| crate::run::JointStateLog::new(&scene));
+    let settings = crate::run::RunSettings::of(&scene);
+    let mut bag = args.bag.as_ref().map(|_| crate::run::JointStateLog::new(&settings));
     let outcome = {
         let mut observers: Vec<&mut dyn Observer> = vec![&mut progress];
         if let Some(r) = recorder.as_mut() {
@@ -118,7 +118,8 @@ pub(crate) fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         if let Some(b) = bag.as_mut() {
             observers.push(b);
         }
-        run_scene(&scene, method, &mut crate::run::Tee(observers))
+        // a setting the testbed or the planner refuses: named on the scene file's line
+        crate::run::run(&settings, method, &mut crate::run::Tee(observers)).map_err(|e| e.located(&scene))
     };
     let result = match outcome {
         Ok(r) => r,
@@ -133,8 +134,8 @@ pub(crate) fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     if progress.terminal {
         eprintln!();
     }
-    let report = run_report(&scene, &result);
-    if let Err(e) = write_outputs(&out, &scene, &result) {
+    let report = run_report(&settings, &result);
+    if let Err(e) = write_outputs(&out, &settings, &result) {
         if let Some(sink) = &sink {
             drop(recorder);
             crate::record::discard(sink);

@@ -10,7 +10,7 @@ use serde_json::{Value, json};
 use super::{TransformJson, calibration_json, format_transform, text_report};
 use crate::data::write_readings;
 use crate::run::RunResult;
-use crate::scene::Scene;
+use crate::run::RunSettings;
 
 /// `truth.csv`: per clasp ground truth (mm, N, s; world frame).
 pub fn truth_csv(r: &RunResult) -> String {
@@ -60,7 +60,7 @@ fn stats(v: &[f64]) -> Value {
 }
 
 /// `result.json`: the calibration JSON plus the truth, the errors and the run's statistics.
-pub fn run_json(scene: &Scene, r: &RunResult) -> Value {
+pub fn run_json(scene: &RunSettings, r: &RunResult) -> Value {
     let mut doc = serde_json::to_value(calibration_json(&r.calibration)).unwrap_or(Value::Null);
     let mis: Vec<f64> = r.sim.records.iter().map(|x| x.truth.misalignment_m.norm() * 1e3).collect();
     let slip: Vec<f64> = r.sim.records.iter().map(|x| x.truth.slip_m * 1e3).collect();
@@ -83,7 +83,10 @@ pub fn run_json(scene: &Scene, r: &RunResult) -> Value {
             o.insert("geometry".into(), json!(r.geometry_notes));
         }
         o.insert("truth".into(), json!({ "base_a_from_base_b": TransformJson::from(&r.truth) }));
-        o.insert("nominal_base_a_from_base_b".into(), json!(TransformJson::from(&scene.nominal_base_a_from_base_b)));
+        o.insert(
+            "nominal_base_a_from_base_b".into(),
+            json!(TransformJson::from(&scene.sim.nominal_base_a_from_base_b)),
+        );
         o.insert(
             "error".into(),
             json!({ "translation_mm": r.error.translation_mm, "rotation_deg": r.error.rotation_deg }),
@@ -115,7 +118,7 @@ pub fn run_json(scene: &Scene, r: &RunResult) -> Value {
             Value::Object(r.coordination.iter().map(|(m, c)| (m.to_string(), coord(c))).collect()),
         );
         o.insert("held_out_points".into(), json!(r.held_out_points));
-        let plan = match scene.design.choice {
+        let plan = match scene.plan.design.choice {
             crate::scene::ClaspChoice::Random => "random",
             crate::scene::ClaspChoice::Designed(c) => c.scene_name(),
         };
@@ -157,7 +160,7 @@ pub fn run_json(scene: &Scene, r: &RunResult) -> Value {
 }
 
 /// Writes the three files into `dir`.
-pub fn write_outputs(dir: &Path, scene: &Scene, r: &RunResult) -> Result<(), OutputError> {
+pub fn write_outputs(dir: &Path, scene: &RunSettings, r: &RunResult) -> Result<(), OutputError> {
     let readings = write_readings(&r.readings, &r.joints.0, &r.joints.1);
     let truth = truth_csv(r);
     let result = json_text(&dir.join("result.json"), &run_json(scene, r))?;
@@ -168,7 +171,7 @@ pub fn write_outputs(dir: &Path, scene: &Scene, r: &RunResult) -> Result<(), Out
 }
 
 /// The short terminal report of a run.
-pub fn run_report(scene: &Scene, r: &RunResult) -> String {
+pub fn run_report(scene: &RunSettings, r: &RunResult) -> String {
     let mut s = String::new();
     for n in &r.geometry_notes {
         let _ = writeln!(s, "{n}");
@@ -241,7 +244,7 @@ pub fn run_report(scene: &Scene, r: &RunResult) -> String {
     }
     if let Some(p) = &r.predicted {
         let (c, t) = (p.clasp_1sigma(), p.total_1sigma());
-        let plan = match scene.design.choice {
+        let plan = match scene.plan.design.choice {
             crate::scene::ClaspChoice::Random => "random",
             crate::scene::ClaspChoice::Designed(c) => c.scene_name(),
         };

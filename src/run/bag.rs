@@ -21,12 +21,12 @@ pub struct JointStateLog {
 }
 
 impl JointStateLog {
-    /// A log for a run of `scene`.
-    pub fn new(scene: &crate::scene::Scene) -> JointStateLog {
+    /// A log for a run of these settings.
+    pub fn new(settings: &super::RunSettings) -> JointStateLog {
         JointStateLog {
             next_s: 0.0,
-            rng: ChaCha8Rng::seed_from_u64(scene.seed ^ 0x0BA6_0F57_47E5),
-            sensors: scene.sensors.clone(),
+            rng: ChaCha8Rng::seed_from_u64(settings.seed ^ 0x0BA6_0F57_47E5),
+            sensors: settings.sim.sensors.clone(),
             samples: Vec::new(),
         }
     }

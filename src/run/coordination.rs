@@ -15,7 +15,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::kinematics::{Chain, IkOptions, solve_ik};
-use crate::scene::{ClaspTargets, Scene};
+use crate::scene::ClaspTargets;
 
 /// The wind-up a model predicts at (unwound) joint values: encoder minus link value.
 pub type WindUp<'a> = &'a dyn Fn(&[f64]) -> Vec<f64>;
@@ -80,8 +80,8 @@ pub struct CoordinationError {
 /// Held-out poses of A's TCP (base A): points uniform in the clasp box (generated clasps) or
 /// in the targets' bounding box (explicit ones), oriented as clasps are, from their own
 /// seeded stream.
-pub fn held_out_points(scene: &Scene) -> Vec<Isometry3<f64>> {
-    let (min, max) = match &scene.clasps {
+pub fn held_out_points(settings: &super::RunSettings) -> Vec<Isometry3<f64>> {
+    let (min, max) = match &settings.plan.clasps {
         ClaspTargets::Generated { min, max, .. } => (*min, *max),
         ClaspTargets::Explicit(targets) => targets
             .iter()
@@ -89,10 +89,10 @@ pub fn held_out_points(scene: &Scene) -> Vec<Isometry3<f64>> {
                 (lo.inf(p), hi.sup(p))
             }),
     };
-    let mut rng = ChaCha8Rng::seed_from_u64(scene.seed ^ 0x4845_4c44_4f55_5453);
-    let tilt_max = scene.limits.probe_tilt_rad;
-    let b_base = scene.nominal_base_a_from_base_b.translation.vector;
-    (0..scene.calibration.held_out_points)
+    let mut rng = ChaCha8Rng::seed_from_u64(settings.seed ^ 0x4845_4c44_4f55_5453);
+    let tilt_max = settings.sim.limits.probe_tilt_rad;
+    let b_base = settings.sim.nominal_base_a_from_base_b.translation.vector;
+    (0..settings.calibration.held_out_points)
         .map(|_| {
             let p =
                 Point3::from(Vector3::from_fn(

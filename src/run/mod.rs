@@ -7,6 +7,7 @@
 mod bag;
 mod cell;
 mod coordination;
+mod settings;
 
 use std::time::Instant;
 
@@ -26,6 +27,7 @@ pub use cell::{CellRun, PairObserver, SOLUTIONS, run_cell, run_cell_file};
 pub use coordination::{
     CellModel, CoordinationError, OwnedTrueRobot, PairTruth, TrueRobot, WindUp, coordination_error, held_out_points,
 };
+pub use settings::RunSettings;
 
 /// Errors of one estimate against the truth.
 pub type TruthError = crate::calib::TransformError;
@@ -195,26 +197,33 @@ impl std::fmt::Display for Model {
     }
 }
 
-/// Runs a scene with `method` for the verdict.
+/// Runs a scene with `method` for the verdict ([`run`] of its settings, a setting's error
+/// placed on the file's line).
 pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -> Result<RunResult, RunError> {
+    run(&RunSettings::of(scene), method, observer).map_err(|e| e.located(scene))
+}
+
+/// Runs the clasps of `settings` in the testbed with `method` for the verdict: simulate,
+/// read, calibrate, judge against the truth.
+pub fn run<O: Observer>(settings: &RunSettings, method: Method, observer: &mut O) -> Result<RunResult, RunError> {
     let start = Instant::now();
-    let sim_settings = crate::sim::SimSettings::of(scene);
-    let mut cell = Cell::new(&sim_settings).map_err(|e| e.located(scene))?;
-    let plan_settings = scene.plan_settings();
-    let plans = plan_all(&cell.a().nominal, &cell.b().nominal, &plan_settings).map_err(|e| scene.plan_error(e))?;
+    let sim_settings = &settings.sim;
+    let mut cell = Cell::new(sim_settings)?;
+    let plan_settings = &settings.plan;
+    let plans = plan_all(&cell.a().nominal, &cell.b().nominal, plan_settings)?;
     let planned: Vec<(Vec<f64>, Vec<f64>)> = plans.iter().map(|p| (p.q_a.clone(), p.q_b_clasp().to_vec())).collect();
-    let prediction = crate::plan::predict(&cell.a().nominal, &cell.b().nominal, &plan_settings, &planned);
+    let prediction = crate::plan::predict(&cell.a().nominal, &cell.b().nominal, plan_settings, &planned);
     observer.event(
         &cell,
         &crate::sim::Event::Planned {
             plans: &plans,
-            nominal: &scene.nominal_base_a_from_base_b,
+            nominal: &settings.sim.nominal_base_a_from_base_b,
             prediction: prediction.as_ref(),
         },
     );
-    let truth_now = scene.truth_base_a_from_base_b();
+    let truth_now = settings.sim.truth_base_a_from_base_b();
     let mut judge = Judge { inner: observer, truth: truth_now, clasps: Vec::new() };
-    let sim = run_clasps(&mut cell, &sim_settings, &plans, &mut judge).map_err(RunError::Clasp)?;
+    let sim = run_clasps(&mut cell, sim_settings, &plans, &mut judge).map_err(RunError::Clasp)?;
     let readings = JointReadings {
         clasps: sim
             .records
@@ -228,7 +237,7 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
         |message: String| RunError::Calib { message, clasps: sim.records.len(), failures: sim.failures.clone() };
     let pairs =
         pairs_from_readings(&cell.a().nominal, &cell.b().nominal, &readings).map_err(|e| calib_error(e.to_string()))?;
-    let truth = scene.truth_base_a_from_base_b();
+    let truth = settings.sim.truth_base_a_from_base_b();
     let per_method: Vec<_> = Method::ALL
         .iter()
         .map(|m| {
@@ -244,10 +253,11 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
         .iter()
         .map(|c| JointClasp { id: c.id.clone(), q_a: c.q_a.clone(), q_b: c.q_b.clone(), torques: None })
         .collect();
-    let g_a = cell.a().sim.world_from_base.rotation.inverse() * scene.physics.gravity;
-    let wind_up = scene.calibration.identify.compliance || scene.calibration.known_compliance_rad_per_nm.is_some();
+    let g_a = cell.a().sim.world_from_base.rotation.inverse() * settings.sim.physics.gravity;
+    let wind_up =
+        settings.calibration.identify.compliance || settings.calibration.known_compliance_rad_per_nm.is_some();
     // the holding torques also carry a compliance prior into the uncertainty
-    let compliance_prior = scene.calibration.prior.is_some_and(|p| p.compliance_sigma_rad_per_nm.is_some());
+    let compliance_prior = settings.calibration.prior.is_some_and(|p| p.compliance_sigma_rad_per_nm.is_some());
     if wind_up || compliance_prior {
         // as a user would: the holding torques from the URDF masses, B's gravity through the
         // base-only estimate (A's mounting is known: it is the reference)
@@ -266,9 +276,9 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
         }
     }
     let id_options = IdentifyOptions {
-        params: scene.calibration.identify,
-        prior: scene.calibration.prior,
-        known_compliance_rad_per_nm: scene.calibration.known_compliance_rad_per_nm,
+        params: settings.calibration.identify,
+        prior: settings.calibration.prior,
+        known_compliance_rad_per_nm: settings.calibration.known_compliance_rad_per_nm,
         ..IdentifyOptions::default()
     };
     let identification = identify(&clasps, &cell.a().nominal.chain, &cell.b().nominal.chain, &id_options)
@@ -286,12 +296,12 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
         None => return Err(calib_error(format!("method {method} was not run"))),
     };
     // Coordination error on held-out points: base-only (nominal chains) and identified.
-    let points = held_out_points(scene);
-    let g_b = cell.b().sim.world_from_base.rotation.inverse() * scene.physics.gravity;
+    let points = held_out_points(settings);
+    let g_b = cell.b().sim.world_from_base.rotation.inverse() * settings.sim.physics.gravity;
     // the truth winds the gearboxes up as the encoder model does (true masses, physical joints)
     let true_hold_a = |q: &[f64]| cell.a().true_gravity_torques(q, &g_a);
     let true_hold_b = |q: &[f64]| cell.b().true_gravity_torques(q, &g_b);
-    let k_joint = scene.sensors.joint_stiffness_nm_per_rad;
+    let k_joint = settings.sim.sensors.joint_stiffness_nm_per_rad;
     fn true_robot<'a>(
         robot: &'a crate::sim::Robot,
         home: &'a [f64],
@@ -306,8 +316,8 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
             joint_stiffness,
         }
     }
-    let true_a = true_robot(cell.a(), &scene.a.home, &true_hold_a, k_joint);
-    let true_b = true_robot(cell.b(), &scene.b.home, &true_hold_b, k_joint);
+    let true_a = true_robot(cell.a(), &settings.sim.a.home, &true_hold_a, k_joint);
+    let true_b = true_robot(cell.b(), &settings.sim.b.home, &true_hold_b, k_joint);
     let mut error_by_model = Vec::new();
     let mut coordination = Vec::new();
     if let Some((_, Ok((c, e)))) = per_method.iter().find(|(m, _)| *m == Method::Refined) {
@@ -321,7 +331,7 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
         };
         coordination.push((Model::BaseOnly, coordination_error(model, true_a, true_b, &truth, &points)));
     }
-    if !scene.calibration.identify.is_empty() || wind_up {
+    if !settings.calibration.identify.is_empty() || wind_up {
         let x = identification.calibration.base_a_from_base_b;
         error_by_model.push((Model::Identified, TruthError::of(&x, &truth)));
         let ca = cell.a().nominal.chain.corrected(&identification.corrections_a);
@@ -353,7 +363,8 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
     let misalignment_only = calibrate(&true_pairs, &CalibOptions::with_method(method))
         .ok()
         .map(|c| TruthError::of(&c.base_a_from_base_b, &truth));
-    let within_tolerance = error.translation_mm <= scene.tolerance_mm && error.rotation_deg <= scene.tolerance_deg;
+    let within_tolerance =
+        error.translation_mm <= settings.tolerance_mm && error.rotation_deg <= settings.tolerance_deg;
     let owned = |robot: &crate::sim::Robot, home: &[f64], g: &nalgebra::Vector3<f64>| OwnedTrueRobot {
         chain: robot.truth.chain.clone(),
         zero_offsets: robot.zero_offsets.clone(),
@@ -363,13 +374,13 @@ pub fn run_scene<O: Observer>(scene: &Scene, method: Method, observer: &mut O) -
         joint_stiffness: k_joint,
     };
     let pair_truth = PairTruth {
-        a: owned(cell.a(), &scene.a.home, &g_a),
-        b: owned(cell.b(), &scene.b.home, &g_b),
+        a: owned(cell.a(), &settings.sim.a.home, &g_a),
+        b: owned(cell.b(), &settings.sim.b.home, &g_b),
         base_a_from_base_b: truth,
         poses: points.clone(),
     };
     let made: Vec<(Vec<f64>, Vec<f64>)> = sim.records.iter().map(|r| (r.q_a.clone(), r.q_b.clone())).collect();
-    let predicted = crate::plan::predict(&cell.a().nominal, &cell.b().nominal, &plan_settings, &made);
+    let predicted = crate::plan::predict(&cell.a().nominal, &cell.b().nominal, plan_settings, &made);
     Ok(RunResult {
         geometry_notes: cell
             .a()
