@@ -151,3 +151,14 @@ fn a_key_under_its_former_name_still_loads_and_is_named() {
         assert!(e.starts_with(&want) && e.contains("override `controller.arm_stiffness=-1.0`"), "`{e}`, want `{want}`");
     }
 }
+
+/// A third robot written into a two-robot scene is refused at its line, saying where it goes.
+#[test]
+fn a_third_robot_in_a_two_robot_scene_says_where_it_belongs() {
+    let third = "[robots.c]\narm = \"../robots/ur5e.urdf\"\ntool = \"../robots/probe.urdf\"\nhome_rad = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]\n\n[robots.b]";
+    let p = edited("third.toml", "[robots.b]", third);
+    let line = line_of(&p, "[robots.c]");
+    let e = load_scene(&p, &[]).unwrap_err().to_string();
+    assert!(e.starts_with(&format!("{}:{line}: robots.c: unknown field `c`", p.display())), "{e}");
+    assert!(e.contains("`[bystanders.c]`") && e.contains("docs/cells.md"), "{e}");
+}

@@ -195,7 +195,8 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene, SceneError> {
     let file: SceneFile = toml::from_str(text).map_err(|e| {
         let line = e.span().map_or(1, |s| text[..s.start.min(text.len())].matches('\n').count() + 1);
         let line = unclosed_array_start(text, line).unwrap_or(line);
-        SceneError { path: path.into(), line, field: field_at(text, line), message: e.message().trim().to_string() }
+        let field = field_at(text, line);
+        SceneError { path: path.into(), line, message: with_hint(&field, e.message().trim()), field }
     })?;
     validate(file, text, path)
 }
@@ -240,12 +241,8 @@ pub fn load_scene_from(path: &Path, text: String, overrides: &[(String, String)]
     let mut file: SceneFile = toml::from_str(&merged).map_err(|e| {
         let line = e.span().map_or(1, |s| merged[..s.start.min(merged.len())].matches('\n').count() + 1);
         let line = unclosed_array_start(&merged, line).unwrap_or(line);
-        relocated(SceneError {
-            path: path.into(),
-            line,
-            field: field_at(&merged, line),
-            message: e.message().trim().to_string(),
-        })
+        let field = field_at(&merged, line);
+        relocated(SceneError { path: path.into(), line, message: with_hint(&field, e.message().trim()), field })
     })?;
     if let Some(s) = seed {
         file.seed = s;
@@ -257,5 +254,18 @@ pub fn load_scene_from(path: &Path, text: String, overrides: &[(String, String)]
             Ok(scene)
         }
         Err(e) => Err(relocated(e)),
+    }
+}
+
+/// The reader's message, with what to write instead where a common mistake is plain: a third
+/// robot in a two-robot scene.
+fn with_hint(field: &str, message: &str) -> String {
+    match field.strip_prefix("robots.") {
+        Some(name) if !name.contains('.') && message.starts_with("unknown field") => format!(
+            "{message}: a two-robot scene has robot `a` (the probe) and robot `b` (the gripper); a robot that only \
+             stands in the cell is `[bystanders.{name}]`, and robots that clasp in pairs are a cell file (robots by \
+             name, `[[clasps.pairs]]`: docs/cells.md)"
+        ),
+        _ => message.to_string(),
     }
 }
