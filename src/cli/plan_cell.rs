@@ -10,12 +10,11 @@ use std::io::IsTerminal as _;
 use std::process::ExitCode;
 
 use anyhow::Context as _;
-use serde_json::json;
 
 use super::plan::PlanArgs;
 use crate::data::{CellReading, write_cell_readings};
 use crate::plan::{Criterion, DesignSettings, design_clasps};
-use crate::report::sigma_line;
+use crate::report::{PairPlanReport, cell_plan_header, cell_plan_json, pair_plan_json, pair_plan_text};
 use crate::scene::cell::{load_cell_with, pair_scene};
 use crate::scene::{ClaspChoice, ClaspTargets};
 
@@ -35,12 +34,7 @@ pub(crate) fn run(args: &PlanArgs) -> anyhow::Result<ExitCode> {
     super::say_notes(&args.scene, &cell.notes);
     let until = args.until.as_deref().map(super::plan::parse_until).transpose()?;
     let terminal = std::io::stderr().is_terminal();
-    let mut text = format!(
-        "cell: {}   {} robots, {} pairs; each pair's clasps designed for its own base transform\n",
-        cell.name,
-        cell.robots.len(),
-        cell.pairs.len()
-    );
+    let mut text = cell_plan_header(&cell.name, cell.robots.len(), cell.pairs.len());
     let mut readings = vec![];
     let mut pairs_json = vec![];
     let mut code = ExitCode::SUCCESS;
@@ -80,73 +74,33 @@ pub(crate) fn run(args: &PlanArgs) -> anyhow::Result<ExitCode> {
         if terminal {
             eprintln!();
         }
-        let s = &design.pool;
-        text += &format!(
-            "\npair {pair} ({} grips {}): criterion {criterion}; candidates {} drawn, {} unreachable with margins, \
-             {} too near on the moves, {} kept ({:.1} s)\n",
-            cell.robots[cell.pairs[k].gripper].name,
-            cell.robots[cell.pairs[k].probe].name,
-            s.drawn,
-            s.unreachable,
-            s.collision,
-            s.kept,
-            started.elapsed().as_secs_f64()
-        );
-        text += &format!(
-            "planned clasps: {} (points in {}'s base, m)\n",
-            design.plans.len(),
-            cell.robots[cell.pairs[k].probe].name
-        );
-        let prefix = pair.replace('/', "-");
+        let report = PairPlanReport {
+            pair: &pair,
+            gripper: &cell.robots[cell.pairs[k].gripper].name,
+            probe: &cell.robots[cell.pairs[k].probe].name,
+            criterion,
+            design: &design,
+            seconds: started.elapsed().as_secs_f64(),
+            until,
+        };
+        text += &pair_plan_text(&report);
+        if report.target_met() == Some(false) {
+            code = ExitCode::from(super::EXIT_TOLERANCE);
+        }
+        pairs_json.push(pair_plan_json(&report));
         for p in &design.plans {
-            let t = p.target_in_a;
-            text += &format!("  {prefix}-{:<5} {:>8.4} {:>8.4} {:>8.4}\n", p.id, t.x, t.y, t.z);
             readings.push(CellReading {
-                id: format!("{prefix}-{}", p.id),
+                id: report.clasp_id(&p.id),
                 line: 0,
                 pair: k,
                 q_gripper: p.q_b_clasp().to_vec(),
                 q_probe: p.q_a.clone(),
             });
         }
-        let (noise, clasp, total) =
-            (design.prediction.noise_1sigma(), design.prediction.clasp_1sigma(), design.prediction.total_1sigma());
-        text += &format!("predicted 1-sigma of the pair's base transform with {} clasps:\n", design.plans.len());
-        text += &sigma_line("clasp noise (CRB)", &noise);
-        text += &sigma_line("+ clasp offset", &clasp);
-        text += &sigma_line("+ kinematic prior", &total);
-        if let Some((t, r)) = until {
-            let met = design.target_met == Some(true);
-            text += &format!(
-                "target {t} mm, {r} deg: {}\n",
-                if met { format!("met with {} clasps", design.plans.len()) } else { "not met".into() }
-            );
-            if !met {
-                code = ExitCode::from(super::EXIT_TOLERANCE);
-            }
-        }
-        pairs_json.push(json!({
-            "pair": pair,
-            "criterion": criterion,
-            "estimated": design.estimated,
-            "candidates": design.pool,
-            "clasps": design.plans.iter().map(|p| json!({
-                "clasp": format!("{prefix}-{}", p.id),
-                "point_in_probe_base_m": [p.target_in_a.x, p.target_in_a.y, p.target_in_a.z],
-                "q_probe": p.q_a,
-                "q_gripper": p.q_b_clasp(),
-            })).collect::<Vec<_>>(),
-            "predicted_noise_1sigma": noise,
-            "predicted_clasp_1sigma": clasp,
-            "predicted_1sigma": total,
-            "until_met": until.map(|_| design.target_met == Some(true)),
-        }));
     }
     let csv = write_cell_readings(&readings, &crate::cell::columns(&cell), &crate::cell::pair_indices(&cell));
     let json_text = match &args.json {
-        Some(j) => {
-            Some(crate::output::json_text(j, &json!({"cell": cell.name, "design": "per pair", "pairs": pairs_json}))?)
-        }
+        Some(j) => Some(crate::output::json_text(j, &cell_plan_json(&cell.name, pairs_json))?),
         None => None,
     };
     for p in std::iter::once(&args.out).chain(args.json.as_ref()) {

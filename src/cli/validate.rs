@@ -47,8 +47,7 @@ pub(crate) fn run(args: &ValidateArgs) -> anyhow::Result<ExitCode> {
     let report = report.map_err(|e| e.located(&scene))?;
     out!("{}", crate::report::validate_table(&report));
     if let Some(path) = &args.json {
-        let text = serde_json::to_string_pretty(&report)?;
-        crate::output::write_atomic(path, text + "\n")?;
+        crate::output::write_atomic(path, crate::report::validate_json(&report)?)?;
         outln!("wrote {}", path.display());
     }
     Ok(if report.pass() { ExitCode::SUCCESS } else { ExitCode::from(super::EXIT_TOLERANCE) })

@@ -5,6 +5,7 @@ mod cell;
 mod identify;
 mod json;
 mod plan;
+mod plan_cell;
 pub mod ros;
 #[cfg(feature = "sim")]
 mod run;
@@ -20,13 +21,14 @@ pub use cell::{CellJson, LoopJson, cell_identification_json, cell_identification
 pub use identify::{IdentifiedJson, identification_text, identified_json};
 pub use json::{CalibrationJson, TransformJson, calibration_json};
 pub use plan::{ClaspJson, PlanJson, PlanReport, UntilJson, plan_csv, plan_json, plan_text, sigma_line};
+pub use plan_cell::{PairPlanReport, cell_plan_header, cell_plan_json, pair_plan_json, pair_plan_text};
 #[cfg(feature = "sim")]
 pub use run::{run_json, run_report, truth_csv, write_outputs};
 #[cfg(feature = "sim")]
 pub use run_cell::{cell_run_json, cell_run_report, cell_truth_csv, write_cell_outputs};
 pub use text::{format_transform, text_report};
 #[cfg(feature = "sim")]
-pub use validate::validate_table;
+pub use validate::{validate_json, validate_table};
 
 /// Writes any serialisable document as pretty JSON, creating the parent folder.
 pub fn write_json<T: serde::Serialize>(path: &std::path::Path, doc: &T) -> Result<(), crate::output::OutputError> {

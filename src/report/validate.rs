@@ -1,4 +1,5 @@
-//! The report of `handclasp validate`: one row per experiment, measured against predicted.
+//! The report of `handclasp validate`: one row per experiment, measured against predicted
+//! (the table on stdout, the rows as JSON).
 
 use crate::validate::{Report, ToleranceKind};
 
@@ -27,4 +28,9 @@ pub fn validate_table(r: &Report) -> String {
         ));
     }
     s
+}
+
+/// `validate --json`: the rows (experiment ids, axes and units by name), pretty-printed.
+pub fn validate_json(r: &Report) -> Result<String, serde_json::Error> {
+    Ok(serde_json::to_string_pretty(r)? + "\n")
 }
