@@ -3,6 +3,7 @@
 
 pub mod cell;
 mod check;
+mod document;
 mod file;
 mod locate;
 mod overrides;
@@ -27,6 +28,7 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::Isometry3;
 
+pub use document::SceneDocument;
 pub use file::{SceneFile, StressTable};
 
 use crate::calib::Method;

@@ -135,6 +135,10 @@ pub struct Campaign {
     /// why it cannot be).
     #[serde(skip)]
     pub scene_text: Option<String>,
+    /// That text parsed, for a two-robot scene: each trial sets its overrides on this document
+    /// ([`crate::scene::SceneDocument`]).
+    #[serde(skip)]
+    pub scene_doc: Option<crate::scene::SceneDocument>,
 }
 
 /// The hash of one file's bytes, hex.
@@ -197,17 +201,20 @@ impl Campaign {
             fingerprint: String::new(),
             input_files,
             cell: false,
+            scene_doc: scene_text.clone().and_then(|t| crate::scene::SceneDocument::parse(scene_path, t)),
             scene_text,
         };
         c.fingerprint = c.compute_fingerprint();
         Ok(c)
     }
 
-    /// The scene with `overrides`, from the text read when the campaign was defined.
+    /// The scene with `overrides`, from the text read when the campaign was defined (set on
+    /// its parsed document where it parsed).
     pub fn load_scene(&self, overrides: &[(String, String)]) -> Result<crate::scene::Scene, crate::scene::SceneError> {
-        match &self.scene_text {
-            Some(text) => crate::scene::load_scene_from(&self.scene, text.clone(), overrides),
-            None => crate::scene::load_scene(&self.scene, overrides),
+        match (&self.scene_doc, &self.scene_text) {
+            (Some(doc), _) => doc.scene(overrides),
+            (None, Some(text)) => crate::scene::load_scene_from(&self.scene, text.clone(), overrides),
+            (None, None) => crate::scene::load_scene(&self.scene, overrides),
         }
     }
 
@@ -365,6 +372,7 @@ mod tests {
             input_files: Vec::new(),
             cell: false,
             scene_text: None,
+            scene_doc: None,
         };
         assert_eq!(c.grid_len(), 8);
         assert_eq!(c.grid_point(1)[1].1, 8.0);
