@@ -16,7 +16,9 @@ use crate::run::run_cell;
 pub const SOLUTIONS: [&str; 4] = ["joint", "direct", "chained", "identified"];
 use crate::sim::NoObserver;
 
-/// One loop check of a trial: the cell report's.
+/// One loop check of a trial, as `trials.jsonl` stores it: the same fields as the cell report's
+/// `LoopJson` today, kept apart because a stored trial must stay readable when the report's
+/// JSON changes (and the report is built without the testbed).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LoopTrial {
     /// Robots around the loop.
