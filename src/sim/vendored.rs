@@ -42,8 +42,14 @@ mod tests {
             let (mut x_ours, mut x_theirs) = (b.clone(), b.clone());
             let ok = theirs.solve_mut(&mut x_theirs);
             assert_eq!(ours.solve_mut(&mut x_ours), ok, "trial {trial}");
+            // as the multibody solves: one column, a view into a longer vector
+            let mut padded = DVector::from_fn(n + 5, |_, _| lcg(&mut s));
+            padded.rows_mut(2, n).copy_from(&b.column(0));
+            assert_eq!(ours.solve_mut(&mut padded.rows_mut(2, n)), ok, "view, trial {trial}");
             if ok {
                 assert_eq!(bits(&x_ours), bits(&x_theirs), "solution, trial {trial}");
+                let col = DMatrix::from_column_slice(n, 1, padded.rows(2, n).into_owned().as_slice());
+                assert_eq!(bits(&col), bits(&x_theirs.columns(0, 1).into_owned()), "view, trial {trial}");
                 let residual = (&a * &x_ours - &b).amax();
                 assert!(residual < 1e-2, "trial {trial}: residual {residual}");
             } else {
