@@ -11,18 +11,11 @@ use super::CalibrateArgs;
 use crate::calib::{CellOptions, KinematicPrior, calibrate_cell};
 use crate::cell::{SyntheticNoise, columns, pair_indices, problem, synthetic};
 use crate::data::{parse_cell_readings, write_cell_readings};
-use crate::scene::cell::{Cell, load_cell};
-
-fn cell_of(path: &Path) -> anyhow::Result<Cell> {
-    let cell = load_cell(path)?;
-    super::say_notes(path, &cell.notes);
-    Ok(cell)
-}
 
 /// `calibrate --cell CELL --readings CSV`.
 pub(crate) fn run_cell(args: &CalibrateArgs, cell_path: &Path) -> anyhow::Result<ExitCode> {
     let readings_path = args.readings.as_ref().context("--cell needs --readings (the cell's readings CSV)")?;
-    let cell = cell_of(cell_path)?;
+    let cell = super::load_cell(cell_path, &[])?;
     // what to identify across the pairs: the flag, else the cell file's [calibration] identify
     let identify = args.identify.unwrap_or(cell.identify);
     if identify.compliance {
@@ -135,7 +128,7 @@ pub(crate) fn run_cell_readings(args: &CellReadingsArgs) -> anyhow::Result<ExitC
             anyhow::bail!("{name} {v}: must be a finite number >= 0");
         }
     }
-    let cell = cell_of(&args.cell)?;
+    let cell = super::load_cell(&args.cell, &[])?;
     let noise = SyntheticNoise {
         misalignment_m: args.misalignment_um * 1e-6,
         encoder_rad: args.encoder_noise_urad * 1e-6,

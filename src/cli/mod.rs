@@ -133,6 +133,16 @@ fn load_scene(
     Ok(scene)
 }
 
+/// [`crate::scene::cell::load_cell_with`], saying the reader's notes likewise.
+fn load_cell(
+    path: &std::path::Path,
+    overrides: &[(String, String)],
+) -> Result<crate::scene::cell::Cell, crate::scene::SceneError> {
+    let cell = crate::scene::cell::load_cell_with(path, overrides)?;
+    say_notes(path, &cell.notes);
+    Ok(cell)
+}
+
 /// The reader's notes on a scene or cell file, on stderr.
 fn say_notes(path: &std::path::Path, notes: &[String]) {
     for n in notes {

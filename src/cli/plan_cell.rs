@@ -15,7 +15,7 @@ use super::plan::PlanArgs;
 use crate::data::{CellReading, write_cell_readings};
 use crate::plan::{Criterion, DesignSettings, design_clasps};
 use crate::report::{PairPlanReport, cell_plan_header, cell_plan_json, pair_plan_json, pair_plan_text};
-use crate::scene::cell::{load_cell_with, pair_scene};
+use crate::scene::cell::pair_scene;
 use crate::scene::{ClaspChoice, ClaspTargets};
 
 pub(crate) fn run(args: &PlanArgs) -> anyhow::Result<ExitCode> {
@@ -30,8 +30,7 @@ pub(crate) fn run(args: &PlanArgs) -> anyhow::Result<ExitCode> {
         overrides.push(("seed".to_string(), seed.to_string()));
     }
     overrides.extend(args.set.iter().cloned());
-    let cell = load_cell_with(&args.scene, &overrides)?;
-    super::say_notes(&args.scene, &cell.notes);
+    let cell = super::load_cell(&args.scene, &overrides)?;
     let until = args.until.as_deref().map(super::plan::parse_until).transpose()?;
     let terminal = std::io::stderr().is_terminal();
     let mut text = cell_plan_header(&cell.name, cell.robots.len(), cell.pairs.len());

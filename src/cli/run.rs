@@ -182,8 +182,7 @@ fn run_cell(args: &RunArgs) -> anyhow::Result<ExitCode> {
         overrides.push(("seed".to_string(), seed.to_string()));
     }
     overrides.extend(args.set.iter().cloned());
-    let cell = crate::scene::cell::load_cell_with(&args.scene, &overrides)?;
-    super::say_notes(&args.scene, &cell.notes);
+    let cell = super::load_cell(&args.scene, &overrides)?;
     if let Some(d) = args.package_path.iter().find(|d| !d.is_dir()) {
         anyhow::bail!("--package-path {}: not a folder", d.display());
     }

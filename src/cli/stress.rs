@@ -135,8 +135,7 @@ pub fn campaign(args: &StressArgs) -> anyhow::Result<Campaign> {
 /// A cell's campaign: trials over seeds (`--trials`) and `--sweep` grids of the cell file's
 /// keys; a cell file has no `[stress]` table.
 fn cell_campaign(args: &StressArgs, path: &std::path::Path) -> anyhow::Result<Campaign> {
-    let cell = crate::scene::cell::load_cell(path)?;
-    super::say_notes(path, &cell.notes);
+    let cell = super::load_cell(path, &[])?;
     let sweeps = args
         .sweep
         .iter()

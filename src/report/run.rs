@@ -78,7 +78,7 @@ pub fn run_json(scene: &RunSettings, r: &RunResult) -> Value {
         .collect();
     if let Value::Object(o) = &mut doc {
         o.insert("scene".into(), json!(scene.name));
-        o.insert("seed".into(), json!(scene.seed));
+        o.insert("seed".into(), json!(scene.sim.seed));
         if !r.geometry_notes.is_empty() {
             o.insert("geometry".into(), json!(r.geometry_notes));
         }
@@ -180,7 +180,7 @@ pub fn run_report(scene: &RunSettings, r: &RunResult) -> String {
         s,
         "scene {} (seed {}): {} clasps, {} failed",
         scene.name,
-        scene.seed,
+        scene.sim.seed,
         r.sim.records.len(),
         r.sim.failures.len()
     );

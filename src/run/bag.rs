@@ -25,7 +25,7 @@ impl JointStateLog {
     pub fn new(settings: &super::RunSettings) -> JointStateLog {
         JointStateLog {
             next_s: 0.0,
-            rng: ChaCha8Rng::seed_from_u64(settings.seed ^ 0x0BA6_0F57_47E5),
+            rng: ChaCha8Rng::seed_from_u64(settings.sim.seed ^ 0x0BA6_0F57_47E5),
             sensors: settings.sim.sensors.clone(),
             samples: Vec::new(),
         }

@@ -89,7 +89,7 @@ pub fn held_out_points(settings: &super::RunSettings) -> Vec<Isometry3<f64>> {
                 (lo.inf(p), hi.sup(p))
             }),
     };
-    let mut rng = ChaCha8Rng::seed_from_u64(settings.seed ^ 0x4845_4c44_4f55_5453);
+    let mut rng = ChaCha8Rng::seed_from_u64(settings.sim.seed ^ 0x4845_4c44_4f55_5453);
     let tilt_max = settings.sim.limits.probe_tilt_rad;
     let b_base = settings.sim.nominal_base_a_from_base_b.translation.vector;
     (0..settings.calibration.held_out_points)

@@ -13,9 +13,7 @@ use super::RunError;
 pub struct RunSettings {
     /// The scene's name (the report's and the output folder's).
     pub name: String,
-    /// The seed (the testbed's and the planner's carry it too).
-    pub seed: u64,
-    /// The testbed's.
+    /// The testbed's (its seed is the scene's).
     pub sim: SimSettings,
     /// The planner's (the clasps, and the prediction for the clasps made).
     pub plan: PlanSettings,
@@ -32,7 +30,6 @@ impl RunSettings {
     pub fn of(scene: &Scene) -> RunSettings {
         RunSettings {
             name: scene.name.clone(),
-            seed: scene.seed,
             sim: SimSettings::of(scene),
             plan: scene.plan_settings(),
             calibration: scene.calibration.clone(),

@@ -476,8 +476,7 @@ pub fn load_cell_from(path: &Path, source: String, overrides: &[(String, String)
         .name
         .clone()
         .unwrap_or_else(|| path.file_stem().map_or("cell".into(), |s| s.to_string_lossy().into_owned()));
-    let notes =
-        toml::from_str::<toml::Table>(&text).map(|doc| super::renamed::former_names_used(&doc)).unwrap_or_default();
+    let notes = super::locate::former_names_used(&source);
     Ok(Cell {
         notes,
         path: path.into(),

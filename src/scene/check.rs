@@ -555,8 +555,7 @@ pub(super) fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, S
         package_dirs.push(p);
     }
     // a key under its former name (read by its alias): said, not refused
-    let notes =
-        toml::from_str::<toml::Table>(text).map(|doc| super::renamed::former_names_used(&doc)).unwrap_or_default();
+    let notes = super::locate::former_names_used(text);
     Ok(Scene {
         bystanders,
         field_map: Vec::new(),

@@ -9,7 +9,7 @@
 use std::path::{Path, PathBuf};
 
 use super::file::SceneFile;
-use super::{Scene, SceneError, load_scene_from, locate, validate, with_override_note};
+use super::{Scene, SceneError, load_scene_from, validate, with_override_note};
 
 /// A scene file's text and its parsed document.
 #[derive(Debug, Clone, PartialEq)]
@@ -59,9 +59,9 @@ impl SceneDocument {
                 scene.overrides = rest;
                 Ok(scene)
             }
+            // validated against the text as written: the line is the file's already
             Err(mut e) => {
-                if !rest.is_empty() && e.field != "(scene)" {
-                    e.line = locate(&self.text, &e.field);
+                if e.field != "(scene)" {
                     e.message = with_override_note(&rest, &e.field, e.message);
                 }
                 Err(e)

@@ -66,6 +66,16 @@ fn find_key(text: &str, path: &str, index: Option<usize>) -> Result<usize, Optio
     Err(table_line)
 }
 
+/// One note for each former name the file's text uses (a `key =` line in its table, found as
+/// every error's line is: no second parse of the file).
+pub(crate) fn former_names_used(text: &str) -> Vec<String> {
+    super::renamed::RENAMED_KEYS
+        .iter()
+        .filter(|(old, _)| find_key(text, old, None).is_ok())
+        .map(|(old, new)| format!("`{old}` is now `{new}` (read under its former name; rename it in the file)"))
+        .collect()
+}
+
 /// Where an array still open at `line` began: TOML notices a missing `]` only at a later
 /// line, so a parse error there belongs to the array's key. Brackets inside strings and
 /// comments, and table headers, are not counted.
@@ -116,4 +126,16 @@ pub(super) fn field_at(text: &str, line: usize) -> String {
         }
     }
     "(scene)".into()
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_former_name_is_noticed_where_it_is_written() {
+        let text =
+            "[motion]\nsettle_threshold = 1e-5\n[sensors]\nx = 1\n[controller]\narm_stiffness_nm_per_rad = 1.0\n";
+        let notes = super::former_names_used(text);
+        assert_eq!(notes.len(), 1, "{notes:?}");
+        assert!(notes[0].contains("`motion.settle_threshold_m`"));
+    }
 }

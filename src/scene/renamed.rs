@@ -28,19 +28,6 @@ pub(crate) fn current_name(dotted: &str) -> &str {
     RENAMED_KEYS.iter().find(|(old, _)| *old == dotted).map_or(dotted, |(_, new)| new)
 }
 
-/// One note for each former name the parsed file uses.
-pub(crate) fn former_names_used(doc: &toml::Table) -> Vec<String> {
-    RENAMED_KEYS
-        .iter()
-        .filter(|(old, _)| {
-            let mut parts = old.split('.');
-            let (Some(table), Some(key)) = (parts.next(), parts.next()) else { return false };
-            doc.get(table).and_then(|t| t.as_table()).is_some_and(|t| t.contains_key(key))
-        })
-        .map(|(old, new)| format!("`{old}` is now `{new}` (read under its former name; rename it in the file)"))
-        .collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -52,8 +39,5 @@ mod tests {
         assert_eq!(other_name("controller.grip_force_n"), None);
         assert_eq!(current_name("motion.settle_threshold"), "motion.settle_threshold_m");
         assert_eq!(current_name("motion.settle_window_s"), "motion.settle_window_s");
-        let doc: toml::Table = toml::from_str("[motion]\nsettle_threshold = 1e-5\n[sensors]\nx = 1").unwrap();
-        assert_eq!(former_names_used(&doc).len(), 1);
-        assert!(former_names_used(&doc)[0].contains("`motion.settle_threshold_m`"));
     }
 }

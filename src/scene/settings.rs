@@ -124,6 +124,14 @@ pub struct Physics {
     pub gravity: Vector3<f64>,
 }
 
+impl Physics {
+    /// The friction coefficient of the clasp's contacts: the finger pad's times the probe
+    /// ball's, as the testbed's contacts combine them.
+    pub fn clasp_mu(&self) -> f64 {
+        self.finger_friction * self.probe_friction
+    }
+}
+
 /// Controller settings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Controller {

@@ -182,7 +182,7 @@ mod tests {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/default.toml");
         let overrides = [("physics.friction_projection".to_string(), format!("\"{projection}\""))];
         let scene = crate::scene::load_scene(&path, &overrides).unwrap();
-        let mu = scene.physics.finger_friction * scene.physics.probe_friction;
+        let mu = scene.physics.clasp_mu();
         let weight = mu * scene.physics.gravity.norm();
         Rig::ALL
             .iter()

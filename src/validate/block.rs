@@ -58,7 +58,7 @@ pub(super) fn push_protocol(
 /// Coulomb: it stays while the push is below `mu m g` and slides above; onset within 10%,
 /// hold drift below 1 um/s.
 pub(super) fn block_experiments(s: &ValidateSettings) -> Result<Vec<Experiment>, SimError> {
-    let mu = s.sim.physics.finger_friction * s.sim.physics.probe_friction;
+    let mu = s.sim.physics.clasp_mu();
     let g = s.sim.physics.gravity.norm();
     let mut rig = BlockRig::new(&s.sim.physics, mu);
     let capacity = mu * 1.0 * g;
@@ -91,7 +91,7 @@ pub(super) fn block_experiments(s: &ValidateSettings) -> Result<Vec<Experiment>,
 /// root (as the gripper's drive). Friction `mu` at both faces, and the finger cannot follow
 /// the block sideways, so Coulomb's onset is `mu (m g + N) + mu N`; 10%.
 pub(super) fn finger_slip_onset(s: &ValidateSettings) -> Result<Experiment, SimError> {
-    let mu = s.sim.physics.finger_friction * s.sim.physics.probe_friction;
+    let mu = s.sim.physics.clasp_mu();
     let g = s.sim.physics.gravity.norm();
     let press = s.sim.controller.grip_force_n;
     let mut rig = BlockRig::new(&s.sim.physics, mu);
@@ -119,7 +119,7 @@ pub(super) fn finger_slip_onset(s: &ValidateSettings) -> Result<Experiment, SimE
 /// 50 um) against it; 10%. The clasp's pull-out across a groove adds the other
 /// finger's friction to this.
 pub(super) fn finger_wedge_onset(s: &ValidateSettings) -> Result<Experiment, SimError> {
-    let mu = s.sim.physics.finger_friction * s.sim.physics.probe_friction;
+    let mu = s.sim.physics.clasp_mu();
     let grip = s.sim.controller.grip_force_n;
     let capacity = if mu < 1.0 { grip * (1.0 + mu) / (1.0 - mu) } else { f64::INFINITY };
     let mut w = WedgeRig::new(&s.sim.physics);

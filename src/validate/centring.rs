@@ -189,7 +189,7 @@ pub(super) fn centring_path(rig: &CentringRig, offset: f64) -> Vec<(f64, f64, f6
 /// of `mu F` (this bound: 0.012 plus 0.0124), past the 0.05 mm from `mu F` = 3.8 N (0.051 mm
 /// at 3.84 N and 0.060 at 4.8 N, where this gives 0.060 and 0.072).
 pub(super) fn rest_dead_band_mm(s: &ValidateSettings, cell: &Cell) -> f64 {
-    let mu = s.sim.physics.finger_friction * s.sim.physics.probe_friction;
+    let mu = s.sim.physics.clasp_mu();
     let grip = s.sim.controller.grip_force_n;
     let Some(m_f) = finger_mass_kg(cell) else { return f64::NAN };
     let omega = 2.0 * std::f64::consts::PI * s.sim.physics.contact_natural_frequency_hz;
@@ -232,7 +232,7 @@ pub(super) fn rest_dead_band_mm(s: &ValidateSettings, cell: &Cell) -> f64 {
 ///   25%. Only for the Cartesian float.
 pub(super) fn clasp_centring(s: &ValidateSettings) -> Result<Vec<Experiment>, SimError> {
     let mut out = Vec::new();
-    let mu = s.sim.physics.finger_friction * s.sim.physics.probe_friction;
+    let mu = s.sim.physics.clasp_mu();
     let grip = s.sim.controller.grip_force_n;
     for k in [0, 2] {
         let (one, mut cell, mut plan) = first_clasp(s, |one| {

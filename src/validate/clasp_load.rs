@@ -162,7 +162,7 @@ pub fn slip_onset_n(samples: &[LoadSample], capacity_n: f64) -> f64 {
 
 /// The clasp's predicted capacity (N) along each clasp axis at the scene's grip and friction.
 pub(super) fn predicted_capacity(s: &ValidateSettings) -> [f64; 3] {
-    let mu = s.sim.physics.finger_friction * s.sim.physics.probe_friction;
+    let mu = s.sim.physics.clasp_mu();
     crate::gripper::clasp_capacity_n(s.sim.controller.grip_force_n, mu)
 }
 
