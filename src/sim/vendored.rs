@@ -1,5 +1,5 @@
-//! Checks of the vendored rapier3d's patches (`vendor/rapier3d/PATCH.md`) that need no
-//! simulation: the crate's own test targets are not vendored, so they live here.
+//! Checks of the vendored rapier3d's patches (`vendor/rapier3d/PATCH.md`): the crate's own
+//! test targets are not vendored, so they live here.
 
 #[cfg(test)]
 mod tests {
@@ -61,5 +61,41 @@ mod tests {
         let v = DVector::from_element(3, 1.0);
         ours.factor(DMatrix::<Real>::identity(3, 3).as_view());
         assert_eq!(ours.solve(&DMatrix::from_column_slice(3, 1, v.as_slice())).unwrap()[(2, 0)], 1.0);
+    }
+
+    /// Patch 4 (inactive limit rows): a multibody joint inside its limits moves as if it had
+    /// none, and one pushed past a limit is stopped there, from either side. A 1 kg carriage
+    /// on a prismatic joint limited to +-50 mm, pushed with 10 N, no gravity, 1/240 s steps:
+    /// in 0.05 s it travels 10 / 2 * 0.05^2 = 12.5 mm (free), after 1 s it would be 5 m away.
+    #[test]
+    fn a_multibody_limit_holds_only_beyond_it() {
+        use rapier3d::prelude::*;
+        for sign in [1.0f32, -1.0] {
+            let mut w = PhysicsWorld { gravity: Vec3::ZERO, ..Default::default() };
+            w.integration_parameters.dt = 1.0 / 240.0;
+            let root = w.insert_body(RigidBodyBuilder::fixed());
+            let carriage = w.insert_body(
+                RigidBodyBuilder::dynamic()
+                    .additional_mass_properties(MassProperties::new(Vec3::ZERO, 1.0, Vec3::splat(1e-3)))
+                    .can_sleep(false),
+            );
+            w.multibody_joints.insert(root, carriage, PrismaticJointBuilder::new(Vec3::X).limits([-0.05, 0.05]), true);
+            let x = |w: &PhysicsWorld| w.bodies.get(carriage).map_or(f32::NAN, |b| b.translation().x);
+            for step in 1..=240 {
+                if let Some(b) = w.bodies.get_mut(carriage) {
+                    b.reset_forces(true);
+                    b.add_force(Vec3::new(10.0 * sign, 0.0, 0.0), true);
+                }
+                w.step();
+                if step == 12 {
+                    // inside the limits: the free motion, to the step's integration (one step's
+                    // velocity, 0.17 mm, either way)
+                    let free = 0.0125 * sign;
+                    assert!((x(&w) - free).abs() < 4e-4, "sign {sign}: {} m after 0.05 s, free {free}", x(&w));
+                }
+            }
+            // held at the limit (a soft limit: its spring gives a little under 10 N)
+            assert!((x(&w) - 0.05 * sign).abs() < 2e-3, "sign {sign}: {} m after 1 s", x(&w));
+        }
     }
 }
