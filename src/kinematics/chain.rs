@@ -317,7 +317,12 @@ impl Chain {
     /// Geometric Jacobian at `q` in the base frame: column i is the tip's
     /// `(linear velocity; angular velocity)` per unit velocity of joint i.
     pub fn jacobian(&self, q: &[f64]) -> Matrix6xX<f64> {
-        let tip = self.base_from_tip(q);
+        self.jacobian_with_tip(q, &self.base_from_tip(q))
+    }
+
+    /// [`Chain::jacobian`] where the tip's pose at `q` is already known (`tip` must be
+    /// `base_from_tip(q)`): the same matrix without a second forward kinematics.
+    pub fn jacobian_with_tip(&self, q: &[f64], tip: &Isometry3<f64>) -> Matrix6xX<f64> {
         let p_tip = tip.translation.vector;
         let mut jac = Matrix6xX::zeros(self.dof());
         let mut t = self.base_from_branch;

@@ -62,7 +62,9 @@ pub struct IkResult {
     pub converged: bool,
 }
 
-fn pose_error(chain: &Chain, q: &[f64], target: &Isometry3<f64>, w: f64) -> (DVector<f64>, f64, f64) {
+/// The weighted pose error at `q`, its position and orientation norms, and the tip's pose
+/// there (for the Jacobian at the same `q`).
+fn pose_error(chain: &Chain, q: &[f64], target: &Isometry3<f64>, w: f64) -> (DVector<f64>, f64, f64, Isometry3<f64>) {
     let x = chain.base_from_tip(q);
     let ep: Vector3<f64> = target.translation.vector - x.translation.vector;
     let er: Vector3<f64> = (target.rotation * x.rotation.inverse()).scaled_axis();
@@ -72,7 +74,7 @@ fn pose_error(chain: &Chain, q: &[f64], target: &Isometry3<f64>, w: f64) -> (DVe
     if w > 0.0 {
         e.fixed_rows_mut::<3>(3).copy_from(&(er * w));
     }
-    (e, ep.norm(), if w > 0.0 { er.norm() } else { 0.0 })
+    (e, ep.norm(), if w > 0.0 { er.norm() } else { 0.0 }, x)
 }
 
 /// Solves for `base_from_tip(q) = target` from `q0`. Never fails: check `converged`.
@@ -86,13 +88,13 @@ pub fn solve_ik(chain: &Chain, target: &Isometry3<f64>, q0: &[f64], opt: &IkOpti
     };
     let mut q = q0.to_vec();
     clamp(&mut q);
-    let (mut e, mut ep, mut er) = pose_error(chain, &q, target, w);
+    let (mut e, mut ep, mut er, mut tip) = pose_error(chain, &q, target, w);
     let mut lambda = opt.damping;
     let done = |ep: f64, er: f64| ep <= opt.tolerance_m && (w == 0.0 || er <= opt.tolerance_rad);
     let mut it = 0;
     while it < opt.max_iterations && !done(ep, er) {
         it += 1;
-        let jac = chain.jacobian(&q);
+        let jac = chain.jacobian_with_tip(&q, &tip);
         let rows = e.len();
         let mut j = DMatrix::zeros(rows, n);
         j.view_mut((0, 0), (3, n)).copy_from(&jac.rows(0, 3));
@@ -116,10 +118,10 @@ pub fn solve_ik(chain: &Chain, target: &Isometry3<f64>, q0: &[f64], opt: &IkOpti
             let scale = (opt.max_step / dq.amax().max(1e-300)).min(1.0);
             let mut cand: Vec<f64> = q.iter().zip(dq.iter()).map(|(v, d)| v + scale * d).collect();
             clamp(&mut cand);
-            let (ce, cp, cr) = pose_error(chain, &cand, target, w);
+            let (ce, cp, cr, ct) = pose_error(chain, &cand, target, w);
             if ce.norm_squared() < f0 {
                 q = cand;
-                (e, ep, er) = (ce, cp, cr);
+                (e, ep, er, tip) = (ce, cp, cr, ct);
                 lambda = (lambda * 0.3).max(1e-7);
                 accepted = true;
                 break;
