@@ -162,3 +162,35 @@ fn a_third_robot_in_a_two_robot_scene_says_where_it_belongs() {
     assert!(e.starts_with(&format!("{}:{line}: robots.c: unknown field `c`", p.display())), "{e}");
     assert!(e.contains("`[bystanders.c]`") && e.contains("docs/cells.md"), "{e}");
 }
+
+/// The clasp's two waits (`motion.standoff_dwell_s`, `motion.release_open_s`) are the scene's:
+/// shorter ones shorten exactly those phases, by the difference to a step (1/240 s) per clasp,
+/// and a negative one is refused at its line.
+#[test]
+fn the_clasp_waits_are_settings_that_shorten_their_phases() {
+    use crate::cli_calibrate::{handclasp, scratch};
+    let phases = |name: &str, extra: &[&str]| {
+        let dir = scratch(name);
+        let mut args = vec!["run", "scenes/default.toml", "--out", dir.to_str().unwrap(), "--set", "clasps.count=4"];
+        args.extend_from_slice(extra);
+        let out = handclasp(&args);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let result: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("result.json")).unwrap()).unwrap();
+        let clasps = result["clasps_used"].as_f64().unwrap();
+        let p = result["phase_time_s"].clone();
+        move |k: &str| p[k].as_f64().unwrap() / clasps
+    };
+    let before = phases("waits_default", &[]);
+    let after = phases("waits_short", &["--set", "motion.standoff_dwell_s=0", "--set", "motion.release_open_s=0.05"]);
+    let step = 1.0 / 240.0;
+    assert!((before("stand-off") - after("stand-off") - 0.05).abs() <= step, "stand-off");
+    assert!((before("release") - after("release") - 0.05).abs() <= step, "release");
+    assert!((before("approach") - after("approach")).abs() <= step, "approach");
+    let p = edited("negative_wait.toml", "release_open_s = 0.1", "release_open_s = -0.1");
+    let out = handclasp(&["run", p.to_str().unwrap(), "--out", scratch("waits_negative").to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    let line = line_of(&p, "release_open_s");
+    assert!(err.contains(&format!(":{line}: motion.release_open_s")), "{err}");
+}

@@ -432,6 +432,8 @@ pub(super) fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, S
         retries: m.retries,
         concurrent_moves: m.concurrent_moves,
         reject_unseated: m.reject_unseated,
+        standoff_dwell_s: c.non_negative("motion.standoff_dwell_s", m.standoff_dwell_s)?,
+        release_open_s: c.non_negative("motion.release_open_s", m.release_open_s)?,
     };
     if f.approach.full_estimate_after < 3 {
         return Err(c.err(

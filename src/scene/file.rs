@@ -317,10 +317,27 @@ pub struct MotionFile {
     /// read. Off only to study what unseated clasps do to the calibration.
     #[serde(default = "default_reject_unseated")]
     pub reject_unseated: bool,
+    /// B waits at its stand-off this long (s; default 0.05) after its move there, before the
+    /// approach: the arm's tracking error from the move dies down. A wait, not motion.
+    #[serde(default = "default_standoff_dwell")]
+    pub standoff_dwell_s: f64,
+    /// After a clasp is read, the fingers open this long (s; default 0.1) before B backs off,
+    /// so that the back-off does not drag the probe (the fingers clear it after about 1 mm of
+    /// their `controller.finger_open_m`). A wait, not motion.
+    #[serde(default = "default_release_open")]
+    pub release_open_s: f64,
 }
 
 fn default_reject_unseated() -> bool {
     true
+}
+
+fn default_standoff_dwell() -> f64 {
+    0.05
+}
+
+fn default_release_open() -> f64 {
+    0.1
 }
 
 /// Sensor model.

@@ -196,6 +196,10 @@ pub struct Motion {
     pub concurrent_moves: bool,
     /// A settled clasp whose fingers stand short of their seat fails instead of being read.
     pub reject_unseated: bool,
+    /// B's wait at its stand-off before the approach (s).
+    pub standoff_dwell_s: f64,
+    /// The fingers' opening time before B backs off a read clasp (s).
+    pub release_open_s: f64,
 }
 
 impl Motion {

@@ -349,7 +349,7 @@ impl<O: Observer> Runner<'_, O> {
                 let b_near = joint_move(&plan.q_b_far, &plan.q_b_standoff, &self.cell.b.nominal.chain, speed);
                 self.set_fingers(settings.controller.finger_open_m);
                 self.moves(None, Some(b_near), true)?;
-                self.hold(0.05)?;
+                self.hold(settings.motion.standoff_dwell_s)?;
             }
             Phase::Approach => {
                 self.follow(&plan.q_b_standoff.clone(), &plan.approach, settings.motion.approach_s, true)?;
@@ -494,7 +494,7 @@ impl<O: Observer> Runner<'_, O> {
     fn release(&mut self, settings: &SimSettings, plan: &ClaspPlan) -> Result<(), (FailureKind, String)> {
         let here = self.stiffen_where_b_is(settings);
         self.set_fingers(settings.controller.finger_open_m);
-        self.hold(0.1)?;
+        self.hold(settings.motion.release_open_s)?;
         let back: Vec<Vec<f64>> =
             plan.approach.iter().rev().skip(1).cloned().chain([plan.q_b_standoff.clone()]).collect();
         self.follow(&here, &back, settings.motion.approach_s * 0.5, false)?;
