@@ -358,6 +358,7 @@ pub(super) fn validate(f: SceneFile, text: &str, path: &Path) -> Result<Scene, S
             None => 0,
         },
         friction_projection: p.friction_projection.unwrap_or_default(),
+        mass_matrix_update: p.mass_matrix_update.unwrap_or_default(),
         contact_recycle_mm: match p.contact_recycle_mm {
             Some(d) if !(0.0..=1.0).contains(&d) => {
                 return Err(c.err("physics.contact_recycle_mm", format!("{d} is not in 0..=1 mm")));

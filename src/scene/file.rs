@@ -195,6 +195,13 @@ pub struct PhysicsFile {
     /// solver). A setting of the world (its integration parameters).
     #[serde(default)]
     pub friction_projection: Option<super::FrictionProjection>,
+    /// When each arm's joint-space mass matrix (and its LU factors) is formed: `"step"`
+    /// (default: once per step, at its start, and kept over the substeps, as the constraints'
+    /// `M⁻¹ Jᵀ` are; each substep still recomputes gravity, Coriolis and spring accelerations at
+    /// its own state) or `"substep"` (Rapier's: again before every substep but the last, about
+    /// 1.35x the step's time on the default cell; `vendor/rapier3d/PATCH.md`, patch 6).
+    #[serde(default)]
+    pub mass_matrix_update: Option<super::MassMatrixUpdate>,
     /// Contact recycling distance (mm): a pair whose relative pose moved less than this since
     /// its last full narrow-phase update keeps its contact points, and the friction its
     /// tangential anchor; 0 regenerates every pair every step (default 0.1).

@@ -21,7 +21,7 @@ pub use overrides::{OverrideError, parse_override, set_dotted};
 pub use renamed::RENAMED_KEYS;
 pub use settings::{
     Aiming, CalibrationSpec, Controller, DEFAULT_HELD_OUT_POINTS, Disturbance, FrictionProjection, GravityCompensation,
-    LoadFrame, Motion, OnFailure, Physics, Pushed, RobotSpec, Sensors, SoftFloat, SoftFloatJoints,
+    LoadFrame, MassMatrixUpdate, Motion, OnFailure, Physics, Pushed, RobotSpec, Sensors, SoftFloat, SoftFloatJoints,
 };
 
 use std::path::{Path, PathBuf};

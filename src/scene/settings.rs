@@ -89,6 +89,19 @@ pub enum FrictionProjection {
     Coulomb,
 }
 
+/// When a multibody's joint-space mass matrix is formed (`physics.mass_matrix_update`;
+/// `vendor/rapier3d/PATCH.md`, patch 6).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MassMatrixUpdate {
+    /// Once per step, kept over its substeps (as the constraints' `M⁻¹ Jᵀ` are): each substep
+    /// still recomputes the free accelerations at its own state. The default.
+    #[default]
+    Step,
+    /// Rapier's: formed again, with both its LU factors, before every substep but the last.
+    Substep,
+}
+
 /// What to do with a failed clasp.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -112,6 +125,8 @@ pub struct Physics {
     pub stabilization_iterations: usize,
     /// How multibody contacts project their friction (see [`FrictionProjection`]).
     pub friction_projection: FrictionProjection,
+    /// When the multibodies' mass matrices are formed (see [`MassMatrixUpdate`]).
+    pub mass_matrix_update: MassMatrixUpdate,
     /// Contact recycling distance (mm; 0: none).
     pub contact_recycle_mm: f64,
     /// Contact natural frequency (Hz).

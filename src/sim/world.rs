@@ -35,6 +35,11 @@ pub fn world_for(p: &crate::scene::Physics) -> PhysicsWorld {
     world.integration_parameters.contact_recycling = p.contact_recycle_mm > 0.0;
     world.integration_parameters.normalized_contact_recycle_distance = (p.contact_recycle_mm * 1e-3) as f32;
     world.integration_parameters.num_internal_pgs_iterations = p.pgs_iterations;
+    // The arms' mass matrices formed once per step (patch 6) unless the scene asks Rapier's
+    // per-substep update: the 100-seed campaign and `validate` are unchanged by it
+    // (docs/benchmarks.md), and it takes about a quarter of a step's time.
+    world.integration_parameters.multibody_mass_matrix_per_step =
+        p.mass_matrix_update == crate::scene::MassMatrixUpdate::Step;
     // Rapier solves friction only in its unbiased relaxation passes when it has any: in the
     // clasp (four contacts between two multibodies) the friction then stays at its seating
     // value while a load grows, and two of the six load senses hold a third to a half of
