@@ -98,4 +98,53 @@ mod tests {
             assert!((x(&w) - 0.05 * sign).abs() < 2e-3, "sign {sign}: {} m after 1 s", x(&w));
         }
     }
+
+    /// Patch 6 (mass matrix per step): a double pendulum of two 1 kg, 0.5 m links on revolute
+    /// joints, released from horizontal under gravity, swung for 1 s at 1/240 s steps of 4
+    /// substeps with its mass matrix formed once per step and formed before every substep
+    /// (Rapier's). Both are compared with a reference at 1/2400 s steps (the mass matrix
+    /// changes little within so short a step either way). The switch is live (the two differ)
+    /// and the per-step update is about as accurate as Rapier's: each link ends within 1.5
+    /// times Rapier's distance from the reference. (Measured: 0.53 mm per step, 0.69 mm per
+    /// substep, 0.18 mm between them, after a swing of 1.4 m.)
+    #[test]
+    fn a_mass_matrix_kept_over_a_step_swings_a_pendulum_as_rapier_does() {
+        use rapier3d::prelude::*;
+        let swing = |per_step: bool, steps_per_s: usize| -> (Vec3, Vec3) {
+            let mut w = PhysicsWorld { gravity: Vec3::new(0.0, 0.0, -9.81), ..Default::default() };
+            w.integration_parameters.dt = 1.0 / steps_per_s as f32;
+            w.integration_parameters.num_solver_iterations = 4;
+            w.integration_parameters.multibody_mass_matrix_per_step = per_step;
+            let link = |w: &mut PhysicsWorld, x: f32| {
+                w.insert_body(
+                    RigidBodyBuilder::dynamic()
+                        .translation(Vec3::new(x, 0.0, 0.0))
+                        .additional_mass_properties(MassProperties::new(Vec3::ZERO, 1.0, Vec3::splat(0.02)))
+                        .can_sleep(false),
+                )
+            };
+            let root = w.insert_body(RigidBodyBuilder::fixed());
+            let (a, b) = (link(&mut w, 0.25), link(&mut w, 0.75));
+            let hinge = |anchor: f32| {
+                RevoluteJointBuilder::new(Vec3::Y)
+                    .local_anchor1(Vec3::new(anchor, 0.0, 0.0))
+                    .local_anchor2(Vec3::new(-0.25, 0.0, 0.0))
+            };
+            w.multibody_joints.insert(root, a, hinge(0.0), true);
+            w.multibody_joints.insert(a, b, hinge(0.25), true);
+            for _ in 0..steps_per_s {
+                w.step();
+            }
+            let at = |h| w.bodies.get(h).map_or(Vec3::NAN, |r: &RigidBody| r.translation());
+            (at(a), at(b))
+        };
+        let reference = swing(false, 2400);
+        let (ours, rapier) = (swing(true, 240), swing(false, 240));
+        let off = |p: (Vec3, Vec3)| (p.0 - reference.0).length().max((p.1 - reference.1).length());
+        let (e_ours, e_rapier) = (off(ours), off(rapier));
+        assert!(ours != rapier, "the switch changed nothing: {ours:?}");
+        // released at x = 0.75 m, the second link swings through and up the other side
+        assert!(reference.1.x < -0.5, "the pendulum did not swing: {reference:?}");
+        assert!(e_ours <= 1.5 * e_rapier, "per step {e_ours} m from the reference, per substep {e_rapier} m");
+    }
 }
