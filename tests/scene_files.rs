@@ -164,7 +164,7 @@ fn a_third_robot_in_a_two_robot_scene_says_where_it_belongs() {
 }
 
 /// The clasp's two waits (`motion.standoff_dwell_s`, `motion.release_open_s`) are the scene's:
-/// shorter ones shorten exactly those phases, by the difference to a step (1/240 s) per clasp,
+/// longer ones lengthen exactly those phases, by the difference to a step (1/240 s) per clasp,
 /// and a negative one is refused at its line.
 #[test]
 fn the_clasp_waits_are_settings_that_shorten_their_phases() {
@@ -182,12 +182,12 @@ fn the_clasp_waits_are_settings_that_shorten_their_phases() {
         move |k: &str| p[k].as_f64().unwrap() / clasps
     };
     let before = phases("waits_default", &[]);
-    let after = phases("waits_short", &["--set", "motion.standoff_dwell_s=0", "--set", "motion.release_open_s=0.05"]);
+    let after = phases("waits_long", &["--set", "motion.standoff_dwell_s=0.05", "--set", "motion.release_open_s=0.1"]);
     let step = 1.0 / 240.0;
-    assert!((before("stand-off") - after("stand-off") - 0.05).abs() <= step, "stand-off");
-    assert!((before("release") - after("release") - 0.05).abs() <= step, "release");
+    assert!((after("stand-off") - before("stand-off") - 0.05).abs() <= step, "stand-off");
+    assert!((after("release") - before("release") - 0.05).abs() <= step, "release");
     assert!((before("approach") - after("approach")).abs() <= step, "approach");
-    let p = edited("negative_wait.toml", "release_open_s = 0.1", "release_open_s = -0.1");
+    let p = edited("negative_wait.toml", "release_open_s = 0.05", "release_open_s = -0.05");
     let out = handclasp(&["run", p.to_str().unwrap(), "--out", scratch("waits_negative").to_str().unwrap()]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");

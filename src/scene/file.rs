@@ -324,13 +324,14 @@ pub struct MotionFile {
     /// read. Off only to study what unseated clasps do to the calibration.
     #[serde(default = "default_reject_unseated")]
     pub reject_unseated: bool,
-    /// B waits at its stand-off this long (s; default 0.05) after its move there, before the
-    /// approach: the arm's tracking error from the move dies down. A wait, not motion.
+    /// B waits at its stand-off this long (s; default 0) after its move there, before the
+    /// approach, for the arm's tracking error from the move to die down. A wait, not motion:
+    /// the 100-seed default campaign is no worse without it (docs/benchmarks.md).
     #[serde(default = "default_standoff_dwell")]
     pub standoff_dwell_s: f64,
-    /// After a clasp is read, the fingers open this long (s; default 0.1) before B backs off,
+    /// After a clasp is read, the fingers open this long (s; default 0.05) before B backs off,
     /// so that the back-off does not drag the probe (the fingers clear it after about 1 mm of
-    /// their `controller.finger_open_m`). A wait, not motion.
+    /// their `controller.finger_open_m`, 0.011 s at 0.09 m/s). A wait, not motion.
     #[serde(default = "default_release_open")]
     pub release_open_s: f64,
 }
@@ -340,11 +341,11 @@ fn default_reject_unseated() -> bool {
 }
 
 fn default_standoff_dwell() -> f64 {
-    0.05
+    0.0
 }
 
 fn default_release_open() -> f64 {
-    0.1
+    0.05
 }
 
 /// Sensor model.
