@@ -244,8 +244,8 @@ fn the_testbed_bag_gives_the_runs_clasps_and_calibration() {
     };
     let (a, b) = (t(&json), t(&run.join("result.json")));
     // the bag's mean over each still window against the run's one reading per clasp: the
-    // encoders' noise (3e-6 rad sd) and the float's last creep, measured at 0.002 to 0.016 mm
-    // over seeds 1-8
+    // encoders' noise (3e-6 rad sd) and the float's last creep, measured at 0.003 to 0.017 mm
+    // over seeds 1-8 (session 19)
     for k in 0..3 {
         assert!((a[k] - b[k]).abs() < 0.05e-3, "{a:?} vs {b:?}");
     }
