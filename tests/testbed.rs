@@ -631,13 +631,17 @@ fn at_finger_friction_1_and_a_16_n_grip_the_clasp_needs_8_gauss_seidel_passes() 
     // mu 0.3 with a 16 N grip, the hardest clasp of the box. At 5 passes its contact rows did
     // not converge: along x it gave way from 0.7 of its capacity and left its elastic line at
     // 0.82 (+x) and 0.85 (-x) before it slid off at about 0.95. At 8 (the default) +x and -x
-    // pull out at 1.00 and 0.98 and every row passes.
+    // pull out at 1.00 and 0.98 and every row passes. (With the mass matrix formed once per
+    // step, session 19, 5 passes pull out at 0.90 of the capacity along +x, just inside the
+    // 10% tolerance, and at 0.86 along -x, which fails: 33.00 and 31.29 N against 36.50.)
     let hard = ["physics.finger_friction=1.0", "controller.grip_force_n=16.0"];
     let (code, rows, stdout) = validate_with("validate-16n", &hard);
     assert_eq!((code, failing(&rows).len()), (Some(0), 0), "{stdout}");
     let (code, rows, stdout) = validate_with("validate-16n-5", &[hard[0], hard[1], "physics.pgs_iterations=5"]);
     assert_eq!(code, Some(1), "{stdout}");
-    assert_eq!(failing(&rows), ["clasp-pull-out +x", "clasp-pull-out -x"], "{stdout}");
+    let failed = failing(&rows);
+    assert!(failed.contains(&"clasp-pull-out -x".to_string()), "{stdout}");
+    assert!(failed.iter().all(|f| f.starts_with("clasp-pull-out ") && f.ends_with('x')), "{stdout}");
 }
 
 #[test]
