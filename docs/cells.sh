@@ -233,7 +233,7 @@ MD
 if [ -d out/cells_campaign ]; then python3 docs/cells_table.py out/cells_campaign; else echo "(run bash docs/cells_campaign.sh first)"; fi
 cat <<'MD'
 
-- With misalignment and sensor noise only (v6) the joint solution's rms error is 0.69 of the
+- With misalignment and sensor noise only (v6) the joint solution's rms error is 0.70 of the
   direct pairs' and 0.40 of the chained ones' (the cells issue asks at most 0.9 and 0.65). With
   kinematic errors off but the gearboxes' wind-up under gravity left on (v1: what
   `sensors.kinematic_errors = false` alone does), each pair carries its own systematic error
@@ -245,10 +245,10 @@ cat <<'MD'
   faulty pair is named in every trial where the robots' kinematic errors are off (v2, v7);
   with them on (v4) its residuals rarely stand out of the others' and it is named in 4 of 30
   (a triangle has one loop: the loop alone cannot say which pair). A faulty pair pulls the
-  joint solution with it (v7: 2.9 times the direct pairs' error): leave the suspect pair out
+  joint solution with it (v7: 2.6 times the direct pairs' error): leave the suspect pair out
   of the readings and calibrate again.
 - Identifying every robot's joint offsets and link lengths across the pairs (v5) brings every
-  pair's coordination error to at most 0.055 mm (`joint-identified`; the issue asks at most
+  pair's coordination error to at most 0.053 mm (`joint-identified`; the issue asks at most
   0.15 mm; the joint bases alone, 0.25 mm). The identification does not name a faulty pair
   either (v8: 9 of 30): the KR 6's probe sits off its flange axis, and most of a 2 mm error of
   that TCP is absorbed by the KR 6's wrist offsets and lengths (a residual scale of about

@@ -48,7 +48,19 @@ base_link = "base"                 # the controller's base frame (default: the U
 flange_link = "tool0"              # default: tool0 where there is one, else the one moving leaf
 tool_mount = { xyz_m = [0.0, 0.0, 0.0], rpy_deg = [0.0, 0.0, 0.0] }   # default: on the flange
 collision = "urdf"                 # or "none": no collision shapes on the arm (the tool keeps its own)
+tcp_link = "probe_tcp"             # default: the tool's one fixed leaf (a dual tool has two)
+tcp_error_mm = [0.0, 0.0, 0.0]     # true TCP minus nominal, TCP frame: a wrongly taught TCP (testbed truth)
+
+# another robot standing in the cell at its home, its collision shapes fixed there (a braked
+# robot): touching it fails the clasp, naming it; same keys as a robot's table
+[bystanders.ur5e_c]
+arm = "../robots/ur5e.urdf"
+tool = "../robots/gripper.urdf"
+world_from_base = { xyz_m = [0.55, 1.05, 0.0], rpy_deg = [0.0, 0.0, -95.0] }
+home_rad = [0.0, -1.5707963, 1.5707963, -1.5707963, -1.5707963, 0.0]
 ```
+
+A cell of three or more robots, each pair clasping in turn: [cells.md](cells.md).
 
 `fk` and `calibrate` take the same links as flags (`--base`, `--tip`, `--flange`; `--base-a`,
 `--flange-a`, ... for `calibrate`); `calibrate --scene` reads them from the scene.
