@@ -11,6 +11,9 @@ export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$HOME/.cache/handclasp/target}" CAR
 cargo build --release --locked --bins >&2
 H="$CARGO_TARGET_DIR/release/handclasp"
 O=out/cells
+# from an empty folder: a campaign refuses a folder holding an older one, and its block would
+# then show only the refusal
+rm -rf "$O"
 mkdir -p "$O"
 sed 's/probe_tcp_error_mm = \[0.0, 0.0, 0.0\]/probe_tcp_error_mm = [0.0, 2.0, 0.0]/' scenes/three_robots.toml > scenes/.cells-faulty.toml
 sed 's/^kinematic_errors = true/kinematic_errors = false/; s/^joint_stiffness_nm_per_rad = 200000.0/joint_stiffness_nm_per_rad = 0.0/' \
