@@ -167,7 +167,7 @@ fn a_third_robot_in_a_two_robot_scene_says_where_it_belongs() {
 /// longer ones lengthen exactly those phases, by the difference to a step (1/240 s) per clasp,
 /// and a negative one is refused at its line.
 #[test]
-fn the_clasp_waits_are_settings_that_shorten_their_phases() {
+fn the_clasp_waits_are_settings_that_lengthen_their_phases() {
     use crate::cli_calibrate::{handclasp, scratch};
     let phases = |name: &str, extra: &[&str]| {
         let dir = scratch(name);

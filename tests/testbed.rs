@@ -639,9 +639,7 @@ fn at_finger_friction_1_and_a_16_n_grip_the_clasp_needs_8_gauss_seidel_passes() 
     assert_eq!((code, failing(&rows).len()), (Some(0), 0), "{stdout}");
     let (code, rows, stdout) = validate_with("validate-16n-5", &[hard[0], hard[1], "physics.pgs_iterations=5"]);
     assert_eq!(code, Some(1), "{stdout}");
-    let failed = failing(&rows);
-    assert!(failed.contains(&"clasp-pull-out -x".to_string()), "{stdout}");
-    assert!(failed.iter().all(|f| f.starts_with("clasp-pull-out ") && f.ends_with('x')), "{stdout}");
+    assert_eq!(failing(&rows), ["clasp-pull-out -x"], "{stdout}");
 }
 
 #[test]

@@ -199,7 +199,7 @@ pub struct PhysicsFile {
     /// (default: once per step, at its start, and kept over the substeps, as the constraints'
     /// `M⁻¹ Jᵀ` are; each substep still recomputes gravity, Coriolis and spring accelerations at
     /// its own state) or `"substep"` (Rapier's: again before every substep but the last, about
-    /// 1.35x the step's time on the default cell; `vendor/rapier3d/PATCH.md`, patch 6).
+    /// 1.4x the step's time on the default cell; `vendor/rapier3d/PATCH.md`, patch 6).
     #[serde(default)]
     pub mass_matrix_update: Option<super::MassMatrixUpdate>,
     /// Contact recycling distance (mm): a pair whose relative pose moved less than this since

@@ -37,7 +37,7 @@ pub fn world_for(p: &crate::scene::Physics) -> PhysicsWorld {
     world.integration_parameters.num_internal_pgs_iterations = p.pgs_iterations;
     // The arms' mass matrices formed once per step (patch 6) unless the scene asks Rapier's
     // per-substep update: the 100-seed campaign and `validate` are unchanged by it
-    // (docs/benchmarks.md), and it takes about a quarter of a step's time.
+    // (docs/benchmarks.md), and it saves about 30 % of a step's time.
     world.integration_parameters.multibody_mass_matrix_per_step =
         p.mass_matrix_update == crate::scene::MassMatrixUpdate::Step;
     // Rapier solves friction only in its unbiased relaxation passes when it has any: in the
